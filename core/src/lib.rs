@@ -1,0 +1,26 @@
+//! # cropdust-core
+//!
+//! The `no_std`, allocation-free simulation core of **cropdust**: parcels released from a moving,
+//! rotating aircraft fall under gravity, wind and Chow's drag law; landed parcels are scored
+//! against a target field; a compact genetic algorithm searches the design space.
+//!
+//! `../shared/MODEL.md` (the project's model statement) is the specification; the module docs
+//! say where a choice was made that it leaves open.
+//!
+//! Design rules, after `heapless` and `smoltcp`:
+//! * no heap, no panics on any input: capacities are const generics, bad input gets an
+//!   [`Error`], and work larger than a buffer is batched;
+//! * one numeric abstraction, [`Real`], for `f32` (production, firmware) and `f64` (cross-checks);
+//!   maths by `libm::` path; no `f64` in the `f32` path; no fused multiply-add;
+//! * same seeds, same bits, on every machine.
+#![cfg_attr(not(test), no_std)]
+#![deny(missing_docs)]
+#![forbid(unsafe_code)]
+
+pub mod error;
+pub mod real;
+pub mod scenario;
+
+pub use error::Error;
+pub use real::Real;
+pub use scenario::{Design, Horizon, NVARS, Noise, Nozzles, Scenario, Scheme, VAR_NAMES, Wind};

@@ -1,0 +1,381 @@
+//! The numeric abstraction: one trait, implemented for `f32` and `f64`.
+//!
+//! Every kernel of the core is generic over [`Real`]. Two rules keep results reproducible on
+//! every machine, the Cortex-M firmware included:
+//!
+//! * accurate maths goes through `libm` by path (`libm::sinf`, never `x.sin()`, which in host
+//!   builds would resolve to std's platform routine);
+//! * the `f32` implementation never touches `f64`: constants are chosen per type with
+//!   [`Real::lit`], so the `f32` path contains no double-precision arithmetic (which is
+//!   soft-float on a Cortex-M4F).
+//!
+//! Besides the accurate functions (`sqrt`, `powf`, `ln`, `sin`, `cos`), the trait has *fast*
+//! ones (`fast_pow`, `fast_ln`) used inside the per-step kernels. For `f32` they are short
+//! polynomials on the IEEE bit pattern, written with `+ - * /` and integer bit operations only:
+//! they vectorise on the host, cost a few instructions on an FPU, and give the same bits on
+//! every IEEE-754 machine (no `mul_add`, no table, no platform call). Their error is measured
+//! against `f64` in this module's tests (below 3e-7 relative over the kernels' ranges). For
+//! `f64` they are `libm`'s accurate routines.
+
+use core::fmt::Debug;
+use core::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
+
+/// A floating-point scalar the core computes with.
+///
+/// Implemented for `f32` (the production and firmware type) and `f64` (the cross-check type).
+pub trait Real:
+    Copy
+    + Debug
+    + Default
+    + PartialEq
+    + PartialOrd
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + SubAssign
+    + MulAssign
+    + DivAssign
+    + Send
+    + Sync
+    + 'static
+{
+    /// 0.
+    const ZERO: Self;
+    /// 1.
+    const ONE: Self;
+    /// The number of mantissa bits, for tolerances that scale with precision.
+    const MANTISSA_DIGITS: u32;
+    /// A name for reports: `"f32"` or `"f64"`.
+    const NAME: &'static str;
+
+    /// A constant, given in both precisions: the `f32` implementation returns `x32`, the `f64`
+    /// one `x64`. Write both from the same literal (the crate's `k!` macro does), so that no
+    /// `f64` arithmetic enters the `f32` path.
+    fn lit(x32: f32, x64: f64) -> Self;
+    /// `n` as a real (exact for `n < 2^24` in `f32`).
+    fn from_u32(n: u32) -> Self;
+    /// Conversion from `f64`, for hosts that read settings in double precision. Not used by the
+    /// core's kernels.
+    fn from_f64(x: f64) -> Self;
+    /// Conversion to `f64`, for reports.
+    fn to_f64(self) -> f64;
+    /// A uniform number in `[0, 1)` from the top 24 bits of a random word. The same word gives
+    /// the same value in `f32` and `f64` (24 bits are exact in both), so both precisions see the
+    /// same random parcels.
+    fn unit_from_bits(bits: u32) -> Self;
+
+    /// Correctly rounded square root (`libm`).
+    fn sqrt(self) -> Self;
+    /// `self^e` (`libm`), accurate.
+    fn powf(self, e: Self) -> Self;
+    /// Natural logarithm (`libm`), accurate.
+    fn ln(self) -> Self;
+    /// Sine (`libm`).
+    fn sin(self) -> Self;
+    /// Cosine (`libm`).
+    fn cos(self) -> Self;
+    /// Largest integer not above `self` (`libm`).
+    fn floor(self) -> Self;
+    /// `self^e` for `self > 0` (normal) and `|e log2(self)| < 126`: fast, vectorisable, same bits on
+    /// every machine. Other inputs give an unspecified value (callers select it away).
+    fn fast_pow(self, e: Self) -> Self;
+    /// Natural logarithm for normal `self > 0`: fast, vectorisable.
+    fn fast_ln(self) -> Self;
+
+    /// `true` when neither NaN nor infinite.
+    fn is_finite(self) -> bool;
+    /// Absolute value.
+    #[inline(always)]
+    fn abs(self) -> Self {
+        if self < Self::ZERO { -self } else { self }
+    }
+    /// The smaller of two values (the second when they compare equal or either is NaN).
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        if self < o { self } else { o }
+    }
+    /// The larger of two values (the second when they compare equal or either is NaN).
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        if self > o { self } else { o }
+    }
+    /// `self` clamped into `[lo, hi]` (`lo` for NaN).
+    #[inline(always)]
+    fn clamp_to(self, lo: Self, hi: Self) -> Self {
+        if self > hi {
+            hi
+        } else if self >= lo {
+            self
+        } else {
+            lo
+        }
+    }
+    /// `floor(self)` as `i32`, saturating; NaN gives 0.
+    fn floor_i32(self) -> i32;
+}
+
+/// A constant in the generic real type `R` in scope, from one literal for both precisions.
+macro_rules! k {
+    ($v:literal) => {
+        R::lit($v, $v)
+    };
+}
+pub(crate) use k;
+
+impl Real for f32 {
+    const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
+    const MANTISSA_DIGITS: u32 = f32::MANTISSA_DIGITS;
+    const NAME: &'static str = "f32";
+
+    #[inline(always)]
+    fn lit(x32: f32, _x64: f64) -> Self {
+        x32
+    }
+    #[inline(always)]
+    fn from_u32(n: u32) -> Self {
+        n as f32
+    }
+    #[inline(always)]
+    fn from_f64(x: f64) -> Self {
+        x as f32
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self as f64
+    }
+    #[inline(always)]
+    fn unit_from_bits(bits: u32) -> Self {
+        (bits >> 8) as f32 * (1.0 / 16_777_216.0)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        libm::sqrtf(self)
+    }
+    #[inline(always)]
+    fn powf(self, e: Self) -> Self {
+        libm::powf(self, e)
+    }
+    #[inline(always)]
+    fn ln(self) -> Self {
+        libm::logf(self)
+    }
+    #[inline(always)]
+    fn sin(self) -> Self {
+        libm::sinf(self)
+    }
+    #[inline(always)]
+    fn cos(self) -> Self {
+        libm::cosf(self)
+    }
+    #[inline(always)]
+    fn floor(self) -> Self {
+        libm::floorf(self)
+    }
+    #[inline(always)]
+    fn fast_pow(self, e: Self) -> Self {
+        fast_exp2_f32(e * fast_log2_f32(self))
+    }
+    #[inline(always)]
+    fn fast_ln(self) -> Self {
+        fast_log2_f32(self) * core::f32::consts::LN_2
+    }
+    #[inline(always)]
+    fn is_finite(self) -> bool {
+        f32::is_finite(self)
+    }
+    #[inline(always)]
+    fn floor_i32(self) -> i32 {
+        libm::floorf(self) as i32
+    }
+}
+
+impl Real for f64 {
+    const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
+    const MANTISSA_DIGITS: u32 = f64::MANTISSA_DIGITS;
+    const NAME: &'static str = "f64";
+
+    #[inline(always)]
+    fn lit(_x32: f32, x64: f64) -> Self {
+        x64
+    }
+    #[inline(always)]
+    fn from_u32(n: u32) -> Self {
+        n as f64
+    }
+    #[inline(always)]
+    fn from_f64(x: f64) -> Self {
+        x
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self
+    }
+    #[inline(always)]
+    fn unit_from_bits(bits: u32) -> Self {
+        (bits >> 8) as f64 * (1.0 / 16_777_216.0)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        libm::sqrt(self)
+    }
+    #[inline(always)]
+    fn powf(self, e: Self) -> Self {
+        libm::pow(self, e)
+    }
+    #[inline(always)]
+    fn ln(self) -> Self {
+        libm::log(self)
+    }
+    #[inline(always)]
+    fn sin(self) -> Self {
+        libm::sin(self)
+    }
+    #[inline(always)]
+    fn cos(self) -> Self {
+        libm::cos(self)
+    }
+    #[inline(always)]
+    fn floor(self) -> Self {
+        libm::floor(self)
+    }
+    #[inline(always)]
+    fn fast_pow(self, e: Self) -> Self {
+        libm::pow(self, e)
+    }
+    #[inline(always)]
+    fn fast_ln(self) -> Self {
+        libm::log(self)
+    }
+    #[inline(always)]
+    fn is_finite(self) -> bool {
+        f64::is_finite(self)
+    }
+    #[inline(always)]
+    fn floor_i32(self) -> i32 {
+        libm::floor(self) as i32
+    }
+}
+
+/// `log2(x)` for normal `x > 0`, about 1 ulp of the result for `|log2 x| >= 1`, and 2e-7
+/// absolute near `x = 1`.
+///
+/// Method (after musl's `logf`): split `x = 2^k m` with `m` in `[sqrt(1/2), sqrt(2))`, then
+/// `ln m = 2 atanh(s)`, `s = (m - 1) / (m + 1)`, `|s| <= 0.1716`, by its odd series to `s^9`
+/// (truncation below 2e-9 relative).
+#[inline(always)]
+pub fn fast_log2_f32(x: f32) -> f32 {
+    let ix = x.to_bits().wrapping_sub(0x3f35_04f3);
+    let k = (ix as i32) >> 23;
+    let m = f32::from_bits((ix & 0x007f_ffff).wrapping_add(0x3f35_04f3));
+    let f = m - 1.0;
+    let s = f / (2.0 + f);
+    let z = s * s;
+    let p = 2.0 + z * (2.0 / 3.0 + z * (2.0 / 5.0 + z * (2.0 / 7.0 + z * (2.0 / 9.0))));
+    k as f32 + (s * p) * core::f32::consts::LOG2_E
+}
+
+/// `2^y` for `y` in `[-126, 127]`, within 2 ulp.
+///
+/// Method: `y = n + f` with `n` the nearest integer (the `1.5 * 2^23` rounding trick, exact
+/// under round-to-nearest) and `|f| <= 1/2`; `2^f = e^(f ln 2)` by its Taylor series to degree 7
+/// (truncation below 6e-9 relative); `2^n` assembled in the exponent bits.
+#[inline(always)]
+pub fn fast_exp2_f32(y: f32) -> f32 {
+    let y = y.clamp_to(-126.0, 127.0);
+    const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23
+    let n = (y + MAGIC) - MAGIC;
+    let t = (y - n) * core::f32::consts::LN_2;
+    let p = 1.0
+        + t * (1.0
+            + t * (0.5
+                + t * (1.0 / 6.0
+                    + t * (1.0 / 24.0
+                        + t * (1.0 / 120.0 + t * (1.0 / 720.0 + t * (1.0 / 5040.0)))))));
+    let scale = f32::from_bits(((n as i32 + 127) as u32) << 23);
+    p * scale
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rel(a: f64, b: f64) -> f64 {
+        ((a - b) / b).abs()
+    }
+
+    #[test]
+    fn fast_log2_matches_f64() {
+        let mut worst: f64 = 0.0;
+        let mut x = 1e-30_f32;
+        while x < 1e30 {
+            let got = fast_log2_f32(x) as f64;
+            let want = (x as f64).log2();
+            let err = if want.abs() > 1.0 {
+                rel(got, want)
+            } else {
+                (got - want).abs()
+            };
+            worst = worst.max(err);
+            x *= 1.000_37;
+        }
+        assert!(worst < 3e-7, "worst log2 error {worst}");
+    }
+
+    #[test]
+    fn fast_exp2_matches_f64() {
+        let mut worst: f64 = 0.0;
+        let mut y = -125.0_f32;
+        while y < 126.0 {
+            let got = fast_exp2_f32(y) as f64;
+            let want = (y as f64).exp2();
+            worst = worst.max(rel(got, want));
+            y += 0.000_731;
+        }
+        assert!(worst < 3e-7, "worst exp2 error {worst}");
+    }
+
+    #[test]
+    fn fast_pow_on_the_drag_ranges() {
+        // The drag kernel raises a normalised |u|^2 (within a factor 2^12 of 1) to the Chow
+        // exponents; the error there is what the physics sees.
+        let mut worst: f64 = 0.0;
+        for &e in &[0.177_f32, 0.5, 0.713_75] {
+            let mut x = 1.0 / 4096.0_f32;
+            while x < 4096.0 {
+                let got = x.fast_pow(e) as f64;
+                let want = (x as f64).powf(e as f64);
+                worst = worst.max(rel(got, want));
+                x *= 1.001_3;
+            }
+        }
+        assert!(worst < 3e-7, "worst pow error {worst}");
+    }
+
+    #[test]
+    fn same_random_value_in_both_precisions() {
+        for bits in [0u32, 1, 255, 256, 0x8000_0000, u32::MAX, 0x1234_5678] {
+            let a = f32::unit_from_bits(bits) as f64;
+            let b = f64::unit_from_bits(bits);
+            assert_eq!(a, b);
+            assert!((0.0..1.0).contains(&b));
+        }
+    }
+
+    #[test]
+    fn lit_picks_per_precision() {
+        assert_eq!(f32::lit(0.1, 0.1), 0.1_f32);
+        assert_eq!(f64::lit(0.1, 0.1), 0.1_f64);
+    }
+
+    #[test]
+    fn helpers_are_defined_on_nan() {
+        assert_eq!(f32::NAN.floor_i32(), 0);
+        assert_eq!(f32::NAN.clamp_to(1.0, 2.0), 1.0);
+        assert_eq!(1e30_f32.floor_i32(), i32::MAX);
+    }
+}

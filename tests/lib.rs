@@ -1,0 +1,1 @@
+//! Shared helpers for the cross-crate tests (the tests are the `[[test]]` files beside it).

@@ -14,7 +14,8 @@
 //! polynomials on the IEEE bit pattern, written with `+ - * /` and integer bit operations only:
 //! they vectorise on the host, cost a few instructions on an FPU, and give the same bits on
 //! every IEEE-754 machine (no `mul_add`, no table, no platform call). Their error is measured
-//! against `f64` in this module's tests (below 3e-7 relative over the kernels' ranges). For
+//! against `f64` in this module's tests: `fast_ln` and `fast_exp2` within 3e-7, `fast_pow` within
+//! 8e-7 relative when `|e log2 x| < 9` (the rounding of the `f32` exponent `e log2 x` dominates). For
 //! `f64` they are `libm`'s accurate routines.
 
 use core::fmt::Debug;
@@ -353,7 +354,7 @@ mod tests {
                 x *= 1.001_3;
             }
         }
-        assert!(worst < 3e-7, "worst pow error {worst}");
+        assert!(worst < 8e-7, "worst pow error {worst}");
     }
 
     #[test]

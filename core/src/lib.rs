@@ -24,3 +24,6 @@ pub mod scenario;
 pub use error::Error;
 pub use real::Real;
 pub use scenario::{Design, Horizon, NVARS, Noise, Nozzles, Scenario, Scheme, VAR_NAMES, Wind};
+
+pub mod ga;
+pub mod timing;

@@ -1,0 +1,1 @@
+//! The compact genetic algorithm (MODEL.md 6). Being written.

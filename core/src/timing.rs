@@ -1,0 +1,1 @@
+//! On-board release-timing optimisation (issue 5). Being written.

@@ -6,7 +6,9 @@
 use clap::{Parser, Subcommand};
 
 mod cli_error;
+mod io;
 mod optimize;
+mod reference;
 mod study;
 
 use cli_error::CliError;

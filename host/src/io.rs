@@ -1,0 +1,981 @@
+//! Files in and out: scenario TOML, design JSON/TOML with `--set` overrides, and the helpers that
+//! turn every bad input into one line naming the file, key or value (docs/FORMATS.md).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use cropdust_core::scenario::LogLaw;
+use cropdust_core::{Design, Horizon, NVARS, Noise, Nozzles, Scenario, Scheme, VAR_NAMES};
+use serde::Deserialize;
+
+use crate::cli_error::CliError;
+
+/// The built-in scenarios: name and one-line description.
+pub const BUILTIN: [(&str, &str); 2] = [
+    ("seed", "MODEL.md sections 1-7 as written (the default)"),
+    (
+        "script",
+        "the seed's MATLAB script choices: octant spray noise, everything stops at T (truncate)",
+    ),
+];
+
+/// A built-in scenario by name.
+pub fn builtin(name: &str) -> Option<Scenario<f64>> {
+    match name {
+        "seed" => Some(Scenario::seed()),
+        "script" => Some(Scenario {
+            noise: Noise::Octant,
+            horizon: Horizon::Truncate,
+            ..Scenario::seed()
+        }),
+        _ => None,
+    }
+}
+
+/// A scenario as the host uses it: the core's settings plus, optionally, an explicit list of
+/// target points that replaces the disk field.
+#[derive(Clone, Debug)]
+pub struct HostScenario {
+    /// Where it came from (`seed`, or the file name), for reports.
+    pub source: String,
+    /// The core's settings.
+    pub scenario: Scenario<f64>,
+    /// Explicit target points (x, y), m; `None`: the disk field of `scenario.targets`.
+    pub points: Option<Vec<[f64; 2]>>,
+}
+
+/// Loads a scenario: `None` gives the built-in `seed`; a path naming a built-in (`seed`,
+/// `script`) that is not an existing file gives that built-in; anything else is read as a TOML
+/// file. Explicit target lists are refused here (they need [`load_host_scenario`]).
+pub fn load_scenario(name_or_file: Option<&Path>) -> Result<Scenario<f64>, CliError> {
+    let h = load_host_scenario(name_or_file)?;
+    if h.points.is_some() {
+        return Err(CliError::input(format!(
+            "scenario {}: an explicit target list is not supported here (use a disk field)",
+            h.source
+        )));
+    }
+    Ok(h.scenario)
+}
+
+/// Loads a scenario with its explicit target points, if any (see [`load_scenario`]).
+pub fn load_host_scenario(name_or_file: Option<&Path>) -> Result<HostScenario, CliError> {
+    let Some(p) = name_or_file else {
+        return Ok(HostScenario {
+            source: "seed".into(),
+            scenario: Scenario::seed(),
+            points: None,
+        });
+    };
+    if !p.exists() {
+        if let Some(s) = p.to_str().and_then(builtin) {
+            return Ok(HostScenario {
+                source: p.display().to_string(),
+                scenario: s,
+                points: None,
+            });
+        }
+    }
+    let text = read_text(p, "scenario file")?;
+    parse_scenario(&text, p)
+}
+
+/// Reads a whole text file, or says which file could not be read and why.
+pub fn read_text(p: &Path, what: &str) -> Result<String, CliError> {
+    std::fs::read_to_string(p)
+        .map_err(|e| CliError::input(format!("{what} {}: cannot read: {e}", p.display())))
+}
+
+/// Writes a whole file, or says which file could not be written and why.
+pub fn write_text(p: &Path, text: &str) -> Result<(), CliError> {
+    std::fs::write(p, text)
+        .map_err(|e| CliError::input(format!("{}: cannot write: {e}", p.display())))
+}
+
+/// One line for a TOML parse error: file, line, the line's text and the parser's message.
+fn toml_error(p: &Path, text: &str, e: &toml::de::Error) -> CliError {
+    let mut msg = format!("{}", p.display());
+    if let Some(span) = e.span() {
+        let start = span.start.min(text.len());
+        let line_no = text[..start].matches('\n').count() + 1;
+        let line = text.lines().nth(line_no - 1).unwrap_or("").trim();
+        msg.push_str(&format!(": line {line_no} ({line})"));
+    }
+    msg.push_str(": ");
+    msg.push_str(e.message().trim());
+    CliError::input(msg)
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct PhysicsFile {
+    g: Option<f64>,
+    rho_a: Option<f64>,
+    rho_p: Option<f64>,
+    mu_f: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LogLawFile {
+    u_star: f64,
+    z0: f64,
+    direction: f64,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct WindFile {
+    x: Option<f64>,
+    y: Option<f64>,
+    z: Option<f64>,
+    log_law: Option<LogLawFile>,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "lowercase")]
+enum TargetKind {
+    Disk,
+    Points,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct TargetsFile {
+    kind: Option<TargetKind>,
+    count: Option<u32>,
+    centre: Option<[f64; 2]>,
+    radius: Option<f64>,
+    seed: Option<u64>,
+    points: Option<Vec<[f64; 2]>>,
+    file: Option<PathBuf>,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "lowercase")]
+enum HorizonKind {
+    Follow,
+    Truncate,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct HorizonFile {
+    kind: HorizonKind,
+    max_flight_time: Option<f64>,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "lowercase")]
+enum SchemeKind {
+    Euler,
+    Rk4,
+    Dp54,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SchemeFile {
+    kind: SchemeKind,
+    dt: Option<f64>,
+    atol_pos: Option<f64>,
+    atol_vel: Option<f64>,
+    dt_init: Option<f64>,
+    dt_max: Option<f64>,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "lowercase")]
+enum NoiseName {
+    Isotropic,
+    Octant,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "lowercase")]
+enum NozzlesName {
+    Centre,
+    All,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct ScenarioFile {
+    /// Start from this built-in (default `seed`); every other key overrides it.
+    base: Option<String>,
+    #[serde(rename = "T")]
+    t_total: Option<f64>,
+    target_radius: Option<f64>,
+    beta: Option<f64>,
+    w1: Option<f64>,
+    w2: Option<f64>,
+    noise: Option<NoiseName>,
+    nozzles: Option<NozzlesName>,
+    coordinated: Option<bool>,
+    noise_seed: Option<u64>,
+    parcel_budget: Option<u32>,
+    max_steps_per_parcel: Option<u32>,
+    physics: Option<PhysicsFile>,
+    wind: Option<WindFile>,
+    targets: Option<TargetsFile>,
+    horizon: Option<HorizonFile>,
+    scheme: Option<SchemeFile>,
+}
+
+/// The file key for a name the core's validation reports.
+fn file_key(core_name: &str) -> String {
+    match core_name {
+        "wind.u_star" => "wind.log_law.u_star".into(),
+        "wind.z0" => "wind.log_law.z0".into(),
+        "wind.direction" => "wind.log_law.direction".into(),
+        "targets.centre_x" => "targets.centre[0]".into(),
+        "targets.centre_y" => "targets.centre[1]".into(),
+        "max_flight_time" => "horizon.max_flight_time".into(),
+        other => other.into(),
+    }
+}
+
+/// Rewrites a core validation error with the file's key names.
+fn core_error(source: &str, e: cropdust_core::Error) -> CliError {
+    use cropdust_core::Error as E;
+    let msg = match e {
+        E::NonFinite(n) => format!("{} is not a finite number", file_key(n)),
+        E::NotPositive(n) => format!("{} must be greater than zero", file_key(n)),
+        E::Negative(n) => format!("{} must not be negative", file_key(n)),
+        E::OutOfRange(n) => format!("{} is out of range", file_key(n)),
+        other => other.to_string(),
+    };
+    CliError::input(format!("{source}: {msg}"))
+}
+
+/// Parses scenario TOML text (`p` names the file in errors and anchors a relative
+/// `targets.file`).
+pub fn parse_scenario(text: &str, p: &Path) -> Result<HostScenario, CliError> {
+    let f: ScenarioFile = toml::from_str(text).map_err(|e| toml_error(p, text, &e))?;
+    let src = p.display().to_string();
+    let bad = |m: String| CliError::input(format!("{src}: {m}"));
+    let mut s = match f.base.as_deref() {
+        None => Scenario::seed(),
+        Some(b) => builtin(b).ok_or_else(|| {
+            bad(format!(
+                "base = {b:?} is not a built-in scenario (expected one of: {})",
+                BUILTIN.map(|b| b.0).join(", ")
+            ))
+        })?,
+    };
+    let set = |dst: &mut f64, v: Option<f64>| {
+        if let Some(v) = v {
+            *dst = v;
+        }
+    };
+    set(&mut s.t_total, f.t_total);
+    set(&mut s.target_radius, f.target_radius);
+    set(&mut s.beta, f.beta);
+    set(&mut s.w1, f.w1);
+    set(&mut s.w2, f.w2);
+    if let Some(n) = f.noise {
+        s.noise = match n {
+            NoiseName::Isotropic => Noise::Isotropic,
+            NoiseName::Octant => Noise::Octant,
+        };
+    }
+    if let Some(n) = f.nozzles {
+        s.nozzles = match n {
+            NozzlesName::Centre => Nozzles::Centre,
+            NozzlesName::All => Nozzles::All,
+        };
+    }
+    if let Some(c) = f.coordinated {
+        s.coordinated = c;
+    }
+    if let Some(n) = f.noise_seed {
+        s.noise_seed = n;
+    }
+    if let Some(b) = f.parcel_budget {
+        s.parcel_budget = Some(b);
+    }
+    if let Some(m) = f.max_steps_per_parcel {
+        s.max_steps_per_parcel = m;
+    }
+    if let Some(ph) = f.physics {
+        set(&mut s.physics.g, ph.g);
+        set(&mut s.physics.rho_a, ph.rho_a);
+        set(&mut s.physics.rho_p, ph.rho_p);
+        set(&mut s.physics.mu_f, ph.mu_f);
+    }
+    if let Some(w) = f.wind {
+        set(&mut s.wind.constant[0], w.x);
+        set(&mut s.wind.constant[1], w.y);
+        set(&mut s.wind.constant[2], w.z);
+        if let Some(l) = w.log_law {
+            s.wind.log_law = Some(LogLaw {
+                u_star: l.u_star,
+                z0: l.z0,
+                direction: l.direction,
+            });
+        }
+    }
+    if let Some(h) = f.horizon {
+        s.horizon = match h.kind {
+            HorizonKind::Follow => Horizon::Follow {
+                max_flight_time: h.max_flight_time.unwrap_or(60.0),
+            },
+            HorizonKind::Truncate => {
+                if h.max_flight_time.is_some() {
+                    return Err(bad(
+                        "horizon.max_flight_time is not a setting of horizon kind \"truncate\""
+                            .into(),
+                    ));
+                }
+                Horizon::Truncate
+            }
+        };
+    }
+    if let Some(sc) = f.scheme {
+        let only = |kind: &str, allowed: &[&str]| -> Result<(), CliError> {
+            let given = [
+                ("dt", sc.dt.is_some()),
+                ("atol_pos", sc.atol_pos.is_some()),
+                ("atol_vel", sc.atol_vel.is_some()),
+                ("dt_init", sc.dt_init.is_some()),
+                ("dt_max", sc.dt_max.is_some()),
+            ];
+            for (k, g) in given {
+                if g && !allowed.contains(&k) {
+                    return Err(bad(format!(
+                        "scheme.{k} is not a setting of scheme kind \"{kind}\""
+                    )));
+                }
+            }
+            Ok(())
+        };
+        s.scheme = match sc.kind {
+            SchemeKind::Euler | SchemeKind::Rk4 => {
+                let name = if matches!(sc.kind, SchemeKind::Euler) {
+                    "euler"
+                } else {
+                    "rk4"
+                };
+                only(name, &["dt"])?;
+                let dt = sc
+                    .dt
+                    .ok_or_else(|| bad(format!("scheme kind \"{name}\" needs scheme.dt")))?;
+                if matches!(sc.kind, SchemeKind::Euler) {
+                    Scheme::Euler { dt }
+                } else {
+                    Scheme::Rk4 { dt }
+                }
+            }
+            SchemeKind::Dp54 => {
+                only("dp54", &["atol_pos", "atol_vel", "dt_init", "dt_max"])?;
+                let Scheme::Dp54 {
+                    atol_pos,
+                    atol_vel,
+                    dt_init,
+                    dt_max,
+                } = Scheme::<f64>::default_adaptive()
+                else {
+                    unreachable!("the default scheme is Dp54")
+                };
+                Scheme::Dp54 {
+                    atol_pos: sc.atol_pos.unwrap_or(atol_pos),
+                    atol_vel: sc.atol_vel.unwrap_or(atol_vel),
+                    dt_init: sc.dt_init.unwrap_or(dt_init),
+                    dt_max: sc.dt_max.unwrap_or(dt_max),
+                }
+            }
+        };
+    }
+    let mut points = None;
+    if let Some(t) = f.targets {
+        let kind = t.kind.unwrap_or(if t.points.is_some() || t.file.is_some() {
+            TargetKind::Points
+        } else {
+            TargetKind::Disk
+        });
+        match kind {
+            TargetKind::Disk => {
+                if t.points.is_some() || t.file.is_some() {
+                    return Err(bad(
+                        "targets.points and targets.file are not settings of targets kind \"disk\""
+                            .into(),
+                    ));
+                }
+                let d = &mut s.targets;
+                if let Some(c) = t.count {
+                    d.count = c;
+                }
+                if let Some(c) = t.centre {
+                    d.centre = c;
+                }
+                set(&mut d.radius, t.radius);
+                if let Some(seed) = t.seed {
+                    d.seed = seed;
+                }
+            }
+            TargetKind::Points => {
+                for (k, g) in [
+                    ("count", t.count.is_some()),
+                    ("centre", t.centre.is_some()),
+                    ("radius", t.radius.is_some()),
+                    ("seed", t.seed.is_some()),
+                ] {
+                    if g {
+                        return Err(bad(format!(
+                            "targets.{k} is not a setting of targets kind \"points\""
+                        )));
+                    }
+                }
+                let pts = match (t.points, t.file) {
+                    (Some(pts), None) => pts,
+                    (None, Some(file)) => {
+                        let file = if file.is_relative() {
+                            p.parent().unwrap_or(Path::new(".")).join(file)
+                        } else {
+                            file
+                        };
+                        read_points_csv(&file)?
+                    }
+                    (Some(_), Some(_)) => {
+                        return Err(bad("give targets.points or targets.file, not both".into()));
+                    }
+                    (None, None) => {
+                        return Err(bad(
+                            "targets kind \"points\" needs targets.points or targets.file".into(),
+                        ));
+                    }
+                };
+                if pts.is_empty() {
+                    return Err(bad("targets.points is empty".into()));
+                }
+                for (i, q) in pts.iter().enumerate() {
+                    if !q[0].is_finite() || !q[1].is_finite() {
+                        return Err(bad(format!("targets.points[{i}] is not finite")));
+                    }
+                }
+                s.targets.count = pts.len() as u32;
+                points = Some(pts);
+            }
+        }
+    }
+    s.validate().map_err(|e| core_error(&src, e))?;
+    if s.targets.count == 0 {
+        return Err(bad("targets.count must be greater than zero".into()));
+    }
+    Ok(HostScenario {
+        source: src,
+        scenario: s,
+        points,
+    })
+}
+
+/// Reads target points from CSV with columns `x_m`, `y_m` (or `x`, `y`); other columns (such as
+/// `index`) are ignored. The output of `cropdust scenario targets` is such a file.
+pub fn read_points_csv(p: &Path) -> Result<Vec<[f64; 2]>, CliError> {
+    let text = read_text(p, "targets file")?;
+    let src = p.display().to_string();
+    let mut rd = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let headers = rd
+        .headers()
+        .map_err(|e| CliError::input(format!("targets file {src}: {e}")))?
+        .clone();
+    let col = |names: [&str; 2]| headers.iter().position(|h| names.contains(&h));
+    let (Some(ix), Some(iy)) = (col(["x_m", "x"]), col(["y_m", "y"])) else {
+        return Err(CliError::input(format!(
+            "targets file {src}: needs columns x_m and y_m (or x and y)"
+        )));
+    };
+    let mut out = Vec::new();
+    for (row, rec) in rd.records().enumerate() {
+        let rec = rec.map_err(|e| CliError::input(format!("targets file {src}: {e}")))?;
+        let get = |i: usize, name: &str| -> Result<f64, CliError> {
+            let v = rec.get(i).unwrap_or("");
+            parse_finite(v).map_err(|m| {
+                CliError::input(format!("targets file {src}: row {}: {name} = {v:?}: {m}", row + 2))
+            })
+        };
+        out.push([get(ix, &headers[ix])?, get(iy, &headers[iy])?]);
+    }
+    Ok(out)
+}
+
+/// Parses a finite number, or says why not.
+pub fn parse_finite(v: &str) -> Result<f64, String> {
+    let x: f64 = v
+        .trim()
+        .parse()
+        .map_err(|_| "not a number".to_string())?;
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err("not a finite number".into())
+    }
+}
+
+/// TOML for a scenario: every setting, with comments; `parse_scenario` reads it back to the same
+/// scenario.
+pub fn scenario_toml(h: &HostScenario) -> String {
+    let s = &h.scenario;
+    let f = |x: f64| format!("{x:?}");
+    let mut o = String::new();
+    o.push_str(&format!(
+        "# cropdust scenario ({}). Units SI. Every key is optional: a missing key keeps\n\
+         # the value of `base` (default \"seed\"). docs/FORMATS.md describes every key.\n\n",
+        h.source
+    ));
+    o.push_str("# Duration of the pass, s: the design bounds T_i <= T/4 <= T_f <= T, and the truncate horizon.\n");
+    o.push_str(&format!("T = {}\n", f(s.t_total)));
+    o.push_str("# Target radius R_t, m.\n");
+    o.push_str(&format!("target_radius = {}\n", f(s.target_radius)));
+    o.push_str("# Splatter: a parcel of radius R hits targets within beta R + R_t.\n");
+    o.push_str(&format!("beta = {}\n", f(s.beta)));
+    o.push_str("# Cost Pi = w1 (1 - T_h/T_tot) + w2 (1 - P_h/P_tot).\n");
+    o.push_str(&format!("w1 = {}\nw2 = {}\n", f(s.w1), f(s.w2)));
+    o.push_str("# Spray noise: \"isotropic\" (uniform on the sphere) or \"octant\" (the seed script).\n");
+    o.push_str(&format!(
+        "noise = \"{}\"\n",
+        match s.noise {
+            Noise::Isotropic => "isotropic",
+            Noise::Octant => "octant",
+        }
+    ));
+    o.push_str("# Spraying nozzles: \"centre\" or \"all\" (parcel k leaves nozzle k mod 3: left, centre, right).\n");
+    o.push_str(&format!(
+        "nozzles = \"{}\"\n",
+        match s.nozzles {
+            Nozzles::Centre => "centre",
+            Nozzles::All => "all",
+        }
+    ));
+    o.push_str("# true: the velocity turns with the body (turns are arcs); false: constant (0, v_plane, 0).\n");
+    o.push_str(&format!("coordinated = {}\n", s.coordinated));
+    o.push_str("# Seed of the spray-noise stream that every design shares.\n");
+    o.push_str(&format!("noise_seed = {}\n", s.noise_seed));
+    o.push_str("# At most this many computational parcels per evaluation, each standing for N/budget\n# physical parcels; leave out for one per physical parcel.\n");
+    match s.parcel_budget {
+        Some(b) => o.push_str(&format!("parcel_budget = {b}\n")),
+        None => o.push_str("# parcel_budget = 2000\n"),
+    }
+    o.push_str("# Integration steps after which a parcel is abandoned (step-limited, hits nothing).\n");
+    o.push_str(&format!("max_steps_per_parcel = {}\n", s.max_steps_per_parcel));
+    let p = &s.physics;
+    o.push_str("\n[physics]\n# Gravity m/s^2 (along -z), air and parcel density kg/m^3, air viscosity Pa s.\n");
+    o.push_str(&format!(
+        "g = {}\nrho_a = {}\nrho_p = {}\nmu_f = {}\n",
+        f(p.g),
+        f(p.rho_a),
+        f(p.rho_p),
+        f(p.mu_f)
+    ));
+    let w = &s.wind;
+    o.push_str("\n[wind]\n# Constant wind vector, m/s.\n");
+    o.push_str(&format!(
+        "x = {}\ny = {}\nz = {}\n",
+        f(w.constant[0]),
+        f(w.constant[1]),
+        f(w.constant[2])
+    ));
+    match &w.log_law {
+        Some(l) => {
+            o.push_str("# Neutral log-law boundary layer added to the constant wind:\n# |v| = u_star / 0.41 ln(max(z, z0) / z0) towards `direction` (radians from +x towards +y).\n");
+            o.push_str(&format!(
+                "[wind.log_law]\nu_star = {}\nz0 = {}\ndirection = {}\n",
+                f(l.u_star),
+                f(l.z0),
+                f(l.direction)
+            ));
+        }
+        None => o.push_str("# Optional log-law boundary layer, e.g.:\n# [wind.log_law]\n# u_star = 0.3\n# z0 = 0.02\n# direction = 0.0\n"),
+    }
+    o.push_str("\n[targets]\n");
+    match &h.points {
+        None => {
+            let t = &s.targets;
+            o.push_str("# kind = \"disk\": `count` targets uniform in a disk, drawn from `seed`;\n# kind = \"points\": give `points = [[x, y], ...]` or `file = \"targets.csv\"` instead.\n");
+            o.push_str(&format!(
+                "kind = \"disk\"\ncount = {}\ncentre = [{}, {}]\nradius = {}\nseed = {}\n",
+                t.count,
+                f(t.centre[0]),
+                f(t.centre[1]),
+                f(t.radius),
+                t.seed
+            ));
+        }
+        Some(pts) => {
+            o.push_str("kind = \"points\"\npoints = [\n");
+            for q in pts {
+                o.push_str(&format!("  [{}, {}],\n", f(q[0]), f(q[1])));
+            }
+            o.push_str("]\n");
+        }
+    }
+    o.push_str("\n[horizon]\n# \"follow\": until landing; airborne after max_flight_time s is lost.\n# \"truncate\": the seed script; stop at T, airborne parcels scored at their ground projection.\n");
+    match s.horizon {
+        Horizon::Follow { max_flight_time } => o.push_str(&format!(
+            "kind = \"follow\"\nmax_flight_time = {}\n",
+            f(max_flight_time)
+        )),
+        Horizon::Truncate => o.push_str("kind = \"truncate\"\n"),
+    }
+    o.push_str("\n[scheme]\n# \"dp54\" (adaptive: atol_pos m, atol_vel m/s, dt_init s, dt_max s), or \"rk4\" / \"euler\" with a fixed dt s.\n");
+    match s.scheme {
+        Scheme::Euler { dt } => o.push_str(&format!("kind = \"euler\"\ndt = {}\n", f(dt))),
+        Scheme::Rk4 { dt } => o.push_str(&format!("kind = \"rk4\"\ndt = {}\n", f(dt))),
+        Scheme::Dp54 {
+            atol_pos,
+            atol_vel,
+            dt_init,
+            dt_max,
+        } => o.push_str(&format!(
+            "kind = \"dp54\"\natol_pos = {}\natol_vel = {}\ndt_init = {}\ndt_max = {}\n",
+            f(atol_pos),
+            f(atol_vel),
+            f(dt_init),
+            f(dt_max)
+        )),
+    }
+    o
+}
+
+/// Scenario selection, shared by every subcommand (`#[command(flatten)]`).
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct ScenarioArgs {
+    /// Scenario: a built-in name (seed, script) or a TOML file (docs/FORMATS.md). Default: seed.
+    #[arg(long, value_name = "NAME|FILE")]
+    pub scenario: Option<PathBuf>,
+}
+
+impl ScenarioArgs {
+    /// Loads the selected scenario, with explicit target points if the file gives them.
+    pub fn load(&self) -> Result<HostScenario, CliError> {
+        load_host_scenario(self.scenario.as_deref())
+    }
+}
+
+/// Design selection, shared by every subcommand that takes one design (`#[command(flatten)]`).
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct DesignArgs {
+    /// Design file, JSON or TOML (by extension): the 13 variables by name (docs/FORMATS.md).
+    /// Without it the design starts from the centre of the seed bounds.
+    #[arg(long, value_name = "FILE")]
+    pub design: Option<PathBuf>,
+    /// Override one design variable, e.g. `--set R=0.1 --set omega_z=0.3` (names: v_plane,
+    /// omega_x, omega_y, omega_z, r_x, r_y, r_z, R, A, T_i, T_f, zeta, v_drop).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+}
+
+/// Index of a design variable by name, or an error listing the valid names.
+pub fn var_index(name: &str, ctx: &str) -> Result<usize, CliError> {
+    VAR_NAMES.iter().position(|n| *n == name).ok_or_else(|| {
+        CliError::input(format!(
+            "{ctx}: unknown design variable {name:?} (expected one of: {})",
+            VAR_NAMES.join(", ")
+        ))
+    })
+}
+
+/// Parses one `--set name=value`.
+pub fn parse_set(s: &str) -> Result<(usize, f64), CliError> {
+    let ctx = format!("--set {s}");
+    let (name, value) = s
+        .split_once('=')
+        .ok_or_else(|| CliError::input(format!("{ctx}: expected NAME=VALUE")))?;
+    let i = var_index(name.trim(), &ctx)?;
+    let x = parse_finite(value)
+        .map_err(|m| CliError::input(format!("{ctx}: {:?} is {m}", value.trim())))?;
+    Ok((i, x))
+}
+
+/// Values of a design file, by variable, with the file's own errors.
+fn design_values(p: &Path) -> Result<[Option<f64>; NVARS], CliError> {
+    let text = read_text(p, "design file")?;
+    let src = p.display().to_string();
+    let is_toml = p
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+    let map: BTreeMap<String, serde_json::Value> = if is_toml {
+        let t: toml::Table = toml::from_str(&text).map_err(|e| toml_error(p, &text, &e))?;
+        let mut m = BTreeMap::new();
+        for (k, v) in t {
+            let j = match v {
+                toml::Value::Float(x) if !x.is_finite() => {
+                    return Err(CliError::input(format!(
+                        "design file {src}: {k} = {x}: not a finite number"
+                    )));
+                }
+                toml::Value::Float(x) => serde_json::json!(x),
+                toml::Value::Integer(i) => serde_json::json!(i as f64),
+                toml::Value::String(s) => serde_json::Value::String(s),
+                toml::Value::Table(t) => serde_json::to_value(t).map_err(|e| {
+                    CliError::input(format!("design file {src}: {k}: {e}"))
+                })?,
+                other => serde_json::Value::String(other.to_string()),
+            };
+            m.insert(k, j);
+        }
+        m
+    } else {
+        serde_json::from_str(&text)
+            .map_err(|e| CliError::input(format!("design file {src}: {e}")))?
+    };
+    parse_design_map(&map, &format!("design file {src}"))
+}
+
+/// The variables of one design object (keys = [`VAR_NAMES`]). An object with a `design` key
+/// (such as the JSON that `cropdust simulate --json` writes) is read from that key, and its other
+/// keys are ignored.
+pub fn parse_design_map(
+    map: &BTreeMap<String, serde_json::Value>,
+    ctx: &str,
+) -> Result<[Option<f64>; NVARS], CliError> {
+    if let Some(serde_json::Value::Object(inner)) = map.get("design") {
+        let m: BTreeMap<String, serde_json::Value> =
+            inner.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
+        return parse_design_map(&m, ctx);
+    }
+    let mut out = [None; NVARS];
+    for (k, v) in map {
+        let i = var_index(k, ctx)?;
+        let x = match v {
+            serde_json::Value::Number(n) => n.as_f64(),
+            serde_json::Value::String(s) => {
+                return Err(CliError::input(format!(
+                    "{ctx}: {k} = {s}: {}",
+                    parse_finite(s).err().unwrap_or_else(|| "must be a number, not a string".into())
+                )));
+            }
+            _ => None,
+        };
+        let x = x.ok_or_else(|| CliError::input(format!("{ctx}: {k} = {v}: not a number")))?;
+        if !x.is_finite() {
+            return Err(CliError::input(format!("{ctx}: {k} = {x}: not a finite number")));
+        }
+        out[i] = Some(x);
+    }
+    Ok(out)
+}
+
+/// Checks a complete design the way the CLI wants it: the core's validation (finite, R > 0, ...)
+/// and a release window `T_f > T_i`.
+pub fn check_design(d: &Design<f64>, ctx: &str) -> Result<(), CliError> {
+    d.validate()
+        .map_err(|e| CliError::input(format!("{ctx}: {e}")))?;
+    if d.t_f <= d.t_i {
+        return Err(CliError::input(format!(
+            "{ctx}: T_f = {} must be greater than T_i = {} (empty release window)",
+            d.t_f, d.t_i
+        )));
+    }
+    Ok(())
+}
+
+impl DesignArgs {
+    /// The design and a description of where it came from.
+    pub fn load(&self, scenario: &Scenario<f64>) -> Result<(Design<f64>, String), CliError> {
+        let (mut vals, mut source, file_given) = match &self.design {
+            Some(p) => (design_values(p)?, p.display().to_string(), true),
+            None => (
+                Design::seed_midpoint(scenario.t_total).to_array().map(Some),
+                "centre of the seed bounds".to_string(),
+                false,
+            ),
+        };
+        for s in &self.set {
+            let (i, x) = parse_set(s)?;
+            vals[i] = Some(x);
+        }
+        if !self.set.is_empty() {
+            source.push_str(&format!(" with --set {}", self.set.join(" --set ")));
+        }
+        let mut a = [0.0; NVARS];
+        for i in 0..NVARS {
+            a[i] = vals[i].ok_or_else(|| {
+                CliError::input(format!(
+                    "design{}: {} is missing (give it in the file or with --set {}=VALUE)",
+                    if file_given {
+                        format!(" file {}", self.design.as_ref().map(|p| p.display().to_string()).unwrap_or_default())
+                    } else {
+                        String::new()
+                    },
+                    VAR_NAMES[i],
+                    VAR_NAMES[i]
+                ))
+            })?;
+        }
+        let d = Design::from_array(a);
+        check_design(&d, &format!("design ({source})"))?;
+        Ok((d, source))
+    }
+}
+
+/// A design as a JSON object keyed by variable name.
+pub fn design_json(d: &Design<f64>) -> serde_json::Value {
+    let a = d.to_array();
+    let mut m = serde_json::Map::new();
+    for i in 0..NVARS {
+        m.insert(VAR_NAMES[i].into(), serde_json::json!(a[i]));
+    }
+    serde_json::Value::Object(m)
+}
+
+/// The variables of a design outside the scenario's (seed) bounds, for a note in reports.
+pub fn outside_bounds(d: &Design<f64>, s: &Scenario<f64>) -> Vec<&'static str> {
+    let a = d.to_array();
+    s.bounds()
+        .iter()
+        .enumerate()
+        .filter(|(i, (lo, hi))| a[*i] < *lo || a[*i] > *hi)
+        .map(|(i, _)| VAR_NAMES[i])
+        .collect()
+}
+
+/// The disk field of a scenario or its explicit points, in `f64` (the reference's field).
+pub fn target_points_f64(h: &HostScenario) -> Vec<[f64; 2]> {
+    match &h.points {
+        Some(p) => p.clone(),
+        None => crate::reference::disk_targets(&h.scenario.targets),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use cropdust_core::scenario::DiskTargets;
+
+    fn parse(text: &str) -> Result<HostScenario, CliError> {
+        parse_scenario(text, Path::new("test.toml"))
+    }
+
+    #[test]
+    fn builtins_round_trip() {
+        for (name, _) in BUILTIN {
+            let h = load_host_scenario(Some(Path::new(name))).unwrap();
+            let text = scenario_toml(&h);
+            let back = parse(&text).unwrap();
+            assert_eq!(back.scenario, h.scenario, "{name}:\n{text}");
+            assert!(back.points.is_none());
+        }
+    }
+
+    #[test]
+    fn every_field_round_trips() {
+        let mut s = Scenario::<f64>::seed();
+        s.physics.g = 9.7;
+        s.wind.constant = [1.5, -2.0, 0.25];
+        s.wind.log_law = Some(LogLaw {
+            u_star: 0.3,
+            z0: 0.02,
+            direction: 1.0,
+        });
+        s.targets = DiskTargets {
+            count: 17,
+            centre: [3.0, -4.0],
+            radius: 12.5,
+            seed: 99,
+        };
+        s.target_radius = 0.5;
+        s.beta = 10.0;
+        s.w1 = 0.7;
+        s.w2 = 1.3;
+        s.t_total = 3.0;
+        s.noise = Noise::Octant;
+        s.nozzles = Nozzles::All;
+        s.coordinated = true;
+        s.horizon = Horizon::Follow {
+            max_flight_time: 30.0,
+        };
+        s.scheme = Scheme::Rk4 { dt: 1e-3 };
+        s.noise_seed = 12345;
+        s.parcel_budget = Some(500);
+        s.max_steps_per_parcel = 777;
+        let h = HostScenario {
+            source: "t".into(),
+            scenario: s,
+            points: None,
+        };
+        let back = parse(&scenario_toml(&h)).unwrap();
+        assert_eq!(back.scenario, s);
+        let h = HostScenario {
+            points: Some(vec![[1.0, 2.0], [3.5, -4.25]]),
+            scenario: Scenario {
+                horizon: Horizon::Truncate,
+                scheme: Scheme::Euler { dt: 2e-4 },
+                ..s
+            },
+            source: "t".into(),
+        };
+        let back = parse(&scenario_toml(&h)).unwrap();
+        assert_eq!(back.points, h.points);
+        // The disk settings do not apply to an explicit list (only its count is kept).
+        assert_eq!(back.scenario.targets.count, 2);
+        assert_eq!(
+            back.scenario,
+            Scenario {
+                targets: back.scenario.targets,
+                ..h.scenario
+            }
+        );
+    }
+
+    #[test]
+    fn errors_name_the_key() {
+        let e = parse("bta = 3.0\n").unwrap_err().to_string();
+        assert!(e.contains("test.toml") && e.contains("bta") && e.contains("line 1"), "{e}");
+        let e = parse("[physics]\nmu_f = -1.0\n").unwrap_err().to_string();
+        assert!(e.contains("physics.mu_f must be greater than zero"), "{e}");
+        let e = parse("beta = nan\n").unwrap_err().to_string();
+        assert!(e.contains("beta is not a finite number"), "{e}");
+        let e = parse("[wind.log_law]\nu_star = 0.3\nz0 = 0.0\ndirection = 0.0\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("wind.log_law.z0"), "{e}");
+        let e = parse("[scheme]\nkind = \"rk4\"\n").unwrap_err().to_string();
+        assert!(e.contains("needs scheme.dt"), "{e}");
+        let e = parse("[scheme]\nkind = \"dp54\"\ndt = 0.1\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("scheme.dt is not a setting"), "{e}");
+        let e = parse("noise = \"gaussian\"\n").unwrap_err().to_string();
+        assert!(e.contains("gaussian") && e.contains("isotropic"), "{e}");
+        let e = parse("[targets]\nkind = \"points\"\npoints = []\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("empty"), "{e}");
+        assert!(!e.contains('\n'));
+    }
+
+    #[test]
+    fn partial_file_keeps_base() {
+        let h = parse("base = \"script\"\nbeta = 10\n").unwrap();
+        assert_eq!(h.scenario.beta, 10.0);
+        assert_eq!(h.scenario.horizon, Horizon::Truncate);
+        assert_eq!(h.scenario.noise, Noise::Octant);
+    }
+
+    #[test]
+    fn set_overrides() {
+        assert_eq!(parse_set("R=0.1").unwrap(), (7, 0.1));
+        assert!(parse_set("Q=1").unwrap_err().to_string().contains("unknown design variable"));
+        assert!(parse_set("R=nan").unwrap_err().to_string().contains("finite"));
+        assert!(parse_set("R").unwrap_err().to_string().contains("NAME=VALUE"));
+        let a = DesignArgs {
+            design: None,
+            set: vec!["T_i=0.6".into(), "T_f=0.5".into()],
+        };
+        let e = a.load(&Scenario::seed()).unwrap_err().to_string();
+        assert!(e.contains("T_f = 0.5 must be greater than T_i = 0.6"), "{e}");
+    }
+
+    #[test]
+    fn design_map_from_output_json() {
+        let d = Design::<f64>::seed_midpoint(2.5);
+        let j = serde_json::json!({"design": design_json(&d), "pi": 1.0});
+        let m: BTreeMap<String, serde_json::Value> =
+            serde_json::from_value(j).unwrap();
+        let v = parse_design_map(&m, "x").unwrap();
+        assert_eq!(v.map(|x| x.unwrap()), d.to_array());
+    }
+}

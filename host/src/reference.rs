@@ -1,0 +1,793 @@
+//! An independent `f64` reference of MODEL.md, written to be obviously correct rather than fast.
+//!
+//! It shares only the scenario and design types and the random-stream rules of the core
+//! (CORE-API.md: `Xoshiro128PlusPlus::seed_from_u64`, `unit_from_bits(next_u32())`), so that the
+//! same parcels (same index, same release time, same noise) can be compared one by one. Everything
+//! else is its own code: aircraft kinematics (closed-form Rodrigues rotation and its exact
+//! integral), Chow's drag, the wind, a classical RK4 with step doubling (Richardson error estimate,
+//! local extrapolation, tight tolerance), landing located by Newton iterations on re-integrated
+//! sub-steps, and a brute-force hit test over every (parcel, target) pair.
+
+use cropdust_core::scenario::DiskTargets;
+use cropdust_core::{Design, Horizon, Noise, Nozzles, Real, Scenario};
+use rand_core::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro128PlusPlus;
+use rayon::prelude::*;
+
+type V3 = [f64; 3];
+
+/// The 13 body points of MODEL.md 2, relative to the centre (the reference's own copy).
+pub const BODY: [V3; 13] = [
+    [0.0, 15.0, 0.0],
+    [-20.0, 5.0, 0.0],
+    [20.0, 5.0, 0.0],
+    [0.0, -15.0, 0.0],
+    [-5.0, -15.0, 0.0],
+    [5.0, -15.0, 0.0],
+    [0.0, -15.0, 5.0],
+    [-20.0, 5.0, 0.0],
+    [-20.0, 5.0, -2.0],
+    [0.0, 5.0, 0.0],
+    [0.0, 5.0, -2.0],
+    [20.0, 5.0, 0.0],
+    [20.0, 5.0, -2.0],
+];
+
+/// Indices (0-based) of the nozzle tips: left (point 9), centre (11), right (13).
+const NOZZLE_TIP: [usize; 3] = [8, 10, 12];
+
+fn add(a: V3, b: V3) -> V3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+fn sub(a: V3, b: V3) -> V3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn scale(a: V3, s: f64) -> V3 {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+fn dot(a: V3, b: V3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn cross(a: V3, b: V3) -> V3 {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+fn norm(a: V3) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// Aircraft motion (MODEL.md 2), in closed form.
+#[derive(Clone, Copy, Debug)]
+pub struct RefKinematics {
+    r0: V3,
+    v0: V3,
+    omega: V3,
+    /// |omega|.
+    w: f64,
+    /// omega / |omega| (zero when omega = 0).
+    axis: V3,
+    coordinated: bool,
+}
+
+impl RefKinematics {
+    /// The aircraft of a design.
+    pub fn new(d: &Design<f64>, coordinated: bool) -> Self {
+        let w = norm(d.omega);
+        let axis = if w > 0.0 {
+            scale(d.omega, 1.0 / w)
+        } else {
+            [0.0; 3]
+        };
+        RefKinematics {
+            r0: d.r0,
+            v0: [0.0, d.v_plane, 0.0],
+            omega: d.omega,
+            w,
+            axis,
+            coordinated,
+        }
+    }
+
+    /// `Rot(omega t) v` by Rodrigues' formula.
+    pub fn rot(&self, t: f64, v: V3) -> V3 {
+        if self.w == 0.0 {
+            return v;
+        }
+        let th = self.w * t;
+        let k = self.axis;
+        let (s, c) = th.sin_cos();
+        let one_minus_c = 2.0 * (0.5 * th).sin().powi(2);
+        add(
+            add(scale(v, c), scale(cross(k, v), s)),
+            scale(k, dot(k, v) * one_minus_c),
+        )
+    }
+
+    /// Centre of the aircraft at time `t`.
+    pub fn centre(&self, t: f64) -> V3 {
+        if !self.coordinated || self.w == 0.0 {
+            return add(self.r0, scale(self.v0, t));
+        }
+        // Integral of Rot(omega s) v0 over s in [0, t]:
+        // v0 S + (k x v0) C + k (k . v0) (t - S), S = sin(wt)/w, C = (1 - cos wt)/w.
+        let w = self.w;
+        let x = w * t;
+        let s = x.sin() / w;
+        let c = 2.0 * (0.5 * x).sin().powi(2) / w;
+        let t_minus_s = if x.abs() < 1e-2 {
+            let x2 = x * x;
+            t * x2 * (1.0 / 6.0 - x2 * (1.0 / 120.0 - x2 / 5040.0))
+        } else {
+            t - s
+        };
+        let k = self.axis;
+        let v = self.v0;
+        add(
+            self.r0,
+            add(
+                add(scale(v, s), scale(cross(k, v), c)),
+                scale(k, dot(k, v) * t_minus_s),
+            ),
+        )
+    }
+
+    /// Velocity of the centre at time `t`.
+    pub fn centre_velocity(&self, t: f64) -> V3 {
+        if self.coordinated {
+            self.rot(t, self.v0)
+        } else {
+            self.v0
+        }
+    }
+
+    /// Position of body point `i` (0-based: MODEL.md point `i + 1`) at time `t`.
+    pub fn point(&self, i: usize, t: f64) -> V3 {
+        add(self.centre(t), self.rot(t, BODY[i]))
+    }
+
+    /// Velocity of body point `i` at time `t`: `v_c + omega x r_cp`.
+    pub fn point_velocity(&self, i: usize, t: f64) -> V3 {
+        add(
+            self.centre_velocity(t),
+            cross(self.omega, self.rot(t, BODY[i])),
+        )
+    }
+
+    /// Unit nozzle direction `n0(t) = Rot(omega t) (0, 0, -1)`.
+    pub fn nozzle_dir(&self, t: f64) -> V3 {
+        self.rot(t, [0.0, 0.0, -1.0])
+    }
+}
+
+/// Chow's drag coefficient (MODEL.md 1) for `Re > 0`.
+pub fn chow_cd(re: f64) -> f64 {
+    if re <= 1.0 {
+        24.0 / re
+    } else if re <= 400.0 {
+        24.0 / re.powf(0.646)
+    } else if re <= 3e5 {
+        0.5
+    } else if re <= 2e6 {
+        0.000366 * re.powf(0.4275)
+    } else {
+        0.18
+    }
+}
+
+/// The uniform `[0, 1)` number of the shared stream rule.
+fn uniform(s: &mut Xoshiro128PlusPlus) -> f64 {
+    f64::unit_from_bits(s.next_u32())
+}
+
+/// The target field of a disk description (CORE-API.md's rule, in `f64`).
+pub fn disk_targets(t: &DiskTargets<f64>) -> Vec<[f64; 2]> {
+    let mut s = Xoshiro128PlusPlus::seed_from_u64(t.seed);
+    (0..t.count)
+        .map(|_| {
+            let u1 = uniform(&mut s);
+            let u2 = uniform(&mut s);
+            let r = t.radius * u1.sqrt();
+            let th = 2.0 * std::f64::consts::PI * u2;
+            [t.centre[0] + r * th.cos(), t.centre[1] + r * th.sin()]
+        })
+        .collect()
+}
+
+/// How a parcel's flight ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RefFate {
+    /// Crossed z = 0.
+    Landed,
+    /// Still airborne after `max_flight_time` (Follow horizon): hits nothing.
+    Lost,
+    /// Still airborne at the end of the pass (Truncate horizon): scored at its (x, y).
+    Truncated,
+}
+
+impl RefFate {
+    /// Lower-case name as used in CSV output.
+    pub fn name(self) -> &'static str {
+        match self {
+            RefFate::Landed => "landed",
+            RefFate::Lost => "lost",
+            RefFate::Truncated => "truncated",
+        }
+    }
+}
+
+/// One parcel of the reference.
+#[derive(Clone, Copy, Debug)]
+pub struct RefParcel {
+    /// Parcel index in release order.
+    pub index: u32,
+    /// Nozzle (0 left, 1 centre, 2 right).
+    pub nozzle: u8,
+    /// Release time, s.
+    pub release_time: f64,
+    /// Release position, m.
+    pub release_pos: V3,
+    /// Release velocity, m/s.
+    pub release_vel: V3,
+    /// Where it came down (or its ground projection when lost/truncated), m.
+    pub landing: [f64; 2],
+    /// Flight time, s.
+    pub flight_time: f64,
+    /// How the flight ended.
+    pub fate: RefFate,
+    /// Hit at least one target.
+    pub hit: bool,
+    /// Distance of the landing point to the nearest hit boundary `|d - reach|` over all targets,
+    /// m (infinite for lost parcels or an empty field).
+    pub boundary_margin: f64,
+    /// Accepted integration steps.
+    pub steps: u32,
+}
+
+/// The reference's result for one design.
+#[derive(Clone, Debug)]
+pub struct RefOutcome {
+    /// Physical parcel count N.
+    pub n_physical: u64,
+    /// Computational parcels simulated.
+    pub simulated: u32,
+    /// Targets in the field.
+    pub targets_total: u32,
+    /// Targets hit by at least one parcel (T_h).
+    pub targets_hit: u32,
+    /// Parcels that hit at least one target (P_h, computational).
+    pub parcels_hit: u32,
+    /// `w1 (1 - T_h / T_tot) + w2 (1 - P_h / P_tot)`.
+    pub pi: f64,
+    /// Every parcel, in index order.
+    pub parcels: Vec<RefParcel>,
+}
+
+/// Integration tolerances of the reference.
+#[derive(Clone, Copy, Debug)]
+pub struct RefTolerance {
+    /// Per-step error bound on position, m.
+    pub pos: f64,
+    /// Per-step error bound on velocity, m/s.
+    pub vel: f64,
+}
+
+impl Default for RefTolerance {
+    fn default() -> Self {
+        RefTolerance {
+            pos: 1e-9,
+            vel: 1e-9,
+        }
+    }
+}
+
+/// Why the reference refused a design.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RefError {
+    /// The parcel count does not fit in `u32` computational parcels.
+    TooManyParcels(f64),
+    /// The target field is empty.
+    EmptyField,
+}
+
+impl std::fmt::Display for RefError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RefError::TooManyParcels(n) => write!(f, "reference: {n} parcels is too many"),
+            RefError::EmptyField => write!(f, "reference: the target field has no targets"),
+        }
+    }
+}
+
+/// Parcel state: position and velocity.
+type State = [f64; 6];
+
+struct Parcel<'a> {
+    sc: &'a Scenario<f64>,
+    /// `3 rho_a / (8 rho_p R)`: drag force per unit mass divided by `(Cd |u|) u`.
+    k_drag: f64,
+    /// `2 R rho_a / mu_f`: Re per unit relative speed.
+    re_per_speed: f64,
+    /// `Cd |u|` in the Stokes branch (Re <= 1): `24 mu_f / (2 R rho_a)`.
+    stokes_cd_speed: f64,
+}
+
+impl<'a> Parcel<'a> {
+    fn new(sc: &'a Scenario<f64>, radius: f64) -> Self {
+        let p = &sc.physics;
+        Parcel {
+            sc,
+            k_drag: 3.0 * p.rho_a / (8.0 * p.rho_p * radius),
+            re_per_speed: 2.0 * radius * p.rho_a / p.mu_f,
+            stokes_cd_speed: 24.0 * p.mu_f / (2.0 * radius * p.rho_a),
+        }
+    }
+
+    fn wind(&self, z: f64) -> V3 {
+        let w = &self.sc.wind;
+        let mut v = w.constant;
+        if let Some(l) = w.log_law {
+            let speed = (l.u_star / 0.41) * (z.max(l.z0) / l.z0).ln();
+            v[0] += speed * l.direction.cos();
+            v[1] += speed * l.direction.sin();
+        }
+        v
+    }
+
+    fn deriv(&self, y: &State) -> State {
+        let v = [y[3], y[4], y[5]];
+        let u = sub(self.wind(y[2]), v);
+        let s = norm(u);
+        let re = self.re_per_speed * s;
+        let cd_s = if re <= 1.0 {
+            self.stokes_cd_speed
+        } else {
+            chow_cd(re) * s
+        };
+        let f = self.k_drag * cd_s;
+        [
+            y[3],
+            y[4],
+            y[5],
+            f * u[0],
+            f * u[1],
+            f * u[2] - self.sc.physics.g,
+        ]
+    }
+
+    fn rk4(&self, y: &State, h: f64) -> State {
+        let axpy = |a: &State, k: &State, s: f64| -> State { std::array::from_fn(|i| a[i] + s * k[i]) };
+        let k1 = self.deriv(y);
+        let k2 = self.deriv(&axpy(y, &k1, 0.5 * h));
+        let k3 = self.deriv(&axpy(y, &k2, 0.5 * h));
+        let k4 = self.deriv(&axpy(y, &k3, h));
+        std::array::from_fn(|i| y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
+    }
+
+    /// One step-doubled RK4 step: (extrapolated state, scaled error estimate).
+    fn step(&self, y: &State, h: f64, tol: RefTolerance) -> (State, f64) {
+        let full = self.rk4(y, h);
+        let half = self.rk4(&self.rk4(y, 0.5 * h), 0.5 * h);
+        let mut err: f64 = 0.0;
+        let mut out = half;
+        for i in 0..6 {
+            let d = (half[i] - full[i]) / 15.0;
+            out[i] = half[i] + d;
+            let t = if i < 3 { tol.pos } else { tol.vel };
+            err = err.max(d.abs() / t);
+        }
+        (out, err)
+    }
+
+    /// Follows a parcel from `y0` for at most `tau_max` s. Returns (state, flight time, landed,
+    /// accepted steps).
+    fn fly(&self, y0: State, tau_max: f64, tol: RefTolerance) -> (State, f64, bool, u32) {
+        let mut y = y0;
+        let mut tau = 0.0;
+        let mut h: f64 = 1e-3;
+        let mut steps = 0u32;
+        while tau < tau_max {
+            let last = h >= tau_max - tau;
+            let hh = if last { tau_max - tau } else { h };
+            let (y1, err) = self.step(&y, hh, tol);
+            if err > 1.0 && hh > 1e-12 {
+                h = hh * (0.9 * err.powf(-0.2)).max(0.1);
+                continue;
+            }
+            steps += 1;
+            if y1[2] <= 0.0 {
+                let (yl, tl) = self.locate_landing(&y, tau, &y1, hh, tol);
+                return (yl, tl, true, steps);
+            }
+            y = y1;
+            tau = if last { tau_max } else { tau + hh };
+            let grow = if err > 0.0 {
+                0.9 * err.powf(-0.2)
+            } else {
+                4.0
+            };
+            h = hh * grow.clamp(0.2, 4.0);
+            h = h.min(0.25);
+        }
+        (y, tau_max, false, steps)
+    }
+
+    /// The crossing of z = 0 inside the accepted step `(y0 at tau0) -> (y1 at tau0 + h)`.
+    fn locate_landing(
+        &self,
+        y0: &State,
+        tau0: f64,
+        y1: &State,
+        h: f64,
+        tol: RefTolerance,
+    ) -> (State, f64) {
+        if y1[2] == 0.0 {
+            return (*y1, tau0 + h);
+        }
+        // First guess: root of the cubic Hermite interpolant of z (bisection).
+        let (z0, dz0, z1, dz1) = (y0[2], y0[5] * h, y1[2], y1[5] * h);
+        let herm = |s: f64| {
+            let s2 = s * s;
+            let s3 = s2 * s;
+            (2.0 * s3 - 3.0 * s2 + 1.0) * z0
+                + (s3 - 2.0 * s2 + s) * dz0
+                + (-2.0 * s3 + 3.0 * s2) * z1
+                + (s3 - s2) * dz1
+        };
+        let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if herm(mid) > 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        // Newton on the re-integrated sub-step: z(s) from the step start, dz/ds = vz.
+        let mut s = 0.5 * (lo + hi) * h;
+        let mut y = *y1;
+        for _ in 0..20 {
+            y = self.integrate_exact(y0, s, tol);
+            if y[2].abs() < 1e-12 || y[5] == 0.0 {
+                break;
+            }
+            let ds = y[2] / y[5];
+            s = (s - ds).clamp(0.0, h);
+            if ds.abs() < 1e-14 {
+                y = self.integrate_exact(y0, s, tol);
+                break;
+            }
+        }
+        (y, tau0 + s)
+    }
+
+    /// Integrates exactly `s` seconds from `y0` with step control (no landing detection).
+    fn integrate_exact(&self, y0: &State, s: f64, tol: RefTolerance) -> State {
+        let mut y = *y0;
+        let mut tau = 0.0;
+        let mut h = s;
+        while tau < s {
+            let hh = h.min(s - tau);
+            let (y1, err) = self.step(&y, hh, tol);
+            if err > 1.0 && hh > 1e-12 {
+                h = hh * 0.5;
+                continue;
+            }
+            y = y1;
+            tau += hh;
+            if hh >= s - tau {
+                h = s - tau;
+            }
+            if s - tau <= 0.0 {
+                break;
+            }
+        }
+        y
+    }
+}
+
+/// The parcel count `N = floor(zeta (T_f - T_i) / V)` (0 when `T_f <= T_i`).
+pub fn parcel_count(d: &Design<f64>) -> Result<u64, RefError> {
+    if d.t_f <= d.t_i {
+        return Ok(0);
+    }
+    let v = 4.0 / 3.0 * std::f64::consts::PI * d.radius.powi(3);
+    let n = (d.zeta * (d.t_f - d.t_i) / v).floor();
+    if !(n >= 0.0 && n < u32::MAX as f64) {
+        return Err(RefError::TooManyParcels(n));
+    }
+    Ok(n as u64)
+}
+
+/// Releases (index order): (index, nozzle, time, position, velocity).
+pub fn releases(
+    sc: &Scenario<f64>,
+    d: &Design<f64>,
+) -> Result<(u64, Vec<(u32, u8, f64, V3, V3)>), RefError> {
+    let n = parcel_count(d)?;
+    let m = match sc.parcel_budget {
+        Some(b) if (b as u64) < n => b as u64,
+        _ => n,
+    };
+    let kin = RefKinematics::new(d, sc.coordinated);
+    let mut rng = Xoshiro128PlusPlus::seed_from_u64(sc.noise_seed);
+    let mut out = Vec::with_capacity(m as usize);
+    for k in 0..m {
+        let t = d.t_i + k as f64 * (d.t_f - d.t_i) / m as f64;
+        let xi = match sc.noise {
+            Noise::Isotropic => {
+                let u1 = uniform(&mut rng);
+                let u2 = uniform(&mut rng);
+                let z = 1.0 - 2.0 * u1;
+                let phi = 2.0 * std::f64::consts::PI * u2;
+                let rho = (1.0 - z * z).max(0.0).sqrt();
+                [rho * phi.cos(), rho * phi.sin(), z]
+            }
+            Noise::Octant => {
+                let u = [uniform(&mut rng), uniform(&mut rng), uniform(&mut rng)];
+                let l = norm(u);
+                if l > 0.0 {
+                    scale(u, 1.0 / l)
+                } else {
+                    [1.0 / 3f64.sqrt(); 3]
+                }
+            }
+        };
+        let n0 = kin.nozzle_dir(t);
+        let raw = add(n0, scale(xi, d.amplitude));
+        let l = norm(raw);
+        let dir = if l > 0.0 { scale(raw, 1.0 / l) } else { n0 };
+        let nozzle: u8 = match sc.nozzles {
+            Nozzles::Centre => 1,
+            Nozzles::All => (k % 3) as u8,
+        };
+        let tip = NOZZLE_TIP[nozzle as usize];
+        let pos = kin.point(tip, t);
+        let vel = add(kin.point_velocity(tip, t), scale(dir, d.v_drop));
+        out.push((k as u32, nozzle, t, pos, vel));
+    }
+    Ok((n, out))
+}
+
+/// Runs the reference on one design against an explicit target list.
+pub fn run(
+    sc: &Scenario<f64>,
+    targets: &[[f64; 2]],
+    d: &Design<f64>,
+    tol: RefTolerance,
+) -> Result<RefOutcome, RefError> {
+    if targets.is_empty() {
+        return Err(RefError::EmptyField);
+    }
+    let (n, rel) = releases(sc, d)?;
+    let parcel = Parcel::new(sc, d.radius);
+    let reach = sc.beta * d.radius + sc.target_radius;
+    let flown: Vec<(RefParcel, Vec<u32>)> = rel
+        .par_iter()
+        .map(|&(index, nozzle, t, pos, vel)| {
+            let (tau_max, airborne_fate) = match sc.horizon {
+                Horizon::Follow { max_flight_time } => (max_flight_time, RefFate::Lost),
+                Horizon::Truncate => ((sc.t_total - t).max(0.0), RefFate::Truncated),
+            };
+            let (landing, flight_time, fate, steps) = if pos[2] <= 0.0 {
+                ([pos[0], pos[1]], 0.0, RefFate::Landed, 0)
+            } else {
+                let y0 = [pos[0], pos[1], pos[2], vel[0], vel[1], vel[2]];
+                let (y, tf, landed, steps) = parcel.fly(y0, tau_max, tol);
+                let fate = if landed {
+                    RefFate::Landed
+                } else {
+                    airborne_fate
+                };
+                ([y[0], y[1]], tf, fate, steps)
+            };
+            let mut hits = Vec::new();
+            let mut margin = f64::INFINITY;
+            if fate != RefFate::Lost {
+                for (j, tg) in targets.iter().enumerate() {
+                    let dist = (landing[0] - tg[0]).hypot(landing[1] - tg[1]);
+                    margin = margin.min((dist - reach).abs());
+                    if dist <= reach {
+                        hits.push(j as u32);
+                    }
+                }
+            }
+            (
+                RefParcel {
+                    index,
+                    nozzle,
+                    release_time: t,
+                    release_pos: pos,
+                    release_vel: vel,
+                    landing,
+                    flight_time,
+                    fate,
+                    hit: !hits.is_empty(),
+                    boundary_margin: margin,
+                    steps,
+                },
+                hits,
+            )
+        })
+        .collect();
+    let mut hit_targets = vec![false; targets.len()];
+    let mut parcels = Vec::with_capacity(flown.len());
+    let mut parcels_hit = 0u32;
+    for (p, hits) in flown {
+        for j in hits {
+            hit_targets[j as usize] = true;
+        }
+        parcels_hit += p.hit as u32;
+        parcels.push(p);
+    }
+    let targets_hit = hit_targets.iter().filter(|&&h| h).count() as u32;
+    let simulated = parcels.len() as u32;
+    let th = targets_hit as f64 / targets.len() as f64;
+    let ph = if simulated == 0 {
+        0.0
+    } else {
+        parcels_hit as f64 / simulated as f64
+    };
+    Ok(RefOutcome {
+        n_physical: n,
+        simulated,
+        targets_total: targets.len() as u32,
+        targets_hit,
+        parcels_hit,
+        pi: sc.w1 * (1.0 - th) + sc.w2 * (1.0 - ph),
+        parcels,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn seed() -> Scenario<f64> {
+        Scenario::seed()
+    }
+
+    #[test]
+    fn rotation_is_orthogonal_and_matches_small_steps() {
+        let mut d = Design::seed_midpoint(2.5);
+        d.omega = [0.7, -1.3, 0.4];
+        let k = RefKinematics::new(&d, false);
+        let v = [1.0, 2.0, -3.0];
+        let r = k.rot(1.7, v);
+        assert!((norm(r) - norm(v)).abs() < 1e-12);
+        // Rot(a) Rot(b) = Rot(a + b).
+        let ab = k.rot(0.4, k.rot(1.3, v));
+        let direct = k.rot(1.7, v);
+        for i in 0..3 {
+            assert!((ab[i] - direct[i]).abs() < 1e-12);
+        }
+        // d/dt Rot(wt) v = omega x Rot(wt) v.
+        let h = 1e-6;
+        let fd = scale(sub(k.rot(1.0 + h, v), k.rot(1.0 - h, v)), 0.5 / h);
+        let an = cross(d.omega, k.rot(1.0, v));
+        for i in 0..3 {
+            assert!((fd[i] - an[i]).abs() < 1e-6, "{fd:?} {an:?}");
+        }
+    }
+
+    #[test]
+    fn coordinated_centre_is_integral_of_velocity() {
+        for omega in [[0.0, 0.0, 1.2], [0.3, -0.2, 0.9], [1e-5, 0.0, 2e-5], [0.0; 3]] {
+            let mut d = Design::seed_midpoint(2.5);
+            d.omega = omega;
+            let k = RefKinematics::new(&d, true);
+            // Composite Simpson of the velocity.
+            let t = 2.3;
+            let n = 2000;
+            let h = t / n as f64;
+            let mut acc = [0.0; 3];
+            for i in 0..=n {
+                let w = if i == 0 || i == n {
+                    1.0
+                } else if i % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
+                acc = add(acc, scale(k.centre_velocity(i as f64 * h), w * h / 3.0));
+            }
+            let want = add(d.r0, acc);
+            let got = k.centre(t);
+            for i in 0..3 {
+                assert!((got[i] - want[i]).abs() < 1e-9, "{omega:?}: {got:?} {want:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn chow_is_continuous_where_model_says() {
+        let rel = |a: f64, b: f64| ((a - b) / b).abs();
+        assert!(rel(chow_cd(1.0), chow_cd(1.0 + 1e-9)) < 1e-6);
+        assert!(rel(chow_cd(400.0), chow_cd(400.0 + 1e-6)) < 1e-3);
+        assert!(rel(chow_cd(2e6), chow_cd(2e6 + 1e-3)) < 1e-2);
+        assert!((chow_cd(3e5 + 1.0) - 0.080).abs() < 1e-3);
+    }
+
+    #[test]
+    fn vacuum_drop_matches_closed_form() {
+        // rho_a -> tiny: free fall, z(t) = z0 + vz t - g t^2 / 2.
+        let mut sc = seed();
+        sc.physics.rho_a = 1e-12;
+        sc.physics.mu_f = 1e-30;
+        let p = Parcel::new(&sc, 0.1);
+        let (z0, vx, vz, g) = (150.0, 30.0, -20.0, sc.physics.g);
+        let (y, t, landed, _) = p.fly([0.0, 0.0, z0, vx, 0.0, vz], 60.0, RefTolerance::default());
+        assert!(landed);
+        let t_exact = (vz + (vz * vz + 2.0 * g * z0).sqrt()) / g;
+        assert!((t - t_exact).abs() < 1e-9, "{t} {t_exact}");
+        assert!((y[0] - vx * t_exact).abs() < 1e-7);
+        assert!(y[2].abs() < 1e-9);
+    }
+
+    #[test]
+    fn stokes_terminal_velocity() {
+        // Tiny droplet: falls at v_t = 2 R^2 (rho_p - 0) g / (9 mu) once settled (Re << 1).
+        let sc = seed();
+        let r = 5e-6;
+        let p = Parcel::new(&sc, r);
+        let (y, _, landed, _) = p.fly([0.0, 0.0, 10.0, 0.0, 0.0, 0.0], 1.0, RefTolerance::default());
+        assert!(!landed);
+        let vt = 2.0 * r * r * sc.physics.rho_p * sc.physics.g / (9.0 * sc.physics.mu_f);
+        assert!(((-y[5]) - vt).abs() / vt < 1e-6, "{} {vt}", -y[5]);
+    }
+
+    #[test]
+    fn converged_in_tolerance() {
+        // Halving the tolerance a hundredfold moves no landing point by more than 1e-6 m.
+        let sc = Scenario {
+            parcel_budget: Some(40),
+            ..seed()
+        };
+        let targets = disk_targets(&sc.targets);
+        let mut d = Design::seed_midpoint(2.5);
+        d.omega = [0.4, -0.3, 0.8];
+        d.radius = 0.06;
+        let a = run(&sc, &targets, &d, RefTolerance::default()).unwrap();
+        let b = run(
+            &sc,
+            &targets,
+            &d,
+            RefTolerance {
+                pos: 1e-11,
+                vel: 1e-11,
+            },
+        )
+        .unwrap();
+        assert_eq!(a.simulated, 40);
+        let mut worst: f64 = 0.0;
+        for (p, q) in a.parcels.iter().zip(&b.parcels) {
+            worst = worst
+                .max((p.landing[0] - q.landing[0]).abs())
+                .max((p.landing[1] - q.landing[1]).abs())
+                .max((p.flight_time - q.flight_time).abs());
+        }
+        assert!(worst < 1e-6, "reference not converged: {worst}");
+    }
+
+    #[test]
+    fn targets_follow_disk_rule() {
+        let t = seed().targets;
+        let pts = disk_targets(&t);
+        assert_eq!(pts.len(), 1000);
+        for p in &pts {
+            assert!((p[0] - 125.0).hypot(p[1] - 125.0) <= 65.0 + 1e-9);
+        }
+    }
+
+    #[test]
+    fn empty_window_releases_nothing() {
+        let mut d = Design::seed_midpoint(2.5);
+        d.t_f = d.t_i;
+        let sc = seed();
+        let o = run(&sc, &disk_targets(&sc.targets), &d, RefTolerance::default()).unwrap();
+        assert_eq!(o.simulated, 0);
+        assert_eq!(o.pi, sc.w1 + sc.w2);
+    }
+}

@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 mod cli_error;
 mod io;
 mod optimize;
+mod plot;
 mod reference;
 mod study;
 

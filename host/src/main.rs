@@ -5,12 +5,18 @@
 
 use clap::{Parser, Subcommand};
 
+mod animate;
+mod batch;
 mod cli_error;
+mod crosscheck;
 mod io;
 mod optimize;
 mod plot;
 mod reference;
+mod scenario_cmd;
+mod simulate;
 mod study;
+mod sweep;
 
 use cli_error::CliError;
 
@@ -24,6 +30,16 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Evaluate one design: table or JSON, landing CSV, top/side-view plot, GIF animation.
+    Simulate(simulate::SimulateArgs),
+    /// Evaluate many designs (CSV or JSON lines) in parallel, one result row per design.
+    Batch(batch::BatchArgs),
+    /// A 1-D or 2-D grid over named variables around a base design: CSV and plot.
+    Sweep(sweep::SweepArgs),
+    /// Print a scenario as TOML, list the built-ins, write the target field as CSV.
+    Scenario(scenario_cmd::ScenarioCmdArgs),
+    /// Compare the f32 core, the f64 core and the independent f64 reference on K designs.
+    Crosscheck(crosscheck::CrosscheckArgs),
     /// Run the genetic algorithm on a scenario (the seed assignment by default).
     Optimize(optimize::OptimizeArgs),
     /// Reports that measure the framework (GA quality, integrator convergence, ...).
@@ -33,6 +49,11 @@ enum Command {
 fn main() {
     let cli = Cli::parse();
     let result: Result<(), CliError> = match cli.command {
+        Command::Simulate(a) => simulate::run(a),
+        Command::Batch(a) => batch::run(a),
+        Command::Sweep(a) => sweep::run(a),
+        Command::Scenario(a) => scenario_cmd::run(a),
+        Command::Crosscheck(a) => crosscheck::run(a),
         Command::Optimize(a) => optimize::run(a),
         Command::Study(a) => study::run(a),
     };

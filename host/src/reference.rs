@@ -263,7 +263,15 @@ pub struct RefOutcome {
     pub pi: f64,
     /// Every parcel, in index order.
     pub parcels: Vec<RefParcel>,
+    /// Whether each target was hit.
+    pub target_hit: Vec<bool>,
+    /// Whether some scored parcel landed within [`BOUNDARY_BAND`] of the target's hit boundary.
+    pub target_near_boundary: Vec<bool>,
 }
+
+/// Width of the band around a hit boundary inside which a hit may legitimately differ between
+/// the core and the reference (issue 3: 0.01 m).
+pub const BOUNDARY_BAND: f64 = 0.01;
 
 /// Integration tolerances of the reference.
 #[derive(Clone, Copy, Debug)]
@@ -564,7 +572,7 @@ pub fn run(
     let (n, rel) = releases(sc, d)?;
     let parcel = Parcel::new(sc, d.radius);
     let reach = sc.beta * d.radius + sc.target_radius;
-    let flown: Vec<(RefParcel, Vec<u32>)> = rel
+    let flown: Vec<(RefParcel, Vec<u32>, Vec<u32>)> = rel
         .par_iter()
         .map(|&(index, nozzle, t, pos, vel)| {
             let (tau_max, airborne_fate) = match sc.horizon {
@@ -584,13 +592,18 @@ pub fn run(
                 ([y[0], y[1]], tf, fate, steps)
             };
             let mut hits = Vec::new();
+            let mut near = Vec::new();
             let mut margin = f64::INFINITY;
             if fate != RefFate::Lost {
                 for (j, tg) in targets.iter().enumerate() {
                     let dist = (landing[0] - tg[0]).hypot(landing[1] - tg[1]);
-                    margin = margin.min((dist - reach).abs());
+                    let m = (dist - reach).abs();
+                    margin = margin.min(m);
                     if dist <= reach {
                         hits.push(j as u32);
+                    }
+                    if m <= BOUNDARY_BAND {
+                        near.push(j as u32);
                     }
                 }
             }
@@ -609,15 +622,20 @@ pub fn run(
                     steps,
                 },
                 hits,
+                near,
             )
         })
         .collect();
     let mut hit_targets = vec![false; targets.len()];
+    let mut near_targets = vec![false; targets.len()];
     let mut parcels = Vec::with_capacity(flown.len());
     let mut parcels_hit = 0u32;
-    for (p, hits) in flown {
+    for (p, hits, near) in flown {
         for j in hits {
             hit_targets[j as usize] = true;
+        }
+        for j in near {
+            near_targets[j as usize] = true;
         }
         parcels_hit += p.hit as u32;
         parcels.push(p);
@@ -638,6 +656,8 @@ pub fn run(
         parcels_hit,
         pi: sc.w1 * (1.0 - th) + sc.w2 * (1.0 - ph),
         parcels,
+        target_hit: hit_targets,
+        target_near_boundary: near_targets,
     })
 }
 

@@ -1,0 +1,481 @@
+//! `cropdust crosscheck`: K designs drawn from the bounds (seeded), each run by the f32 core, the
+//! f64 core and the independent f64 reference ([`crate::reference`]); parcels are paired by
+//! index and compared one by one against issue 3's bar (landing 0.01 m, flight time 1 ms; a hit
+//! may differ only for a parcel within 0.01 m of a hit boundary, a target only when such a
+//! parcel lies within 0.01 m of its boundary). Exit code 1 outside the bar.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use cropdust_core::rng::{stream, uniform};
+use cropdust_core::{Design, Fate, NVARS, Outcome, ParcelRecord, Real, VAR_NAMES};
+use rayon::prelude::*;
+
+use crate::batch::{pool, progress};
+use crate::cli_error::CliError;
+use crate::io::{self, HostScenario, ScenarioArgs};
+use crate::reference::{self, BOUNDARY_BAND, RefFate, RefOutcome, RefTolerance};
+use crate::simulate::{HostEvaluator, evaluate_records, evaluator};
+
+/// Landing-point tolerance, m (issue 3, MODEL.md 1).
+pub const TOL_LANDING: f64 = 0.01;
+/// Flight-time tolerance, s.
+pub const TOL_TIME: f64 = 1e-3;
+
+/// Arguments of `cropdust crosscheck`.
+#[derive(clap::Args, Debug)]
+pub struct CrosscheckArgs {
+    /// Number of designs drawn from the scenario's bounds.
+    #[arg(long, short = 'k', default_value_t = 50, value_name = "K")]
+    designs: u32,
+    /// Seed of the design draws.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    /// Compare at most this many computational parcels per design (a parcel budget for all three
+    /// runs, spread evenly over the release window). Default: every parcel.
+    #[arg(long, value_name = "M")]
+    budget: Option<u32>,
+    /// Write one row per design (differences, counts) to this CSV file.
+    #[arg(long, value_name = "FILE.csv")]
+    csv: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+}
+
+/// Design `k` of the seeded draw: every variable uniform in its bounds, in the order of
+/// [`VAR_NAMES`], rounded to `f32` (so all three runs see exactly the same design).
+pub fn draw_designs(bounds: &[(f64, f64); NVARS], seed: u64, k: u32) -> Vec<Design<f64>> {
+    let mut s = stream(seed);
+    (0..k)
+        .map(|_| {
+            let a: [f64; NVARS] = std::array::from_fn(|i| {
+                let u: f64 = uniform(&mut s);
+                let (lo, hi) = bounds[i];
+                (lo + (hi - lo) * u) as f32 as f64
+            });
+            Design::from_array(a)
+        })
+        .collect()
+}
+
+/// One core run compared with the reference.
+#[derive(Clone, Debug, Default)]
+pub struct Comparison {
+    /// Parcels paired.
+    pub paired: u32,
+    /// Landing-point distances, m (one per paired parcel).
+    pub landing: Vec<f64>,
+    /// Flight-time differences, s.
+    pub time: Vec<f64>,
+    /// Parcels whose fate differs.
+    pub fate_mismatch: u32,
+    /// Parcels whose hit flag differs within the boundary band (allowed).
+    pub hit_diff_allowed: u32,
+    /// Parcels whose hit flag differs outside the band (a failure).
+    pub hit_diff_bad: u32,
+    /// Targets whose hit status differs with a parcel in the band (allowed).
+    pub target_diff_allowed: u32,
+    /// Targets whose hit status differs without one (a failure).
+    pub target_diff_bad: u32,
+    /// T_h(core) - T_h(reference).
+    pub d_th: i64,
+    /// P_h(core) - P_h(reference).
+    pub d_ph: i64,
+    /// Pi(core) - Pi(reference).
+    pub d_pi: f64,
+    /// Index of the parcel with the largest landing difference.
+    pub worst_parcel: u32,
+    max_landing_so_far: f64,
+}
+
+impl Comparison {
+    fn max_landing(&self) -> f64 {
+        self.landing.iter().copied().fold(0.0, f64::max)
+    }
+    fn max_time(&self) -> f64 {
+        self.time.iter().copied().fold(0.0, f64::max)
+    }
+    /// Within issue 3's bar.
+    pub fn passes(&self) -> bool {
+        self.max_landing() <= TOL_LANDING
+            && self.max_time() <= TOL_TIME
+            && self.fate_mismatch == 0
+            && self.hit_diff_bad == 0
+            && self.target_diff_bad == 0
+    }
+}
+
+fn fate_eq(a: Fate, b: RefFate) -> bool {
+    matches!(
+        (a, b),
+        (Fate::Landed, RefFate::Landed)
+            | (Fate::Lost, RefFate::Lost)
+            | (Fate::Truncated, RefFate::Truncated)
+    )
+}
+
+/// Compares a core run (records in index order, hit targets) with the reference.
+pub fn compare<R: Real>(
+    out: &Outcome<R>,
+    recs: &[ParcelRecord<R>],
+    hit_targets: &[u32],
+    r: &RefOutcome,
+) -> Comparison {
+    let mut c = Comparison::default();
+    for (p, q) in recs.iter().zip(&r.parcels) {
+        debug_assert_eq!(p.index, q.index);
+        c.paired += 1;
+        if !fate_eq(p.fate, q.fate) {
+            c.fate_mismatch += 1;
+            continue;
+        }
+        let dx = p.landing[0].to_f64() - q.landing[0];
+        let dy = p.landing[1].to_f64() - q.landing[1];
+        let dl = dx.hypot(dy);
+        if dl > c.max_landing_so_far {
+            c.max_landing_so_far = dl;
+            c.worst_parcel = p.index;
+        }
+        c.landing.push(dl);
+        c.time.push((p.flight_time.to_f64() - q.flight_time).abs());
+        if p.hit != q.hit {
+            if q.boundary_margin <= BOUNDARY_BAND {
+                c.hit_diff_allowed += 1;
+            } else {
+                c.hit_diff_bad += 1;
+            }
+        }
+    }
+    let mut core_hit = vec![false; r.target_hit.len()];
+    for &j in hit_targets {
+        if let Some(h) = core_hit.get_mut(j as usize) {
+            *h = true;
+        }
+    }
+    for j in 0..core_hit.len() {
+        if core_hit[j] != r.target_hit[j] {
+            if r.target_near_boundary[j] {
+                c.target_diff_allowed += 1;
+            } else {
+                c.target_diff_bad += 1;
+            }
+        }
+    }
+    c.d_th = out.targets_hit as i64 - r.targets_hit as i64;
+    c.d_ph = out.parcels_hit as i64 - r.parcels_hit as i64;
+    c.d_pi = out.pi.to_f64() - r.pi;
+    c
+}
+
+/// The result for one design.
+#[derive(Clone, Debug)]
+pub struct DesignCheck {
+    /// The design.
+    pub design: Design<f64>,
+    /// Computational parcels of f32 core, f64 core, reference.
+    pub simulated: [u32; 3],
+    /// Physical parcels of the reference.
+    pub n_physical: u64,
+    /// f32 core vs reference; `None` when the parcel counts differ (not paired).
+    pub f32: Option<Comparison>,
+    /// f64 core vs reference; `None` when the parcel counts differ.
+    pub f64: Option<Comparison>,
+    /// Reference accepted steps per parcel (mean).
+    pub ref_steps: f64,
+}
+
+fn run_core<R: Real>(
+    ev: &mut HostEvaluator<R>,
+    d: &Design<f64>,
+) -> Result<(Outcome<R>, Vec<ParcelRecord<R>>, Vec<u32>), CliError> {
+    let (o, recs) = evaluate_records(ev, d)?;
+    let hits: Vec<u32> = ev.targets_hit().collect();
+    Ok((o, recs, hits))
+}
+
+/// Checks one design.
+pub fn check_design(
+    ev32: &mut HostEvaluator<f32>,
+    ev64: &mut HostEvaluator<f64>,
+    sc: &cropdust_core::Scenario<f64>,
+    targets: &[[f64; 2]],
+    d: &Design<f64>,
+) -> Result<DesignCheck, CliError> {
+    let (o32, r32, h32) = run_core(ev32, d)?;
+    let (o64, r64, h64) = run_core(ev64, d)?;
+    let r = reference::run(sc, targets, d, RefTolerance::default())
+        .map_err(|e| CliError::input(e.to_string()))?;
+    let n = r.simulated;
+    let ref_steps =
+        r.parcels.iter().map(|p| p.steps as f64).sum::<f64>() / (r.parcels.len().max(1) as f64);
+    Ok(DesignCheck {
+        design: *d,
+        simulated: [o32.simulated, o64.simulated, n],
+        n_physical: r.n_physical,
+        f32: (o32.simulated == n).then(|| compare(&o32, &r32, &h32, &r)),
+        f64: (o64.simulated == n).then(|| compare(&o64, &r64, &h64, &r)),
+        ref_steps,
+    })
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+fn max(v: &[f64]) -> f64 {
+    v.iter().copied().fold(0.0, f64::max)
+}
+
+/// Runs the check on every design, in parallel, results in design order.
+pub fn check_all(
+    h: &HostScenario,
+    designs: &[Design<f64>],
+    threads: Option<usize>,
+) -> Result<Vec<DesignCheck>, CliError> {
+    let ev32 = evaluator::<f32>(h)?;
+    let ev64 = evaluator::<f64>(h)?;
+    let targets = io::target_points_f64(h);
+    let pb = progress(designs.len() as u64, "crosscheck");
+    let res = pool(threads)?.install(|| {
+        designs
+            .par_iter()
+            .with_max_len(1)
+            .map_init(
+                || (ev32.clone(), ev64.clone()),
+                |(a, b), d| {
+                    let r = check_design(a, b, &h.scenario, &targets, d);
+                    pb.inc(1);
+                    r
+                },
+            )
+            .collect::<Result<Vec<_>, _>>()
+    });
+    pb.finish_and_clear();
+    res
+}
+
+fn write_csv(p: &std::path::Path, checks: &[DesignCheck]) -> Result<(), CliError> {
+    let fail = |e: csv::Error| CliError::input(format!("{}: cannot write: {e}", p.display()));
+    let mut w = csv::Writer::from_path(p).map_err(fail)?;
+    let mut header: Vec<String> = vec!["design".into()];
+    header.extend(VAR_NAMES.iter().map(|s| s.to_string()));
+    header.extend(
+        [
+            "n_physical", "simulated_f32", "simulated_f64", "simulated_ref", "ref_steps_per_parcel",
+        ]
+        .map(String::from),
+    );
+    for prec in ["f32", "f64"] {
+        for f in [
+            "max_landing_m",
+            "median_landing_m",
+            "max_time_s",
+            "median_time_s",
+            "fate_mismatch",
+            "hit_diff_allowed",
+            "hit_diff_bad",
+            "target_diff_allowed",
+            "target_diff_bad",
+            "d_th",
+            "d_ph",
+            "d_pi",
+        ] {
+            header.push(format!("{prec}_{f}"));
+        }
+    }
+    w.write_record(&header).map_err(fail)?;
+    for (k, c) in checks.iter().enumerate() {
+        let mut row: Vec<String> = vec![k.to_string()];
+        row.extend(c.design.to_array().iter().map(|x| format!("{x:?}")));
+        row.push(c.n_physical.to_string());
+        row.extend(c.simulated.iter().map(|x| x.to_string()));
+        row.push(format!("{:.1}", c.ref_steps));
+        for cmp in [&c.f32, &c.f64] {
+            match cmp {
+                Some(m) => {
+                    let mut l = m.landing.clone();
+                    let mut t = m.time.clone();
+                    row.extend([
+                        format!("{:e}", max(&l)),
+                        format!("{:e}", median(&mut l)),
+                        format!("{:e}", max(&t)),
+                        format!("{:e}", median(&mut t)),
+                        m.fate_mismatch.to_string(),
+                        m.hit_diff_allowed.to_string(),
+                        m.hit_diff_bad.to_string(),
+                        m.target_diff_allowed.to_string(),
+                        m.target_diff_bad.to_string(),
+                        m.d_th.to_string(),
+                        m.d_ph.to_string(),
+                        format!("{:e}", m.d_pi),
+                    ]);
+                }
+                None => row.extend(std::iter::repeat_n(String::from("unpaired"), 12)),
+            }
+        }
+        w.write_record(&row).map_err(fail)?;
+    }
+    w.flush()
+        .map_err(|e| CliError::input(format!("{}: cannot write: {e}", p.display())))
+}
+
+/// Runs `cropdust crosscheck`.
+pub fn run(a: CrosscheckArgs) -> Result<(), CliError> {
+    if a.designs == 0 {
+        return Err(CliError::input("crosscheck: -k must be at least 1"));
+    }
+    let mut h = a.scenario.load()?;
+    if let Some(b) = a.budget {
+        if b == 0 {
+            return Err(CliError::input("crosscheck: --budget must be at least 1"));
+        }
+        h.scenario.parcel_budget = Some(h.scenario.parcel_budget.map_or(b, |s| s.min(b)));
+    }
+    let designs = draw_designs(&h.scenario.bounds(), a.seed, a.designs);
+    let t0 = Instant::now();
+    let checks = check_all(&h, &designs, a.threads)?;
+    let elapsed = t0.elapsed().as_secs_f64();
+    if let Some(p) = &a.csv {
+        write_csv(p, &checks)?;
+    }
+    let tol = RefTolerance::default();
+    println!(
+        "crosscheck: {} designs drawn uniformly from the bounds (seed {}), scenario {}",
+        a.designs, a.seed, h.source
+    );
+    match h.scenario.parcel_budget {
+        Some(b) => println!(
+            "parcels: at most {b} computational parcels per design (parcel budget, spread over the window), the same in all three runs"
+        ),
+        None => println!("parcels: every parcel of every design"),
+    }
+    println!(
+        "reference: f64, classical RK4 with step doubling (per-step tolerance {:e} m, {:e} m/s), landing by Newton on z = 0, brute-force hits",
+        tol.pos, tol.vel
+    );
+    let unpaired: Vec<usize> = checks
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.f32.is_none() || c.f64.is_none())
+        .map(|(k, _)| k)
+        .collect();
+    for &k in &unpaired {
+        let c = &checks[k];
+        println!(
+            "design {k}: parcel counts differ (f32 {}, f64 {}, reference {}): floor(zeta (T_f - T_i) / V) at an integer boundary; the differing precision is not paired",
+            c.simulated[0], c.simulated[1], c.simulated[2]
+        );
+    }
+    let mut ok = true;
+    let mut report = |name: &str, pick: &dyn Fn(&DesignCheck) -> Option<&Comparison>| {
+        let cs: Vec<&Comparison> = checks.iter().filter_map(pick).collect();
+        let mut land: Vec<f64> = cs.iter().flat_map(|c| c.landing.iter().copied()).collect();
+        let mut time: Vec<f64> = cs.iter().flat_map(|c| c.time.iter().copied()).collect();
+        let mut dth: Vec<f64> = cs.iter().map(|c| c.d_th.abs() as f64).collect();
+        let mut dph: Vec<f64> = cs.iter().map(|c| c.d_ph.abs() as f64).collect();
+        let mut dpi: Vec<f64> = cs.iter().map(|c| c.d_pi.abs()).collect();
+        let sum = |f: &dyn Fn(&Comparison) -> u32| cs.iter().map(|c| f(c) as u64).sum::<u64>();
+        let paired = sum(&|c| c.paired);
+        let fates = sum(&|c| c.fate_mismatch);
+        let (ha, hb) = (sum(&|c| c.hit_diff_allowed), sum(&|c| c.hit_diff_bad));
+        let (ta, tb) = (sum(&|c| c.target_diff_allowed), sum(&|c| c.target_diff_bad));
+        let pass = cs.iter().all(|c| c.passes());
+        ok &= pass;
+        println!(
+            "{name} core vs reference: {} designs, {paired} parcels paired",
+            cs.len()
+        );
+        println!(
+            "  landing point  max {:.3e} m   median {:.3e} m   (bar {TOL_LANDING} m)",
+            max(&land),
+            median(&mut land)
+        );
+        println!(
+            "  flight time    max {:.3e} s   median {:.3e} s   (bar {TOL_TIME} s)",
+            max(&time),
+            median(&mut time)
+        );
+        println!(
+            "  |dT_h| max {} median {}   |dP_h| max {} median {}   |dPi| max {:.3e} median {:.3e}",
+            max(&dth),
+            median(&mut dth),
+            max(&dph),
+            median(&mut dph),
+            max(&dpi),
+            median(&mut dpi)
+        );
+        println!(
+            "  fate mismatches {fates}; hit flags differing {ha} within {BOUNDARY_BAND} m of a boundary, {hb} outside; targets differing {ta} near a boundary, {tb} not"
+        );
+        if let Some((k, c)) = checks
+            .iter()
+            .enumerate()
+            .filter_map(|(k, c)| pick(c).map(|m| (k, m)))
+            .max_by(|a, b| a.1.max_landing().total_cmp(&b.1.max_landing()))
+        {
+            println!(
+                "  worst landing: design {k} (R = {:.4} m, N = {}), parcel {}: {:.3e} m",
+                checks[k].design.radius,
+                checks[k].n_physical,
+                c.worst_parcel,
+                c.max_landing()
+            );
+        }
+        println!("  {}", if pass { "PASS" } else { "FAIL" });
+    };
+    report("f32", &|c: &DesignCheck| c.f32.as_ref());
+    report("f64", &|c: &DesignCheck| c.f64.as_ref());
+    let steps: Vec<f64> = checks.iter().map(|c| c.ref_steps).collect();
+    println!(
+        "reference steps per parcel: mean over designs {:.1}; wall time {:.1} s",
+        steps.iter().sum::<f64>() / steps.len() as f64,
+        elapsed
+    );
+    if ok {
+        Ok(())
+    } else {
+        Err(CliError::failed(
+            "crosscheck: outside tolerance (see the figures above)",
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn draws_are_in_bounds_and_seeded() {
+        let b = cropdust_core::Scenario::<f64>::seed().bounds();
+        let a = draw_designs(&b, 3, 20);
+        assert_eq!(a, draw_designs(&b, 3, 20));
+        assert_ne!(a, draw_designs(&b, 4, 20));
+        for d in &a {
+            for (i, x) in d.to_array().iter().enumerate() {
+                // f32 rounding may step just past a bound by half an ulp.
+                let (lo, hi) = b[i];
+                assert!(*x >= lo - 1e-5 * lo.abs().max(1.0) && *x <= hi + 1e-5 * hi.abs().max(1.0));
+                assert_eq!(*x, *x as f32 as f64);
+            }
+        }
+    }
+
+    #[test]
+    fn median_of_even_and_odd() {
+        assert_eq!(median(&mut [3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&mut [4.0, 1.0, 2.0, 3.0]), 2.5);
+        assert_eq!(median(&mut []), 0.0);
+    }
+}

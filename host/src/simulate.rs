@@ -1,0 +1,398 @@
+//! `cropdust simulate`: one design on one scenario, as a table or JSON, with the per-parcel
+//! landing table, the top/side-view plot and the release animation.
+//!
+//! Also the evaluation helpers the other subcommands share (building the evaluator, running a
+//! design with its records in index order, outcome as JSON/CSV fields).
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use cropdust_core::aircraft::{Kinematics, NOZZLE_TIPS};
+use cropdust_core::{Design, Fate, Outcome, ParcelRecord, Real, SeedEvaluator, VAR_NAMES};
+use cropdust_core::scenario::VAR_UNITS;
+
+use crate::cli_error::CliError;
+use crate::io::{self, DesignArgs, HostScenario, ScenarioArgs};
+use crate::plot;
+
+/// Arguments of `cropdust simulate`.
+#[derive(clap::Args, Debug)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    #[command(flatten)]
+    design: DesignArgs,
+    /// Print the result as JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Evaluate in f64 instead of the production f32.
+    #[arg(long)]
+    f64: bool,
+    /// Write one CSV row per parcel (docs/FORMATS.md).
+    #[arg(long, value_name = "FILE.csv")]
+    landings: Option<PathBuf>,
+    /// Draw the top and side views (SVG or PNG by extension).
+    #[arg(long, value_name = "FILE")]
+    plot: Option<PathBuf>,
+    /// Sample trajectories drawn in the plot.
+    #[arg(long, default_value_t = 12, value_name = "N")]
+    trajectories: u32,
+    /// Write the release as an animated GIF.
+    #[arg(long, value_name = "FILE.gif")]
+    animate: Option<PathBuf>,
+    /// Frames of the animation.
+    #[arg(long, default_value_t = 60, value_name = "N")]
+    frames: u32,
+    /// Parcels traced (drawn in flight) in the animation.
+    #[arg(long, default_value_t = 300, value_name = "N")]
+    animate_parcels: u32,
+}
+
+/// The host's evaluator type (64 lanes, up to 1024 targets).
+pub type HostEvaluator<R> = SeedEvaluator<R>;
+
+/// An evaluator of the scenario in precision `R` (explicit target points if it has them).
+pub fn evaluator<R: Real>(h: &HostScenario) -> Result<HostEvaluator<R>, CliError> {
+    let s = h.scenario.cast::<R>();
+    let ev = match &h.points {
+        None => HostEvaluator::<R>::new(&s),
+        Some(p) => {
+            let pts: Vec<[R; 2]> = p
+                .iter()
+                .map(|q| [R::from_f64(q[0]), R::from_f64(q[1])])
+                .collect();
+            HostEvaluator::<R>::with_targets(&s, &pts)
+        }
+    };
+    ev.map_err(|e| CliError::input(format!("scenario {}: {e}", h.source)))
+}
+
+/// Evaluates a design and returns the outcome and every parcel's record in index order.
+pub fn evaluate_records<R: Real>(
+    ev: &mut HostEvaluator<R>,
+    d: &Design<f64>,
+) -> Result<(Outcome<R>, Vec<ParcelRecord<R>>), CliError> {
+    let mut recs = Vec::new();
+    let out = ev
+        .evaluate(&d.cast::<R>(), &mut |r: &ParcelRecord<R>| recs.push(*r))
+        .map_err(|e| CliError::input(format!("design: {e}")))?;
+    recs.sort_by_key(|r| r.index);
+    Ok((out, recs))
+}
+
+/// Evaluates a design without keeping records.
+pub fn evaluate<R: Real>(ev: &mut HostEvaluator<R>, d: &Design<f64>) -> Result<Outcome<R>, CliError> {
+    ev.evaluate(&d.cast::<R>(), &mut cropdust_core::NoSink)
+        .map_err(|e| CliError::input(format!("design: {e}")))
+}
+
+/// Names of the outcome fields, in the order of [`outcome_values`] (CSV columns).
+pub const OUTCOME_FIELDS: [&str; 14] = [
+    "n_physical",
+    "simulated",
+    "weighted",
+    "landed",
+    "lost",
+    "truncated",
+    "step_limited",
+    "targets_total",
+    "targets_hit",
+    "parcels_hit",
+    "pi1",
+    "pi2",
+    "pi",
+    "steps",
+];
+
+/// The outcome's fields as text, in the order of [`OUTCOME_FIELDS`].
+pub fn outcome_values<R: Real>(o: &Outcome<R>) -> Vec<String> {
+    vec![
+        o.n_physical.to_string(),
+        o.simulated.to_string(),
+        o.weighted().to_string(),
+        o.landed.to_string(),
+        o.lost.to_string(),
+        o.truncated.to_string(),
+        o.step_limited.to_string(),
+        o.targets_total.to_string(),
+        o.targets_hit.to_string(),
+        o.parcels_hit.to_string(),
+        format!("{:?}", o.pi1),
+        format!("{:?}", o.pi2),
+        format!("{:?}", o.pi),
+        o.steps.to_string(),
+    ]
+}
+
+/// The outcome as a JSON object.
+pub fn outcome_json<R: Real>(o: &Outcome<R>) -> serde_json::Value {
+    serde_json::json!({
+        "n_physical": o.n_physical,
+        "simulated": o.simulated,
+        "weighted": o.weighted(),
+        "landed": o.landed,
+        "lost": o.lost,
+        "truncated": o.truncated,
+        "step_limited": o.step_limited,
+        "targets_total": o.targets_total,
+        "targets_hit": o.targets_hit,
+        "parcels_hit": o.parcels_hit,
+        "pi1": o.pi1.to_f64(),
+        "pi2": o.pi2.to_f64(),
+        "pi": o.pi.to_f64(),
+        "steps": o.steps,
+    })
+}
+
+/// Lower-case name of a fate (CSV and JSON).
+pub fn fate_name(f: Fate) -> &'static str {
+    match f {
+        Fate::Landed => "landed",
+        Fate::Lost => "lost",
+        Fate::Truncated => "truncated",
+        Fate::StepLimited => "step_limited",
+    }
+}
+
+/// Columns of the landing table.
+pub const LANDING_COLUMNS: [&str; 14] = [
+    "index",
+    "nozzle",
+    "release_time_s",
+    "release_x_m",
+    "release_y_m",
+    "release_z_m",
+    "release_vx_mps",
+    "release_vy_mps",
+    "release_vz_mps",
+    "landing_x_m",
+    "landing_y_m",
+    "flight_time_s",
+    "fate",
+    "hit",
+];
+
+fn write_landings<R: Real>(p: &std::path::Path, recs: &[ParcelRecord<R>]) -> Result<(), CliError> {
+    let fail = |e: csv::Error| CliError::input(format!("{}: cannot write: {e}", p.display()));
+    let mut w = csv::Writer::from_path(p).map_err(fail)?;
+    w.write_record(LANDING_COLUMNS).map_err(fail)?;
+    let f = |x: R| format!("{:?}", x.to_f64());
+    for r in recs {
+        w.write_record([
+            r.index.to_string(),
+            r.nozzle.to_string(),
+            f(r.release_time),
+            f(r.release_pos[0]),
+            f(r.release_pos[1]),
+            f(r.release_pos[2]),
+            f(r.release_vel[0]),
+            f(r.release_vel[1]),
+            f(r.release_vel[2]),
+            f(r.landing[0]),
+            f(r.landing[1]),
+            f(r.flight_time),
+            fate_name(r.fate).to_string(),
+            (r.hit as u8).to_string(),
+        ])
+        .map_err(fail)?;
+    }
+    w.flush()
+        .map_err(|e| CliError::input(format!("{}: cannot write: {e}", p.display())))
+}
+
+/// Target points of an evaluator in `f64`, and whether each was hit in the last evaluation.
+pub fn targets_and_hits<R: Real>(ev: &HostEvaluator<R>) -> (Vec<[f64; 2]>, Vec<bool>) {
+    let f = ev.field();
+    let pts: Vec<[f64; 2]> = (0..f.len())
+        .filter_map(|i| f.point(i))
+        .map(|q| [q[0].to_f64(), q[1].to_f64()])
+        .collect();
+    let mut hit = vec![false; pts.len()];
+    for j in ev.targets_hit() {
+        if let Some(h) = hit.get_mut(j as usize) {
+            *h = true;
+        }
+    }
+    (pts, hit)
+}
+
+/// Traces one parcel: absolute times and positions in `f64`.
+pub fn trace_path<R: Real>(
+    ev: &HostEvaluator<R>,
+    d: &Design<f64>,
+    parcel: u32,
+) -> Result<Vec<(f64, [f64; 3])>, CliError> {
+    let mut path = Vec::new();
+    let rec = ev
+        .trace(&d.cast::<R>(), parcel, |tau, p| {
+            path.push((tau.to_f64(), p.map(|c| c.to_f64())))
+        })
+        .map_err(|e| CliError::input(format!("design: {e}")))?;
+    let t0 = rec.map(|r| r.release_time.to_f64()).unwrap_or(0.0);
+    Ok(path.into_iter().map(|(tau, p)| (t0 + tau, p)).collect())
+}
+
+/// Evenly spaced parcel indices: at most `k` of `n`.
+pub fn sample_indices(n: u32, k: u32) -> Vec<u32> {
+    if n == 0 || k == 0 {
+        return Vec::new();
+    }
+    let k = k.min(n);
+    (0..k)
+        .map(|i| ((i as u64 * n as u64) / k as u64) as u32)
+        .collect()
+}
+
+fn run_typed<R: Real>(a: &SimulateArgs, h: &HostScenario, d: &Design<f64>, source: &str) -> Result<(), CliError> {
+    let mut ev = evaluator::<R>(h)?;
+    let t0 = Instant::now();
+    let (out, recs) = evaluate_records(&mut ev, d)?;
+    let elapsed = t0.elapsed().as_secs_f64();
+    let s = &h.scenario;
+    if a.json {
+        let j = serde_json::json!({
+            "scenario": h.source,
+            "precision": R::NAME,
+            "design_source": source,
+            "design": io::design_json(d),
+            "outcome": outcome_json(&out),
+        });
+        println!("{}", serde_json::to_string_pretty(&j).unwrap_or_default());
+    } else {
+        println!("scenario  {}", h.source);
+        println!("design    {source}");
+        let arr = d.to_array();
+        for i in 0..arr.len() {
+            println!("  {:<8} = {:>12.6} {}", VAR_NAMES[i], arr[i], VAR_UNITS[i]);
+        }
+        let outside = io::outside_bounds(d, s);
+        if !outside.is_empty() {
+            println!("  note: outside the seed bounds: {}", outside.join(", "));
+        }
+        println!("precision {}", R::NAME);
+        if out.weighted() {
+            println!(
+                "parcels   N = {} physical, {} computational (parcel budget: each stands for {:.3} physical parcels; P_h counts computational parcels)",
+                out.n_physical,
+                out.simulated,
+                out.n_physical as f64 / out.simulated as f64
+            );
+        } else {
+            println!(
+                "parcels   N = {} (one computational parcel per physical parcel)",
+                out.n_physical
+            );
+        }
+        println!(
+            "fates     landed {}, lost {}, truncated {}, step-limited {}",
+            out.landed, out.lost, out.truncated, out.step_limited
+        );
+        println!("targets   T_h = {} of T_tot = {}", out.targets_hit, out.targets_total);
+        println!("hits      P_h = {} of P_tot = {}", out.parcels_hit, out.simulated);
+        println!("cost      Pi1 = 1 - T_h/T_tot = {:.6}", out.pi1.to_f64());
+        println!("          Pi2 = 1 - P_h/P_tot = {:.6}", out.pi2.to_f64());
+        println!(
+            "          Pi  = w1 Pi1 + w2 Pi2 = {:.6}   (w1 = {}, w2 = {})",
+            out.pi.to_f64(),
+            s.w1,
+            s.w2
+        );
+        println!(
+            "work      {} step attempts ({:.1} per parcel), {:.1} ms",
+            out.steps,
+            out.steps as f64 / out.simulated.max(1) as f64,
+            elapsed * 1e3
+        );
+    }
+    if let Some(p) = &a.landings {
+        write_landings(p, &recs)?;
+    }
+    let kin = Kinematics::new(d, s.coordinated);
+    // The centre nozzle's tip stands for the spray bar in the pictures.
+    let spray_tip = NOZZLE_TIPS[1];
+    if let Some(p) = &a.plot {
+        plot::format_of(p)?;
+        let (targets, target_hit) = targets_and_hits(&ev);
+        let landings: Vec<[f64; 2]> = recs
+            .iter()
+            .filter(|r| matches!(r.fate, Fate::Landed | Fate::Truncated))
+            .map(|r| r.landing.map(|c| c.to_f64()))
+            .collect();
+        let t_end = s.t_total.max(d.t_f);
+        let track = (0..=200)
+            .map(|i| kin.centre(t_end * i as f64 / 200.0))
+            .collect();
+        let release_track = if d.t_f > d.t_i {
+            (0..=100)
+                .map(|i| kin.point(spray_tip, d.t_i + (d.t_f - d.t_i) * i as f64 / 100.0))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let mut trajectories = Vec::new();
+        for j in sample_indices(out.simulated, a.trajectories) {
+            let path = trace_path(&ev, d, j)?;
+            trajectories.push(path.into_iter().map(|(_, p)| p).collect());
+        }
+        let sp = plot::SimPlot {
+            title: format!(
+                "cropdust: {} - Pi = {:.4}, T_h = {}/{}, P_h = {}/{} ({})",
+                h.source,
+                out.pi.to_f64(),
+                out.targets_hit,
+                out.targets_total,
+                out.parcels_hit,
+                out.simulated,
+                R::NAME
+            ),
+            targets,
+            target_hit,
+            landings,
+            track,
+            release_track,
+            trajectories,
+        };
+        plot::render(p, (1600, 800), &sp)?;
+    }
+    if let Some(p) = &a.animate {
+        crate::animate::write(p, &ev, d, &kin, &recs, a.frames, a.animate_parcels, &h.source)?;
+    }
+    Ok(())
+}
+
+/// Runs `cropdust simulate`.
+pub fn run(a: SimulateArgs) -> Result<(), CliError> {
+    let h = a.scenario.load()?;
+    let (d, source) = a.design.load(&h.scenario)?;
+    if let Some(p) = &a.animate {
+        if !p
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("gif"))
+        {
+            return Err(CliError::input(format!(
+                "{}: the animation is written as GIF: the file must end in .gif",
+                p.display()
+            )));
+        }
+    }
+    if let Some(p) = &a.plot {
+        plot::format_of(p)?;
+    }
+    if a.f64 {
+        run_typed::<f64>(&a, &h, &d, &source)
+    } else {
+        run_typed::<f32>(&a, &h, &d, &source)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn samples_are_spread_and_bounded() {
+        assert_eq!(sample_indices(10, 3), vec![0, 3, 6]);
+        assert_eq!(sample_indices(2, 5), vec![0, 1]);
+        assert!(sample_indices(0, 5).is_empty());
+    }
+}

@@ -1,0 +1,93 @@
+//! The cross-check of issue 3: the f32 core, the f64 core and the independent f64 reference on
+//! seeded designs drawn from the bounds, parcel by parcel.
+//!
+//! Debug builds use a parcel budget (the same parcels in all three runs, spread over each
+//! design's release window); `cropdust crosscheck` without `--budget` compares every parcel
+//! (run it from a release build, see docs/FORMATS.md).
+
+use std::process::{Command, Output};
+
+fn cropdust(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_cropdust"))
+        .args(args)
+        .output()
+        .expect("run cropdust")
+}
+
+/// The figures of one "<prec> core vs reference" block: (max landing m, max flight time s, PASS).
+fn block(out: &str, prec: &str) -> (f64, f64, bool) {
+    let start = out
+        .find(&format!("{prec} core vs reference"))
+        .unwrap_or_else(|| panic!("no {prec} block in {out}"));
+    let b = &out[start..];
+    let num_after = |key: &str| -> f64 {
+        let i = b.find(key).unwrap_or_else(|| panic!("no {key:?} in {b}")) + key.len();
+        b[i..].split_whitespace().next().unwrap().parse().unwrap()
+    };
+    let end = b.find("PASS").into_iter().chain(b.find("FAIL")).min().unwrap();
+    (
+        num_after("landing point  max"),
+        num_after("flight time    max"),
+        b[end..].starts_with("PASS"),
+    )
+}
+
+fn scenario_file(dir: &tempfile::TempDir, name: &str, text: &str) -> String {
+    let p = dir.path().join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+const TIGHT: &str = "[scheme]\nkind = \"dp54\"\natol_pos = 1e-9\natol_vel = 1e-9\ndt_init = 0.001\ndt_max = 0.05\n";
+
+/// Issue 3's bar on 50 seeded designs, both precisions of the core, default scheme.
+#[test]
+fn fifty_designs_within_the_bar() {
+    let o = cropdust(&["crosscheck", "-k", "50", "--budget", "40"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(out.contains("crosscheck: 50 designs"), "{out}{err}");
+    let (l32, t32, p32) = block(&out, "f32");
+    let (l64, t64, p64) = block(&out, "f64");
+    assert!(p64, "f64 core outside the bar: landing {l64} m, flight time {t64} s\n{out}");
+    assert!(p32, "f32 core outside the bar: landing {l32} m, flight time {t32} s\n{out}");
+    assert!(o.status.success(), "{out}{err}");
+}
+
+/// The reference is right, not merely close: with a converged core scheme the f64 core and the
+/// reference agree far inside the bar, on every option of the model (all nozzles, coordinated
+/// turns, octant noise, constant plus log-law wind; and the script's truncate horizon).
+#[test]
+fn reference_agrees_with_converged_f64_core() {
+    let dir = tempfile::tempdir().unwrap();
+    let opts = scenario_file(
+        &dir,
+        "opts.toml",
+        &format!(
+            "nozzles = \"all\"\ncoordinated = true\nnoise = \"octant\"\n[wind]\nx = 2.0\ny = -1.0\n\
+             [wind.log_law]\nu_star = 0.4\nz0 = 0.02\ndirection = 0.7\n{TIGHT}"
+        ),
+    );
+    let script = scenario_file(&dir, "script.toml", &format!("base = \"script\"\n{TIGHT}"));
+    let seed = scenario_file(&dir, "seed.toml", TIGHT);
+    for s in [seed, opts, script] {
+        let o = cropdust(&["crosscheck", "-k", "8", "--budget", "25", "--seed", "5", "--scenario", &s]);
+        let out = String::from_utf8_lossy(&o.stdout);
+        let (l, t, pass) = block(&out, "f64");
+        assert!(pass && l < 1e-5 && t < 1e-7, "{s}: landing {l} m, time {t} s\n{out}");
+    }
+}
+
+/// A deliberately wrong scheme (coarse forward Euler) must fail the check: the check can fail.
+#[test]
+fn coarse_euler_fails_the_check() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = scenario_file(&dir, "euler.toml", "[scheme]\nkind = \"euler\"\ndt = 0.05\n");
+    let o = cropdust(&["crosscheck", "-k", "3", "--budget", "10", "--scenario", &s]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    let (l, _, pass) = block(&out, "f64");
+    assert!(!pass && l > 0.01, "{out}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("outside tolerance"), "{err}");
+}

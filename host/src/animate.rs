@@ -113,7 +113,11 @@ mod tests {
             hit,
         };
         let targets = [[0.0, 0.0], [10.0, 0.0], [100.0, 0.0]];
-        let recs = [rec(2.0, 0.5, true), rec(1.0, 0.0, true), rec(0.0, 10.0, false)];
+        let recs = [
+            rec(2.0, 0.5, true),
+            rec(1.0, 0.0, true),
+            rec(0.0, 10.0, false),
+        ];
         let h = first_hit_times(&targets, &recs, 1.0);
         assert_eq!(h, vec![Some(2.0), None, None]);
     }

@@ -50,10 +50,7 @@ pub struct Row {
     pub design: Design<f64>,
 }
 
-fn rows_from_values(
-    base: &Design<f64>,
-    values: Vec<(String, [Option<f64>; NVARS])>,
-) -> Vec<Row> {
+fn rows_from_values(base: &Design<f64>, values: Vec<(String, [Option<f64>; NVARS])>) -> Vec<Row> {
     let b = base.to_array();
     values
         .into_iter()
@@ -140,7 +137,10 @@ pub fn read_rows(p: &Path, base: &Design<f64>) -> Result<Vec<Row>, CliError> {
     }
     let rows = rows_from_values(base, values);
     for (r, row) in rows.iter().enumerate() {
-        io::check_design(&row.design, &format!("batch file {src}: design {} (id {})", r + 1, row.id))?;
+        io::check_design(
+            &row.design,
+            &format!("batch file {src}: design {} (id {})", r + 1, row.id),
+        )?;
     }
     Ok(rows)
 }
@@ -161,9 +161,7 @@ pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool, CliError> {
 /// A progress bar on standard error (hidden when it is not a terminal).
 pub fn progress(n: u64, what: &str) -> ProgressBar {
     let pb = ProgressBar::new(n);
-    if let Ok(style) =
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({eta} left)")
-    {
+    if let Ok(style) = ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({eta} left)") {
         pb.set_style(style.progress_chars("=> "));
     }
     pb.set_message(what.to_string());

@@ -43,6 +43,9 @@ pub struct CrosscheckArgs {
     /// Worker threads (default: all cores).
     #[arg(long, value_name = "N")]
     threads: Option<usize>,
+    /// Check this one design (file and/or --set) instead of K drawn ones.
+    #[command(flatten)]
+    design: io::DesignArgs,
 }
 
 /// Design `k` of the seeded draw: every variable uniform in its bounds, in the order of
@@ -88,6 +91,17 @@ pub struct Comparison {
     pub d_pi: f64,
     /// Index of the parcel with the largest landing difference.
     pub worst_parcel: u32,
+    /// Largest release-time difference, s (the pairing check: same index, same parcel).
+    pub release_time: f64,
+    /// Largest release-position difference, m.
+    pub release_pos: f64,
+    /// Largest release-velocity difference, m/s.
+    pub release_vel: f64,
+    /// Parcels paired with a different nozzle (a pairing failure).
+    pub nozzle_mismatch: u32,
+    /// The worst parcel: core landing, reference landing, core and reference flight times,
+    /// release velocity.
+    pub worst_detail: Option<([f64; 2], [f64; 2], f64, f64, [f64; 3])>,
     max_landing_so_far: f64,
 }
 
@@ -103,6 +117,8 @@ impl Comparison {
         self.max_landing() <= TOL_LANDING
             && self.max_time() <= TOL_TIME
             && self.fate_mismatch == 0
+            && self.nozzle_mismatch == 0
+            && self.release_pos <= TOL_LANDING
             && self.hit_diff_bad == 0
             && self.target_diff_bad == 0
     }
@@ -128,6 +144,18 @@ pub fn compare<R: Real>(
     for (p, q) in recs.iter().zip(&r.parcels) {
         debug_assert_eq!(p.index, q.index);
         c.paired += 1;
+        let dist = |a: [R; 3], b: [f64; 3]| {
+            (0..3)
+                .map(|i| (a[i].to_f64() - b[i]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        c.release_time = c
+            .release_time
+            .max((p.release_time.to_f64() - q.release_time).abs());
+        c.release_pos = c.release_pos.max(dist(p.release_pos, q.release_pos));
+        c.release_vel = c.release_vel.max(dist(p.release_vel, q.release_vel));
+        c.nozzle_mismatch += (p.nozzle != q.nozzle) as u32;
         if !fate_eq(p.fate, q.fate) {
             c.fate_mismatch += 1;
             continue;
@@ -138,6 +166,13 @@ pub fn compare<R: Real>(
         if dl > c.max_landing_so_far {
             c.max_landing_so_far = dl;
             c.worst_parcel = p.index;
+            c.worst_detail = Some((
+                p.landing.map(|x| x.to_f64()),
+                q.landing,
+                p.flight_time.to_f64(),
+                q.flight_time,
+                q.release_vel,
+            ));
         }
         c.landing.push(dl);
         c.time.push((p.flight_time.to_f64() - q.flight_time).abs());
@@ -155,8 +190,8 @@ pub fn compare<R: Real>(
             *h = true;
         }
     }
-    for j in 0..core_hit.len() {
-        if core_hit[j] != r.target_hit[j] {
+    for (j, &h) in core_hit.iter().enumerate() {
+        if h != r.target_hit[j] {
             if r.target_near_boundary[j] {
                 c.target_diff_allowed += 1;
             } else {
@@ -187,10 +222,10 @@ pub struct DesignCheck {
     pub ref_steps: f64,
 }
 
-fn run_core<R: Real>(
-    ev: &mut HostEvaluator<R>,
-    d: &Design<f64>,
-) -> Result<(Outcome<R>, Vec<ParcelRecord<R>>, Vec<u32>), CliError> {
+/// A core run: outcome, records in index order, targets hit.
+type CoreRun<R> = (Outcome<R>, Vec<ParcelRecord<R>>, Vec<u32>);
+
+fn run_core<R: Real>(ev: &mut HostEvaluator<R>, d: &Design<f64>) -> Result<CoreRun<R>, CliError> {
     let (o, recs) = evaluate_records(ev, d)?;
     let hits: Vec<u32> = ev.targets_hit().collect();
     Ok((o, recs, hits))
@@ -273,7 +308,11 @@ fn write_csv(p: &std::path::Path, checks: &[DesignCheck]) -> Result<(), CliError
     header.extend(VAR_NAMES.iter().map(|s| s.to_string()));
     header.extend(
         [
-            "n_physical", "simulated_f32", "simulated_f64", "simulated_ref", "ref_steps_per_parcel",
+            "n_physical",
+            "simulated_f32",
+            "simulated_f64",
+            "simulated_ref",
+            "ref_steps_per_parcel",
         ]
         .map(String::from),
     );
@@ -343,7 +382,12 @@ pub fn run(a: CrosscheckArgs) -> Result<(), CliError> {
         }
         h.scenario.parcel_budget = Some(h.scenario.parcel_budget.map_or(b, |s| s.min(b)));
     }
-    let designs = draw_designs(&h.scenario.bounds(), a.seed, a.designs);
+    let single = a.design.design.is_some() || !a.design.set.is_empty();
+    let designs = if single {
+        vec![a.design.load(&h.scenario)?.0]
+    } else {
+        draw_designs(&h.scenario.bounds(), a.seed, a.designs)
+    };
     let t0 = Instant::now();
     let checks = check_all(&h, &designs, a.threads)?;
     let elapsed = t0.elapsed().as_secs_f64();
@@ -351,10 +395,14 @@ pub fn run(a: CrosscheckArgs) -> Result<(), CliError> {
         write_csv(p, &checks)?;
     }
     let tol = RefTolerance::default();
-    println!(
-        "crosscheck: {} designs drawn uniformly from the bounds (seed {}), scenario {}",
-        a.designs, a.seed, h.source
-    );
+    if single {
+        println!("crosscheck: 1 given design, scenario {}", h.source);
+    } else {
+        println!(
+            "crosscheck: {} designs drawn uniformly from the bounds (seed {}), scenario {}",
+            a.designs, a.seed, h.source
+        );
+    }
     match h.scenario.parcel_budget {
         Some(b) => println!(
             "parcels: at most {b} computational parcels per design (parcel budget, spread over the window), the same in all three runs"
@@ -416,6 +464,14 @@ pub fn run(a: CrosscheckArgs) -> Result<(), CliError> {
             max(&dpi),
             median(&mut dpi)
         );
+        let fold = |f: &dyn Fn(&Comparison) -> f64| cs.iter().map(|c| f(c)).fold(0.0, f64::max);
+        println!(
+            "  pairing        release time max {:.3e} s, position {:.3e} m, velocity {:.3e} m/s; nozzle mismatches {}",
+            fold(&|c| c.release_time),
+            fold(&|c| c.release_pos),
+            fold(&|c| c.release_vel),
+            sum(&|c| c.nozzle_mismatch)
+        );
         println!(
             "  fate mismatches {fates}; hit flags differing {ha} within {BOUNDARY_BAND} m of a boundary, {hb} outside; targets differing {ta} near a boundary, {tb} not"
         );
@@ -432,6 +488,12 @@ pub fn run(a: CrosscheckArgs) -> Result<(), CliError> {
                 c.worst_parcel,
                 c.max_landing()
             );
+            if let Some((lc, lr, tc, tr, v)) = c.worst_detail {
+                println!(
+                    "    core lands at ({:.4}, {:.4}) after {tc:.5} s, reference at ({:.4}, {:.4}) after {tr:.5} s; release velocity ({:.2}, {:.2}, {:.2}) m/s",
+                    lc[0], lc[1], lr[0], lr[1], v[0], v[1], v[2]
+                );
+            }
         }
         println!("  {}", if pass { "PASS" } else { "FAIL" });
     };

@@ -47,6 +47,8 @@ pub struct HostScenario {
 /// Loads a scenario: `None` gives the built-in `seed`; a path naming a built-in (`seed`,
 /// `script`) that is not an existing file gives that built-in; anything else is read as a TOML
 /// file. Explicit target lists are refused here (they need [`load_host_scenario`]).
+/// (The API for `optimize`, whose owner wires it in.)
+#[allow(dead_code)]
 pub fn load_scenario(name_or_file: Option<&Path>) -> Result<Scenario<f64>, CliError> {
     let h = load_host_scenario(name_or_file)?;
     if h.points.is_some() {
@@ -493,7 +495,10 @@ pub fn read_points_csv(p: &Path) -> Result<Vec<[f64; 2]>, CliError> {
         let get = |i: usize, name: &str| -> Result<f64, CliError> {
             let v = rec.get(i).unwrap_or("");
             parse_finite(v).map_err(|m| {
-                CliError::input(format!("targets file {src}: row {}: {name} = {v:?}: {m}", row + 2))
+                CliError::input(format!(
+                    "targets file {src}: row {}: {name} = {v:?}: {m}",
+                    row + 2
+                ))
             })
         };
         out.push([get(ix, &headers[ix])?, get(iy, &headers[iy])?]);
@@ -503,10 +508,7 @@ pub fn read_points_csv(p: &Path) -> Result<Vec<[f64; 2]>, CliError> {
 
 /// Parses a finite number, or says why not.
 pub fn parse_finite(v: &str) -> Result<f64, String> {
-    let x: f64 = v
-        .trim()
-        .parse()
-        .map_err(|_| "not a number".to_string())?;
+    let x: f64 = v.trim().parse().map_err(|_| "not a number".to_string())?;
     if x.is_finite() {
         Ok(x)
     } else {
@@ -533,7 +535,9 @@ pub fn scenario_toml(h: &HostScenario) -> String {
     o.push_str(&format!("beta = {}\n", f(s.beta)));
     o.push_str("# Cost Pi = w1 (1 - T_h/T_tot) + w2 (1 - P_h/P_tot).\n");
     o.push_str(&format!("w1 = {}\nw2 = {}\n", f(s.w1), f(s.w2)));
-    o.push_str("# Spray noise: \"isotropic\" (uniform on the sphere) or \"octant\" (the seed script).\n");
+    o.push_str(
+        "# Spray noise: \"isotropic\" (uniform on the sphere) or \"octant\" (the seed script).\n",
+    );
     o.push_str(&format!(
         "noise = \"{}\"\n",
         match s.noise {
@@ -558,8 +562,13 @@ pub fn scenario_toml(h: &HostScenario) -> String {
         Some(b) => o.push_str(&format!("parcel_budget = {b}\n")),
         None => o.push_str("# parcel_budget = 2000\n"),
     }
-    o.push_str("# Integration steps after which a parcel is abandoned (step-limited, hits nothing).\n");
-    o.push_str(&format!("max_steps_per_parcel = {}\n", s.max_steps_per_parcel));
+    o.push_str(
+        "# Integration steps after which a parcel is abandoned (step-limited, hits nothing).\n",
+    );
+    o.push_str(&format!(
+        "max_steps_per_parcel = {}\n",
+        s.max_steps_per_parcel
+    ));
     let p = &s.physics;
     o.push_str("\n[physics]\n# Gravity m/s^2 (along -z), air and parcel density kg/m^3, air viscosity Pa s.\n");
     o.push_str(&format!(
@@ -709,9 +718,8 @@ fn design_values(p: &Path) -> Result<[Option<f64>; NVARS], CliError> {
                 toml::Value::Float(x) => serde_json::json!(x),
                 toml::Value::Integer(i) => serde_json::json!(i as f64),
                 toml::Value::String(s) => serde_json::Value::String(s),
-                toml::Value::Table(t) => serde_json::to_value(t).map_err(|e| {
-                    CliError::input(format!("design file {src}: {k}: {e}"))
-                })?,
+                toml::Value::Table(t) => serde_json::to_value(t)
+                    .map_err(|e| CliError::input(format!("design file {src}: {k}: {e}")))?,
                 other => serde_json::Value::String(other.to_string()),
             };
             m.insert(k, j);
@@ -744,14 +752,18 @@ pub fn parse_design_map(
             serde_json::Value::String(s) => {
                 return Err(CliError::input(format!(
                     "{ctx}: {k} = {s}: {}",
-                    parse_finite(s).err().unwrap_or_else(|| "must be a number, not a string".into())
+                    parse_finite(s)
+                        .err()
+                        .unwrap_or_else(|| "must be a number, not a string".into())
                 )));
             }
             _ => None,
         };
         let x = x.ok_or_else(|| CliError::input(format!("{ctx}: {k} = {v}: not a number")))?;
         if !x.is_finite() {
-            return Err(CliError::input(format!("{ctx}: {k} = {x}: not a finite number")));
+            return Err(CliError::input(format!(
+                "{ctx}: {k} = {x}: not a finite number"
+            )));
         }
         out[i] = Some(x);
     }
@@ -796,7 +808,13 @@ impl DesignArgs {
                 CliError::input(format!(
                     "design{}: {} is missing (give it in the file or with --set {}=VALUE)",
                     if file_given {
-                        format!(" file {}", self.design.as_ref().map(|p| p.display().to_string()).unwrap_or_default())
+                        format!(
+                            " file {}",
+                            self.design
+                                .as_ref()
+                                .map(|p| p.display().to_string())
+                                .unwrap_or_default()
+                        )
                     } else {
                         String::new()
                     },
@@ -923,7 +941,10 @@ mod tests {
     #[test]
     fn errors_name_the_key() {
         let e = parse("bta = 3.0\n").unwrap_err().to_string();
-        assert!(e.contains("test.toml") && e.contains("bta") && e.contains("line 1"), "{e}");
+        assert!(
+            e.contains("test.toml") && e.contains("bta") && e.contains("line 1"),
+            "{e}"
+        );
         let e = parse("[physics]\nmu_f = -1.0\n").unwrap_err().to_string();
         assert!(e.contains("physics.mu_f must be greater than zero"), "{e}");
         let e = parse("beta = nan\n").unwrap_err().to_string();
@@ -958,23 +979,40 @@ mod tests {
     #[test]
     fn set_overrides() {
         assert_eq!(parse_set("R=0.1").unwrap(), (7, 0.1));
-        assert!(parse_set("Q=1").unwrap_err().to_string().contains("unknown design variable"));
-        assert!(parse_set("R=nan").unwrap_err().to_string().contains("finite"));
-        assert!(parse_set("R").unwrap_err().to_string().contains("NAME=VALUE"));
+        assert!(
+            parse_set("Q=1")
+                .unwrap_err()
+                .to_string()
+                .contains("unknown design variable")
+        );
+        assert!(
+            parse_set("R=nan")
+                .unwrap_err()
+                .to_string()
+                .contains("finite")
+        );
+        assert!(
+            parse_set("R")
+                .unwrap_err()
+                .to_string()
+                .contains("NAME=VALUE")
+        );
         let a = DesignArgs {
             design: None,
             set: vec!["T_i=0.6".into(), "T_f=0.5".into()],
         };
         let e = a.load(&Scenario::seed()).unwrap_err().to_string();
-        assert!(e.contains("T_f = 0.5 must be greater than T_i = 0.6"), "{e}");
+        assert!(
+            e.contains("T_f = 0.5 must be greater than T_i = 0.6"),
+            "{e}"
+        );
     }
 
     #[test]
     fn design_map_from_output_json() {
         let d = Design::<f64>::seed_midpoint(2.5);
         let j = serde_json::json!({"design": design_json(&d), "pi": 1.0});
-        let m: BTreeMap<String, serde_json::Value> =
-            serde_json::from_value(j).unwrap();
+        let m: BTreeMap<String, serde_json::Value> = serde_json::from_value(j).unwrap();
         let v = parse_design_map(&m, "x").unwrap();
         assert_eq!(v.map(|x| x.unwrap()), d.to_array());
     }

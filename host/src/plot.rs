@@ -97,7 +97,12 @@ fn padded(lo: f64, hi: f64) -> (f64, f64) {
 }
 
 fn extent<'a>(pts: impl Iterator<Item = &'a [f64; 2]>) -> (f64, f64, f64, f64) {
-    let mut e = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let mut e = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for p in pts {
         if p[0].is_finite() && p[1].is_finite() {
             e.0 = e.0.min(p[0]);
@@ -261,7 +266,10 @@ impl Draw for SimPlot {
         ))?
         .label("ground")
         .legend(|(x, y)| {
-            PathElement::new([(x - 8, y), (x + 8, y)], RGBColor(120, 80, 40).stroke_width(2))
+            PathElement::new(
+                [(x - 8, y), (x + 8, y)],
+                RGBColor(120, 80, 40).stroke_width(2),
+            )
         });
         c.draw_series(
             self.targets
@@ -322,7 +330,11 @@ impl Draw for Sweep1Plot {
     {
         root.fill(&WHITE)?;
         let e = extent(self.xs.iter().map(|x| [*x, 0.0]).collect::<Vec<_>>().iter());
-        let (x0, x1) = if e.0 < e.1 { (e.0, e.1) } else { padded(e.0, e.1) };
+        let (x0, x1) = if e.0 < e.1 {
+            (e.0, e.1)
+        } else {
+            padded(e.0, e.1)
+        };
         let ymax = self.scores[0]
             .iter()
             .copied()
@@ -334,7 +346,10 @@ impl Draw for Sweep1Plot {
             .x_label_area_size(45)
             .y_label_area_size(55)
             .build_cartesian_2d(x0..x1, 0.0..(ymax * 1.05))?;
-        c.configure_mesh().x_desc(&self.var).y_desc("score").draw()?;
+        c.configure_mesh()
+            .x_desc(&self.var)
+            .y_desc("score")
+            .draw()?;
         let colours = [RGBColor(20, 20, 20), HIT, LANDING];
         for (k, name) in SCORES.iter().enumerate() {
             let col = colours[k];
@@ -376,7 +391,11 @@ pub struct Sweep2Plot {
 
 /// A perceptual-ish colour ramp (dark blue, teal, yellow) for `t` in [0, 1].
 pub fn ramp(t: f64) -> RGBColor {
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let stops = [
         (68.0, 1.0, 84.0),
         (59.0, 82.0, 139.0),
@@ -419,7 +438,11 @@ impl Draw for Sweep2Plot {
         let nx = self.xs.len();
         for (k, area) in panels.iter().enumerate() {
             let v = &self.scores[k];
-            let lo = v.iter().copied().filter(|x| x.is_finite()).fold(f64::INFINITY, f64::min);
+            let lo = v
+                .iter()
+                .copied()
+                .filter(|x| x.is_finite())
+                .fold(f64::INFINITY, f64::min);
             let hi = v
                 .iter()
                 .copied()
@@ -502,8 +525,15 @@ impl Animation {
         }
         let i = path.partition_point(|p| p.0 <= t);
         let (a, b) = (path[i - 1], path[i]);
-        let f = if b.0 > a.0 { (t - a.0) / (b.0 - a.0) } else { 0.0 };
-        Some((std::array::from_fn(|k| a.1[k] + f * (b.1[k] - a.1[k])), true))
+        let f = if b.0 > a.0 {
+            (t - a.0) / (b.0 - a.0)
+        } else {
+            0.0
+        };
+        Some((
+            std::array::from_fn(|k| a.1[k] + f * (b.1[k] - a.1[k])),
+            true,
+        ))
     }
 
     fn frame<DB: DrawingBackend>(
@@ -535,7 +565,11 @@ impl Animation {
         let mut down = Vec::new();
         for p in &self.parcels {
             if let Some((pos, up)) = Self::parcel_at(p, t) {
-                if up { airborne.push(pos) } else { down.push(pos) }
+                if up {
+                    airborne.push(pos)
+                } else {
+                    down.push(pos)
+                }
             }
         }
         let body = &self.body[fi];
@@ -545,9 +579,18 @@ impl Animation {
             } else {
                 (ranges[2], ranges[3])
             };
-            let proj = move |p: &[f64; 3]| if view == 0 { (p[0], p[1]) } else { (p[1], p[2]) };
+            let proj = move |p: &[f64; 3]| {
+                if view == 0 {
+                    (p[0], p[1])
+                } else {
+                    (p[1], p[2])
+                }
+            };
             let mut c = ChartBuilder::on(area)
-                .caption(if view == 0 { "top view" } else { "side view" }, ("sans-serif", 15))
+                .caption(
+                    if view == 0 { "top view" } else { "side view" },
+                    ("sans-serif", 15),
+                )
                 .margin(8)
                 .x_label_area_size(35)
                 .y_label_area_size(50)
@@ -556,13 +599,29 @@ impl Animation {
                 .x_desc(if view == 0 { "x, m" } else { "y, m" })
                 .y_desc(if view == 0 { "y, m" } else { "z, m" })
                 .draw()?;
-            c.draw_series(self.targets.iter().zip(&self.target_hit_time).map(|(q, h)| {
-                let col = if h.is_some_and(|ht| ht <= t) { HIT } else { MISSED };
-                let p = [q[0], q[1], 0.0];
-                Circle::new(proj(&p), 2, col.filled())
-            }))?;
-            c.draw_series(down.iter().map(|p| Circle::new(proj(p), 1, LANDING.mix(0.4).filled())))?;
-            c.draw_series(airborne.iter().map(|p| Circle::new(proj(p), 2, LANDING.filled())))?;
+            c.draw_series(
+                self.targets
+                    .iter()
+                    .zip(&self.target_hit_time)
+                    .map(|(q, h)| {
+                        let col = if h.is_some_and(|ht| ht <= t) {
+                            HIT
+                        } else {
+                            MISSED
+                        };
+                        let p = [q[0], q[1], 0.0];
+                        Circle::new(proj(&p), 2, col.filled())
+                    }),
+            )?;
+            c.draw_series(
+                down.iter()
+                    .map(|p| Circle::new(proj(p), 1, LANDING.mix(0.4).filled())),
+            )?;
+            c.draw_series(
+                airborne
+                    .iter()
+                    .map(|p| Circle::new(proj(p), 2, LANDING.filled())),
+            )?;
             for (a, b) in BODY_LINES {
                 c.draw_series(LineSeries::new(
                     [proj(&body[a]), proj(&body[b])],
@@ -576,7 +635,8 @@ impl Animation {
     /// Writes the animation as a GIF (`delay_ms` per frame).
     pub fn write_gif(&self, p: &Path, size: (u32, u32), delay_ms: u32) -> Result<(), CliError> {
         register_font();
-        let fail = |e: Box<dyn Error>| CliError::input(format!("{}: cannot draw: {e}", p.display()));
+        let fail =
+            |e: Box<dyn Error>| CliError::input(format!("{}: cannot draw: {e}", p.display()));
         let mut top: Vec<[f64; 2]> = self.targets.clone();
         let mut side: Vec<[f64; 2]> = self.targets.iter().map(|q| [q[1], 0.0]).collect();
         for b in &self.body {
@@ -633,7 +693,11 @@ mod tests {
             title: "test".into(),
             var: "R, m".into(),
             xs: vec![0.1, 0.2, 0.3],
-            scores: [vec![1.0, 0.5, 0.7], vec![0.2, 0.6, 0.4], vec![0.1, 0.3, 0.2]],
+            scores: [
+                vec![1.0, 0.5, 0.7],
+                vec![0.2, 0.6, 0.4],
+                vec![0.1, 0.3, 0.2],
+            ],
         };
         render(&p, (400, 300), &plot).unwrap();
         assert!(std::fs::metadata(&p).unwrap().len() > 1000);

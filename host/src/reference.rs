@@ -207,17 +207,6 @@ pub enum RefFate {
     Truncated,
 }
 
-impl RefFate {
-    /// Lower-case name as used in CSV output.
-    pub fn name(self) -> &'static str {
-        match self {
-            RefFate::Landed => "landed",
-            RefFate::Lost => "lost",
-            RefFate::Truncated => "truncated",
-        }
-    }
-}
-
 /// One parcel of the reference.
 #[derive(Clone, Copy, Debug)]
 pub struct RefParcel {
@@ -253,8 +242,6 @@ pub struct RefOutcome {
     pub n_physical: u64,
     /// Computational parcels simulated.
     pub simulated: u32,
-    /// Targets in the field.
-    pub targets_total: u32,
     /// Targets hit by at least one parcel (T_h).
     pub targets_hit: u32,
     /// Parcels that hit at least one target (P_h, computational).
@@ -366,7 +353,8 @@ impl<'a> Parcel<'a> {
     }
 
     fn rk4(&self, y: &State, h: f64) -> State {
-        let axpy = |a: &State, k: &State, s: f64| -> State { std::array::from_fn(|i| a[i] + s * k[i]) };
+        let axpy =
+            |a: &State, k: &State, s: f64| -> State { std::array::from_fn(|i| a[i] + s * k[i]) };
         let k1 = self.deriv(y);
         let k2 = self.deriv(&axpy(y, &k1, 0.5 * h));
         let k3 = self.deriv(&axpy(y, &k2, 0.5 * h));
@@ -411,11 +399,7 @@ impl<'a> Parcel<'a> {
             }
             y = y1;
             tau = if last { tau_max } else { tau + hh };
-            let grow = if err > 0.0 {
-                0.9 * err.powf(-0.2)
-            } else {
-                4.0
-            };
+            let grow = if err > 0.0 { 0.9 * err.powf(-0.2) } else { 4.0 };
             h = hh * grow.clamp(0.2, 4.0);
             h = h.min(0.25);
         }
@@ -509,11 +493,11 @@ pub fn parcel_count(d: &Design<f64>) -> Result<u64, RefError> {
     Ok(n as u64)
 }
 
-/// Releases (index order): (index, nozzle, time, position, velocity).
-pub fn releases(
-    sc: &Scenario<f64>,
-    d: &Design<f64>,
-) -> Result<(u64, Vec<(u32, u8, f64, V3, V3)>), RefError> {
+/// One parcel's release: (index, nozzle, time, position, velocity).
+pub type RefRelease = (u32, u8, f64, V3, V3);
+
+/// The physical parcel count and the releases in index order.
+pub fn releases(sc: &Scenario<f64>, d: &Design<f64>) -> Result<(u64, Vec<RefRelease>), RefError> {
     let n = parcel_count(d)?;
     let m = match sc.parcel_budget {
         Some(b) if (b as u64) < n => b as u64,
@@ -651,7 +635,6 @@ pub fn run(
     Ok(RefOutcome {
         n_physical: n,
         simulated,
-        targets_total: targets.len() as u32,
         targets_hit,
         parcels_hit,
         pi: sc.w1 * (1.0 - th) + sc.w2 * (1.0 - ph),
@@ -694,7 +677,12 @@ mod tests {
 
     #[test]
     fn coordinated_centre_is_integral_of_velocity() {
-        for omega in [[0.0, 0.0, 1.2], [0.3, -0.2, 0.9], [1e-5, 0.0, 2e-5], [0.0; 3]] {
+        for omega in [
+            [0.0, 0.0, 1.2],
+            [0.3, -0.2, 0.9],
+            [1e-5, 0.0, 2e-5],
+            [0.0; 3],
+        ] {
             let mut d = Design::seed_midpoint(2.5);
             d.omega = omega;
             let k = RefKinematics::new(&d, true);
@@ -716,7 +704,10 @@ mod tests {
             let want = add(d.r0, acc);
             let got = k.centre(t);
             for i in 0..3 {
-                assert!((got[i] - want[i]).abs() < 1e-9, "{omega:?}: {got:?} {want:?}");
+                assert!(
+                    (got[i] - want[i]).abs() < 1e-9,
+                    "{omega:?}: {got:?} {want:?}"
+                );
             }
         }
     }
@@ -752,7 +743,11 @@ mod tests {
         let sc = seed();
         let r = 5e-6;
         let p = Parcel::new(&sc, r);
-        let (y, _, landed, _) = p.fly([0.0, 0.0, 10.0, 0.0, 0.0, 0.0], 1.0, RefTolerance::default());
+        let (y, _, landed, _) = p.fly(
+            [0.0, 0.0, 10.0, 0.0, 0.0, 0.0],
+            1.0,
+            RefTolerance::default(),
+        );
         assert!(!landed);
         let vt = 2.0 * r * r * sc.physics.rho_p * sc.physics.g / (9.0 * sc.physics.mu_f);
         assert!(((-y[5]) - vt).abs() / vt < 1e-6, "{} {vt}", -y[5]);

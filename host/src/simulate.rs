@@ -8,8 +8,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use cropdust_core::aircraft::{Kinematics, NOZZLE_TIPS};
-use cropdust_core::{Design, Fate, Outcome, ParcelRecord, Real, SeedEvaluator, VAR_NAMES};
 use cropdust_core::scenario::VAR_UNITS;
+use cropdust_core::{Design, Fate, Outcome, ParcelRecord, Real, SeedEvaluator, VAR_NAMES};
 
 use crate::cli_error::CliError;
 use crate::io::{self, DesignArgs, HostScenario, ScenarioArgs};
@@ -81,7 +81,10 @@ pub fn evaluate_records<R: Real>(
 }
 
 /// Evaluates a design without keeping records.
-pub fn evaluate<R: Real>(ev: &mut HostEvaluator<R>, d: &Design<f64>) -> Result<Outcome<R>, CliError> {
+pub fn evaluate<R: Real>(
+    ev: &mut HostEvaluator<R>,
+    d: &Design<f64>,
+) -> Result<Outcome<R>, CliError> {
     ev.evaluate(&d.cast::<R>(), &mut cropdust_core::NoSink)
         .map_err(|e| CliError::input(format!("design: {e}")))
 }
@@ -243,7 +246,12 @@ pub fn sample_indices(n: u32, k: u32) -> Vec<u32> {
         .collect()
 }
 
-fn run_typed<R: Real>(a: &SimulateArgs, h: &HostScenario, d: &Design<f64>, source: &str) -> Result<(), CliError> {
+fn run_typed<R: Real>(
+    a: &SimulateArgs,
+    h: &HostScenario,
+    d: &Design<f64>,
+    source: &str,
+) -> Result<(), CliError> {
     let mut ev = evaluator::<R>(h)?;
     let t0 = Instant::now();
     let (out, recs) = evaluate_records(&mut ev, d)?;
@@ -287,8 +295,14 @@ fn run_typed<R: Real>(a: &SimulateArgs, h: &HostScenario, d: &Design<f64>, sourc
             "fates     landed {}, lost {}, truncated {}, step-limited {}",
             out.landed, out.lost, out.truncated, out.step_limited
         );
-        println!("targets   T_h = {} of T_tot = {}", out.targets_hit, out.targets_total);
-        println!("hits      P_h = {} of P_tot = {}", out.parcels_hit, out.simulated);
+        println!(
+            "targets   T_h = {} of T_tot = {}",
+            out.targets_hit, out.targets_total
+        );
+        println!(
+            "hits      P_h = {} of P_tot = {}",
+            out.parcels_hit, out.simulated
+        );
         println!("cost      Pi1 = 1 - T_h/T_tot = {:.6}", out.pi1.to_f64());
         println!("          Pi2 = 1 - P_h/P_tot = {:.6}", out.pi2.to_f64());
         println!(
@@ -355,7 +369,16 @@ fn run_typed<R: Real>(a: &SimulateArgs, h: &HostScenario, d: &Design<f64>, sourc
         plot::render(p, (1600, 800), &sp)?;
     }
     if let Some(p) = &a.animate {
-        crate::animate::write(p, &ev, d, &kin, &recs, a.frames, a.animate_parcels, &h.source)?;
+        crate::animate::write(
+            p,
+            &ev,
+            d,
+            &kin,
+            &recs,
+            a.frames,
+            a.animate_parcels,
+            &h.source,
+        )?;
     }
     Ok(())
 }
@@ -365,10 +388,7 @@ pub fn run(a: SimulateArgs) -> Result<(), CliError> {
     let h = a.scenario.load()?;
     let (d, source) = a.design.load(&h.scenario)?;
     if let Some(p) = &a.animate {
-        if !p
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("gif"))
-        {
+        if !p.extension().is_some_and(|e| e.eq_ignore_ascii_case("gif")) {
             return Err(CliError::input(format!(
                 "{}: the animation is written as GIF: the file must end in .gif",
                 p.display()

@@ -4,8 +4,8 @@
 
 use std::path::PathBuf;
 
-use cropdust_core::{Design, Outcome, Real, VAR_NAMES};
 use cropdust_core::scenario::VAR_UNITS;
+use cropdust_core::{Design, Outcome, Real, VAR_NAMES};
 
 use crate::batch::{evaluate_all, results_csv};
 use crate::cli_error::CliError;
@@ -89,8 +89,11 @@ pub fn parse_axis(s: &str) -> Result<Axis, CliError> {
     Ok(Axis { var, values })
 }
 
+/// One grid point: its indices along the axes and its design.
+pub type GridPoint = (Vec<usize>, Design<f64>);
+
 /// The grid's designs, x fastest, and their grid indices.
-pub fn grid(base: &Design<f64>, axes: &[Axis]) -> Result<Vec<(Vec<usize>, Design<f64>)>, CliError> {
+pub fn grid(base: &Design<f64>, axes: &[Axis]) -> Result<Vec<GridPoint>, CliError> {
     let mut out = Vec::new();
     let ny = axes.get(1).map_or(1, |a| a.values.len());
     for iy in 0..ny {
@@ -130,7 +133,12 @@ fn scores<R: Real>(o: &Outcome<R>) -> [f64; 3] {
     [o.pi.to_f64(), th, ph]
 }
 
-fn run_typed<R: Real>(a: &SweepArgs, h: &HostScenario, base: &Design<f64>, axes: &[Axis]) -> Result<(), CliError> {
+fn run_typed<R: Real>(
+    a: &SweepArgs,
+    h: &HostScenario,
+    base: &Design<f64>,
+    axes: &[Axis],
+) -> Result<(), CliError> {
     let pts = grid(base, axes)?;
     let designs: Vec<Design<f64>> = pts.iter().map(|p| p.1).collect();
     let outs = evaluate_all::<R>(h, &designs, a.threads, "sweep")?;
@@ -185,7 +193,9 @@ fn run_typed<R: Real>(a: &SweepArgs, h: &HostScenario, base: &Design<f64>, axes:
 /// Runs `cropdust sweep`.
 pub fn run(a: SweepArgs) -> Result<(), CliError> {
     if a.vars.len() > 2 {
-        return Err(CliError::input("sweep: give --var once (1-D) or twice (2-D)"));
+        return Err(CliError::input(
+            "sweep: give --var once (1-D) or twice (2-D)",
+        ));
     }
     let axes = a
         .vars
@@ -223,19 +233,32 @@ mod tests {
         assert!(parse_axis("R=0.05:0.2").is_err());
         assert!(parse_axis("Q=0:1:2").is_err());
         assert!(parse_axis("R=0:1:0").is_err());
-        assert!(parse_axis("R=nan:1:3").unwrap_err().to_string().contains("finite"));
+        assert!(
+            parse_axis("R=nan:1:3")
+                .unwrap_err()
+                .to_string()
+                .contains("finite")
+        );
     }
 
     #[test]
     fn grid_is_x_fastest_and_checks_points() {
         let base = Design::seed_midpoint(2.5);
-        let axes = [parse_axis("R=0.1:0.2:2").unwrap(), parse_axis("A=0:0.5:3").unwrap()];
+        let axes = [
+            parse_axis("R=0.1:0.2:2").unwrap(),
+            parse_axis("A=0:0.5:3").unwrap(),
+        ];
         let g = grid(&base, &axes).unwrap();
         assert_eq!(g.len(), 6);
         assert_eq!(g[1].0, vec![1, 0]);
         assert_eq!(g[1].1.radius, 0.2);
         assert_eq!(g[2].1.amplitude, 0.25);
         let bad = [parse_axis("R=-0.1:0.1:3").unwrap()];
-        assert!(grid(&base, &bad).unwrap_err().to_string().contains("R = -0.1"));
+        assert!(
+            grid(&base, &bad)
+                .unwrap_err()
+                .to_string()
+                .contains("R = -0.1")
+        );
     }
 }

@@ -17,11 +17,20 @@
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
+pub mod aircraft;
+pub mod drag;
 pub mod error;
+pub mod eval;
+pub mod integrate;
 pub mod real;
+pub mod release;
+pub mod rng;
 pub mod scenario;
+pub mod targets;
+pub mod wind;
 
 pub use error::Error;
+pub use eval::{Evaluator, Fate, NoSink, Outcome, ParcelRecord, ParcelSink, SeedEvaluator};
 pub use real::Real;
 pub use scenario::{Design, Horizon, NVARS, Noise, Nozzles, Scenario, Scheme, VAR_NAMES, Wind};
 

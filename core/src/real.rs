@@ -56,6 +56,11 @@ pub trait Real:
     /// one `x64`. Write both from the same literal (the crate's `k!` macro does), so that no
     /// `f64` arithmetic enters the `f32` path.
     fn lit(x32: f32, x64: f64) -> Self;
+    /// pi.
+    #[inline(always)]
+    fn pi() -> Self {
+        Self::lit(core::f32::consts::PI, core::f64::consts::PI)
+    }
     /// `n` as a real (exact for `n < 2^24` in `f32`).
     fn from_u32(n: u32) -> Self;
     /// Conversion from `f64`, for hosts that read settings in double precision. Not used by the

@@ -249,8 +249,8 @@ impl<R: Real> Scheme<R> {
     /// convergence study (`tests/convergence.rs`, `cropdust study convergence`).
     pub fn default_adaptive() -> Self {
         Scheme::Dp54 {
-            atol_pos: k!(2e-4),
-            atol_vel: k!(2e-4),
+            atol_pos: k!(2e-6),
+            atol_vel: k!(2e-6),
             dt_init: k!(0.02),
             dt_max: k!(0.5),
         }

@@ -1,0 +1,229 @@
+//! The aircraft: a 13-point rigid body moving with constant velocity and turning with constant
+//! angular velocity about its centre (MODEL.md 2).
+//!
+//! Offsets follow the exact rigid rotation `r_cp(t) = Rot(omega t) r_cp(0)` (Rodrigues'
+//! formula), the solution the seed's Euler update (eqs. 1.6-1.9) approximates. With
+//! `coordinated`, the centre velocity turns with the body, `v_c(t) = Rot(omega t) v_c(0)`, and
+//! the centre's position is its exact integral.
+
+use crate::real::{Real, k};
+use crate::scenario::Design;
+
+/// The body's 13 points relative to the centre, m (MODEL.md 2, seed `Plane.m`). Index `i` is
+/// MODEL.md's point `i + 1`.
+pub const BODY: [[f32; 3]; 13] = [
+    [0.0, 15.0, 0.0],   // 1 cockpit
+    [-20.0, 5.0, 0.0],  // 2 left wingtip
+    [20.0, 5.0, 0.0],   // 3 right wingtip
+    [0.0, -15.0, 0.0],  // 4 tail centre
+    [-5.0, -15.0, 0.0], // 5 tail left
+    [5.0, -15.0, 0.0],  // 6 tail right
+    [0.0, -15.0, 5.0],  // 7 top of tail
+    [-20.0, 5.0, 0.0],  // 8 left nozzle root
+    [-20.0, 5.0, -2.0], // 9 left nozzle tip
+    [0.0, 5.0, 0.0],    // 10 centre nozzle root
+    [0.0, 5.0, -2.0],   // 11 centre nozzle tip
+    [20.0, 5.0, 0.0],   // 12 right nozzle root
+    [20.0, 5.0, -2.0],  // 13 right nozzle tip
+];
+
+/// Indices into [`BODY`] of the nozzle tips: left, centre, right.
+pub const NOZZLE_TIPS: [usize; 3] = [8, 10, 12];
+
+/// Cross product.
+#[inline(always)]
+pub fn cross<R: Real>(a: [R; 3], b: [R; 3]) -> [R; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// Dot product.
+#[inline(always)]
+pub fn dot<R: Real>(a: [R; 3], b: [R; 3]) -> R {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// A body offset as type `R`.
+pub fn body_point<R: Real>(i: usize) -> [R; 3] {
+    let p = BODY[i % 13];
+    // The table's values are small integers: exact in both precisions.
+    p.map(|c| R::lit(c, c as f64))
+}
+
+/// The aircraft's motion for one design.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Kinematics<R> {
+    r0: [R; 3],
+    v0: [R; 3],
+    omega: [R; 3],
+    /// |omega|.
+    rate: R,
+    /// omega / |omega| (zero when at rest).
+    axis: [R; 3],
+    coordinated: bool,
+}
+
+impl<R: Real> Kinematics<R> {
+    /// The motion of `design`'s aircraft; `coordinated` as in the scenario.
+    pub fn new(design: &Design<R>, coordinated: bool) -> Self {
+        let omega = design.omega;
+        let rate = dot(omega, omega).sqrt();
+        let axis = if rate > R::ZERO {
+            omega.map(|w| w / rate)
+        } else {
+            [R::ZERO; 3]
+        };
+        Kinematics {
+            r0: design.r0,
+            v0: [R::ZERO, design.v_plane, R::ZERO],
+            omega,
+            rate,
+            axis,
+            coordinated,
+        }
+    }
+
+    /// `Rot(omega t) v`.
+    pub fn rotate(&self, t: R, v: [R; 3]) -> [R; 3] {
+        if self.rate <= R::ZERO {
+            return v;
+        }
+        let th = self.rate * t;
+        let (s, c) = (th.sin(), th.cos());
+        let kv = cross(self.axis, v);
+        let kd = dot(self.axis, v) * (R::ONE - c);
+        [
+            v[0] * c + kv[0] * s + self.axis[0] * kd,
+            v[1] * c + kv[1] * s + self.axis[1] * kd,
+            v[2] * c + kv[2] * s + self.axis[2] * kd,
+        ]
+    }
+
+    /// Centre position `r_c(t)`.
+    pub fn centre(&self, t: R) -> [R; 3] {
+        let d = if self.coordinated && self.rate > R::ZERO {
+            // Integral of Rot(omega s) v0 over [0, t]:
+            // t v0 + t f1(th) (k x v0) + t f2(th) (k x (k x v0)),
+            // f1 = (1 - cos th) / th, f2 = 1 - sin th / th (series for small th).
+            let th = self.rate * t;
+            let (f1, f2) = if th.abs() < k!(0.02) {
+                let t2 = th * th;
+                (
+                    th * (k!(0.5) - t2 / k!(24.0)),
+                    t2 * (R::ONE / k!(6.0) - t2 / k!(120.0)),
+                )
+            } else {
+                ((R::ONE - th.cos()) / th, R::ONE - th.sin() / th)
+            };
+            let kv = cross(self.axis, self.v0);
+            let kkv = cross(self.axis, kv);
+            core::array::from_fn(|i| t * (self.v0[i] + f1 * kv[i] + f2 * kkv[i]))
+        } else {
+            self.v0.map(|v| v * t)
+        };
+        [self.r0[0] + d[0], self.r0[1] + d[1], self.r0[2] + d[2]]
+    }
+
+    /// Centre velocity `v_c(t)`.
+    pub fn centre_velocity(&self, t: R) -> [R; 3] {
+        if self.coordinated {
+            self.rotate(t, self.v0)
+        } else {
+            self.v0
+        }
+    }
+
+    /// Position of body point `i` (0-based; MODEL.md's point `i + 1`) at time `t`.
+    pub fn point(&self, i: usize, t: R) -> [R; 3] {
+        let c = self.centre(t);
+        let o = self.rotate(t, body_point(i));
+        [c[0] + o[0], c[1] + o[1], c[2] + o[2]]
+    }
+
+    /// Velocity of body point `i` at time `t`: `v_c + omega x r_cp`.
+    pub fn point_velocity(&self, i: usize, t: R) -> [R; 3] {
+        let vc = self.centre_velocity(t);
+        let w = cross(self.omega, self.rotate(t, body_point(i)));
+        [vc[0] + w[0], vc[1] + w[1], vc[2] + w[2]]
+    }
+
+    /// Unit nozzle direction `n0(t) = unit(tip - root) = Rot(omega t) (0, 0, -1)` (all three
+    /// nozzles point the same way).
+    pub fn nozzle_dir(&self, t: R) -> [R; 3] {
+        self.rotate(t, [R::ZERO, R::ZERO, -R::ONE])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn design(omega: [f64; 3]) -> Design<f64> {
+        let mut d = Design::seed_midpoint(2.5);
+        d.omega = omega;
+        d
+    }
+
+    fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    }
+
+    #[test]
+    fn rigid_rotation_keeps_distances() {
+        let kin = Kinematics::new(&design([0.7, -1.3, 1.9]), false);
+        for &t in &[0.0, 0.3, 1.1, 2.5] {
+            for i in 0..13 {
+                for j in 0..13 {
+                    let d0 = dist(kin.point(i, 0.0), kin.point(j, 0.0));
+                    let dt = dist(kin.point(i, t), kin.point(j, t));
+                    assert!((d0 - dt).abs() < 1e-9, "points {i},{j} at t={t}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn rotation_is_about_the_centre() {
+        let kin = Kinematics::new(&design([0.0, 0.0, 1.0]), false);
+        let d = design([0.0, 0.0, 1.0]);
+        let c = kin.centre(1.0);
+        assert!((c[1] - (d.r0[1] + d.v_plane)).abs() < 1e-12);
+        // Cockpit at (0, 15, 0) turned by 1 rad about z.
+        let p = kin.point(0, 1.0);
+        assert!((p[0] - c[0] + 15.0 * 1.0_f64.sin()).abs() < 1e-12);
+        assert!((p[1] - c[1] - 15.0 * 1.0_f64.cos()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn velocities_are_derivatives_of_positions() {
+        for coordinated in [false, true] {
+            for omega in [[0.0, 0.0, 0.0], [0.2, -0.5, 1.5], [1e-4, 0.0, 2e-4]] {
+                let kin = Kinematics::new(&design(omega), coordinated);
+                for &t in &[0.1, 0.9, 2.2] {
+                    let h = 1e-6;
+                    for i in [0usize, 10, 12] {
+                        let (a, b) = (kin.point(i, t + h), kin.point(i, t - h));
+                        let v = kin.point_velocity(i, t);
+                        for c in 0..3 {
+                            let fd = (a[c] - b[c]) / (2.0 * h);
+                            assert!((fd - v[c]).abs() < 1e-5, "{coordinated} {omega:?} {i} {c}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn nozzle_points_down_without_rotation() {
+        let kin = Kinematics::new(&design([0.0; 3]), true);
+        assert_eq!(kin.nozzle_dir(1.0), [0.0, 0.0, -1.0]);
+        let tip = kin.point(10, 0.0);
+        let root = kin.point(9, 0.0);
+        assert_eq!(tip[2] - root[2], -2.0);
+    }
+}

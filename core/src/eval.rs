@@ -1,0 +1,841 @@
+//! Evaluating one design on one scenario: release, flight, landing, scoring (MODEL.md 1-4).
+//!
+//! Parcels flow through a fixed buffer of `B` lanes laid out as a structure of arrays. Each sweep
+//! makes one step attempt for every active lane (the loop vectorises on the host), then a scalar
+//! pass retires the lanes that landed or reached their horizon (hit test, record to the sink) and
+//! refills them with the next parcels of the release schedule. Memory does not grow with the
+//! number of parcels `N`; a parcel's trajectory does not depend on `B` or on its lane.
+//!
+//! ```
+//! use cropdust_core::{Design, Scenario};
+//! use cropdust_core::eval::{NoSink, SeedEvaluator};
+//!
+//! let scenario = Scenario::<f32>::seed();
+//! let mut ev = SeedEvaluator::<f32>::new(&scenario).unwrap();
+//! let mut design = Design::seed_midpoint(scenario.t_total);
+//! design.radius = 0.2; // a few hundred parcels: quick
+//! let out = ev.evaluate(&design, &mut NoSink).unwrap();
+//! assert!(out.pi >= 0.0 && out.pi <= 2.0);
+//! assert_eq!(out.landed + out.lost + out.truncated + out.step_limited, out.simulated);
+//! ```
+
+use crate::aircraft::Kinematics;
+use crate::drag::DragModel;
+use crate::error::Error;
+use crate::integrate::{self, Dynamics, Lane, Stepper, attempt, event, land};
+use crate::real::Real;
+use crate::release::noise_direction;
+use crate::release::{Count, Release, parcel_count, release};
+use crate::rng::{Stream, stream};
+use crate::scenario::{Design, Horizon, Scenario, Scheme};
+use crate::targets::TargetField;
+use crate::wind::WindModel;
+
+/// How a parcel's flight ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Fate {
+    /// Reached the ground (landing point interpolated to z = 0).
+    Landed,
+    /// Still airborne after `max_flight_time`: drift, hits nothing.
+    Lost,
+    /// `Truncate` horizon: airborne at `T`, scored at its ground projection.
+    Truncated,
+    /// Abandoned after `max_steps_per_parcel` step attempts; hits nothing.
+    StepLimited,
+}
+
+/// One computational parcel's result, passed to a [`ParcelSink`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct ParcelRecord<R> {
+    /// Computational index (release order).
+    pub index: u32,
+    /// Nozzle: 0 left, 1 centre, 2 right.
+    pub nozzle: u8,
+    /// Release time, s.
+    pub release_time: R,
+    /// Release position, m.
+    pub release_pos: [R; 3],
+    /// Release velocity, m/s.
+    pub release_vel: [R; 3],
+    /// Where it was scored (x, y), m: the landing point, or the ground projection for
+    /// `Truncated`, or the last position for `Lost` and `StepLimited`.
+    pub landing: [R; 2],
+    /// Flight time, s.
+    pub flight_time: R,
+    /// How the flight ended.
+    pub fate: Fate,
+    /// Whether it hit at least one target.
+    pub hit: bool,
+}
+
+/// Receives every parcel's record, in completion order (not index order).
+pub trait ParcelSink<R> {
+    /// Called once per computational parcel.
+    fn record(&mut self, rec: &ParcelRecord<R>);
+}
+
+/// A sink that discards records.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoSink;
+
+impl<R> ParcelSink<R> for NoSink {
+    #[inline]
+    fn record(&mut self, _: &ParcelRecord<R>) {}
+}
+
+impl<R, F: FnMut(&ParcelRecord<R>)> ParcelSink<R> for F {
+    fn record(&mut self, rec: &ParcelRecord<R>) {
+        self(rec)
+    }
+}
+
+/// The result of one evaluation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Outcome<R> {
+    /// Physical parcels `N`.
+    pub n_physical: u64,
+    /// Computational parcels simulated (`N`, or the budget, each then standing for
+    /// `n_physical / simulated` physical parcels).
+    pub simulated: u32,
+    /// Parcels that reached the ground.
+    pub landed: u32,
+    /// Parcels lost to drift (airborne past `max_flight_time`).
+    pub lost: u32,
+    /// Parcels airborne at `T` under the `Truncate` horizon.
+    pub truncated: u32,
+    /// Parcels abandoned at the step limit.
+    pub step_limited: u32,
+    /// Targets in the field, `T_tot`.
+    pub targets_total: u32,
+    /// Targets hit, `T_h`.
+    pub targets_hit: u32,
+    /// Computational parcels that hit at least one target, `P_h` (in computational parcels).
+    pub parcels_hit: u32,
+    /// `1 - T_h / T_tot`.
+    pub pi1: R,
+    /// `1 - P_h / P_tot` (1 when nothing is released).
+    pub pi2: R,
+    /// `w1 pi1 + w2 pi2`.
+    pub pi: R,
+    /// Step attempts made, all parcels together.
+    pub steps: u64,
+}
+
+impl<R: Real> Outcome<R> {
+    /// `true` when the scores count weighted computational parcels (a parcel budget applied).
+    pub fn weighted(&self) -> bool {
+        (self.simulated as u64) < self.n_physical
+    }
+}
+
+/// Per-lane bookkeeping the kernel does not touch.
+#[derive(Clone, Copy, Debug, Default)]
+struct Meta<R> {
+    index: u32,
+    nozzle: u8,
+    time: R,
+    pos: [R; 3],
+    vel: [R; 3],
+    steps: u32,
+}
+
+/// Structure-of-arrays lane buffer.
+#[derive(Clone, Debug)]
+struct Lanes<R, const B: usize> {
+    x: [R; B],
+    y: [R; B],
+    z: [R; B],
+    vx: [R; B],
+    vy: [R; B],
+    vz: [R; B],
+    ax: [R; B],
+    ay: [R; B],
+    az: [R; B],
+    tau: [R; B],
+    dt: [R; B],
+    tmax: [R; B],
+    /// Start of the last attempt (for landing interpolation).
+    px: [R; B],
+    py: [R; B],
+    pz: [R; B],
+    pvx: [R; B],
+    pvy: [R; B],
+    pvz: [R; B],
+    ev: [u8; B],
+    meta: [Meta<R>; B],
+}
+
+impl<R: Real, const B: usize> Lanes<R, B> {
+    fn new() -> Self {
+        let z = [R::ZERO; B];
+        Lanes {
+            x: z,
+            y: z,
+            z,
+            vx: z,
+            vy: z,
+            vz: z,
+            ax: z,
+            ay: z,
+            az: z,
+            tau: z,
+            dt: z,
+            tmax: z,
+            px: z,
+            py: z,
+            pz: z,
+            pvx: z,
+            pvy: z,
+            pvz: z,
+            ev: [0; B],
+            meta: [Meta::default(); B],
+        }
+    }
+
+    #[inline(always)]
+    fn load(&self, i: usize) -> Lane<R> {
+        Lane {
+            r: [self.x[i], self.y[i], self.z[i]],
+            v: [self.vx[i], self.vy[i], self.vz[i]],
+            a: [self.ax[i], self.ay[i], self.az[i]],
+            tau: self.tau[i],
+            dt: self.dt[i],
+            tmax: self.tmax[i],
+        }
+    }
+
+    #[inline(always)]
+    fn store(&mut self, i: usize, l: &Lane<R>) {
+        (self.x[i], self.y[i], self.z[i]) = (l.r[0], l.r[1], l.r[2]);
+        (self.vx[i], self.vy[i], self.vz[i]) = (l.v[0], l.v[1], l.v[2]);
+        (self.ax[i], self.ay[i], self.az[i]) = (l.a[0], l.a[1], l.a[2]);
+        self.tau[i] = l.tau;
+        self.dt[i] = l.dt;
+        self.tmax[i] = l.tmax;
+    }
+
+    /// One attempt for lanes `0..n`: the vectorised sweep, one loop per scheme so that the loop
+    /// body has no switch.
+    #[inline(never)]
+    fn sweep(&mut self, n: usize, st: &Stepper<R>, d: &Dynamics<R>) {
+        match st.scheme {
+            Scheme::Euler { dt } => {
+                self.sweep_with(n, |l, p| integrate::attempt_fixed::<R, false>(d, l, p, dt))
+            }
+            Scheme::Rk4 { dt } => {
+                self.sweep_with(n, |l, p| integrate::attempt_fixed::<R, true>(d, l, p, dt))
+            }
+            Scheme::Dp54 {
+                atol_pos,
+                atol_vel,
+                dt_max,
+                ..
+            } => {
+                let (ip, iv, dmin) = (R::ONE / atol_pos, R::ONE / atol_vel, st.dt_min);
+                self.sweep_with(n, |l, p| {
+                    integrate::attempt_dp54(d, l, p, ip, iv, dt_max, dmin)
+                })
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn sweep_with<F: Fn(&mut Lane<R>, &mut ([R; 3], [R; 3])) -> u8>(&mut self, n: usize, f: F) {
+        let n = n.min(B);
+        for i in 0..n {
+            let mut l = self.load(i);
+            let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
+            let e = f(&mut l, &mut prev);
+            self.store(i, &l);
+            (self.px[i], self.py[i], self.pz[i]) = (prev.0[0], prev.0[1], prev.0[2]);
+            (self.pvx[i], self.pvy[i], self.pvz[i]) = (prev.1[0], prev.1[1], prev.1[2]);
+            self.ev[i] = e;
+        }
+    }
+
+    fn copy_lane(&mut self, from: usize, to: usize) {
+        let l = self.load(from);
+        self.store(to, &l);
+        self.meta[to] = self.meta[from];
+    }
+}
+
+/// Everything one evaluation needs, with fixed capacities: `B` lanes, `32 * C` targets, `G`
+/// grid cells. Build once per scenario ([`Evaluator::new`]), evaluate many designs. `Clone` it
+/// for each thread.
+#[derive(Clone, Debug)]
+pub struct Evaluator<R, const B: usize, const C: usize, const G: usize> {
+    scenario: Scenario<R>,
+    field: TargetField<R, C, G>,
+    lanes: Lanes<R, B>,
+}
+
+/// The host's evaluator for the seed's sizes: 64 lanes, 1024 targets, 4096 grid cells
+/// (about 40 KB).
+pub type SeedEvaluator<R> = Evaluator<R, 64, 32, 4096>;
+
+/// What one design needs during its evaluation.
+struct Run<R> {
+    dynamics: Dynamics<R>,
+    stepper: Stepper<R>,
+    kin: Kinematics<R>,
+    count: Count<R>,
+    noise: Stream,
+    next: u32,
+}
+
+impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C, G> {
+    /// An evaluator for `scenario`, its targets laid out by `scenario.targets`.
+    pub fn new(scenario: &Scenario<R>) -> Result<Self, Error> {
+        scenario.validate()?;
+        Self::check_lanes()?;
+        Ok(Evaluator {
+            scenario: *scenario,
+            field: TargetField::disk(&scenario.targets)?,
+            lanes: Lanes::new(),
+        })
+    }
+
+    /// An evaluator for `scenario` with explicit target points (x, y) instead of the disk.
+    pub fn with_targets(scenario: &Scenario<R>, points: &[[R; 2]]) -> Result<Self, Error> {
+        scenario.validate()?;
+        Self::check_lanes()?;
+        Ok(Evaluator {
+            scenario: *scenario,
+            field: TargetField::from_points(points)?,
+            lanes: Lanes::new(),
+        })
+    }
+
+    fn check_lanes() -> Result<(), Error> {
+        if B == 0 {
+            return Err(Error::Capacity {
+                what: "lanes",
+                needed: 1,
+                capacity: 0,
+            });
+        }
+        Ok(())
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario<R> {
+        &self.scenario
+    }
+
+    /// The target field (its hit flags are those of the last evaluation).
+    pub fn field(&self) -> &TargetField<R, C, G> {
+        &self.field
+    }
+
+    /// Original indices of the targets hit in the last evaluation.
+    pub fn targets_hit(&self) -> impl Iterator<Item = u32> + '_ {
+        self.field.hit_targets()
+    }
+
+    fn prepare(&self, design: &Design<R>) -> Result<Run<R>, Error> {
+        design.validate()?;
+        let s = &self.scenario;
+        let p = &s.physics;
+        Ok(Run {
+            dynamics: Dynamics {
+                g: p.g,
+                drag: DragModel::new(design.radius, p.rho_p, p.rho_a, p.mu_f),
+                wind: WindModel::new(&s.wind),
+            },
+            stepper: Stepper::new(s.scheme),
+            kin: Kinematics::new(design, s.coordinated),
+            count: parcel_count(design, s)?,
+            noise: stream(s.noise_seed),
+            next: 0,
+        })
+    }
+
+    fn next_release(&self, run: &mut Run<R>, design: &Design<R>) -> Release<R> {
+        let j = run.next;
+        run.next += 1;
+        let xi = noise_direction(&mut run.noise, self.scenario.noise);
+        release(
+            &run.kin,
+            design,
+            self.scenario.nozzles,
+            j,
+            run.count.time(j),
+            xi,
+        )
+    }
+
+    fn horizon(&self, t_release: R) -> R {
+        match self.scenario.horizon {
+            Horizon::Follow { max_flight_time } => max_flight_time,
+            Horizon::Truncate => self.scenario.t_total - t_release,
+        }
+    }
+
+    /// Evaluates `design`: every parcel is released, flown and scored; each record goes to
+    /// `sink`. Errors: an invalid design ([`Design::validate`]) or more parcels than
+    /// [`crate::release::MAX_PARCELS`] without a budget.
+    pub fn evaluate<S: ParcelSink<R>>(
+        &mut self,
+        design: &Design<R>,
+        sink: &mut S,
+    ) -> Result<Outcome<R>, Error> {
+        let mut run = self.prepare(design)?;
+        let s = self.scenario;
+        let h = s.beta * design.radius + s.target_radius;
+        self.field.index(h);
+        let mut out = Outcome {
+            n_physical: run.count.physical,
+            simulated: run.count.simulated,
+            landed: 0,
+            lost: 0,
+            truncated: 0,
+            step_limited: 0,
+            targets_total: self.field.len() as u32,
+            targets_hit: 0,
+            parcels_hit: 0,
+            pi1: R::ZERO,
+            pi2: R::ZERO,
+            pi: R::ZERO,
+            steps: 0,
+        };
+        let total = run.count.simulated;
+        let mut active = 0usize;
+        loop {
+            // Fill free lanes; parcels released on or below the ground, or with no time left,
+            // are scored at once.
+            while active < B && run.next < total {
+                let rel = self.next_release(&mut run, design);
+                let tmax = self.horizon(rel.time);
+                if rel.pos[2] <= R::ZERO || tmax <= R::ZERO {
+                    let fate = if rel.pos[2] <= R::ZERO {
+                        Fate::Landed
+                    } else {
+                        Fate::Truncated
+                    };
+                    self.finish(&mut out, sink, &rel, rel.pos, R::ZERO, fate);
+                    continue;
+                }
+                let lane = run.stepper.start(&run.dynamics, rel.pos, rel.vel, tmax);
+                self.lanes.store(active, &lane);
+                self.lanes.meta[active] = Meta {
+                    index: rel.index,
+                    nozzle: rel.nozzle,
+                    time: rel.time,
+                    pos: rel.pos,
+                    vel: rel.vel,
+                    steps: 0,
+                };
+                active += 1;
+            }
+            if active == 0 {
+                break;
+            }
+            self.lanes.sweep(active, &run.stepper, &run.dynamics);
+            out.steps += active as u64;
+            // Retire finished lanes (swap-remove).
+            let mut i = 0;
+            while i < active {
+                self.lanes.meta[i].steps += 1;
+                let e = self.lanes.ev[i];
+                let over = self.lanes.meta[i].steps >= s.max_steps_per_parcel;
+                if e == event::NONE && !over {
+                    i += 1;
+                    continue;
+                }
+                let m = self.lanes.meta[i];
+                let rel = Release {
+                    index: m.index,
+                    nozzle: m.nozzle,
+                    time: m.time,
+                    pos: m.pos,
+                    vel: m.vel,
+                };
+                let l = self.lanes.load(i);
+                if e == event::LAND {
+                    let p0 = [self.lanes.px[i], self.lanes.py[i], self.lanes.pz[i]];
+                    let v0 = [self.lanes.pvx[i], self.lanes.pvy[i], self.lanes.pvz[i]];
+                    let (x, y, th) = land(p0, v0, l.r, l.v, l.dt);
+                    self.finish(
+                        &mut out,
+                        sink,
+                        &rel,
+                        [x, y, R::ZERO],
+                        l.tau + th * l.dt,
+                        Fate::Landed,
+                    );
+                } else {
+                    let fate = if over && e == event::NONE {
+                        Fate::StepLimited
+                    } else if matches!(s.horizon, Horizon::Truncate) {
+                        Fate::Truncated
+                    } else {
+                        Fate::Lost
+                    };
+                    self.finish(&mut out, sink, &rel, l.r, l.tau, fate);
+                }
+                active -= 1;
+                if i != active {
+                    self.lanes.copy_lane(active, i);
+                    self.lanes.ev[i] = self.lanes.ev[active];
+                    self.lanes.px[i] = self.lanes.px[active];
+                    self.lanes.py[i] = self.lanes.py[active];
+                    self.lanes.pz[i] = self.lanes.pz[active];
+                    self.lanes.pvx[i] = self.lanes.pvx[active];
+                    self.lanes.pvy[i] = self.lanes.pvy[active];
+                    self.lanes.pvz[i] = self.lanes.pvz[active];
+                    // The moved lane has not been counted yet this sweep: its step counter was
+                    // not bumped, so do not advance i.
+                }
+            }
+        }
+        out.targets_hit = self.field.hit_count();
+        let t_tot = R::from_u32(out.targets_total);
+        out.pi1 = R::ONE - R::from_u32(out.targets_hit) / t_tot;
+        out.pi2 = if total == 0 {
+            R::ONE
+        } else {
+            R::ONE - R::from_u32(out.parcels_hit) / R::from_u32(total)
+        };
+        out.pi = s.w1 * out.pi1 + s.w2 * out.pi2;
+        Ok(out)
+    }
+
+    fn finish<S: ParcelSink<R>>(
+        &mut self,
+        out: &mut Outcome<R>,
+        sink: &mut S,
+        rel: &Release<R>,
+        at: [R; 3],
+        flight_time: R,
+        fate: Fate,
+    ) {
+        let scored = matches!(fate, Fate::Landed | Fate::Truncated);
+        let hit = scored && self.field.hit(at[0], at[1]);
+        match fate {
+            Fate::Landed => out.landed += 1,
+            Fate::Lost => out.lost += 1,
+            Fate::Truncated => out.truncated += 1,
+            Fate::StepLimited => out.step_limited += 1,
+        }
+        out.parcels_hit += hit as u32;
+        sink.record(&ParcelRecord {
+            index: rel.index,
+            nozzle: rel.nozzle,
+            release_time: rel.time,
+            release_pos: rel.pos,
+            release_vel: rel.vel,
+            landing: [at[0], at[1]],
+            flight_time,
+            fate,
+            hit,
+        });
+    }
+
+    /// Follows computational parcel `parcel` of `design` alone and calls `f(flight_time,
+    /// position)` at release and after every accepted step, ending with the landing point (or the
+    /// last position). Returns the parcel's record (not hit-tested: `hit` is `false`), or `None`
+    /// when the design releases fewer parcels.
+    pub fn trace<F: FnMut(R, [R; 3])>(
+        &self,
+        design: &Design<R>,
+        parcel: u32,
+        mut f: F,
+    ) -> Result<Option<ParcelRecord<R>>, Error> {
+        let mut run = self.prepare(design)?;
+        if parcel >= run.count.simulated {
+            return Ok(None);
+        }
+        let mut rel = self.next_release(&mut run, design);
+        while rel.index < parcel {
+            rel = self.next_release(&mut run, design);
+        }
+        let tmax = self.horizon(rel.time);
+        let mut rec = ParcelRecord {
+            index: rel.index,
+            nozzle: rel.nozzle,
+            release_time: rel.time,
+            release_pos: rel.pos,
+            release_vel: rel.vel,
+            landing: [rel.pos[0], rel.pos[1]],
+            flight_time: R::ZERO,
+            fate: Fate::Landed,
+            hit: false,
+        };
+        f(R::ZERO, rel.pos);
+        if rel.pos[2] <= R::ZERO || tmax <= R::ZERO {
+            rec.fate = if rel.pos[2] <= R::ZERO {
+                Fate::Landed
+            } else {
+                Fate::Truncated
+            };
+            return Ok(Some(rec));
+        }
+        let mut lane = run.stepper.start(&run.dynamics, rel.pos, rel.vel, tmax);
+        let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
+        for _ in 0..self.scenario.max_steps_per_parcel {
+            let tau0 = lane.tau;
+            match attempt(&run.stepper, &run.dynamics, &mut lane, &mut prev) {
+                event::LAND => {
+                    let (x, y, th) = land(prev.0, prev.1, lane.r, lane.v, lane.dt);
+                    rec.landing = [x, y];
+                    rec.flight_time = lane.tau + th * lane.dt;
+                    f(rec.flight_time, [x, y, R::ZERO]);
+                    return Ok(Some(rec));
+                }
+                event::HORIZON => {
+                    f(lane.tau, lane.r);
+                    rec.landing = [lane.r[0], lane.r[1]];
+                    rec.flight_time = lane.tau;
+                    rec.fate = if matches!(self.scenario.horizon, Horizon::Truncate) {
+                        Fate::Truncated
+                    } else {
+                        Fate::Lost
+                    };
+                    return Ok(Some(rec));
+                }
+                _ => {
+                    if lane.tau > tau0 {
+                        f(lane.tau, lane.r);
+                    }
+                }
+            }
+        }
+        rec.landing = [lane.r[0], lane.r[1]];
+        rec.flight_time = lane.tau;
+        rec.fate = Fate::StepLimited;
+        Ok(Some(rec))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::{stream, uniform};
+
+    /// A random design inside the seed bounds, with a large radius so that N stays small.
+    fn random_design(s: &mut Stream) -> Design<f64> {
+        let b = crate::scenario::seed_bounds(2.5);
+        let mut a: [f64; 13] =
+            core::array::from_fn(|i| b[i].0 + (b[i].1 - b[i].0) * uniform::<f64>(s));
+        a[7] = 0.15 + 0.05 * uniform::<f64>(s);
+        a[11] = 10.0 + 10.0 * uniform::<f64>(s);
+        Design::from_array(a)
+    }
+
+    fn records<R: Real, const B: usize>(
+        scen: &Scenario<R>,
+        d: &Design<R>,
+    ) -> (Outcome<R>, std::vec::Vec<ParcelRecord<R>>) {
+        let mut ev = Evaluator::<R, B, 32, 4096>::new(scen).unwrap();
+        let mut v = std::vec::Vec::new();
+        let out = ev
+            .evaluate(d, &mut |r: &ParcelRecord<R>| v.push(*r))
+            .unwrap();
+        v.sort_by_key(|r| r.index);
+        (out, v)
+    }
+
+    #[test]
+    fn outcome_is_consistent_and_in_range() {
+        let scen = Scenario::<f64>::seed();
+        let mut s = stream(21);
+        for _ in 0..6 {
+            let d = random_design(&mut s);
+            let (o, recs) = records::<f64, 64>(&scen, &d);
+            assert_eq!(
+                o.landed + o.lost + o.truncated + o.step_limited,
+                o.simulated
+            );
+            assert_eq!(recs.len() as u32, o.simulated);
+            assert_eq!(recs.iter().filter(|r| r.hit).count() as u32, o.parcels_hit);
+            assert!((0.0..=2.0).contains(&o.pi), "{}", o.pi);
+            assert!(o.targets_hit <= o.targets_total);
+            for (k, r) in recs.iter().enumerate() {
+                assert_eq!(r.index as usize, k);
+                assert!(r.flight_time.is_finite() && r.landing.iter().all(|c| c.is_finite()));
+            }
+        }
+    }
+
+    /// A parcel's result does not depend on the batch size or its lane: same bits.
+    #[test]
+    fn batch_size_does_not_change_any_bit() {
+        let scen = Scenario::<f32>::seed();
+        let mut s = stream(4);
+        for _ in 0..3 {
+            let d: Design<f32> = random_design(&mut s).cast();
+            let (o1, r1) = records::<f32, 1>(&scen, &d);
+            let (o7, r7) = records::<f32, 7>(&scen, &d);
+            let (o64, r64) = records::<f32, 64>(&scen, &d);
+            assert_eq!(o1, o7);
+            assert_eq!(o1, o64);
+            assert_eq!(r1, r7);
+            assert_eq!(r1, r64);
+        }
+    }
+
+    #[test]
+    fn deterministic_across_calls() {
+        let scen = Scenario::<f32>::seed();
+        let mut ev = SeedEvaluator::<f32>::new(&scen).unwrap();
+        let d: Design<f32> = random_design(&mut stream(9)).cast();
+        let a = ev.evaluate(&d, &mut NoSink).unwrap();
+        let b = ev.evaluate(&d, &mut NoSink).unwrap();
+        assert_eq!(a, b);
+    }
+
+    /// f32 against f64 with the default scheme, parcel by parcel (same noise): landing within
+    /// 1 cm, flight time within 1 ms, on designs across the bounds.
+    #[test]
+    fn f32_tracks_f64() {
+        let s64 = Scenario::<f64>::seed();
+        let s32 = Scenario::<f32>::seed();
+        let mut s = stream(33);
+        let mut worst = (0.0_f64, 0.0_f64);
+        for _ in 0..6 {
+            let d = random_design(&mut s);
+            let (o64, r64) = records::<f64, 64>(&s64, &d);
+            let (o32, r32) = records::<f32, 64>(&s32, &d.cast());
+            assert_eq!(o64.simulated, o32.simulated);
+            for (a, b) in r64.iter().zip(&r32) {
+                let dx = a.landing[0] - b.landing[0] as f64;
+                let dy = a.landing[1] - b.landing[1] as f64;
+                worst.0 = worst.0.max((dx * dx + dy * dy).sqrt());
+                worst.1 = worst.1.max((a.flight_time - b.flight_time as f64).abs());
+            }
+            assert!(
+                (o64.pi - o32.pi as f64).abs() < 0.02,
+                "{} vs {}",
+                o64.pi,
+                o32.pi
+            );
+        }
+        assert!(worst.0 < 0.01 && worst.1 < 1e-3, "{worst:?}");
+    }
+
+    #[test]
+    fn nothing_released_scores_two_or_less() {
+        let scen = Scenario::<f64>::seed();
+        let mut ev = SeedEvaluator::<f64>::new(&scen).unwrap();
+        let mut d = Design::seed_midpoint(2.5);
+        d.t_f = d.t_i; // empty window
+        let o = ev.evaluate(&d, &mut NoSink).unwrap();
+        assert_eq!(
+            (o.simulated, o.targets_hit, o.pi1, o.pi2, o.pi),
+            (0, 0, 1.0, 1.0, 2.0)
+        );
+    }
+
+    #[test]
+    fn truncate_scores_airborne_parcels() {
+        let mut scen = Scenario::<f64>::seed();
+        scen.horizon = Horizon::Truncate;
+        let mut d = Design::seed_midpoint(2.5);
+        d.radius = 0.2;
+        d.r0[2] = 250.0;
+        d.v_drop = 100.0;
+        d.omega = [0.0; 3];
+        let (o, recs) = records::<f64, 64>(&scen, &d);
+        assert!(o.truncated > 0);
+        for r in &recs {
+            assert!(r.release_time + r.flight_time <= 2.5 + 1e-9);
+        }
+    }
+
+    #[test]
+    fn drift_is_lost() {
+        let mut scen = Scenario::<f64>::seed();
+        scen.horizon = Horizon::Follow {
+            max_flight_time: 0.5,
+        };
+        let mut d = Design::seed_midpoint(2.5);
+        d.radius = 0.2;
+        let (o, recs) = records::<f64, 64>(&scen, &d);
+        assert_eq!(o.lost, o.simulated);
+        assert!(recs.iter().all(|r| r.fate == Fate::Lost && !r.hit));
+        assert_eq!(o.parcels_hit, 0);
+    }
+
+    #[test]
+    fn released_underground_lands_at_once() {
+        let scen = Scenario::<f64>::seed();
+        let mut d = Design::seed_midpoint(2.5);
+        d.radius = 0.2;
+        d.r0[2] = -10.0;
+        let (o, recs) = records::<f64, 64>(&scen, &d);
+        assert_eq!(o.landed, o.simulated);
+        assert!(recs.iter().all(|r| r.flight_time == 0.0));
+    }
+
+    #[test]
+    fn budget_weights_parcels() {
+        let mut scen = Scenario::<f32>::seed();
+        scen.parcel_budget = Some(100);
+        let mut ev = SeedEvaluator::<f32>::new(&scen).unwrap();
+        let d = Design::seed_midpoint(2.5);
+        let o = ev.evaluate(&d, &mut NoSink).unwrap();
+        assert_eq!(o.simulated, 100);
+        assert!(o.weighted() && o.n_physical > 100);
+    }
+
+    #[test]
+    fn step_limit_is_reported() {
+        let mut scen = Scenario::<f64>::seed();
+        scen.max_steps_per_parcel = 2;
+        scen.scheme = Scheme::Rk4 { dt: 1e-3 };
+        let mut d = Design::seed_midpoint(2.5);
+        d.radius = 0.2;
+        let (o, _) = records::<f64, 64>(&scen, &d);
+        assert_eq!(o.step_limited, o.simulated);
+    }
+
+    #[test]
+    fn trace_matches_evaluate() {
+        let scen = Scenario::<f32>::seed();
+        let ev = SeedEvaluator::<f32>::new(&scen).unwrap();
+        let d: Design<f32> = random_design(&mut stream(2)).cast();
+        let (_, recs) = records::<f32, 64>(&scen, &d);
+        let mut points = 0;
+        let last = ev.trace(&d, 5, |_, _| points += 1).unwrap().unwrap();
+        assert!(points >= 2);
+        assert_eq!(last.landing, recs[5].landing);
+        assert_eq!(last.flight_time, recs[5].flight_time);
+        assert!(ev.trace(&d, u32::MAX, |_, _| {}).unwrap().is_none());
+    }
+
+    #[test]
+    fn bad_input_is_an_error() {
+        let scen = Scenario::<f32>::seed();
+        let mut ev = SeedEvaluator::<f32>::new(&scen).unwrap();
+        let mut d = Design::seed_midpoint(2.5);
+        d.radius = f32::NAN;
+        assert_eq!(ev.evaluate(&d, &mut NoSink), Err(Error::NonFinite("R")));
+        let mut d = Design::seed_midpoint(2.5);
+        d.radius = 1e-4; // 4e8 parcels with no budget
+        assert!(matches!(
+            ev.evaluate(&d, &mut NoSink),
+            Err(Error::Capacity {
+                what: "parcels",
+                ..
+            })
+        ));
+        let mut bad = scen;
+        bad.targets.count = 0;
+        assert_eq!(
+            SeedEvaluator::<f32>::new(&bad).unwrap_err(),
+            Error::EmptyField
+        );
+        bad.targets.count = 5000;
+        assert!(matches!(
+            SeedEvaluator::<f32>::new(&bad),
+            Err(Error::Capacity {
+                what: "targets",
+                ..
+            })
+        ));
+    }
+}

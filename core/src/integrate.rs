@@ -1,0 +1,532 @@
+//! Time stepping of one parcel (MODEL.md 1): forward Euler (the seed's), classical RK4, and
+//! Dormand-Prince 5(4) with a per-parcel adaptive step (the default).
+//!
+//! The parcel's equations are autonomous (the wind depends on altitude only), so each parcel is
+//! integrated in its own flight time `tau` from 0 at release. Every function here works on one
+//! lane's [`Lane`] state and is `#[inline(always)]` and branch-free (selects), so the batch loop
+//! in [`crate::eval`] that calls it for each lane of a structure-of-arrays buffer vectorises on
+//! the host, and a parcel's result never depends on the batch it was in.
+//!
+//! Ground event: a step that ends at `z <= 0` is a landing step; the landing point and time are
+//! found on the cubic Hermite interpolant of that step ([`land`]). With Dormand-Prince, a step
+//! that would cross the ground early in the step (linear estimate of the crossing before 80 %
+//! of the step) is retried with the step shortened to just past the crossing, so the
+//! interpolation only ever spans the last few per cent of a step, where it is most accurate.
+
+use crate::drag::DragModel;
+use crate::real::{Real, k};
+use crate::scenario::Scheme;
+use crate::wind::WindModel;
+
+/// The right-hand side of the parcel's equations for one design.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Dynamics<R> {
+    /// Gravity, m/s^2 (along -z).
+    pub g: R,
+    /// The drag law for this design's parcel radius.
+    pub drag: DragModel<R>,
+    /// The wind.
+    pub wind: WindModel<R>,
+}
+
+impl<R: Real> Dynamics<R> {
+    /// Acceleration of a parcel at altitude `z` with velocity `v`:
+    /// `g + f(|u|^2) u`, `u = v_f(z) - v`.
+    #[inline(always)]
+    pub fn accel(&self, z: R, v: [R; 3]) -> [R; 3] {
+        let w = self.wind.at(z);
+        let u = [w[0] - v[0], w[1] - v[1], w[2] - v[2]];
+        let f = self.drag.factor(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+        [f * u[0], f * u[1], f * u[2] - self.g]
+    }
+}
+
+/// One lane's integration state.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Lane<R> {
+    /// Position, m.
+    pub r: [R; 3],
+    /// Velocity, m/s.
+    pub v: [R; 3],
+    /// Acceleration at (r, v) (Dormand-Prince's first-same-as-last stage).
+    pub a: [R; 3],
+    /// Flight time since release, s.
+    pub tau: R,
+    /// Next step to try, s (for a landing step: the step that landed).
+    pub dt: R,
+    /// Flight time at which the parcel stops being followed, s.
+    pub tmax: R,
+}
+
+/// What a step attempt did.
+pub mod event {
+    /// The parcel is still in flight (the step was taken or retried).
+    pub const NONE: u8 = 0;
+    /// The step reached the ground: `prev` holds its start, the lane its end.
+    pub const LAND: u8 = 1;
+    /// The parcel reached its horizon `tmax` still airborne.
+    pub const HORIZON: u8 = 2;
+}
+
+/// The scheme with its settings in `R`, prepared once per evaluation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Stepper<R> {
+    /// The scheme.
+    pub scheme: Scheme<R>,
+    /// Smallest adaptive step: a step this short is accepted whatever its error estimate,
+    /// which guarantees progress.
+    pub dt_min: R,
+}
+
+impl<R: Real> Stepper<R> {
+    /// A stepper for a validated scheme.
+    pub fn new(scheme: Scheme<R>) -> Self {
+        Stepper {
+            scheme,
+            dt_min: k!(1e-6),
+        }
+    }
+
+    /// The first step and first-stage acceleration of a new parcel.
+    #[inline]
+    pub fn start(&self, dynamics: &Dynamics<R>, r: [R; 3], v: [R; 3], tmax: R) -> Lane<R> {
+        let dt = match self.scheme {
+            Scheme::Euler { dt } | Scheme::Rk4 { dt } => dt,
+            Scheme::Dp54 { dt_init, .. } => dt_init,
+        };
+        Lane {
+            r,
+            v,
+            a: dynamics.accel(r[2], v),
+            tau: R::ZERO,
+            dt,
+            tmax,
+        }
+    }
+}
+
+#[inline(always)]
+fn axpy<R: Real>(x: [R; 3], h: R, y: [R; 3]) -> [R; 3] {
+    [x[0] + h * y[0], x[1] + h * y[1], x[2] + h * y[2]]
+}
+
+/// One forward Euler step (seed eqs. 1.4-1.5): `v += h a(r, v)`, `r += h v_old`.
+#[inline(always)]
+pub fn euler<R: Real>(d: &Dynamics<R>, r: [R; 3], v: [R; 3], h: R) -> ([R; 3], [R; 3]) {
+    let a = d.accel(r[2], v);
+    (axpy(r, h, v), axpy(v, h, a))
+}
+
+/// One classical RK4 step.
+#[inline(always)]
+pub fn rk4<R: Real>(d: &Dynamics<R>, r: [R; 3], v: [R; 3], h: R) -> ([R; 3], [R; 3]) {
+    let half = h * k!(0.5);
+    let k1 = d.accel(r[2], v);
+    let v2 = axpy(v, half, k1);
+    let k2 = d.accel(r[2] + half * v[2], v2);
+    let v3 = axpy(v, half, k2);
+    let k3 = d.accel(r[2] + half * v2[2], v3);
+    let v4 = axpy(v, h, k3);
+    let k4 = d.accel(r[2] + h * v3[2], v4);
+    let s = h / k!(6.0);
+    let two = k!(2.0);
+    let comb = |a: [R; 3], b: [R; 3], c: [R; 3], e: [R; 3]| -> [R; 3] {
+        core::array::from_fn(|i| a[i] + two * (b[i] + c[i]) + e[i])
+    };
+    (
+        axpy(r, s, comb(v, v2, v3, v4)),
+        axpy(v, s, comb(k1, k2, k3, k4)),
+    )
+}
+
+/// One Dormand-Prince 5(4) step from `(r, v)` with first stage `a1 = a(r, v)`. Returns the
+/// fifth-order solution, its acceleration (the next first stage), and the error estimate's
+/// max-norm scaled by the tolerances (accept when <= 1).
+#[inline(always)]
+#[allow(clippy::type_complexity)]
+pub fn dp54<R: Real>(
+    d: &Dynamics<R>,
+    r: [R; 3],
+    v: [R; 3],
+    a1: [R; 3],
+    h: R,
+    inv_atol_pos: R,
+    inv_atol_vel: R,
+) -> ([R; 3], [R; 3], [R; 3], R) {
+    // Tableau (Dormand & Prince 1980).
+    let c = |n: f32, m: f32| R::lit(n / m, n as f64 / m as f64);
+    let v1 = v;
+    let k1 = a1;
+    let z1 = r[2];
+    let stage = |coef: &[(R, [R; 3], [R; 3])], zr: R, vr: [R; 3]| -> (R, [R; 3]) {
+        let mut z = zr;
+        let mut vv = vr;
+        for (a, vj, kj) in coef {
+            z += h * *a * vj[2];
+            vv = axpy(vv, h * *a, *kj);
+        }
+        (z, vv)
+    };
+    let (z2, v2) = stage(&[(c(1.0, 5.0), v1, k1)], z1, v);
+    let k2 = d.accel(z2, v2);
+    let (z3, v3) = stage(&[(c(3.0, 40.0), v1, k1), (c(9.0, 40.0), v2, k2)], z1, v);
+    let k3 = d.accel(z3, v3);
+    let (z4, v4) = stage(
+        &[
+            (c(44.0, 45.0), v1, k1),
+            (c(-56.0, 15.0), v2, k2),
+            (c(32.0, 9.0), v3, k3),
+        ],
+        z1,
+        v,
+    );
+    let k4 = d.accel(z4, v4);
+    let (z5, v5) = stage(
+        &[
+            (c(19372.0, 6561.0), v1, k1),
+            (c(-25360.0, 2187.0), v2, k2),
+            (c(64448.0, 6561.0), v3, k3),
+            (c(-212.0, 729.0), v4, k4),
+        ],
+        z1,
+        v,
+    );
+    let k5 = d.accel(z5, v5);
+    let (z6, v6) = stage(
+        &[
+            (c(9017.0, 3168.0), v1, k1),
+            (c(-355.0, 33.0), v2, k2),
+            (c(46732.0, 5247.0), v3, k3),
+            (c(49.0, 176.0), v4, k4),
+            (c(-5103.0, 18656.0), v5, k5),
+        ],
+        z1,
+        v,
+    );
+    let k6 = d.accel(z6, v6);
+    let b = [
+        c(35.0, 384.0),
+        R::ZERO,
+        c(500.0, 1113.0),
+        c(125.0, 192.0),
+        c(-2187.0, 6784.0),
+        c(11.0, 84.0),
+    ];
+    let vs = [v1, v2, v3, v4, v5, v6];
+    let ks = [k1, k2, k3, k4, k5, k6];
+    let mut rn = r;
+    let mut vn = v;
+    for j in 0..6 {
+        rn = axpy(rn, h * b[j], vs[j]);
+        vn = axpy(vn, h * b[j], ks[j]);
+    }
+    let k7 = d.accel(rn[2], vn);
+    // e = b - b_hat, with the seventh (FSAL) stage.
+    let e = [
+        c(71.0, 57600.0),
+        R::ZERO,
+        c(-71.0, 16695.0),
+        c(71.0, 1920.0),
+        c(-17253.0, 339200.0),
+        c(22.0, 525.0),
+    ];
+    let e7 = c(-1.0, 40.0);
+    let mut er = [R::ZERO; 3];
+    let mut ev = [R::ZERO; 3];
+    for j in 0..6 {
+        er = axpy(er, e[j], vs[j]);
+        ev = axpy(ev, e[j], ks[j]);
+    }
+    er = axpy(er, e7, vn);
+    ev = axpy(ev, e7, k7);
+    let mut err = R::ZERO;
+    for i in 0..3 {
+        err = err.max((h * er[i]).abs() * inv_atol_pos);
+        err = err.max((h * ev[i]).abs() * inv_atol_vel);
+    }
+    (rn, vn, k7, err)
+}
+
+/// One step attempt of `lane` with `stepper`: updates the lane in place, writes the state at
+/// the start of the attempt to `prev`, and returns an [`event`] code. Dispatches on the scheme;
+/// the batch loop calls the scheme's own function ([`attempt_fixed`], [`attempt_dp54`]) so that
+/// the loop body has no switch and vectorises.
+#[inline(always)]
+pub fn attempt<R: Real>(
+    st: &Stepper<R>,
+    d: &Dynamics<R>,
+    lane: &mut Lane<R>,
+    prev: &mut ([R; 3], [R; 3]),
+) -> u8 {
+    match st.scheme {
+        Scheme::Euler { dt } => attempt_fixed::<R, false>(d, lane, prev, dt),
+        Scheme::Rk4 { dt } => attempt_fixed::<R, true>(d, lane, prev, dt),
+        Scheme::Dp54 {
+            atol_pos,
+            atol_vel,
+            dt_max,
+            ..
+        } => attempt_dp54(
+            d,
+            lane,
+            prev,
+            R::ONE / atol_pos,
+            R::ONE / atol_vel,
+            dt_max,
+            st.dt_min,
+        ),
+    }
+}
+
+#[inline(always)]
+fn finish_attempt<R: Real>(
+    lane: &mut Lane<R>,
+    (r, v): ([R; 3], [R; 3]),
+    (rn, vn, an): ([R; 3], [R; 3], [R; 3]),
+    h: R,
+    to_horizon: bool,
+    accept: bool,
+    next_dt: R,
+) -> u8 {
+    let lands = accept && rn[2] <= R::ZERO;
+    let commit = accept && !lands;
+    lane.r = if accept { rn } else { r };
+    lane.v = if accept { vn } else { v };
+    lane.a = if accept { an } else { lane.a };
+    lane.tau = if commit { lane.tau + h } else { lane.tau };
+    lane.dt = if lands { h } else { next_dt };
+    let e_land = if lands { event::LAND } else { event::NONE };
+    if commit && to_horizon {
+        event::HORIZON
+    } else {
+        e_land
+    }
+}
+
+/// A fixed-step attempt: forward Euler (`RK4 = false`) or classical RK4 (`RK4 = true`) with
+/// step `dt` (shortened to end exactly at the horizon).
+#[inline(always)]
+pub fn attempt_fixed<R: Real, const RK4: bool>(
+    d: &Dynamics<R>,
+    lane: &mut Lane<R>,
+    prev: &mut ([R; 3], [R; 3]),
+    dt: R,
+) -> u8 {
+    let (r, v) = (lane.r, lane.v);
+    *prev = (r, v);
+    let remaining = lane.tmax - lane.tau;
+    let h = dt.min(remaining);
+    let (rn, vn) = if RK4 {
+        rk4(d, r, v, h)
+    } else {
+        euler(d, r, v, h)
+    };
+    finish_attempt(lane, (r, v), (rn, vn, lane.a), h, dt >= remaining, true, dt)
+}
+
+/// A Dormand-Prince attempt with error control and ground-event location (see the module
+/// docs). `inv_atol_*` are the reciprocal tolerances.
+#[inline(always)]
+pub fn attempt_dp54<R: Real>(
+    d: &Dynamics<R>,
+    lane: &mut Lane<R>,
+    prev: &mut ([R; 3], [R; 3]),
+    inv_atol_pos: R,
+    inv_atol_vel: R,
+    dt_max: R,
+    dt_min: R,
+) -> u8 {
+    let (r, v) = (lane.r, lane.v);
+    *prev = (r, v);
+    let remaining = lane.tmax - lane.tau;
+    let h = lane.dt.min(remaining);
+    let to_horizon = lane.dt >= remaining;
+    let (rn, vn, an, err) = dp54(d, r, v, lane.a, h, inv_atol_pos, inv_atol_vel);
+    let forced = h <= dt_min;
+    let ok = err <= R::ONE || forced;
+    // Standard controller: 0.9 err^(-1/5), factor within [0.2, 5].
+    let fac =
+        (k!(0.9) * err.clamp_to(k!(1e-12), k!(1e12)).fast_pow(k!(-0.2))).clamp_to(k!(0.2), k!(5.0));
+    let next = (h * fac).min(dt_max).max(dt_min);
+    // Ground event location: retry a crossing that happens early in the step.
+    let crosses = rn[2] <= R::ZERO;
+    let theta = r[2] / (r[2] - rn[2]);
+    let early = crosses && ok && !forced && theta < k!(0.8);
+    let retry = (h * theta.clamp_to(R::ZERO, R::ONE) * k!(1.05)).max(dt_min);
+    let next = if early { retry } else { next };
+    finish_attempt(
+        lane,
+        (r, v),
+        (rn, vn, an),
+        h,
+        to_horizon,
+        ok && !early,
+        next,
+    )
+}
+
+/// Landing inside a step of length `h` from `(r0, v0)` to `(r1, v1)` with `z0 > 0 >= z1`: the
+/// root of the cubic Hermite interpolant of `z` (Newton from the linear estimate, safeguarded
+/// to `[0, 1]`), and the interpolated `(x, y)`. Returns `(x, y, theta)`, the landing time being
+/// `tau + theta h`.
+pub fn land<R: Real>(r0: [R; 3], v0: [R; 3], r1: [R; 3], v1: [R; 3], h: R) -> (R, R, R) {
+    let herm = |t: R, p0: R, m0: R, p1: R, m1: R| -> (R, R) {
+        let t2 = t * t;
+        let t3 = t2 * t;
+        let two = k!(2.0);
+        let three = k!(3.0);
+        let h00 = two * t3 - three * t2 + R::ONE;
+        let h10 = t3 - two * t2 + t;
+        let h01 = three * t2 - two * t3;
+        let h11 = t3 - t2;
+        let val = h00 * p0 + h10 * m0 + h01 * p1 + h11 * m1;
+        // d/dt
+        let d00 = k!(6.0) * (t2 - t);
+        let d10 = three * t2 - k!(4.0) * t + R::ONE;
+        let d11 = three * t2 - two * t;
+        let der = d00 * p0 + d10 * m0 - d00 * p1 + d11 * m1;
+        (val, der)
+    };
+    let (z0, z1) = (r0[2], r1[2]);
+    let (m0, m1) = (h * v0[2], h * v1[2]);
+    let denom = z0 - z1;
+    let mut t = if denom > R::ZERO {
+        (z0 / denom).clamp_to(R::ZERO, R::ONE)
+    } else {
+        R::ONE
+    };
+    if z0 <= R::ZERO {
+        t = R::ZERO;
+    } else {
+        let (mut lo, mut hi) = (R::ZERO, R::ONE);
+        for _ in 0..8 {
+            let (f, df) = herm(t, z0, m0, z1, m1);
+            if f == R::ZERO {
+                break;
+            }
+            if f > R::ZERO {
+                lo = t
+            } else {
+                hi = t
+            }
+            let nt = if df < R::ZERO {
+                t - f / df
+            } else {
+                (lo + hi) * k!(0.5)
+            };
+            t = if nt >= lo && nt <= hi {
+                nt
+            } else {
+                (lo + hi) * k!(0.5)
+            };
+        }
+    }
+    let x = herm(t, r0[0], h * v0[0], r1[0], h * v1[0]).0;
+    let y = herm(t, r0[1], h * v0[1], r1[1], h * v1[1]).0;
+    (x, y, t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Wind;
+
+    fn dynamics(radius: f64, g: f64, rho_a: f64, mu_f: f64) -> Dynamics<f64> {
+        Dynamics {
+            g,
+            drag: DragModel::new(radius, 1000.0, rho_a, mu_f),
+            wind: WindModel::new(&Wind::default()),
+        }
+    }
+
+    fn fly(st: &Stepper<f64>, d: &Dynamics<f64>, r: [f64; 3], v: [f64; 3]) -> (f64, f64, f64, f64) {
+        let mut lane = st.start(d, r, v, 1000.0);
+        let mut prev = ([0.0; 3], [0.0; 3]);
+        for _ in 0..10_000_000 {
+            match attempt(st, d, &mut lane, &mut prev) {
+                event::LAND => {
+                    let (x, y, th) = land(prev.0, prev.1, lane.r, lane.v, lane.dt);
+                    return (x, y, lane.tau + th * lane.dt, lane.v[2]);
+                }
+                event::HORIZON => panic!("horizon"),
+                _ => {}
+            }
+        }
+        panic!("no landing");
+    }
+
+    fn tight() -> Scheme<f64> {
+        Scheme::Dp54 {
+            atol_pos: 1e-9,
+            atol_vel: 1e-9,
+            dt_init: 1e-3,
+            dt_max: 0.5,
+        }
+    }
+
+    /// Without air (rho_a tiny) the fall is the closed form, for every scheme.
+    #[test]
+    fn free_fall_closed_form() {
+        let d = dynamics(0.1, 9.81, 1e-30, 1e-30);
+        let (z0, vx, vz) = (150.0, 30.0, 12.0);
+        // z0 + vz t - g t^2 / 2 = 0
+        let t = (vz + (vz * vz + 2.0 * 9.81 * z0).sqrt()) / 9.81;
+        for (st, tol) in [
+            (Stepper::new(Scheme::Rk4 { dt: 0.05 }), 1e-9),
+            (Stepper::new(Scheme::default_adaptive()), 1e-6),
+            (Stepper::new(Scheme::Euler { dt: 1e-4 }), 1e-2),
+        ] {
+            let (x, y, tl, _) = fly(&st, &d, [0.0, 0.0, z0], [vx, 0.0, vz]);
+            assert!((tl - t).abs() < tol, "{:?}: {tl} vs {t}", st.scheme);
+            assert!((x - vx * t).abs() < 40.0 * tol, "{:?}: {x}", st.scheme);
+            assert_eq!(y, 0.0);
+        }
+    }
+
+    /// Terminal velocity in the Stokes regime: `v_t = 2 rho_p g R^2 / (9 mu_f)`.
+    #[test]
+    fn stokes_terminal_velocity() {
+        let radius = 2e-5; // Re << 1 at terminal speed
+        let d = dynamics(radius, 9.81, 1.225, 1.8e-5);
+        let vt = 2.0 * 1000.0 * 9.81 * radius * radius / (9.0 * 1.8e-5);
+        let re = 2.0 * radius * 1.225 * vt / 1.8e-5;
+        assert!(re < 1.0);
+        // A tight tolerance: the physics, not the default tolerance, is under test.
+        let st = Stepper::new(tight());
+        let (_, _, _, vz) = fly(&st, &d, [0.0, 0.0, 0.5], [0.0, 0.0, 0.0]);
+        assert!((vz.abs() / vt - 1.0).abs() < 1e-6, "{} vs {vt}", vz.abs());
+    }
+
+    /// Terminal velocity in the Newton regime (Cd = 0.5 for 400 < Re <= 3e5):
+    /// `v_t = sqrt(8 rho_p R g / (3 rho_a Cd))`.
+    #[test]
+    fn newton_terminal_velocity() {
+        let radius = 2e-3;
+        let d = dynamics(radius, 9.81, 1.225, 1.8e-5);
+        let vt = (8.0 * 1000.0 * radius * 9.81 / (3.0 * 1.225 * 0.5)).sqrt();
+        let re = 2.0 * radius * 1.225 * vt / 1.8e-5;
+        assert!(re > 400.0 && re < 3e5, "{re}");
+        let st = Stepper::new(tight());
+        let (_, _, _, vz) = fly(&st, &d, [0.0, 0.0, 2000.0], [0.0, 0.0, 0.0]);
+        assert!((vz.abs() / vt - 1.0).abs() < 1e-6, "{} vs {vt}", vz.abs());
+    }
+
+    #[test]
+    fn hermite_landing_is_exact_for_cubics() {
+        // z(t) = 10 - 5 t - 5 t^2 (a parabola: Hermite is exact) lands at t = 1 over h = 2.
+        let z = |t: f64| 10.0 - 5.0 * t - 5.0 * t * t;
+        let dz = |t: f64| -5.0 - 10.0 * t;
+        let (x, _, th) = land(
+            [0.0, 0.0, z(0.0)],
+            [3.0, 0.0, dz(0.0)],
+            [6.0, 0.0, z(2.0)],
+            [3.0, 0.0, dz(2.0)],
+            2.0,
+        );
+        assert!((th * 2.0 - 1.0).abs() < 1e-12, "{th}");
+        assert!((x - 3.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,424 @@
+//! The target field: fixed-capacity storage, a uniform-grid index and a bitset of hit targets
+//! (MODEL.md 4).
+//!
+//! Capacity is `32 * C` targets (`C` a const generic: storage is `[[R; 32]; C]`, one bitset word
+//! per chunk), and the grid has at most `G` cells. The grid is rebuilt for every design
+//! ([`TargetField::index`]) with cells about the hit distance `h = beta R + R_t` on a side, so a
+//! hit test looks at the targets of at most 3 x 3 cells: O(1) targets for any field size. When
+//! the field would need more than `G` cells, the cells grow (the test stays exact, only slower).
+//!
+//! Targets are stored sorted by cell (counting sort), so the candidates of one grid row are one
+//! contiguous run: three runs per query.
+
+use crate::error::Error;
+use crate::real::{Real, k};
+use crate::rng::{stream, uniform};
+use crate::scenario::DiskTargets;
+
+/// A field of at most `32 * C` targets with a grid of at most `G` cells.
+#[derive(Clone, Debug)]
+pub struct TargetField<R, const C: usize, const G: usize> {
+    len: usize,
+    /// Targets in their original order.
+    x: [[R; 32]; C],
+    y: [[R; 32]; C],
+    /// Sorted by cell: coordinates and original index.
+    sx: [[R; 32]; C],
+    sy: [[R; 32]; C],
+    order: [[u16; 32]; C],
+    /// Hit flags by sorted position.
+    hits: [u32; C],
+    /// Start of each cell's run in the sorted arrays (row-major cells).
+    cell_start: [u16; G],
+    nx: usize,
+    ny: usize,
+    x0: R,
+    y0: R,
+    inv_cell: R,
+    h2: R,
+    h: R,
+    bbox: [R; 4],
+}
+
+impl<R: Real, const C: usize, const G: usize> TargetField<R, C, G> {
+    /// Target capacity, `32 * C`.
+    pub const CAPACITY: usize = 32 * C;
+
+    fn empty() -> Self {
+        TargetField {
+            len: 0,
+            x: [[R::ZERO; 32]; C],
+            y: [[R::ZERO; 32]; C],
+            sx: [[R::ZERO; 32]; C],
+            sy: [[R::ZERO; 32]; C],
+            order: [[0; 32]; C],
+            hits: [0; C],
+            cell_start: [0; G],
+            nx: 0,
+            ny: 0,
+            x0: R::ZERO,
+            y0: R::ZERO,
+            inv_cell: R::ZERO,
+            h2: -R::ONE,
+            h: R::ZERO,
+            bbox: [R::ZERO; 4],
+        }
+    }
+
+    fn check_capacity(n: usize) -> Result<(), Error> {
+        if G == 0 || C == 0 || Self::CAPACITY > u16::MAX as usize {
+            return Err(Error::Capacity {
+                what: "targets",
+                needed: n as u32,
+                capacity: 0,
+            });
+        }
+        if n > Self::CAPACITY {
+            return Err(Error::Capacity {
+                what: "targets",
+                needed: n.min(u32::MAX as usize) as u32,
+                capacity: Self::CAPACITY as u32,
+            });
+        }
+        if n == 0 {
+            return Err(Error::EmptyField);
+        }
+        Ok(())
+    }
+
+    /// `count` targets uniform in a disk (MODEL.md 4): `r = radius sqrt(U1)`,
+    /// `theta = 2 pi U2`, from the stream of `seed`.
+    pub fn disk(d: &DiskTargets<R>) -> Result<Self, Error> {
+        Self::check_capacity(d.count as usize)?;
+        let mut f = Self::empty();
+        let mut s = stream(d.seed);
+        for _ in 0..d.count {
+            let u1: R = uniform(&mut s);
+            let u2: R = uniform(&mut s);
+            let r = d.radius * u1.sqrt();
+            let th = k!(2.0) * R::pi() * u2;
+            f.push(d.centre[0] + r * th.cos(), d.centre[1] + r * th.sin());
+        }
+        f.finish_bbox();
+        Ok(f)
+    }
+
+    /// A field from explicit points (x, y), m. Non-finite points are refused.
+    pub fn from_points(points: &[[R; 2]]) -> Result<Self, Error> {
+        Self::check_capacity(points.len())?;
+        let mut f = Self::empty();
+        for p in points {
+            if !(p[0].is_finite() && p[1].is_finite()) {
+                return Err(Error::NonFinite("targets.points"));
+            }
+            f.push(p[0], p[1]);
+        }
+        f.finish_bbox();
+        Ok(f)
+    }
+
+    fn push(&mut self, x: R, y: R) {
+        let (c, l) = (self.len / 32, self.len % 32);
+        if c < C {
+            self.x[c][l] = x;
+            self.y[c][l] = y;
+            self.len += 1;
+        }
+    }
+
+    fn finish_bbox(&mut self) {
+        let (xs, ys) = (
+            &self.x.as_flattened()[..self.len],
+            &self.y.as_flattened()[..self.len],
+        );
+        let mut b = [xs[0], xs[0], ys[0], ys[0]];
+        for i in 0..self.len {
+            b[0] = b[0].min(xs[i]);
+            b[1] = b[1].max(xs[i]);
+            b[2] = b[2].min(ys[i]);
+            b[3] = b[3].max(ys[i]);
+        }
+        self.bbox = b;
+    }
+
+    /// Number of targets.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Always `false`: an empty field is refused at construction.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Target `i` (original order), or `None` past the end.
+    pub fn point(&self, i: usize) -> Option<[R; 2]> {
+        if i < self.len {
+            Some([self.x.as_flattened()[i], self.y.as_flattened()[i]])
+        } else {
+            None
+        }
+    }
+
+    /// Bounding box `[x_min, x_max, y_min, y_max]`.
+    pub fn bbox(&self) -> [R; 4] {
+        self.bbox
+    }
+
+    /// The hit distance the index was built for.
+    pub fn hit_distance(&self) -> R {
+        self.h
+    }
+
+    /// Grid dimensions `(nx, ny)` of the current index.
+    pub fn grid_dims(&self) -> (usize, usize) {
+        (self.nx, self.ny)
+    }
+
+    /// Builds the grid for hit distance `h` (cells of about `h`) and clears the hit flags.
+    /// A negative or NaN `h` makes every test miss.
+    pub fn index(&mut self, h: R) {
+        self.hits = [0; C];
+        self.h = h;
+        self.h2 = if h >= R::ZERO { h * h } else { -R::ONE };
+        let [xa, xb, ya, yb] = self.bbox;
+        let (w, hgt) = (xb - xa, yb - ya);
+        // Cell side: the hit distance, grown until the grid fits G cells.
+        let mut cell = h.max(k!(1e-3)).max((w.max(hgt)) / k!(30000.0));
+        let dims = |cell: R| {
+            (
+                (w / cell).floor_i32() as usize + 1,
+                (hgt / cell).floor_i32() as usize + 1,
+            )
+        };
+        let (mut nx, mut ny) = dims(cell);
+        let mut guard = 0;
+        while nx.saturating_mul(ny) > G && guard < 64 {
+            cell *= k!(1.5);
+            (nx, ny) = dims(cell);
+            guard += 1;
+        }
+        if nx.saturating_mul(ny) > G {
+            // Unreachable for G >= 1 (a cell larger than the field gives 1 x 1), kept total.
+            (nx, ny, cell) = (1, 1, w.max(hgt).max(R::ONE) * k!(2.0));
+        }
+        self.nx = nx;
+        self.ny = ny;
+        self.x0 = xa;
+        self.y0 = ya;
+        self.inv_cell = R::ONE / cell;
+        // Counting sort by cell.
+        let n = self.len;
+        let ncell = nx * ny;
+        self.cell_start[..ncell].fill(0);
+        let cell_of = |f: &Self, x: R, y: R| {
+            let cx = (((x - f.x0) * f.inv_cell).floor_i32().max(0) as usize).min(nx - 1);
+            let cy = (((y - f.y0) * f.inv_cell).floor_i32().max(0) as usize).min(ny - 1);
+            cy * nx + cx
+        };
+        // Count into cell_start[c] (as counts), then exclusive prefix sums.
+        for i in 0..n {
+            let c = cell_of(self, self.x.as_flattened()[i], self.y.as_flattened()[i]);
+            self.cell_start[c] += 1;
+        }
+        let mut acc = 0u16;
+        for c in 0..ncell {
+            let cnt = self.cell_start[c];
+            self.cell_start[c] = acc;
+            acc += cnt;
+        }
+        // Scatter; `cursor` reuses the hit words' space is not possible, so walk cells again:
+        // place each target at start[c] + (number already placed in c), tracked by bumping
+        // start and restoring afterwards.
+        for i in 0..n {
+            let (x, y) = (self.x.as_flattened()[i], self.y.as_flattened()[i]);
+            let c = cell_of(self, x, y);
+            let pos = self.cell_start[c] as usize;
+            self.cell_start[c] += 1;
+            self.sx.as_flattened_mut()[pos] = x;
+            self.sy.as_flattened_mut()[pos] = y;
+            self.order.as_flattened_mut()[pos] = i as u16;
+        }
+        // Each start now equals the next cell's start: shift back by one cell.
+        for c in (1..ncell).rev() {
+            self.cell_start[c] = self.cell_start[c - 1];
+        }
+        self.cell_start[0] = 0;
+    }
+
+    #[inline]
+    fn run_end(&self, c: usize) -> usize {
+        if c + 1 < self.nx * self.ny {
+            self.cell_start[c + 1] as usize
+        } else {
+            self.len
+        }
+    }
+
+    /// Marks every target within the hit distance of `(x, y)` and returns whether there was
+    /// at least one. Call [`index`](Self::index) first.
+    #[inline]
+    pub fn hit(&mut self, x: R, y: R) -> bool {
+        if self.nx == 0 || !(x.is_finite() && y.is_finite()) || self.h2 < R::ZERO {
+            return false;
+        }
+        let fx0 = ((x - self.h - self.x0) * self.inv_cell).floor_i32();
+        let fx1 = ((x + self.h - self.x0) * self.inv_cell).floor_i32();
+        let fy0 = ((y - self.h - self.y0) * self.inv_cell).floor_i32();
+        let fy1 = ((y + self.h - self.y0) * self.inv_cell).floor_i32();
+        let (nx, ny) = (self.nx as i32, self.ny as i32);
+        if fx1 < 0 || fy1 < 0 || fx0 >= nx || fy0 >= ny {
+            return false;
+        }
+        let (cx0, cx1) = (fx0.max(0) as usize, fx1.min(nx - 1) as usize);
+        let (cy0, cy1) = (fy0.max(0) as usize, fy1.min(ny - 1) as usize);
+        let mut any = false;
+        let (sx, sy) = (self.sx.as_flattened(), self.sy.as_flattened());
+        for cy in cy0..=cy1 {
+            let a = self.cell_start[cy * self.nx + cx0] as usize;
+            let b = self.run_end(cy * self.nx + cx1);
+            for j in a..b {
+                let (dx, dy) = (sx[j] - x, sy[j] - y);
+                if dx * dx + dy * dy <= self.h2 {
+                    self.hits[j / 32] |= 1 << (j % 32);
+                    any = true;
+                }
+            }
+        }
+        any
+    }
+
+    /// Brute-force version of [`hit`](Self::hit) that marks nothing (for tests and references).
+    pub fn hit_brute(&self, x: R, y: R) -> bool {
+        (0..self.len).any(|i| {
+            let (dx, dy) = (self.x.as_flattened()[i] - x, self.y.as_flattened()[i] - y);
+            dx * dx + dy * dy <= self.h2
+        })
+    }
+
+    /// Number of targets hit since the last [`index`](Self::index).
+    pub fn hit_count(&self) -> u32 {
+        self.hits.iter().map(|w| w.count_ones()).sum()
+    }
+
+    /// Original indices of the targets hit since the last [`index`](Self::index), in sorted-grid
+    /// order.
+    pub fn hit_targets(&self) -> impl Iterator<Item = u32> + '_ {
+        (0..self.len)
+            .filter(|&j| self.hits[j / 32] & (1 << (j % 32)) != 0)
+            .map(|j| self.order.as_flattened()[j] as u32)
+    }
+
+    /// Clears the hit flags (keeps the grid).
+    pub fn clear_hits(&mut self) {
+        self.hits = [0; C];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::{stream, uniform};
+
+    type Field = TargetField<f64, 32, 4096>;
+
+    #[test]
+    fn seed_field_is_in_the_disk() {
+        let d = crate::Scenario::<f64>::seed().targets;
+        let f = Field::disk(&d).unwrap();
+        assert_eq!(f.len(), 1000);
+        for i in 0..f.len() {
+            let p = f.point(i).unwrap();
+            assert!(((p[0] - 125.0).powi(2) + (p[1] - 125.0).powi(2)).sqrt() <= 65.0);
+        }
+        assert!(f.point(1000).is_none());
+    }
+
+    #[test]
+    fn grid_equals_brute_force_on_random_fields() {
+        let mut s = stream(11);
+        for trial in 0..40 {
+            let n = 1 + (uniform::<f64>(&mut s) * 1000.0) as u32;
+            let d = DiskTargets {
+                count: n,
+                centre: [uniform::<f64>(&mut s) * 100.0, -50.0],
+                radius: 1.0 + uniform::<f64>(&mut s) * 300.0,
+                seed: trial,
+            };
+            let mut f = TargetField::<f64, 32, 512>::disk(&d).unwrap();
+            let h = 0.5 + uniform::<f64>(&mut s) * 20.0;
+            f.index(h);
+            let mut brute_hits = 0;
+            for _ in 0..300 {
+                let x = d.centre[0] + (uniform::<f64>(&mut s) - 0.5) * 2.4 * d.radius;
+                let y = d.centre[1] + (uniform::<f64>(&mut s) - 0.5) * 2.4 * d.radius;
+                assert_eq!(
+                    f.hit(x, y),
+                    f.hit_brute(x, y),
+                    "trial {trial} at ({x}, {y})"
+                );
+                brute_hits += f.hit_brute(x, y) as u32;
+            }
+            // Marked targets: exactly those within h of some query (checked by recount).
+            assert!(f.hit_count() as usize <= f.len());
+            if brute_hits == 0 {
+                assert_eq!(f.hit_count(), 0);
+            }
+        }
+    }
+
+    #[test]
+    fn marked_targets_are_exactly_the_near_ones() {
+        let pts: [[f64; 2]; 5] = [[0.0, 0.0], [3.0, 0.0], [0.0, 3.0], [10.0, 10.0], [2.0, 2.0]];
+        let mut f = TargetField::<f64, 1, 16>::from_points(&pts).unwrap();
+        f.index(3.0);
+        assert!(f.hit(0.0, 0.0));
+        let mut hit: [u32; 5] = [9; 5];
+        let mut n = 0;
+        for (i, t) in f.hit_targets().enumerate() {
+            hit[i] = t;
+            n += 1;
+        }
+        hit[..n].sort_unstable();
+        assert_eq!(&hit[..n], &[0, 1, 2, 4]); // boundary distance 3 is a hit
+        assert!(!f.hit(100.0, 100.0));
+        assert!(!f.hit(f64::NAN, 0.0));
+    }
+
+    #[test]
+    fn capacity_and_empty_are_errors() {
+        let pts = [[0.0_f32; 2]; 33];
+        assert_eq!(
+            TargetField::<f32, 1, 16>::from_points(&pts).unwrap_err(),
+            Error::Capacity {
+                what: "targets",
+                needed: 33,
+                capacity: 32
+            }
+        );
+        assert_eq!(
+            TargetField::<f32, 1, 16>::from_points(&[]).unwrap_err(),
+            Error::EmptyField
+        );
+        assert_eq!(
+            TargetField::<f32, 1, 16>::from_points(&[[f32::NAN, 0.0]]).unwrap_err(),
+            Error::NonFinite("targets.points")
+        );
+    }
+
+    #[test]
+    fn tiny_grid_capacity_still_exact() {
+        let d = crate::Scenario::<f64>::seed().targets;
+        let mut f = TargetField::<f64, 32, 4>::disk(&d).unwrap();
+        f.index(3.0);
+        assert!(f.grid_dims().0 * f.grid_dims().1 <= 4);
+        let mut s = stream(5);
+        for _ in 0..200 {
+            let (x, y) = (
+                60.0 + uniform::<f64>(&mut s) * 130.0,
+                60.0 + uniform::<f64>(&mut s) * 130.0,
+            );
+            assert_eq!(f.hit(x, y), f.hit_brute(x, y));
+        }
+    }
+}

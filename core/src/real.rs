@@ -294,7 +294,12 @@ pub fn fast_log2_f32(x: f32) -> f32 {
 pub fn fast_exp2_f32(y: f32) -> f32 {
     let y = y.clamp_to(-126.0, 127.0);
     const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23
-    let n = (y + MAGIC) - MAGIC;
+    let shifted = y + MAGIC;
+    let n = shifted - MAGIC;
+    // The integer n sits in the low mantissa bits of `shifted` (offset by 2^22): reading it from
+    // there keeps the whole function in vectorisable integer and float operations (a float to
+    // int `as` cast would be scalarised for its saturation rules).
+    let ni = (shifted.to_bits() as i32).wrapping_sub(0x4b40_0000);
     let t = (y - n) * core::f32::consts::LN_2;
     let p = 1.0
         + t * (1.0
@@ -302,7 +307,7 @@ pub fn fast_exp2_f32(y: f32) -> f32 {
                 + t * (1.0 / 6.0
                     + t * (1.0 / 24.0
                         + t * (1.0 / 120.0 + t * (1.0 / 720.0 + t * (1.0 / 5040.0)))))));
-    let scale = f32::from_bits(((n as i32 + 127) as u32) << 23);
+    let scale = f32::from_bits((ni.wrapping_add(127) as u32) << 23);
     p * scale
 }
 

@@ -76,8 +76,7 @@ fn bench_step(c: &mut Criterion) {
         let mut prev = [([0.0_f32; 3], [0.0_f32; 3]); 64];
         g.bench_function(name, |b| {
             b.iter(|| {
-                for i in 0..64 {
-                    let l = &mut soa.lanes[i];
+                for (l, p) in soa.lanes.iter_mut().zip(prev.iter_mut()) {
                     // Keep the lanes in the air so every iteration does the same work.
                     l.r[2] = 1.0e6;
                     l.tau = 0.0;
@@ -87,19 +86,9 @@ fn bench_step(c: &mut Criterion) {
                             atol_vel,
                             dt_max,
                             ..
-                        } => attempt_dp54(
-                            &d,
-                            l,
-                            &mut prev[i],
-                            1.0 / atol_pos,
-                            1.0 / atol_vel,
-                            dt_max,
-                            1e-6,
-                        ),
-                        Scheme::Rk4 { dt } => attempt_fixed::<f32, true>(&d, l, &mut prev[i], dt),
-                        Scheme::Euler { dt } => {
-                            attempt_fixed::<f32, false>(&d, l, &mut prev[i], dt)
-                        }
+                        } => attempt_dp54(&d, l, p, 1.0 / atol_pos, 1.0 / atol_vel, dt_max, 1e-6),
+                        Scheme::Rk4 { dt } => attempt_fixed::<f32, true>(&d, l, p, dt),
+                        Scheme::Euler { dt } => attempt_fixed::<f32, false>(&d, l, p, dt),
                     };
                 }
                 black_box(&soa.lanes[7].v);

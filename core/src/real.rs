@@ -367,6 +367,25 @@ mod tests {
         assert!(worst < 8e-7, "worst pow error {worst}");
     }
 
+    /// micromath's approximations, measured against f64 on the same ranges: the reason the
+    /// kernels use `fast_pow` instead (printed with `--nocapture`).
+    #[test]
+    fn micromath_is_too_coarse_for_the_kernels() {
+        let (mut pow_err, mut sqrt_err, mut ours): (f64, f64, f64) = (0.0, 0.0, 0.0);
+        let mut x = 1.0 / 4096.0_f32;
+        while x < 4096.0 {
+            let want = (x as f64).powf(0.71375);
+            pow_err = pow_err.max(rel(micromath::F32Ext::powf(x, 0.71375) as f64, want));
+            ours = ours.max(rel(x.fast_pow(0.71375) as f64, want));
+            sqrt_err = sqrt_err.max(rel(micromath::F32Ext::sqrt(x) as f64, (x as f64).sqrt()));
+            x *= 1.0013;
+        }
+        std::println!(
+            "max relative error: micromath powf {pow_err:.2e}, sqrt {sqrt_err:.2e}; fast_pow {ours:.2e}"
+        );
+        assert!(pow_err > 100.0 * ours && sqrt_err > 100.0 * ours);
+    }
+
     #[test]
     fn same_random_value_in_both_precisions() {
         for bits in [0u32, 1, 255, 256, 0x8000_0000, u32::MAX, 0x1234_5678] {

@@ -3,12 +3,12 @@
 //!
 //! Capacity is `32 * C` targets (`C` a const generic: storage is `[[R; 32]; C]`, one bitset word
 //! per chunk), and the grid has at most `G` cells. The grid is rebuilt for every design
-//! ([`TargetField::index`]) with cells about the hit distance `h = beta R + R_t` on a side, so a
-//! hit test looks at the targets of at most 3 x 3 cells: O(1) targets for any field size. When
+//! ([`TargetField::index`]) with cells of half the hit distance `h = beta R + R_t` on a side, so a
+//! hit test looks at the targets of at most 6 x 6 cells: O(1) targets for any field size. When
 //! the field would need more than `G` cells, the cells grow (the test stays exact, only slower).
 //!
 //! Targets are stored sorted by cell (counting sort), so the candidates of one grid row are one
-//! contiguous run: three runs per query.
+//! contiguous run: a few runs per query.
 
 use crate::error::Error;
 use crate::real::{Real, k};
@@ -183,8 +183,9 @@ impl<R: Real, const C: usize, const G: usize> TargetField<R, C, G> {
         self.h2 = if h >= R::ZERO { h * h } else { -R::ONE };
         let [xa, xb, ya, yb] = self.bbox;
         let (w, hgt) = (xb - xa, yb - ya);
-        // Cell side: the hit distance, grown until the grid fits G cells.
-        let mut cell = h.max(k!(1e-3)).max((w.max(hgt)) / k!(30000.0));
+        // Cell side: half the hit distance (a query then scans about 6 h^2 of candidates, against
+        // 9 h^2 with cells of h), grown until the grid fits G cells.
+        let mut cell = (h * k!(0.5)).max(k!(1e-3)).max((w.max(hgt)) / k!(30000.0));
         let dims = |cell: R| {
             (
                 (w / cell).floor_i32() as usize + 1,
@@ -272,20 +273,26 @@ impl<R: Real, const C: usize, const G: usize> TargetField<R, C, G> {
         }
         let (cx0, cx1) = (fx0.max(0) as usize, fx1.min(nx - 1) as usize);
         let (cy0, cy1) = (fy0.max(0) as usize, fy1.min(ny - 1) as usize);
-        let mut any = false;
+        let mut any = 0u32;
         let (sx, sy) = (self.sx.as_flattened(), self.sy.as_flattened());
         for cy in cy0..=cy1 {
             let a = self.cell_start[cy * self.nx + cx0] as usize;
-            let b = self.run_end(cy * self.nx + cx1);
-            for j in a..b {
-                let (dx, dy) = (sx[j] - x, sy[j] - y);
-                if dx * dx + dy * dy <= self.h2 {
-                    self.hits[j / 32] |= 1 << (j % 32);
-                    any = true;
+            let b = self.run_end(cy * self.nx + cx1).min(self.len);
+            if a >= b {
+                continue;
+            }
+            // Branch-free scan of the row's run: one compare and one bit-or per candidate.
+            for (j, (&tx, &ty)) in sx[a..b].iter().zip(&sy[a..b]).enumerate() {
+                let (dx, dy) = (tx - x, ty - y);
+                let inside = (dx * dx + dy * dy <= self.h2) as u32;
+                let j = a + j;
+                if let Some(w) = self.hits.get_mut(j / 32) {
+                    *w |= inside << (j % 32);
                 }
+                any |= inside;
             }
         }
-        any
+        any != 0
     }
 
     /// Brute-force version of [`hit`](Self::hit) that marks nothing (for tests and references).

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Every test of cropdust, with the set-up a fresh machine needs (the README's test command).
+# Installs: rustfmt/clippy components, the two ARM targets, QEMU (Debian's qemu-system-arm).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+step() { printf '\n=== %s\n' "$*"; }
+
+step "set-up"
+rustup component add rustfmt clippy >/dev/null 2>&1 || true
+rustup target add thumbv7em-none-eabihf thumbv6m-none-eabi
+if ! command -v qemu-system-arm >/dev/null 2>&1; then
+  if [ "$(id -u)" = 0 ]; then
+    apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q qemu-system-arm
+  else
+    sudo apt-get update -q && sudo DEBIAN_FRONTEND=noninteractive apt-get install -y -q qemu-system-arm
+  fi
+fi
+
+step "format and lints"
+cargo fmt --all --check
+cargo clippy --workspace --all-targets -- -D warnings
+
+step "core cross-builds (Cortex-M4F, Cortex-M0)"
+cargo build -p cropdust-core --release --target thumbv7em-none-eabihf
+cargo build -p cropdust-core --release --target thumbv6m-none-eabi
+
+step "host workspace tests (unit, cross-crate, end-to-end)"
+cargo test --workspace

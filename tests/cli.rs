@@ -78,7 +78,10 @@ fn simulate_landings_csv() {
     assert_eq!(&h[0], "index");
     assert_eq!(&h[h.len() - 1], "hit");
     let rows: Vec<csv::StringRecord> = rd.records().map(|r| r.unwrap()).collect();
-    assert_eq!(rows.len() as u64, j["outcome"]["simulated"].as_u64().unwrap());
+    assert_eq!(
+        rows.len() as u64,
+        j["outcome"]["simulated"].as_u64().unwrap()
+    );
     for (i, r) in rows.iter().enumerate() {
         assert_eq!(r[0].parse::<usize>().unwrap(), i, "rows in index order");
     }
@@ -110,7 +113,10 @@ fn simulate_design_files_round_trip() {
     // A file missing a variable, completed with --set.
     let t2 = dir.path().join("partial.toml");
     std::fs::write(&t2, "R = 0.2\n").unwrap();
-    bad(&["simulate", "--design", p(&t2)], &["partial.toml", "v_plane is missing"]);
+    bad(
+        &["simulate", "--design", p(&t2)],
+        &["partial.toml", "v_plane is missing"],
+    );
 }
 
 #[test]
@@ -118,22 +124,46 @@ fn simulate_plots_are_real_pictures() {
     let dir = tempfile::tempdir().unwrap();
     let svg = dir.path().join("s.svg");
     let png = dir.path().join("s.png");
-    ok(&[&["simulate", "--plot", p(&svg), "--trajectories", "5"][..], &SMALL].concat());
+    ok(&[
+        &["simulate", "--plot", p(&svg), "--trajectories", "5"][..],
+        &SMALL,
+    ]
+    .concat());
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.starts_with("<svg"), "not SVG");
     let circles = text.matches("<circle").count();
-    assert!(circles >= 2000, "targets twice (two views) and landings: {circles} circles");
-    assert!(text.matches("<polyline").count() >= 10, "track and trajectories");
-    for label in ["top view", "side view", "targets hit", "landing points", "x (east), m"] {
+    assert!(
+        circles >= 2000,
+        "targets twice (two views) and landings: {circles} circles"
+    );
+    assert!(
+        text.matches("<polyline").count() >= 10,
+        "track and trajectories"
+    );
+    for label in [
+        "top view",
+        "side view",
+        "targets hit",
+        "landing points",
+        "x (east), m",
+    ] {
         assert!(text.contains(label), "label {label:?} missing");
     }
-    ok(&[&["simulate", "--plot", p(&png), "--trajectories", "2"][..], &SMALL].concat());
+    ok(&[
+        &["simulate", "--plot", p(&png), "--trajectories", "2"][..],
+        &SMALL,
+    ]
+    .concat());
     let b = std::fs::read(&png).unwrap();
     assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n");
     let w = u32::from_be_bytes(b[16..20].try_into().unwrap());
     let h = u32::from_be_bytes(b[20..24].try_into().unwrap());
     assert_eq!((w, h), (1600, 800));
-    assert!(b.len() > 20_000, "PNG too small to hold the picture: {}", b.len());
+    assert!(
+        b.len() > 20_000,
+        "PNG too small to hold the picture: {}",
+        b.len()
+    );
     bad(
         &[&["simulate", "--plot", "x.jpg"][..], &SMALL].concat(),
         &["x.jpg", ".svg or .png"],
@@ -145,7 +175,15 @@ fn simulate_animation_gif() {
     let dir = tempfile::tempdir().unwrap();
     let gif = dir.path().join("a.gif");
     ok(&[
-        &["simulate", "--animate", p(&gif), "--frames", "4", "--animate-parcels", "20"][..],
+        &[
+            "simulate",
+            "--animate",
+            p(&gif),
+            "--frames",
+            "4",
+            "--animate-parcels",
+            "20",
+        ][..],
         &SMALL,
     ]
     .concat());
@@ -157,29 +195,53 @@ fn simulate_animation_gif() {
     // One graphic control extension per frame.
     let frames = b.windows(3).filter(|w| w == b"\x21\xf9\x04").count();
     assert!(frames >= 4, "{frames} frames");
-    bad(&[&["simulate", "--animate", "a.png"][..], &SMALL].concat(), &["a.png", ".gif"]);
+    bad(
+        &[&["simulate", "--animate", "a.png"][..], &SMALL].concat(),
+        &["a.png", ".gif"],
+    );
 }
 
 #[test]
 fn simulate_bad_input() {
     let dir = tempfile::tempdir().unwrap();
-    bad(&["simulate", "--scenario", "/nonexistent/s.toml"], &["/nonexistent/s.toml", "cannot read"]);
-    bad(&["simulate", "--design", "/nonexistent/d.json"], &["/nonexistent/d.json", "cannot read"]);
+    bad(
+        &["simulate", "--scenario", "/nonexistent/s.toml"],
+        &["/nonexistent/s.toml", "cannot read"],
+    );
+    bad(
+        &["simulate", "--design", "/nonexistent/d.json"],
+        &["/nonexistent/d.json", "cannot read"],
+    );
     let s = dir.path().join("s.toml");
     std::fs::write(&s, "beta = 40.0\n[wind]\nspeed = 3.0\n").unwrap();
-    bad(&["simulate", "--scenario", p(&s)], &["s.toml", "line 3", "speed"]);
+    bad(
+        &["simulate", "--scenario", p(&s)],
+        &["s.toml", "line 3", "speed"],
+    );
     std::fs::write(&s, "beta = nan\n").unwrap();
-    bad(&["simulate", "--scenario", p(&s)], &["s.toml", "beta is not a finite number"]);
+    bad(
+        &["simulate", "--scenario", p(&s)],
+        &["s.toml", "beta is not a finite number"],
+    );
     bad(&["simulate", "--set", "R=nan"], &["--set R=nan", "finite"]);
-    bad(&["simulate", "--set", "Rr=0.1"], &["Rr", "unknown design variable"]);
-    bad(&["simulate", "--set", "R=-0.1"], &["R must be greater than zero"]);
+    bad(
+        &["simulate", "--set", "Rr=0.1"],
+        &["Rr", "unknown design variable"],
+    );
+    bad(
+        &["simulate", "--set", "R=-0.1"],
+        &["R must be greater than zero"],
+    );
     bad(
         &["simulate", "--set", "T_i=0.6", "--set", "T_f=0.5"],
         &["T_f = 0.5 must be greater than T_i = 0.6"],
     );
     let d = dir.path().join("d.toml");
     std::fs::write(&d, "R = nan\n").unwrap();
-    bad(&["simulate", "--design", p(&d)], &["d.toml", "R = NaN", "not a finite number"]);
+    bad(
+        &["simulate", "--design", p(&d)],
+        &["d.toml", "R = NaN", "not a finite number"],
+    );
     let d = dir.path().join("d.json");
     std::fs::write(&d, "{\"R\": 0.1, \"colour\": 3}").unwrap();
     bad(&["simulate", "--design", p(&d)], &["d.json", "colour"]);
@@ -205,12 +267,25 @@ fn batch_matches_simulate_and_any_thread_count() {
     let rows: Vec<csv::StringRecord> = rd.records().map(|r| r.unwrap()).collect();
     assert_eq!(rows.len(), 4);
     assert_eq!(&rows[1][0], "b");
-    let sim = json(&["simulate", "--json", "--set", "R=0.18", "--set", "zeta=12", "--set", "omega_z=0.4"]);
+    let sim = json(&[
+        "simulate",
+        "--json",
+        "--set",
+        "R=0.18",
+        "--set",
+        "zeta=12",
+        "--set",
+        "omega_z=0.4",
+    ]);
     let pi: f64 = rows[1][pi_col].parse().unwrap();
     assert_eq!(pi, sim["outcome"]["pi"].as_f64().unwrap());
     // JSON lines in and out.
     let jl = dir.path().join("designs.jsonl");
-    std::fs::write(&jl, "{\"id\": \"b\", \"R\": 0.18, \"zeta\": 12, \"omega_z\": 0.4}\n").unwrap();
+    std::fs::write(
+        &jl,
+        "{\"id\": \"b\", \"R\": 0.18, \"zeta\": 12, \"omega_z\": 0.4}\n",
+    )
+    .unwrap();
     let out = ok(&["batch", p(&jl), "--json"]);
     let j: serde_json::Value = serde_json::from_str(out.lines().next().unwrap()).unwrap();
     assert_eq!(j["outcome"]["pi"].as_f64().unwrap(), pi);
@@ -231,7 +306,14 @@ fn batch_bad_input() {
     std::fs::write(&f, "R,colour\n0.2,10\n").unwrap();
     bad(&["batch", p(&f)], &["b.csv", "colour"]);
     std::fs::write(&f, "T_i,T_f\n0.3,1.0\n0.7,0.7\n").unwrap();
-    bad(&["batch", p(&f)], &["b.csv", "design 2", "T_f = 0.7 must be greater than T_i = 0.7"]);
+    bad(
+        &["batch", p(&f)],
+        &[
+            "b.csv",
+            "design 2",
+            "T_f = 0.7 must be greater than T_i = 0.7",
+        ],
+    );
     let t = dir.path().join("b.txt");
     std::fs::write(&t, "x").unwrap();
     bad(&["batch", p(&t)], &["b.txt", ".csv or .jsonl"]);
@@ -244,7 +326,15 @@ fn sweep_1d_and_2d() {
     let svg = dir.path().join("s1.svg");
     let base = ["--set", "zeta=10"];
     ok(&[
-        &["sweep", "--var", "R=0.16:0.2:3", "-o", p(&csv1), "--plot", p(&svg)][..],
+        &[
+            "sweep",
+            "--var",
+            "R=0.16:0.2:3",
+            "-o",
+            p(&csv1),
+            "--plot",
+            p(&svg),
+        ][..],
         &base,
     ]
     .concat());
@@ -262,12 +352,30 @@ fn sweep_1d_and_2d() {
 
     let png = dir.path().join("s2.png");
     let a = ok(&[
-        &["sweep", "--var", "R=0.18:0.2:2", "--var", "A=0:0.5:2", "--plot", p(&png), "--threads", "1"][..],
+        &[
+            "sweep",
+            "--var",
+            "R=0.18:0.2:2",
+            "--var",
+            "A=0:0.5:2",
+            "--plot",
+            p(&png),
+            "--threads",
+            "1",
+        ][..],
         &base,
     ]
     .concat());
     let b = ok(&[
-        &["sweep", "--var", "R=0.18:0.2:2", "--var", "A=0:0.5:2", "--threads", "2"][..],
+        &[
+            "sweep",
+            "--var",
+            "R=0.18:0.2:2",
+            "--var",
+            "A=0:0.5:2",
+            "--threads",
+            "2",
+        ][..],
         &base,
     ]
     .concat());
@@ -278,12 +386,29 @@ fn sweep_1d_and_2d() {
     assert_eq!(&png[1..4], b"PNG");
     assert_eq!(u32::from_be_bytes(png[16..20].try_into().unwrap()), 1650);
 
-    bad(&["sweep", "--var", "R=0.1:0.2"], &["--var R=0.1:0.2", "NAME=LO:HI:N"]);
-    bad(&["sweep", "--var", "Q=0:1:3"], &["Q", "unknown design variable"]);
-    bad(&["sweep", "--var", "R=-0.1:0.2:3"], &["sweep point", "R = -0.1"]);
+    bad(
+        &["sweep", "--var", "R=0.1:0.2"],
+        &["--var R=0.1:0.2", "NAME=LO:HI:N"],
+    );
+    bad(
+        &["sweep", "--var", "Q=0:1:3"],
+        &["Q", "unknown design variable"],
+    );
+    bad(
+        &["sweep", "--var", "R=-0.1:0.2:3"],
+        &["sweep point", "R = -0.1"],
+    );
     bad(&["sweep", "--var", "R=0.1:nan:3"], &["finite"]);
     bad(
-        &["sweep", "--var", "R=0.1:0.2:2", "--set", "T_i=0.6", "--set", "T_f=0.5"],
+        &[
+            "sweep",
+            "--var",
+            "R=0.1:0.2:2",
+            "--set",
+            "T_i=0.6",
+            "--set",
+            "T_f=0.5",
+        ],
         &["T_f = 0.5 must be greater than T_i = 0.6"],
     );
 }
@@ -324,12 +449,21 @@ fn scenario_targets_as_points_file() {
     let b = json(&[&["simulate", "--json", "--scenario", p(&s)][..], &SMALL].concat());
     assert_eq!(a["outcome"], b["outcome"]);
     std::fs::write(&s, "[targets]\nkind = \"points\"\nfile = \"missing.csv\"\n").unwrap();
-    bad(&["simulate", "--scenario", p(&s)], &["missing.csv", "cannot read"]);
+    bad(
+        &["simulate", "--scenario", p(&s)],
+        &["missing.csv", "cannot read"],
+    );
 }
 
 #[test]
 fn crosscheck_bad_input() {
     bad(&["crosscheck", "-k", "0"], &["-k must be at least 1"]);
-    bad(&["crosscheck", "--budget", "0"], &["--budget must be at least 1"]);
-    bad(&["crosscheck", "--scenario", "/nonexistent.toml"], &["/nonexistent.toml"]);
+    bad(
+        &["crosscheck", "--budget", "0"],
+        &["--budget must be at least 1"],
+    );
+    bad(
+        &["crosscheck", "--scenario", "/nonexistent.toml"],
+        &["/nonexistent.toml"],
+    );
 }

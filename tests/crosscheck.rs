@@ -24,7 +24,12 @@ fn block(out: &str, prec: &str) -> (f64, f64, bool) {
         let i = b.find(key).unwrap_or_else(|| panic!("no {key:?} in {b}")) + key.len();
         b[i..].split_whitespace().next().unwrap().parse().unwrap()
     };
-    let end = b.find("PASS").into_iter().chain(b.find("FAIL")).min().unwrap();
+    let end = b
+        .find("PASS")
+        .into_iter()
+        .chain(b.find("FAIL"))
+        .min()
+        .unwrap();
     (
         num_after("landing point  max"),
         num_after("flight time    max"),
@@ -38,7 +43,8 @@ fn scenario_file(dir: &tempfile::TempDir, name: &str, text: &str) -> String {
     p.to_str().unwrap().to_string()
 }
 
-const TIGHT: &str = "[scheme]\nkind = \"dp54\"\natol_pos = 1e-9\natol_vel = 1e-9\ndt_init = 0.001\ndt_max = 0.05\n";
+const TIGHT: &str =
+    "[scheme]\nkind = \"dp54\"\natol_pos = 1e-9\natol_vel = 1e-9\ndt_init = 0.001\ndt_max = 0.05\n";
 
 /// Issue 3's bar on 50 seeded designs, both precisions of the core, default scheme.
 #[test]
@@ -49,8 +55,14 @@ fn fifty_designs_within_the_bar() {
     assert!(out.contains("crosscheck: 50 designs"), "{out}{err}");
     let (l32, t32, p32) = block(&out, "f32");
     let (l64, t64, p64) = block(&out, "f64");
-    assert!(p64, "f64 core outside the bar: landing {l64} m, flight time {t64} s\n{out}");
-    assert!(p32, "f32 core outside the bar: landing {l32} m, flight time {t32} s\n{out}");
+    assert!(
+        p64,
+        "f64 core outside the bar: landing {l64} m, flight time {t64} s\n{out}"
+    );
+    assert!(
+        p32,
+        "f32 core outside the bar: landing {l32} m, flight time {t32} s\n{out}"
+    );
     assert!(o.status.success(), "{out}{err}");
 }
 
@@ -71,10 +83,23 @@ fn reference_agrees_with_converged_f64_core() {
     let script = scenario_file(&dir, "script.toml", &format!("base = \"script\"\n{TIGHT}"));
     let seed = scenario_file(&dir, "seed.toml", TIGHT);
     for s in [seed, opts, script] {
-        let o = cropdust(&["crosscheck", "-k", "8", "--budget", "25", "--seed", "5", "--scenario", &s]);
+        let o = cropdust(&[
+            "crosscheck",
+            "-k",
+            "8",
+            "--budget",
+            "25",
+            "--seed",
+            "5",
+            "--scenario",
+            &s,
+        ]);
         let out = String::from_utf8_lossy(&o.stdout);
         let (l, t, pass) = block(&out, "f64");
-        assert!(pass && l < 1e-5 && t < 1e-7, "{s}: landing {l} m, time {t} s\n{out}");
+        assert!(
+            pass && l < 1e-5 && t < 1e-7,
+            "{s}: landing {l} m, time {t} s\n{out}"
+        );
     }
 }
 
@@ -82,7 +107,11 @@ fn reference_agrees_with_converged_f64_core() {
 #[test]
 fn coarse_euler_fails_the_check() {
     let dir = tempfile::tempdir().unwrap();
-    let s = scenario_file(&dir, "euler.toml", "[scheme]\nkind = \"euler\"\ndt = 0.05\n");
+    let s = scenario_file(
+        &dir,
+        "euler.toml",
+        "[scheme]\nkind = \"euler\"\ndt = 0.05\n",
+    );
     let o = cropdust(&["crosscheck", "-k", "3", "--budget", "10", "--scenario", &s]);
     let out = String::from_utf8_lossy(&o.stdout);
     assert_eq!(o.status.code(), Some(1), "{out}");

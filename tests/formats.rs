@@ -12,7 +12,11 @@ fn cropdust(args: &[&str]) -> Output {
 
 fn stdout_ok(args: &[&str]) -> String {
     let o = cropdust(args);
-    assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     String::from_utf8(o.stdout).unwrap()
 }
 
@@ -68,10 +72,21 @@ fn every_key_round_trips_through_show() {
     std::fs::write(&f, FULL).unwrap();
     let shown = stdout_ok(&["scenario", "show", f.to_str().unwrap()]);
     for key in [
-        "T = 3.0", "beta = 10.0", "noise = \"octant\"", "nozzles = \"all\"", "coordinated = true",
-        "noise_seed = 77", "parcel_budget = 300", "max_steps_per_parcel = 5000", "g = 9.80665",
-        "mu_f = 1.81e-5", "u_star = 0.35", "count = 250", "max_flight_time = 45.0",
-        "kind = \"rk4\"", "dt = 0.002",
+        "T = 3.0",
+        "beta = 10.0",
+        "noise = \"octant\"",
+        "nozzles = \"all\"",
+        "coordinated = true",
+        "noise_seed = 77",
+        "parcel_budget = 300",
+        "max_steps_per_parcel = 5000",
+        "g = 9.80665",
+        "mu_f = 1.81e-5",
+        "u_star = 0.35",
+        "count = 250",
+        "max_flight_time = 45.0",
+        "kind = \"rk4\"",
+        "dt = 0.002",
     ] {
         assert!(shown.contains(key), "{key:?} missing from\n{shown}");
     }
@@ -82,8 +97,15 @@ fn every_key_round_trips_through_show() {
     assert_eq!(body(&again), body(&shown));
     // Same results from both files.
     let sim = |p: &std::path::Path| {
-        stdout_ok(&["simulate", "--json", "--scenario", p.to_str().unwrap(), "--set", "R=0.2"])
-            .replace(p.to_str().unwrap(), "")
+        stdout_ok(&[
+            "simulate",
+            "--json",
+            "--scenario",
+            p.to_str().unwrap(),
+            "--set",
+            "R=0.2",
+        ])
+        .replace(p.to_str().unwrap(), "")
     };
     assert_eq!(sim(&f), sim(&g));
 }
@@ -95,7 +117,10 @@ fn unknown_keys_are_named_at_every_level() {
         ("betta = 1.0\n", "betta"),
         ("[physics]\nrho = 1.0\n", "rho"),
         ("[wind]\nspeed = 1.0\n", "speed"),
-        ("[wind.log_law]\nu_star = 0.3\nz0 = 0.02\ndirection = 0.0\nkappa = 0.4\n", "kappa"),
+        (
+            "[wind.log_law]\nu_star = 0.3\nz0 = 0.02\ndirection = 0.0\nkappa = 0.4\n",
+            "kappa",
+        ),
         ("[targets]\nkind = \"disk\"\nnumber = 3\n", "number"),
         ("[horizon]\nkind = \"follow\"\nmax_time = 3.0\n", "max_time"),
         ("[scheme]\nkind = \"dp54\"\nrtol = 1e-6\n", "rtol"),
@@ -106,7 +131,10 @@ fn unknown_keys_are_named_at_every_level() {
         let o = cropdust(&["scenario", "show", f.to_str().unwrap()]);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{text}: {err}");
-        assert!(err.contains(key) && err.contains("bad.toml"), "{text}: {err}");
+        assert!(
+            err.contains(key) && err.contains("bad.toml"),
+            "{text}: {err}"
+        );
         assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     }
 }
@@ -116,20 +144,44 @@ fn out_of_range_values_are_named() {
     let dir = tempfile::tempdir().unwrap();
     for (text, msg) in [
         ("T = -1.0\n", "T must be greater than zero"),
-        ("[physics]\nmu_f = 0.0\n", "physics.mu_f must be greater than zero"),
-        ("[wind.log_law]\nu_star = -0.1\nz0 = 0.02\ndirection = 0.0\n", "wind.log_law.u_star must not be negative"),
-        ("[targets]\ncount = 0\n", "targets.count must be greater than zero"),
-        ("[targets]\ncount = 5000\n", "5000 targets exceed the capacity"),
+        (
+            "[physics]\nmu_f = 0.0\n",
+            "physics.mu_f must be greater than zero",
+        ),
+        (
+            "[wind.log_law]\nu_star = -0.1\nz0 = 0.02\ndirection = 0.0\n",
+            "wind.log_law.u_star must not be negative",
+        ),
+        (
+            "[targets]\ncount = 0\n",
+            "targets.count must be greater than zero",
+        ),
+        (
+            "[targets]\ncount = 5000\n",
+            "5000 targets exceed the capacity",
+        ),
         ("parcel_budget = 0\n", "parcel_budget is out of range"),
-        ("[horizon]\nkind = \"truncate\"\nmax_flight_time = 3.0\n", "not a setting of horizon kind"),
+        (
+            "[horizon]\nkind = \"truncate\"\nmax_flight_time = 3.0\n",
+            "not a setting of horizon kind",
+        ),
         ("[scheme]\nkind = \"euler\"\n", "needs scheme.dt"),
         ("noise = \"gauss\"\n", "gauss"),
         ("beta = \"big\"\n", "beta"),
-        ("[targets]\nkind = \"points\"\npoints = [[1.0, nan]]\n", "targets.points[0] is not finite"),
+        (
+            "[targets]\nkind = \"points\"\npoints = [[1.0, nan]]\n",
+            "targets.points[0] is not finite",
+        ),
     ] {
         let f = dir.path().join("bad.toml");
         std::fs::write(&f, text).unwrap();
-        let o = cropdust(&["simulate", "--scenario", f.to_str().unwrap(), "--set", "R=0.2"]);
+        let o = cropdust(&[
+            "simulate",
+            "--scenario",
+            f.to_str().unwrap(),
+            "--set",
+            "R=0.2",
+        ]);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{text}: {err}");
         assert!(err.contains(msg), "{text}: {err}");

@@ -99,6 +99,8 @@ pub struct Comparison {
     pub release_vel: f64,
     /// Parcels paired with a different nozzle (a pairing failure).
     pub nozzle_mismatch: u32,
+    /// Parcels whose landing or flight time is outside the bar.
+    pub over_bar: u32,
     /// The worst parcel: core landing, reference landing, core and reference flight times,
     /// release velocity.
     pub worst_detail: Option<([f64; 2], [f64; 2], f64, f64, [f64; 3])>,
@@ -174,8 +176,10 @@ pub fn compare<R: Real>(
                 q.release_vel,
             ));
         }
+        let dt = (p.flight_time.to_f64() - q.flight_time).abs();
+        c.over_bar += (dl > TOL_LANDING || dt > TOL_TIME) as u32;
         c.landing.push(dl);
-        c.time.push((p.flight_time.to_f64() - q.flight_time).abs());
+        c.time.push(dt);
         if p.hit != q.hit {
             if q.boundary_margin <= BOUNDARY_BAND {
                 c.hit_diff_allowed += 1;
@@ -441,8 +445,10 @@ pub fn run(a: CrosscheckArgs) -> Result<(), CliError> {
         let (ta, tb) = (sum(&|c| c.target_diff_allowed), sum(&|c| c.target_diff_bad));
         let pass = cs.iter().all(|c| c.passes());
         ok &= pass;
+        let over = sum(&|c| c.over_bar);
+        let designs_over = cs.iter().filter(|c| c.over_bar > 0).count();
         println!(
-            "{name} core vs reference: {} designs, {paired} parcels paired",
+            "{name} core vs reference: {} designs, {paired} parcels paired; {over} parcels in {designs_over} designs outside the bar",
             cs.len()
         );
         println!(

@@ -1,9 +1,9 @@
 //! The cross-check of issue 3: the f32 core, the f64 core and the independent f64 reference on
 //! seeded designs drawn from the bounds, parcel by parcel.
 //!
-//! Debug builds use a parcel budget (the same parcels in all three runs, spread over each
-//! design's release window); `cropdust crosscheck` without `--budget` compares every parcel
-//! (run it from a release build, see docs/FORMATS.md).
+//! The 50-design check compares every parcel (about 650 000; the workspace's test profile is
+//! optimised, so this takes one to two minutes on two cores). The other checks use a parcel
+//! budget (the same parcels in all three runs, spread over each design's release window).
 
 use std::process::{Command, Output};
 
@@ -46,10 +46,11 @@ fn scenario_file(dir: &tempfile::TempDir, name: &str, text: &str) -> String {
 const TIGHT: &str =
     "[scheme]\nkind = \"dp54\"\natol_pos = 1e-9\natol_vel = 1e-9\ndt_init = 0.001\ndt_max = 0.05\n";
 
-/// Issue 3's bar on 50 seeded designs, both precisions of the core, default scheme.
+/// Issue 3's bar on 50 seeded designs, every parcel, both precisions of the core, default
+/// scheme.
 #[test]
 fn fifty_designs_within_the_bar() {
-    let o = cropdust(&["crosscheck", "-k", "50", "--budget", "40"]);
+    let o = cropdust(&["crosscheck", "-k", "50"]);
     let out = String::from_utf8_lossy(&o.stdout);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(out.contains("crosscheck: 50 designs"), "{out}{err}");

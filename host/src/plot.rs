@@ -123,6 +123,9 @@ fn square(e: (f64, f64, f64, f64)) -> ((f64, f64), (f64, f64)) {
     ((cx - 0.5 * w, cx + 0.5 * w), (cy - 0.5 * w, cy + 0.5 * w))
 }
 
+/// Grid lines in opaque colours (some SVG renderers ignore stroke opacity).
+const LIGHT_GRID: RGBColor = RGBColor(238, 238, 238);
+const BOLD_GRID: RGBColor = RGBColor(200, 200, 200);
 const HIT: RGBColor = RGBColor(0, 150, 60);
 const MISSED: RGBColor = RGBColor(210, 40, 40);
 const LANDING: RGBColor = RGBColor(30, 90, 200);
@@ -179,6 +182,8 @@ impl Draw for SimPlot {
             .y_label_area_size(55)
             .build_cartesian_2d(x0..x1, y0..y1)?;
         c.configure_mesh()
+            .light_line_style(LIGHT_GRID)
+            .bold_line_style(BOLD_GRID)
             .x_desc("x (east), m")
             .y_desc("y (north), m")
             .draw()?;
@@ -257,6 +262,8 @@ impl Draw for SimPlot {
             .y_label_area_size(55)
             .build_cartesian_2d(sx0..sx1, (-0.03 * sz1)..sz1)?;
         c.configure_mesh()
+            .light_line_style(LIGHT_GRID)
+            .bold_line_style(BOLD_GRID)
             .x_desc("y (north), m")
             .y_desc("z (altitude), m")
             .draw()?;
@@ -347,6 +354,8 @@ impl Draw for Sweep1Plot {
             .y_label_area_size(55)
             .build_cartesian_2d(x0..x1, 0.0..(ymax * 1.05))?;
         c.configure_mesh()
+            .light_line_style(LIGHT_GRID)
+            .bold_line_style(BOLD_GRID)
             .x_desc(&self.var)
             .y_desc("score")
             .draw()?;
@@ -463,6 +472,8 @@ impl Draw for Sweep2Plot {
                 .y_label_area_size(55)
                 .build_cartesian_2d(cx0..cx1, cy0..cy1)?;
             c.configure_mesh()
+                .light_line_style(LIGHT_GRID)
+                .bold_line_style(BOLD_GRID)
                 .disable_mesh()
                 .x_desc(&self.vars[0])
                 .y_desc(&self.vars[1])
@@ -596,6 +607,8 @@ impl Animation {
                 .y_label_area_size(50)
                 .build_cartesian_2d(r0.0..r0.1, r1.0..r1.1)?;
             c.configure_mesh()
+                .light_line_style(LIGHT_GRID)
+                .bold_line_style(BOLD_GRID)
                 .x_desc(if view == 0 { "x, m" } else { "y, m" })
                 .y_desc(if view == 0 { "y, m" } else { "z, m" })
                 .draw()?;

@@ -64,6 +64,10 @@ pub fn draw_designs(bounds: &[(f64, f64); NVARS], seed: u64, k: u32) -> Vec<Desi
         .collect()
 }
 
+/// The parcel with the largest landing difference: core landing, reference landing, core and
+/// reference flight times, release velocity.
+pub type WorstParcel = ([f64; 2], [f64; 2], f64, f64, [f64; 3]);
+
 /// One core run compared with the reference.
 #[derive(Clone, Debug, Default)]
 pub struct Comparison {
@@ -103,7 +107,7 @@ pub struct Comparison {
     pub over_bar: u32,
     /// The worst parcel: core landing, reference landing, core and reference flight times,
     /// release velocity.
-    pub worst_detail: Option<([f64; 2], [f64; 2], f64, f64, [f64; 3])>,
+    pub worst_detail: Option<WorstParcel>,
     max_landing_so_far: f64,
 }
 

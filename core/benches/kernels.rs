@@ -87,8 +87,8 @@ fn bench_step(c: &mut Criterion) {
                             dt_max,
                             ..
                         } => attempt_dp54(&d, l, p, 1.0 / atol_pos, 1.0 / atol_vel, dt_max, 1e-6),
-                        Scheme::Rk4 { dt } => attempt_fixed::<f32, true>(&d, l, p, dt),
-                        Scheme::Euler { dt } => attempt_fixed::<f32, false>(&d, l, p, dt),
+                        Scheme::Rk4 { dt } => attempt_fixed::<f32, _, true>(&d, l, p, dt),
+                        Scheme::Euler { dt } => attempt_fixed::<f32, _, false>(&d, l, p, dt),
                     };
                 }
                 black_box(&soa.lanes[7].v);

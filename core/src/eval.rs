@@ -22,7 +22,7 @@
 use crate::aircraft::Kinematics;
 use crate::drag::DragModel;
 use crate::error::Error;
-use crate::integrate::{self, Dynamics, Lane, Stepper, attempt, event, land};
+use crate::integrate::{self, Accel, Dynamics, Lane, Stepper, attempt, event, land};
 use crate::real::Real;
 use crate::release::noise_direction;
 use crate::release::{Count, Release, parcel_count, release};
@@ -168,6 +168,84 @@ struct Lanes<R, const B: usize> {
     meta: [Meta<R>; B],
 }
 
+/// Lanes stepped together by one pass of the vectorised loop.
+const CHUNK: usize = 8;
+
+/// A local copy of [`CHUNK`] lanes (structure of arrays).
+struct Chunk<R> {
+    x: [R; CHUNK],
+    y: [R; CHUNK],
+    z: [R; CHUNK],
+    vx: [R; CHUNK],
+    vy: [R; CHUNK],
+    vz: [R; CHUNK],
+    ax: [R; CHUNK],
+    ay: [R; CHUNK],
+    az: [R; CHUNK],
+    tau: [R; CHUNK],
+    dt: [R; CHUNK],
+    tmax: [R; CHUNK],
+    px: [R; CHUNK],
+    py: [R; CHUNK],
+    pz: [R; CHUNK],
+    pvx: [R; CHUNK],
+    pvy: [R; CHUNK],
+    pvz: [R; CHUNK],
+    ev: [u8; CHUNK],
+}
+
+impl<R: Real> Chunk<R> {
+    /// Lanes `i0..i0 + CHUNK` of `l` (the caller checks `i0 + CHUNK <= B`).
+    #[inline(always)]
+    fn load<const B: usize>(l: &Lanes<R, B>, i0: usize) -> Self {
+        let g = |a: &[R; B]| -> [R; CHUNK] { core::array::from_fn(|j| a[i0 + j]) };
+        Chunk {
+            x: g(&l.x),
+            y: g(&l.y),
+            z: g(&l.z),
+            vx: g(&l.vx),
+            vy: g(&l.vy),
+            vz: g(&l.vz),
+            ax: g(&l.ax),
+            ay: g(&l.ay),
+            az: g(&l.az),
+            tau: g(&l.tau),
+            dt: g(&l.dt),
+            tmax: g(&l.tmax),
+            px: [R::ZERO; CHUNK],
+            py: [R::ZERO; CHUNK],
+            pz: [R::ZERO; CHUNK],
+            pvx: [R::ZERO; CHUNK],
+            pvy: [R::ZERO; CHUNK],
+            pvz: [R::ZERO; CHUNK],
+            ev: [0; CHUNK],
+        }
+    }
+
+    #[inline(always)]
+    fn store<const B: usize>(&self, l: &mut Lanes<R, B>, i0: usize) {
+        let put = |dst: &mut [R; B], src: &[R; CHUNK]| dst[i0..i0 + CHUNK].copy_from_slice(src);
+        put(&mut l.x, &self.x);
+        put(&mut l.y, &self.y);
+        put(&mut l.z, &self.z);
+        put(&mut l.vx, &self.vx);
+        put(&mut l.vy, &self.vy);
+        put(&mut l.vz, &self.vz);
+        put(&mut l.ax, &self.ax);
+        put(&mut l.ay, &self.ay);
+        put(&mut l.az, &self.az);
+        put(&mut l.tau, &self.tau);
+        put(&mut l.dt, &self.dt);
+        put(&mut l.px, &self.px);
+        put(&mut l.py, &self.py);
+        put(&mut l.pz, &self.pz);
+        put(&mut l.pvx, &self.pvx);
+        put(&mut l.pvy, &self.pvy);
+        put(&mut l.pvz, &self.pvz);
+        l.ev[i0..i0 + CHUNK].copy_from_slice(&self.ev);
+    }
+}
+
 impl<R: Real, const B: usize> Lanes<R, B> {
     fn new() -> Self {
         let z = [R::ZERO; B];
@@ -221,13 +299,22 @@ impl<R: Real, const B: usize> Lanes<R, B> {
     /// body has no switch.
     #[inline(never)]
     fn sweep(&mut self, n: usize, st: &Stepper<R>, d: &Dynamics<R>) {
+        if d.wind.profile {
+            self.sweep_scheme(n, st, d)
+        } else {
+            self.sweep_scheme(n, st, &integrate::UniformWind(d))
+        }
+    }
+
+    #[inline(always)]
+    fn sweep_scheme<D: Accel<R>>(&mut self, n: usize, st: &Stepper<R>, d: &D) {
         match st.scheme {
-            Scheme::Euler { dt } => {
-                self.sweep_with(n, |l, p| integrate::attempt_fixed::<R, false>(d, l, p, dt))
-            }
-            Scheme::Rk4 { dt } => {
-                self.sweep_with(n, |l, p| integrate::attempt_fixed::<R, true>(d, l, p, dt))
-            }
+            Scheme::Euler { dt } => self.sweep_with(n, |l, p| {
+                integrate::attempt_fixed::<R, D, false>(d, l, p, dt)
+            }),
+            Scheme::Rk4 { dt } => self.sweep_with(n, |l, p| {
+                integrate::attempt_fixed::<R, D, true>(d, l, p, dt)
+            }),
             Scheme::Dp54 {
                 atol_pos,
                 atol_vel,
@@ -242,10 +329,38 @@ impl<R: Real, const B: usize> Lanes<R, B> {
         }
     }
 
+    /// Steps lanes `0..n` in chunks of [`CHUNK`] lanes copied to local arrays: a loop with a
+    /// constant trip count over non-aliasing locals, which the compiler vectorises without
+    /// run-time checks. A chunk may run past `n` into idle lanes (their results are ignored);
+    /// lanes past the last full chunk of the buffer are stepped one by one.
     #[inline(always)]
     fn sweep_with<F: Fn(&mut Lane<R>, &mut ([R; 3], [R; 3])) -> u8>(&mut self, n: usize, f: F) {
         let n = n.min(B);
-        for i in 0..n {
+        let mut i0 = 0;
+        while i0 < n && i0 + CHUNK <= B {
+            let mut c = Chunk::<R>::load(self, i0);
+            for j in 0..CHUNK {
+                let mut l = Lane {
+                    r: [c.x[j], c.y[j], c.z[j]],
+                    v: [c.vx[j], c.vy[j], c.vz[j]],
+                    a: [c.ax[j], c.ay[j], c.az[j]],
+                    tau: c.tau[j],
+                    dt: c.dt[j],
+                    tmax: c.tmax[j],
+                };
+                let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
+                c.ev[j] = f(&mut l, &mut prev);
+                (c.x[j], c.y[j], c.z[j]) = (l.r[0], l.r[1], l.r[2]);
+                (c.vx[j], c.vy[j], c.vz[j]) = (l.v[0], l.v[1], l.v[2]);
+                (c.ax[j], c.ay[j], c.az[j]) = (l.a[0], l.a[1], l.a[2]);
+                (c.tau[j], c.dt[j]) = (l.tau, l.dt);
+                (c.px[j], c.py[j], c.pz[j]) = (prev.0[0], prev.0[1], prev.0[2]);
+                (c.pvx[j], c.pvy[j], c.pvz[j]) = (prev.1[0], prev.1[1], prev.1[2]);
+            }
+            c.store(self, i0);
+            i0 += CHUNK;
+        }
+        for i in i0..n {
             let mut l = self.load(i);
             let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
             let e = f(&mut l, &mut prev);

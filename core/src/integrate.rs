@@ -30,15 +30,40 @@ pub struct Dynamics<R> {
     pub wind: WindModel<R>,
 }
 
+/// The acceleration of a parcel: implemented by [`Dynamics`] (any wind) and by
+/// [`UniformWind`] (the same dynamics when the wind has no profile, which lets the step kernels
+/// drop the altitude dependence at compile time).
+pub trait Accel<R> {
+    /// Acceleration at altitude `z` with velocity `v`.
+    fn accel(&self, z: R, v: [R; 3]) -> [R; 3];
+}
+
 impl<R: Real> Dynamics<R> {
-    /// Acceleration of a parcel at altitude `z` with velocity `v`:
-    /// `g + f(|u|^2) u`, `u = v_f(z) - v`.
     #[inline(always)]
-    pub fn accel(&self, z: R, v: [R; 3]) -> [R; 3] {
-        let w = self.wind.at(z);
+    fn accel_with_wind(&self, w: [R; 3], v: [R; 3]) -> [R; 3] {
         let u = [w[0] - v[0], w[1] - v[1], w[2] - v[2]];
         let f = self.drag.factor(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
         [f * u[0], f * u[1], f * u[2] - self.g]
+    }
+}
+
+impl<R: Real> Accel<R> for Dynamics<R> {
+    /// `g + f(|u|^2) u`, `u = v_f(z) - v`.
+    #[inline(always)]
+    fn accel(&self, z: R, v: [R; 3]) -> [R; 3] {
+        self.accel_with_wind(self.wind.at(z), v)
+    }
+}
+
+/// [`Dynamics`] whose wind is the constant vector alone (no log-law profile): the caller checks
+/// `wind.profile == false`.
+#[derive(Clone, Copy, Debug)]
+pub struct UniformWind<'a, R>(pub &'a Dynamics<R>);
+
+impl<R: Real> Accel<R> for UniformWind<'_, R> {
+    #[inline(always)]
+    fn accel(&self, _z: R, v: [R; 3]) -> [R; 3] {
+        self.0.accel_with_wind(self.0.wind.constant, v)
     }
 }
 
@@ -115,14 +140,14 @@ fn axpy<R: Real>(x: [R; 3], h: R, y: [R; 3]) -> [R; 3] {
 
 /// One forward Euler step (seed eqs. 1.4-1.5): `v += h a(r, v)`, `r += h v_old`.
 #[inline(always)]
-pub fn euler<R: Real>(d: &Dynamics<R>, r: [R; 3], v: [R; 3], h: R) -> ([R; 3], [R; 3]) {
+pub fn euler<R: Real, D: Accel<R>>(d: &D, r: [R; 3], v: [R; 3], h: R) -> ([R; 3], [R; 3]) {
     let a = d.accel(r[2], v);
     (axpy(r, h, v), axpy(v, h, a))
 }
 
 /// One classical RK4 step.
 #[inline(always)]
-pub fn rk4<R: Real>(d: &Dynamics<R>, r: [R; 3], v: [R; 3], h: R) -> ([R; 3], [R; 3]) {
+pub fn rk4<R: Real, D: Accel<R>>(d: &D, r: [R; 3], v: [R; 3], h: R) -> ([R; 3], [R; 3]) {
     let half = h * k!(0.5);
     let k1 = d.accel(r[2], v);
     let v2 = axpy(v, half, k1);
@@ -147,8 +172,8 @@ pub fn rk4<R: Real>(d: &Dynamics<R>, r: [R; 3], v: [R; 3], h: R) -> ([R; 3], [R;
 /// max-norm scaled by the tolerances (accept when <= 1).
 #[inline(always)]
 #[allow(clippy::type_complexity)]
-pub fn dp54<R: Real>(
-    d: &Dynamics<R>,
+pub fn dp54<R: Real, D: Accel<R>>(
+    d: &D,
     r: [R; 3],
     v: [R; 3],
     a1: [R; 3],
@@ -262,8 +287,8 @@ pub fn attempt<R: Real>(
     prev: &mut ([R; 3], [R; 3]),
 ) -> u8 {
     match st.scheme {
-        Scheme::Euler { dt } => attempt_fixed::<R, false>(d, lane, prev, dt),
-        Scheme::Rk4 { dt } => attempt_fixed::<R, true>(d, lane, prev, dt),
+        Scheme::Euler { dt } => attempt_fixed::<R, Dynamics<R>, false>(d, lane, prev, dt),
+        Scheme::Rk4 { dt } => attempt_fixed::<R, Dynamics<R>, true>(d, lane, prev, dt),
         Scheme::Dp54 {
             atol_pos,
             atol_vel,
@@ -309,8 +334,8 @@ fn finish_attempt<R: Real>(
 /// A fixed-step attempt: forward Euler (`RK4 = false`) or classical RK4 (`RK4 = true`) with
 /// step `dt` (shortened to end exactly at the horizon).
 #[inline(always)]
-pub fn attempt_fixed<R: Real, const RK4: bool>(
-    d: &Dynamics<R>,
+pub fn attempt_fixed<R: Real, D: Accel<R>, const RK4: bool>(
+    d: &D,
     lane: &mut Lane<R>,
     prev: &mut ([R; 3], [R; 3]),
     dt: R,
@@ -330,8 +355,8 @@ pub fn attempt_fixed<R: Real, const RK4: bool>(
 /// A Dormand-Prince attempt with error control and ground-event location (see the module
 /// docs). `inv_atol_*` are the reciprocal tolerances.
 #[inline(always)]
-pub fn attempt_dp54<R: Real>(
-    d: &Dynamics<R>,
+pub fn attempt_dp54<R: Real, D: Accel<R>>(
+    d: &D,
     lane: &mut Lane<R>,
     prev: &mut ([R; 3], [R; 3]),
     inv_atol_pos: R,

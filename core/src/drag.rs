@@ -119,6 +119,12 @@ impl<R: Real> DragModel<R> {
         }
     }
 
+    /// `|u|^2` at Re = 3e5, the drag crisis where Chow's law jumps from 0.5 to 0.080.
+    #[inline(always)]
+    pub fn crisis_s2(&self) -> R {
+        self.regimes[1].limit
+    }
+
     /// `f(s2)` with `a_drag = f(s2) u`, `s2 = |u|^2`. Branch-free (selects), one fast power:
     /// this is the inner kernel of every step.
     #[inline(always)]

@@ -36,6 +36,10 @@ pub struct Dynamics<R> {
 pub trait Accel<R> {
     /// Acceleration at altitude `z` with velocity `v`.
     fn accel(&self, z: R, v: [R; 3]) -> [R; 3];
+    /// The wind at altitude `z`.
+    fn wind_at(&self, z: R) -> [R; 3];
+    /// `|u|^2` at the drag crisis (Re = 3e5), where Chow's law jumps.
+    fn crisis_s2(&self) -> R;
 }
 
 impl<R: Real> Dynamics<R> {
@@ -53,6 +57,14 @@ impl<R: Real> Accel<R> for Dynamics<R> {
     fn accel(&self, z: R, v: [R; 3]) -> [R; 3] {
         self.accel_with_wind(self.wind.at(z), v)
     }
+    #[inline(always)]
+    fn wind_at(&self, z: R) -> [R; 3] {
+        self.wind.at(z)
+    }
+    #[inline(always)]
+    fn crisis_s2(&self) -> R {
+        self.drag.crisis_s2()
+    }
 }
 
 /// [`Dynamics`] whose wind is the constant vector alone (no log-law profile): the caller checks
@@ -64,6 +76,14 @@ impl<R: Real> Accel<R> for UniformWind<'_, R> {
     #[inline(always)]
     fn accel(&self, _z: R, v: [R; 3]) -> [R; 3] {
         self.0.accel_with_wind(self.0.wind.constant, v)
+    }
+    #[inline(always)]
+    fn wind_at(&self, _z: R) -> [R; 3] {
+        self.0.wind.constant
+    }
+    #[inline(always)]
+    fn crisis_s2(&self) -> R {
+        self.0.drag.crisis_s2()
     }
 }
 
@@ -382,6 +402,23 @@ pub fn attempt_dp54<R: Real, D: Accel<R>>(
     let early = crosses && ok && !forced && theta < k!(0.8);
     let retry = (h * theta.clamp_to(R::ZERO, R::ONE) * k!(1.05)).max(dt_min);
     let next = if early { retry } else { next };
+    // Drag-crisis location: a rejected step whose |u|^2 crosses the jump of Chow's law at
+    // Re = 3e5 is retried to end just past the crossing (linear estimate), instead of being
+    // shrunk by the controller a dozen times around the jump.
+    let s2 = |z: R, v: [R; 3]| {
+        let w = d.wind_at(z);
+        let u = [w[0] - v[0], w[1] - v[1], w[2] - v[2]];
+        u[0] * u[0] + u[1] * u[1] + u[2] * u[2]
+    };
+    let (s0, s1, sc) = (s2(r[2], v), s2(rn[2], vn), d.crisis_s2());
+    let straddles = (s0 > sc) != (s1 > sc);
+    let phi = ((sc - s0) / (s1 - s0)).clamp_to(R::ZERO, R::ONE);
+    let jump = straddles && !ok && phi * h * k!(1.001) < next;
+    let next = if jump {
+        (h * phi * k!(1.001)).max(dt_min)
+    } else {
+        next
+    };
     finish_attempt(
         lane,
         (r, v),

@@ -392,6 +392,54 @@ pub struct Evaluator<R, const B: usize, const C: usize, const G: usize> {
 /// (about 40 KB).
 pub type SeedEvaluator<R> = Evaluator<R, 64, 32, 4096>;
 
+/// Refuses a fixed-step scheme whose step is beyond the explicit stability limit for this
+/// design's parcels (tiny droplets relax to the air speed in milliseconds): `dt * lambda` must
+/// stay below 2 (Euler) or 2.78 (RK4), where `lambda` bounds the drag's rate `|d a / d v|`
+/// over every relative speed the parcels can reach (release speed, terminal speed, wind). The
+/// adaptive scheme needs no check: its step adapts. The bound is conservative.
+fn check_stability<R: Real>(s: &Scenario<R>, d: &Design<R>, dy: &Dynamics<R>) -> Result<(), Error> {
+    let (dt, limit) = match s.scheme {
+        Scheme::Euler { dt } => (dt, R::lit(2.0, 2.0)),
+        Scheme::Rk4 { dt } => (dt, R::lit(2.78, 2.78)),
+        Scheme::Dp54 { .. } => return Ok(()),
+    };
+    let w = s.wind.constant;
+    let mut wind = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+    if let Some(l) = s.wind.log_law {
+        // The profile at 10 km: far above any parcel of the seed's kind.
+        wind += l.u_star / R::lit(0.41, 0.41) * (R::lit(1.0e4, 1.0e4) / l.z0).max(R::ONE).ln();
+    }
+    let om = d.omega;
+    let spin = (om[0] * om[0] + om[1] * om[1] + om[2] * om[2]).sqrt();
+    let release = d.v_plane + spin * R::lit(21.0, 21.0) + d.v_drop;
+    // Terminal speed: f(s^2) s = g, by bisection (f grows with s).
+    let (mut lo, mut hi) = (R::ZERO, R::lit(1.0e5, 1.0e5));
+    for _ in 0..60 {
+        let mid = (lo + hi) * R::lit(0.5, 0.5);
+        if dy.drag.factor(mid * mid) * mid < dy.g {
+            lo = mid
+        } else {
+            hi = mid
+        }
+    }
+    let smax = release.max(hi) + wind;
+    // f is non-decreasing in s except for its drop at the crisis: its largest value up to smax is
+    // at smax or just below the crisis.
+    let s2 = smax * smax;
+    let f = dy
+        .drag
+        .factor(s2)
+        .max(dy.drag.factor(dy.drag.crisis_s2().min(s2)));
+    // d(f(s) u)/du <= (1 + 2 p) f with p <= 0.71375 (the steepest regime).
+    let lambda = R::lit(2.43, 2.43) * f;
+    if dt * lambda > limit || !(dt * lambda).is_finite() {
+        return Err(Error::OutOfRange(
+            "scheme.dt (above the explicit stability limit for this parcel radius)",
+        ));
+    }
+    Ok(())
+}
+
 /// What one design needs during its evaluation.
 struct Run<R> {
     dynamics: Dynamics<R>,
@@ -455,12 +503,14 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
         design.validate()?;
         let s = &self.scenario;
         let p = &s.physics;
+        let dynamics = Dynamics {
+            g: p.g,
+            drag: DragModel::new(design.radius, p.rho_p, p.rho_a, p.mu_f),
+            wind: WindModel::new(&s.wind),
+        };
+        check_stability(s, design, &dynamics)?;
         Ok(Run {
-            dynamics: Dynamics {
-                g: p.g,
-                drag: DragModel::new(design.radius, p.rho_p, p.rho_a, p.mu_f),
-                wind: WindModel::new(&s.wind),
-            },
+            dynamics,
             stepper: Stepper::new(s.scheme),
             kin: Kinematics::new(design, s.coordinated),
             count: parcel_count(design, s)?,
@@ -628,6 +678,10 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
         flight_time: R,
         fate: Fate,
     ) {
+        // A state that turned non-finite (never seen within the scenario's limits; guarded all
+        // the same) is reported as abandoned and hits nothing.
+        let finite = at[0].is_finite() && at[1].is_finite() && flight_time.is_finite();
+        let fate = if finite { fate } else { Fate::StepLimited };
         let scored = matches!(fate, Fate::Landed | Fate::Truncated);
         let hit = scored && self.field.hit(at[0], at[1]);
         match fate {
@@ -920,6 +974,42 @@ mod tests {
         assert_eq!(last.landing, recs[5].landing);
         assert_eq!(last.flight_time, recs[5].flight_time);
         assert!(ev.trace(&d, u32::MAX, |_, _| {}).unwrap().is_none());
+    }
+
+    /// Tiny droplets relax in milliseconds: a fixed step beyond the explicit stability limit is
+    /// refused with a clear error, while the adaptive scheme adapts and lands every parcel.
+    #[test]
+    fn unstable_steps_are_refused_or_adapted() {
+        let mut scen = Scenario::<f32>::seed();
+        scen.parcel_budget = Some(50);
+        let mut d = Design::seed_midpoint(2.5);
+        d.radius = 1e-4;
+        d.zeta = 1e-3;
+        d.r0[2] = 3.0;
+        d.v_drop = 5.0;
+        d.v_plane = 5.0;
+        d.omega = [0.0; 3];
+        for scheme in [Scheme::Euler { dt: 0.5 }, Scheme::Rk4 { dt: 0.5 }] {
+            scen.scheme = scheme;
+            let mut ev = SeedEvaluator::<f32>::new(&scen).unwrap();
+            assert!(
+                matches!(ev.evaluate(&d, &mut NoSink), Err(Error::OutOfRange(m)) if m.starts_with("scheme.dt")),
+                "{scheme:?}"
+            );
+        }
+        scen.scheme = Scheme::Euler { dt: 1e-3 };
+        let mut ev = SeedEvaluator::<f32>::new(&scen).unwrap();
+        assert_eq!(ev.evaluate(&d, &mut NoSink).unwrap().landed, 50);
+        scen.scheme = Scheme::default_adaptive();
+        let mut ev = SeedEvaluator::<f32>::new(&scen).unwrap();
+        let mut finite = true;
+        let o = ev
+            .evaluate(&d, &mut |r: &ParcelRecord<f32>| {
+                finite &= r.landing.iter().all(|c| c.is_finite()) && r.flight_time.is_finite()
+            })
+            .unwrap();
+        assert_eq!(o.landed, 50);
+        assert!(finite);
     }
 
     #[test]

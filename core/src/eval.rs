@@ -22,7 +22,7 @@
 use crate::aircraft::Kinematics;
 use crate::drag::DragModel;
 use crate::error::Error;
-use crate::integrate::{self, Dynamics, Lane, Stepper, attempt, event, land};
+use crate::integrate::{self, Accel, Dynamics, Lane, Stepper, attempt, event, land};
 use crate::real::Real;
 use crate::release::noise_direction;
 use crate::release::{Count, Release, parcel_count, release};
@@ -168,6 +168,84 @@ struct Lanes<R, const B: usize> {
     meta: [Meta<R>; B],
 }
 
+/// Lanes stepped together by one pass of the vectorised loop.
+const CHUNK: usize = 8;
+
+/// A local copy of [`CHUNK`] lanes (structure of arrays).
+struct Chunk<R> {
+    x: [R; CHUNK],
+    y: [R; CHUNK],
+    z: [R; CHUNK],
+    vx: [R; CHUNK],
+    vy: [R; CHUNK],
+    vz: [R; CHUNK],
+    ax: [R; CHUNK],
+    ay: [R; CHUNK],
+    az: [R; CHUNK],
+    tau: [R; CHUNK],
+    dt: [R; CHUNK],
+    tmax: [R; CHUNK],
+    px: [R; CHUNK],
+    py: [R; CHUNK],
+    pz: [R; CHUNK],
+    pvx: [R; CHUNK],
+    pvy: [R; CHUNK],
+    pvz: [R; CHUNK],
+    ev: [u8; CHUNK],
+}
+
+impl<R: Real> Chunk<R> {
+    /// Lanes `i0..i0 + CHUNK` of `l` (the caller checks `i0 + CHUNK <= B`).
+    #[inline(always)]
+    fn load<const B: usize>(l: &Lanes<R, B>, i0: usize) -> Self {
+        let g = |a: &[R; B]| -> [R; CHUNK] { core::array::from_fn(|j| a[i0 + j]) };
+        Chunk {
+            x: g(&l.x),
+            y: g(&l.y),
+            z: g(&l.z),
+            vx: g(&l.vx),
+            vy: g(&l.vy),
+            vz: g(&l.vz),
+            ax: g(&l.ax),
+            ay: g(&l.ay),
+            az: g(&l.az),
+            tau: g(&l.tau),
+            dt: g(&l.dt),
+            tmax: g(&l.tmax),
+            px: [R::ZERO; CHUNK],
+            py: [R::ZERO; CHUNK],
+            pz: [R::ZERO; CHUNK],
+            pvx: [R::ZERO; CHUNK],
+            pvy: [R::ZERO; CHUNK],
+            pvz: [R::ZERO; CHUNK],
+            ev: [0; CHUNK],
+        }
+    }
+
+    #[inline(always)]
+    fn store<const B: usize>(&self, l: &mut Lanes<R, B>, i0: usize) {
+        let put = |dst: &mut [R; B], src: &[R; CHUNK]| dst[i0..i0 + CHUNK].copy_from_slice(src);
+        put(&mut l.x, &self.x);
+        put(&mut l.y, &self.y);
+        put(&mut l.z, &self.z);
+        put(&mut l.vx, &self.vx);
+        put(&mut l.vy, &self.vy);
+        put(&mut l.vz, &self.vz);
+        put(&mut l.ax, &self.ax);
+        put(&mut l.ay, &self.ay);
+        put(&mut l.az, &self.az);
+        put(&mut l.tau, &self.tau);
+        put(&mut l.dt, &self.dt);
+        put(&mut l.px, &self.px);
+        put(&mut l.py, &self.py);
+        put(&mut l.pz, &self.pz);
+        put(&mut l.pvx, &self.pvx);
+        put(&mut l.pvy, &self.pvy);
+        put(&mut l.pvz, &self.pvz);
+        l.ev[i0..i0 + CHUNK].copy_from_slice(&self.ev);
+    }
+}
+
 impl<R: Real, const B: usize> Lanes<R, B> {
     fn new() -> Self {
         let z = [R::ZERO; B];
@@ -221,13 +299,22 @@ impl<R: Real, const B: usize> Lanes<R, B> {
     /// body has no switch.
     #[inline(never)]
     fn sweep(&mut self, n: usize, st: &Stepper<R>, d: &Dynamics<R>) {
+        if d.wind.profile {
+            self.sweep_scheme(n, st, d)
+        } else {
+            self.sweep_scheme(n, st, &integrate::UniformWind(d))
+        }
+    }
+
+    #[inline(always)]
+    fn sweep_scheme<D: Accel<R>>(&mut self, n: usize, st: &Stepper<R>, d: &D) {
         match st.scheme {
-            Scheme::Euler { dt } => {
-                self.sweep_with(n, |l, p| integrate::attempt_fixed::<R, false>(d, l, p, dt))
-            }
-            Scheme::Rk4 { dt } => {
-                self.sweep_with(n, |l, p| integrate::attempt_fixed::<R, true>(d, l, p, dt))
-            }
+            Scheme::Euler { dt } => self.sweep_with(n, |l, p| {
+                integrate::attempt_fixed::<R, D, false>(d, l, p, dt)
+            }),
+            Scheme::Rk4 { dt } => self.sweep_with(n, |l, p| {
+                integrate::attempt_fixed::<R, D, true>(d, l, p, dt)
+            }),
             Scheme::Dp54 {
                 atol_pos,
                 atol_vel,
@@ -242,10 +329,38 @@ impl<R: Real, const B: usize> Lanes<R, B> {
         }
     }
 
+    /// Steps lanes `0..n` in chunks of [`CHUNK`] lanes copied to local arrays: a loop with a
+    /// constant trip count over non-aliasing locals, which the compiler vectorises without
+    /// run-time checks. A chunk may run past `n` into idle lanes (their results are ignored);
+    /// lanes past the last full chunk of the buffer are stepped one by one.
     #[inline(always)]
     fn sweep_with<F: Fn(&mut Lane<R>, &mut ([R; 3], [R; 3])) -> u8>(&mut self, n: usize, f: F) {
         let n = n.min(B);
-        for i in 0..n {
+        let mut i0 = 0;
+        while i0 < n && i0 + CHUNK <= B {
+            let mut c = Chunk::<R>::load(self, i0);
+            for j in 0..CHUNK {
+                let mut l = Lane {
+                    r: [c.x[j], c.y[j], c.z[j]],
+                    v: [c.vx[j], c.vy[j], c.vz[j]],
+                    a: [c.ax[j], c.ay[j], c.az[j]],
+                    tau: c.tau[j],
+                    dt: c.dt[j],
+                    tmax: c.tmax[j],
+                };
+                let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
+                c.ev[j] = f(&mut l, &mut prev);
+                (c.x[j], c.y[j], c.z[j]) = (l.r[0], l.r[1], l.r[2]);
+                (c.vx[j], c.vy[j], c.vz[j]) = (l.v[0], l.v[1], l.v[2]);
+                (c.ax[j], c.ay[j], c.az[j]) = (l.a[0], l.a[1], l.a[2]);
+                (c.tau[j], c.dt[j]) = (l.tau, l.dt);
+                (c.px[j], c.py[j], c.pz[j]) = (prev.0[0], prev.0[1], prev.0[2]);
+                (c.pvx[j], c.pvy[j], c.pvz[j]) = (prev.1[0], prev.1[1], prev.1[2]);
+            }
+            c.store(self, i0);
+            i0 += CHUNK;
+        }
+        for i in i0..n {
             let mut l = self.load(i);
             let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
             let e = f(&mut l, &mut prev);
@@ -276,6 +391,54 @@ pub struct Evaluator<R, const B: usize, const C: usize, const G: usize> {
 /// The host's evaluator for the seed's sizes: 64 lanes, 1024 targets, 4096 grid cells
 /// (about 40 KB).
 pub type SeedEvaluator<R> = Evaluator<R, 64, 32, 4096>;
+
+/// Refuses a fixed-step scheme whose step is beyond the explicit stability limit for this
+/// design's parcels (tiny droplets relax to the air speed in milliseconds): `dt * lambda` must
+/// stay below 2 (Euler) or 2.78 (RK4), where `lambda` bounds the drag's rate `|d a / d v|`
+/// over every relative speed the parcels can reach (release speed, terminal speed, wind). The
+/// adaptive scheme needs no check: its step adapts. The bound is conservative.
+fn check_stability<R: Real>(s: &Scenario<R>, d: &Design<R>, dy: &Dynamics<R>) -> Result<(), Error> {
+    let (dt, limit) = match s.scheme {
+        Scheme::Euler { dt } => (dt, R::lit(2.0, 2.0)),
+        Scheme::Rk4 { dt } => (dt, R::lit(2.78, 2.78)),
+        Scheme::Dp54 { .. } => return Ok(()),
+    };
+    let w = s.wind.constant;
+    let mut wind = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+    if let Some(l) = s.wind.log_law {
+        // The profile at 10 km: far above any parcel of the seed's kind.
+        wind += l.u_star / R::lit(0.41, 0.41) * (R::lit(1.0e4, 1.0e4) / l.z0).max(R::ONE).ln();
+    }
+    let om = d.omega;
+    let spin = (om[0] * om[0] + om[1] * om[1] + om[2] * om[2]).sqrt();
+    let release = d.v_plane + spin * R::lit(21.0, 21.0) + d.v_drop;
+    // Terminal speed: f(s^2) s = g, by bisection (f grows with s).
+    let (mut lo, mut hi) = (R::ZERO, R::lit(1.0e5, 1.0e5));
+    for _ in 0..60 {
+        let mid = (lo + hi) * R::lit(0.5, 0.5);
+        if dy.drag.factor(mid * mid) * mid < dy.g {
+            lo = mid
+        } else {
+            hi = mid
+        }
+    }
+    let smax = release.max(hi) + wind;
+    // f is non-decreasing in s except for its drop at the crisis: its largest value up to smax is
+    // at smax or just below the crisis.
+    let s2 = smax * smax;
+    let f = dy
+        .drag
+        .factor(s2)
+        .max(dy.drag.factor(dy.drag.crisis_s2().min(s2)));
+    // d(f(s) u)/du <= (1 + 2 p) f with p <= 0.71375 (the steepest regime).
+    let lambda = R::lit(2.43, 2.43) * f;
+    if dt * lambda > limit || !(dt * lambda).is_finite() {
+        return Err(Error::OutOfRange(
+            "scheme.dt (above the explicit stability limit for this parcel radius)",
+        ));
+    }
+    Ok(())
+}
 
 /// What one design needs during its evaluation.
 struct Run<R> {
@@ -340,12 +503,14 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
         design.validate()?;
         let s = &self.scenario;
         let p = &s.physics;
+        let dynamics = Dynamics {
+            g: p.g,
+            drag: DragModel::new(design.radius, p.rho_p, p.rho_a, p.mu_f),
+            wind: WindModel::new(&s.wind),
+        };
+        check_stability(s, design, &dynamics)?;
         Ok(Run {
-            dynamics: Dynamics {
-                g: p.g,
-                drag: DragModel::new(design.radius, p.rho_p, p.rho_a, p.mu_f),
-                wind: WindModel::new(&s.wind),
-            },
+            dynamics,
             stepper: Stepper::new(s.scheme),
             kin: Kinematics::new(design, s.coordinated),
             count: parcel_count(design, s)?,
@@ -513,6 +678,10 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
         flight_time: R,
         fate: Fate,
     ) {
+        // A state that turned non-finite (never seen within the scenario's limits; guarded all
+        // the same) is reported as abandoned and hits nothing.
+        let finite = at[0].is_finite() && at[1].is_finite() && flight_time.is_finite();
+        let fate = if finite { fate } else { Fate::StepLimited };
         let scored = matches!(fate, Fate::Landed | Fate::Truncated);
         let hit = scored && self.field.hit(at[0], at[1]);
         match fate {
@@ -805,6 +974,42 @@ mod tests {
         assert_eq!(last.landing, recs[5].landing);
         assert_eq!(last.flight_time, recs[5].flight_time);
         assert!(ev.trace(&d, u32::MAX, |_, _| {}).unwrap().is_none());
+    }
+
+    /// Tiny droplets relax in milliseconds: a fixed step beyond the explicit stability limit is
+    /// refused with a clear error, while the adaptive scheme adapts and lands every parcel.
+    #[test]
+    fn unstable_steps_are_refused_or_adapted() {
+        let mut scen = Scenario::<f32>::seed();
+        scen.parcel_budget = Some(50);
+        let mut d = Design::seed_midpoint(2.5);
+        d.radius = 1e-4;
+        d.zeta = 1e-3;
+        d.r0[2] = 3.0;
+        d.v_drop = 5.0;
+        d.v_plane = 5.0;
+        d.omega = [0.0; 3];
+        for scheme in [Scheme::Euler { dt: 0.5 }, Scheme::Rk4 { dt: 0.5 }] {
+            scen.scheme = scheme;
+            let mut ev = SeedEvaluator::<f32>::new(&scen).unwrap();
+            assert!(
+                matches!(ev.evaluate(&d, &mut NoSink), Err(Error::OutOfRange(m)) if m.starts_with("scheme.dt")),
+                "{scheme:?}"
+            );
+        }
+        scen.scheme = Scheme::Euler { dt: 1e-3 };
+        let mut ev = SeedEvaluator::<f32>::new(&scen).unwrap();
+        assert_eq!(ev.evaluate(&d, &mut NoSink).unwrap().landed, 50);
+        scen.scheme = Scheme::default_adaptive();
+        let mut ev = SeedEvaluator::<f32>::new(&scen).unwrap();
+        let mut finite = true;
+        let o = ev
+            .evaluate(&d, &mut |r: &ParcelRecord<f32>| {
+                finite &= r.landing.iter().all(|c| c.is_finite()) && r.flight_time.is_finite()
+            })
+            .unwrap();
+        assert_eq!(o.landed, 50);
+        assert!(finite);
     }
 
     #[test]

@@ -544,6 +544,121 @@ mod tests {
         }
     }
 
+    fn core_rec(index: u32, landing: [f32; 2], t: f32, hit: bool) -> ParcelRecord<f32> {
+        ParcelRecord {
+            index,
+            nozzle: 1,
+            release_time: 0.5,
+            release_pos: [0.0, 0.0, 100.0],
+            release_vel: [0.0, 100.0, -100.0],
+            landing,
+            flight_time: t,
+            fate: Fate::Landed,
+            hit,
+        }
+    }
+
+    fn ref_parcel(
+        index: u32,
+        landing: [f64; 2],
+        t: f64,
+        hit: bool,
+        margin: f64,
+    ) -> reference::RefParcel {
+        reference::RefParcel {
+            index,
+            nozzle: 1,
+            release_time: 0.5,
+            release_pos: [0.0, 0.0, 100.0],
+            release_vel: [0.0, 100.0, -100.0],
+            landing,
+            flight_time: t,
+            fate: RefFate::Landed,
+            hit,
+            boundary_margin: margin,
+            steps: 10,
+        }
+    }
+
+    fn outcome(th: u32, ph: u32, pi: f32) -> Outcome<f32> {
+        Outcome {
+            n_physical: 2,
+            simulated: 2,
+            landed: 2,
+            lost: 0,
+            truncated: 0,
+            step_limited: 0,
+            targets_total: 2,
+            targets_hit: th,
+            parcels_hit: ph,
+            pi1: 0.0,
+            pi2: 0.0,
+            pi,
+            steps: 20,
+        }
+    }
+
+    fn ref_outcome(
+        parcels: Vec<reference::RefParcel>,
+        hit: Vec<bool>,
+        near: Vec<bool>,
+    ) -> RefOutcome {
+        RefOutcome {
+            n_physical: 2,
+            simulated: parcels.len() as u32,
+            targets_hit: hit.iter().filter(|h| **h).count() as u32,
+            parcels_hit: parcels.iter().filter(|p| p.hit).count() as u32,
+            pi: 1.0,
+            parcels,
+            target_hit: hit,
+            target_near_boundary: near,
+        }
+    }
+
+    #[test]
+    fn comparison_applies_the_bar() {
+        // Agreement within the bar, one hit flag differing at the boundary: pass.
+        let recs = [
+            core_rec(0, [1.0, 2.0], 3.0, true),
+            core_rec(1, [5.0, 5.0], 3.0, false),
+        ];
+        let r = ref_outcome(
+            vec![
+                ref_parcel(0, [1.0, 2.005], 3.0005, true, 0.5),
+                ref_parcel(1, [5.0, 5.0], 3.0, true, 0.004),
+            ],
+            vec![true, true],
+            vec![false, true],
+        );
+        let c = compare(&outcome(1, 1, 1.0), &recs, &[0], &r);
+        assert!(c.passes(), "{c:?}");
+        assert_eq!((c.hit_diff_allowed, c.target_diff_allowed), (1, 1));
+        assert_eq!((c.d_th, c.d_ph), (-1, -1));
+        // The same hit difference far from a boundary fails.
+        let mut r2 = r.clone();
+        r2.parcels[1].boundary_margin = 0.5;
+        r2.target_near_boundary[1] = false;
+        let c = compare(&outcome(1, 1, 1.0), &recs, &[0], &r2);
+        assert!(!c.passes());
+        assert_eq!((c.hit_diff_bad, c.target_diff_bad), (1, 1));
+        // Landing 2 cm away, or flight time 2 ms off: fail.
+        let mut r3 = r.clone();
+        r3.parcels[0].landing = [1.0, 2.02];
+        assert!(!compare(&outcome(1, 1, 1.0), &recs, &[0], &r3).passes());
+        let mut r4 = r.clone();
+        r4.parcels[0].flight_time = 3.002;
+        assert!(!compare(&outcome(1, 1, 1.0), &recs, &[0], &r4).passes());
+        // A different fate or nozzle: fail.
+        let mut r5 = r.clone();
+        r5.parcels[0].fate = RefFate::Lost;
+        let c = compare(&outcome(1, 1, 1.0), &recs, &[0], &r5);
+        assert_eq!(c.fate_mismatch, 1);
+        assert!(!c.passes());
+        let mut r6 = r;
+        r6.parcels[1].nozzle = 0;
+        assert!(!compare(&outcome(1, 1, 1.0), &recs, &[0], &r6).passes());
+    }
+
     #[test]
     fn median_of_even_and_odd() {
         assert_eq!(median(&mut [3.0, 1.0, 2.0]), 2.0);

@@ -467,3 +467,15 @@ fn crosscheck_bad_input() {
         &["/nonexistent.toml"],
     );
 }
+
+#[test]
+fn usage_errors_are_one_line() {
+    bad(
+        &["simulate", "--colour", "red"],
+        &["--colour", "see --help"],
+    );
+    bad(&["simulate", "--frames", "many"], &["many"]);
+    bad(&["sweep"], &["--var"]);
+    bad(&["nosuch"], &["nosuch"]);
+    assert!(cropdust(&["--help"]).status.success());
+}

@@ -46,8 +46,36 @@ enum Command {
     Study(study::StudyArgs),
 }
 
+/// Parses the command line; a usage error becomes one line on stderr with exit code 2 (help
+/// and version print as usual).
+fn parse() -> Cli {
+    use clap::error::ErrorKind;
+    match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => match e.kind() {
+            ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => e.exit(),
+            _ => {
+                let text = e.render().to_string();
+                // The message up to the first blank or usage line, joined into one line.
+                let msg: Vec<&str> = text
+                    .lines()
+                    .map(str::trim)
+                    .skip_while(|l| l.is_empty())
+                    .take_while(|l| !l.is_empty() && !l.starts_with("Usage:"))
+                    .collect();
+                let msg = msg.join(" ");
+                let msg = msg.strip_prefix("error: ").unwrap_or(&msg);
+                eprintln!("cropdust: error: {msg} (see --help)");
+                std::process::exit(2);
+            }
+        },
+    }
+}
+
 fn main() {
-    let cli = Cli::parse();
+    let cli = parse();
     let result: Result<(), CliError> = match cli.command {
         Command::Simulate(a) => simulate::run(a),
         Command::Batch(a) => batch::run(a),

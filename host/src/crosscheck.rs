@@ -21,6 +21,8 @@ use crate::simulate::{HostEvaluator, evaluate_records, evaluator};
 pub const TOL_LANDING: f64 = 0.01;
 /// Flight-time tolerance, s.
 pub const TOL_TIME: f64 = 1e-3;
+/// Diagnostic threshold of a slow drag-crisis crossing, `|d ln Re/dt|` in 1/s.
+pub const SLOW_CROSSING: f64 = 0.05;
 
 /// Arguments of `cropdust crosscheck`.
 #[derive(clap::Args, Debug)]
@@ -105,6 +107,8 @@ pub struct Comparison {
     pub nozzle_mismatch: u32,
     /// Parcels whose landing or flight time is outside the bar.
     pub over_bar: u32,
+    /// Slowest drag-crisis crossing (`|d ln Re/dt|`, 1/s) among the parcels outside the bar.
+    pub over_bar_slowest_crisis: f64,
     /// The worst parcel: core landing, reference landing, core and reference flight times,
     /// release velocity.
     pub worst_detail: Option<WorstParcel>,
@@ -146,7 +150,10 @@ pub fn compare<R: Real>(
     hit_targets: &[u32],
     r: &RefOutcome,
 ) -> Comparison {
-    let mut c = Comparison::default();
+    let mut c = Comparison {
+        over_bar_slowest_crisis: f64::INFINITY,
+        ..Comparison::default()
+    };
     for (p, q) in recs.iter().zip(&r.parcels) {
         debug_assert_eq!(p.index, q.index);
         c.paired += 1;
@@ -181,7 +188,11 @@ pub fn compare<R: Real>(
             ));
         }
         let dt = (p.flight_time.to_f64() - q.flight_time).abs();
-        c.over_bar += (dl > TOL_LANDING || dt > TOL_TIME) as u32;
+        let over = dl > TOL_LANDING || dt > TOL_TIME;
+        if over {
+            c.over_bar_slowest_crisis = c.over_bar_slowest_crisis.min(q.crisis_rate);
+        }
+        c.over_bar += over as u32;
         c.landing.push(dl);
         c.time.push(dt);
         if p.hit != q.hit {
@@ -228,6 +239,8 @@ pub struct DesignCheck {
     pub f64: Option<Comparison>,
     /// Reference accepted steps per parcel (mean).
     pub ref_steps: f64,
+    /// Reference parcels crossing the drag crisis slower than [`SLOW_CROSSING`].
+    pub slow_crossings: u64,
 }
 
 /// A core run: outcome, records in index order, targets hit.
@@ -261,6 +274,11 @@ pub fn check_design(
         f32: (o32.simulated == n).then(|| compare(&o32, &r32, &h32, &r)),
         f64: (o64.simulated == n).then(|| compare(&o64, &r64, &h64, &r)),
         ref_steps,
+        slow_crossings: r
+            .parcels
+            .iter()
+            .filter(|p| p.crisis_rate < SLOW_CROSSING)
+            .count() as u64,
     })
 }
 
@@ -455,6 +473,16 @@ pub fn run(a: CrosscheckArgs) -> Result<(), CliError> {
             "{name} core vs reference: {} designs, {paired} parcels paired; {over} parcels in {designs_over} designs outside the bar",
             cs.len()
         );
+        if over > 0 {
+            let slow = cs
+                .iter()
+                .map(|c| c.over_bar_slowest_crisis)
+                .fold(f64::INFINITY, f64::min);
+            let all = checks.iter().map(|c| c.slow_crossings).sum::<u64>();
+            println!(
+                "  (diagnostic: slowest drag-crisis crossing among them |d ln Re/dt| = {slow:.3e} /s; parcels crossing Re = 3e5 slower than {SLOW_CROSSING} /s in all designs: {all})"
+            );
+        }
         println!(
             "  landing point  max {:.3e} m   median {:.3e} m   (bar {TOL_LANDING} m)",
             max(&land),
@@ -577,6 +605,7 @@ mod tests {
             hit,
             boundary_margin: margin,
             steps: 10,
+            crisis_rate: f64::INFINITY,
         }
     }
 

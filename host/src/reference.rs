@@ -162,13 +162,16 @@ impl RefKinematics {
     }
 }
 
+/// The Reynolds number of the drag crisis, where Chow's law jumps from 0.5 to 0.080.
+pub const CRISIS: f64 = 3e5;
+
 /// Chow's drag coefficient (MODEL.md 1) for `Re > 0`.
 pub fn chow_cd(re: f64) -> f64 {
     if re <= 1.0 {
         24.0 / re
     } else if re <= 400.0 {
         24.0 / re.powf(0.646)
-    } else if re <= 3e5 {
+    } else if re <= CRISIS {
         0.5
     } else if re <= 2e6 {
         0.000366 * re.powf(0.4275)
@@ -233,6 +236,9 @@ pub struct RefParcel {
     pub boundary_margin: f64,
     /// Accepted integration steps.
     pub steps: u32,
+    /// Slowest crossing of the drag crisis Re = 3e5, `|d ln Re / dt|` in 1/s (infinite when
+    /// the parcel never crosses it). A diagnostic: slow crossings are ill-conditioned.
+    pub crisis_rate: f64,
 }
 
 /// The reference's result for one design.
@@ -379,11 +385,29 @@ impl<'a> Parcel<'a> {
 
     /// Follows a parcel from `y0` for at most `tau_max` s. Returns (state, flight time, landed,
     /// accepted steps).
+    #[cfg(test)]
     fn fly(&self, y0: State, tau_max: f64, tol: RefTolerance) -> (State, f64, bool, u32) {
+        let f = self.fly_diag(y0, tau_max, tol);
+        (f.0, f.1, f.2, f.3)
+    }
+
+    /// Reynolds number of a state.
+    fn re(&self, y: &State) -> f64 {
+        self.re_per_speed * norm(sub(self.wind(y[2]), [y[3], y[4], y[5]]))
+    }
+
+    /// [`Self::fly`], also returning the slowest crossing of the drag crisis: the smallest
+    /// `|d ln Re / dt|` (1/s, measured over the accepted step before the crossing) among the
+    /// steps where Re crosses 3e5; infinite when it never does. A slow crossing makes the time
+    /// of the force jump, and so the landing point, sensitive to tiny velocity errors.
+    fn fly_diag(&self, y0: State, tau_max: f64, tol: RefTolerance) -> (State, f64, bool, u32, f64) {
         let mut y = y0;
         let mut tau = 0.0;
         let mut h: f64 = 1e-3;
         let mut steps = 0u32;
+        let mut slowest = f64::INFINITY;
+        let mut re0 = self.re(&y0);
+        let mut rate_prev = f64::INFINITY;
         while tau < tau_max {
             let last = h >= tau_max - tau;
             let hh = if last { tau_max - tau } else { h };
@@ -393,9 +417,19 @@ impl<'a> Parcel<'a> {
                 continue;
             }
             steps += 1;
+            let re1 = self.re(&y1);
+            if (re0 - CRISIS) * (re1 - CRISIS) <= 0.0 && re0 != re1 {
+                slowest = slowest.min(rate_prev);
+            }
+            rate_prev = if re0 > 0.0 && re1 > 0.0 {
+                (re1 / re0).ln().abs() / hh
+            } else {
+                f64::INFINITY
+            };
+            re0 = re1;
             if y1[2] <= 0.0 {
                 let (yl, tl) = self.locate_landing(&y, tau, &y1, hh, tol);
-                return (yl, tl, true, steps);
+                return (yl, tl, true, steps, slowest);
             }
             y = y1;
             tau = if last { tau_max } else { tau + hh };
@@ -403,7 +437,7 @@ impl<'a> Parcel<'a> {
             h = hh * grow.clamp(0.2, 4.0);
             h = h.min(0.25);
         }
-        (y, tau_max, false, steps)
+        (y, tau_max, false, steps, slowest)
     }
 
     /// The crossing of z = 0 inside the accepted step `(y0 at tau0) -> (y1 at tau0 + h)`.
@@ -563,17 +597,17 @@ pub fn run(
                 Horizon::Follow { max_flight_time } => (max_flight_time, RefFate::Lost),
                 Horizon::Truncate => ((sc.t_total - t).max(0.0), RefFate::Truncated),
             };
-            let (landing, flight_time, fate, steps) = if pos[2] <= 0.0 {
-                ([pos[0], pos[1]], 0.0, RefFate::Landed, 0)
+            let (landing, flight_time, fate, steps, crisis_rate) = if pos[2] <= 0.0 {
+                ([pos[0], pos[1]], 0.0, RefFate::Landed, 0, f64::INFINITY)
             } else {
                 let y0 = [pos[0], pos[1], pos[2], vel[0], vel[1], vel[2]];
-                let (y, tf, landed, steps) = parcel.fly(y0, tau_max, tol);
+                let (y, tf, landed, steps, rate) = parcel.fly_diag(y0, tau_max, tol);
                 let fate = if landed {
                     RefFate::Landed
                 } else {
                     airborne_fate
                 };
-                ([y[0], y[1]], tf, fate, steps)
+                ([y[0], y[1]], tf, fate, steps, rate)
             };
             let mut hits = Vec::new();
             let mut near = Vec::new();
@@ -604,6 +638,7 @@ pub fn run(
                     hit: !hits.is_empty(),
                     boundary_margin: margin,
                     steps,
+                    crisis_rate,
                 },
                 hits,
                 near,

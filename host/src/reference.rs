@@ -822,6 +822,26 @@ mod tests {
     }
 
     #[test]
+    fn crisis_crossings_are_measured() {
+        let sc = seed();
+        let p = Parcel::new(&sc, 0.062);
+        // Thrown down at 150 m/s (Re about 1.3e6): decelerates through Re = 3e5.
+        let (_, _, landed, _, rate) = p.fly_diag(
+            [0.0, 0.0, 150.0, 0.0, 0.0, -150.0],
+            60.0,
+            RefTolerance::default(),
+        );
+        assert!(landed && rate.is_finite() && rate > 0.05, "{rate}");
+        // Dropped from rest 2 m up: never reaches Re = 3e5 (about 35 m/s).
+        let (_, _, landed, _, rate) = p.fly_diag(
+            [0.0, 0.0, 2.0, 0.0, 0.0, 0.0],
+            60.0,
+            RefTolerance::default(),
+        );
+        assert!(landed && rate.is_infinite());
+    }
+
+    #[test]
     fn targets_follow_disk_rule() {
         let t = seed().targets;
         let pts = disk_targets(&t);

@@ -825,9 +825,10 @@ mod tests {
     fn crisis_crossings_are_measured() {
         let sc = seed();
         let p = Parcel::new(&sc, 0.062);
-        // Thrown down at 150 m/s (Re about 1.3e6): decelerates through Re = 3e5.
+        // Thrown straight up at 100 m/s: Re falls through 3e5 (about 35 m/s) on the way up,
+        // briskly (gravity and drag together), and rises through it again on the way down.
         let (_, _, landed, _, rate) = p.fly_diag(
-            [0.0, 0.0, 150.0, 0.0, 0.0, -150.0],
+            [0.0, 0.0, 10.0, 0.0, 0.0, 100.0],
             60.0,
             RefTolerance::default(),
         );

@@ -1,0 +1,25 @@
+//! Chooses the board's memory layout from the target: `memory-mps2.x` (QEMU `mps2-an386`,
+//! Cortex-M4F) for `thumbv7em-*`, `memory-lm3s.x` (QEMU `lm3s6965evb -cpu cortex-m0`) for
+//! `thumbv6m-*`, and hands it to cortex-m-rt's `link.x` as `memory.x`.
+use std::{env, fs, path::PathBuf};
+
+fn main() {
+    let target = env::var("TARGET").unwrap_or_default();
+    println!("cargo::rustc-check-cfg=cfg(board_m0)");
+    let m0 = target.starts_with("thumbv6m");
+    if m0 {
+        println!("cargo::rustc-cfg=board_m0");
+    }
+    let file = if m0 {
+        "memory-lm3s.x"
+    } else {
+        "memory-mps2.x"
+    };
+    let out = PathBuf::from(env::var_os("OUT_DIR").expect("cargo sets OUT_DIR"));
+    let text = fs::read_to_string(file).unwrap_or_else(|e| panic!("reading {file}: {e}"));
+    fs::write(out.join("memory.x"), text).expect("writing memory.x to OUT_DIR");
+    println!("cargo:rustc-link-search={}", out.display());
+    println!("cargo:rerun-if-changed=memory-mps2.x");
+    println!("cargo:rerun-if-changed=memory-lm3s.x");
+    println!("cargo:rerun-if-changed=build.rs");
+}

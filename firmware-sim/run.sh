@@ -1,0 +1,91 @@
+#!/usr/bin/env bash
+# Builds and runs the release-timing firmware on both QEMU boards, prints its report and its
+# flash/RAM sizes, and checks them against the checked-in files:
+#   firmware-sim/expected-decision.txt  the decision lines (bit patterns), the same on both boards
+#   firmware-sim/m4f.size, m0.size      llvm-size figures; a growth of more than 10 % fails
+#
+# Usage: firmware-sim/run.sh [--update]   (--update rewrites the checked-in files)
+# Installs what is missing: the two rustup targets, qemu-system-arm, llvm-size (needs root for apt).
+set -euo pipefail
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+update=0
+[[ "${1:-}" == "--update" ]] && update=1
+
+# ---- tools -------------------------------------------------------------------------------------
+installed="$(rustup target list --installed)"
+for t in thumbv7em-none-eabihf thumbv6m-none-eabi; do
+  if ! grep -qx "$t" <<<"$installed"; then
+    echo "run.sh: installing rust target $t"
+    rustup target add "$t"
+  fi
+done
+apt_updated=0
+need_apt() { # package
+  if [[ $apt_updated == 0 ]]; then apt-get update -qq; apt_updated=1; fi
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "$1" >/dev/null
+}
+command -v qemu-system-arm >/dev/null || { echo "run.sh: installing qemu-system-arm"; need_apt qemu-system-arm; }
+size_tool="$(command -v llvm-size || ls /usr/bin/llvm-size-* 2>/dev/null | head -1 || true)"
+if [[ -z "$size_tool" ]]; then echo "run.sh: installing llvm"; need_apt llvm; size_tool="$(command -v llvm-size)"; fi
+
+# ---- build, run, measure ------------------------------------------------------------------------
+cd "$here"   # .cargo/config.toml (target, runner) is read from the current directory
+status=0
+declare -A name=([thumbv7em-none-eabihf]=m4f [thumbv6m-none-eabi]=m0)
+for target in thumbv7em-none-eabihf thumbv6m-none-eabi; do
+  board="${name[$target]}"
+  echo "== firmware $board ($target)"
+  cargo build --release --target "$target" --quiet
+  elf="target/$target/release/cropdust-firmware"
+  out="$(mktemp)"
+  set +e
+  cargo run --release --target "$target" --quiet >"$out" 2>&1
+  rc=$?
+  set -e
+  cat "$out"
+  if [[ $rc != 0 ]]; then
+    echo "run.sh: FAIL: firmware $board exited with code $rc"; status=1
+  fi
+  grep -E '^(decision|pi):' "$out" >"$out.decision" || true
+  if [[ $update == 1 && $board == m4f ]]; then cp "$out.decision" expected-decision.txt; fi
+  if ! diff -u expected-decision.txt "$out.decision"; then
+    echo "run.sh: FAIL: $board decision differs from firmware-sim/expected-decision.txt"; status=1
+  fi
+
+  # Sizes: flash = .vector_table + .text + .rodata + .data (its load image); static RAM = .data
+  # + .bss + .uninit; the stack comes on top (its high-water mark is printed by the firmware).
+  read -r text data bss < <("$size_tool" -B "$elf" | awk 'NR==2 {print $1, $2, $3}')
+  flash=$((text + data))
+  ram=$((data + bss))
+  stack="$(sed -n 's/^stack high-water: \([0-9]*\) bytes/\1/p' "$out")"
+  insns="$(sed -n 's/^guest instructions per decision: \([0-9]*\)/\1/p' "$out")"
+  echo "size $board: flash ${flash} B, static RAM ${ram} B, stack high-water ${stack:-?} B, RAM total $((ram + ${stack:-0})) B"
+  new="flash $flash
+static_ram $ram
+stack_high_water ${stack:-0}
+decision_instructions ${insns:-0}"
+  if [[ $update == 1 ]]; then
+    echo "$new" >"$board.size"
+  elif [[ -f "$board.size" ]]; then
+    while read -r key old; do
+      cur="$(awk -v k="$key" '$1 == k {print $2}' <<<"$new")"
+      if (( cur * 10 > old * 11 )); then
+        echo "run.sh: FAIL: $board $key grew from $old to $cur (> 10 %); rerun with --update if intended"
+        status=1
+      elif [[ "$cur" != "$old" ]]; then
+        echo "run.sh: note: $board $key $old -> $cur (checked-in firmware-sim/$board.size)"
+      fi
+    done <"$board.size"
+  else
+    echo "run.sh: FAIL: firmware-sim/$board.size missing (run with --update)"; status=1
+  fi
+  if [[ $board == m4f ]]; then
+    verdict() { if (( $1 <= $2 )); then echo met; else echo MISSED; fi; }
+    echo "goals m4f: decision ${insns:-?} <= 8400000 instructions: $(verdict "${insns:-99999999}" 8400000);" \
+      "flash $flash <= 131072 B: $(verdict "$flash" 131072);" \
+      "RAM $((ram + ${stack:-0})) <= 65536 B: $(verdict "$((ram + ${stack:-0}))" 65536)"
+  fi
+  rm -f "$out" "$out.decision"
+done
+exit $status

@@ -1,1 +1,630 @@
-//! On-board release-timing optimisation (issue 5). Being written.
+//! On-board release-timing optimisation (issue 5): given the aircraft's state, the sprayer's
+//! settings, the wind and the target field, choose the release window `(T_i, T_f)` that
+//! minimises `Pi` over the pass, with the core's compact GA ([`crate::ga`]) and evaluator and a
+//! fixed parcel budget ([`Scenario::parcel_budget`]). The same code runs on the host
+//! (`cropdust release-timing`) and on the Cortex-M firmware (`firmware-sim/`).
+//!
+//! # The problem
+//!
+//! A [`Pass`] is a scenario plus a [`State`] at the start of the pass (time 0: position,
+//! velocity, angular velocity) and a [`Sprayer`] (`R`, `A`, `zeta`, `v_drop`). It becomes the
+//! design of MODEL.md 5 with `T_i` and `T_f` free, both searched in `[0, T]` (`T` the scenario's
+//! pass duration); a gene with `T_f <= T_i` releases nothing and costs `w1 + w2`. The rate
+//! `zeta` is not searched: under a parcel budget `M < N` the scores count `M` weighted parcels,
+//! so `Pi` does not depend on `zeta`, and with every parcel simulated a higher rate only adds
+//! parcels to the same landing distribution (`T_h` can only grow, `P_h / P_tot` stays put).
+//!
+//! # The shortcut (the issue's hint), and when it is exact
+//!
+//! In straight flight (`omega = 0`: the body does not turn and the centre moves at the constant
+//! `v_c = (0, v_plane, 0)`) every parcel leaves the same nozzle offset in the same nozzle
+//! direction, with velocity `v_c + v_drop n_j`, where `n_j` depends only on the parcel's index
+//! `j` (its noise draw, MODEL.md 7). If in addition the wind is uniform (no log-law profile, so
+//! the drag depends on the velocity alone) and every parcel is followed until it lands (the
+//! `Follow` horizon; under `Truncate` parcel `j` is stopped at `T - t_j`, which depends on the
+//! window), the trajectory *relative to the release point* does not depend on the release time:
+//! parcel `j` released at `t` lands at `L_j + (0, v_plane t)`, `L_j` the same for every window.
+//!
+//! So a decision simulates one fan of parcels ([`Planner::simulate_fan`]: the window `[0, T]`
+//! under the budget, indices `0..M`; a window inside `[0, T]` never holds more parcels, so its
+//! parcels are a prefix of these), stores `L_j`, and then scores each candidate window with one
+//! hit test per parcel and no integration. This is exact in exact arithmetic. In floating point
+//! the only difference from a full evaluation is the rounding of the landing coordinates (the
+//! evaluator adds the same increments to a different starting point), about one ulp of the
+//! coordinates (1e-5 m in `f32` at 100 m), which can flip a hit only for a parcel that close to
+//! the edge of a hit circle; the test `shortcut_matches_full_evaluation` finds the two equal on
+//! every window of a sweep.
+//!
+//! When the shortcut is not exact ([`Pass::shortcut_exact`] is false: rotation, a log-law wind,
+//! or the `Truncate` horizon) every candidate gets a full evaluation ([`Method::Full`]: all `M`
+//! parcels integrated).
+//!
+//! # Memory
+//!
+//! A [`Planner`] holds only the target field (`32 C` targets, `G` grid cells); it is a constant
+//! ([`Planner::EMPTY`]) filled in place ([`Planner::init`]), so firmware keeps it in static
+//! memory. A decision adds, on the stack, an evaluator of `B` lanes with a one-target field of
+//! its own (the planner scores every parcel against its own field, so the evaluator's is never
+//! used) and the GA; the fan is the caller's buffer of one `[R; 2]` per parcel. No heap, no
+//! panics: every failure is an [`Error`].
+
+use crate::error::{Error, finite, non_negative, positive};
+use crate::eval::{Evaluator, Fate, ParcelRecord};
+use crate::ga::{Ga, Settings};
+use crate::real::{Real, k};
+use crate::release::parcel_count;
+use crate::scenario::{Design, Horizon, Scenario};
+use crate::targets::TargetField;
+
+/// The aircraft's state at the start of the pass (the decision's time 0).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct State<R> {
+    /// Position of the aircraft's centre (x, y, z), m.
+    pub position: [R; 3],
+    /// Velocity of the centre (x, y, z), m/s. The core's kinematics fly along +y (MODEL.md 2):
+    /// give the state in that frame, `(0, v_plane, 0)` with `v_plane >= 0`.
+    pub velocity: [R; 3],
+    /// Angular velocity `omega` (x, y, z), rad/s.
+    pub omega: [R; 3],
+}
+
+/// The sprayer's settings (MODEL.md 3).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Sprayer<R> {
+    /// Parcel radius `R`, m.
+    pub radius: R,
+    /// Sprayer amplitude `A`.
+    pub amplitude: R,
+    /// Volumetric drop rate `zeta`, m^3/s.
+    pub zeta: R,
+    /// Drop velocity `v_drop`, m/s.
+    pub v_drop: R,
+}
+
+/// One release-timing problem: scenario (wind, field, physics, numerics, parcel budget), state,
+/// sprayer and the GA's settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Pass<R> {
+    /// Everything about the simulation except the design; its `parcel_budget` is the decision's
+    /// budget `M` and its `t_total` the pass duration `T`.
+    pub scenario: Scenario<R>,
+    /// The aircraft at time 0.
+    pub state: State<R>,
+    /// The sprayer.
+    pub sprayer: Sprayer<R>,
+    /// The GA over `(T_i, T_f)`.
+    pub search: Settings,
+}
+
+/// The GA settings of the on-board decision ([`Pass::builtin`]): 12 genes (4 parents, 4
+/// children, 4 new), 9 generations, re-adaptation every 3: `12 + 8 * 8 = 76` windows scored.
+pub const ONBOARD_SEARCH: Settings = Settings {
+    population: 12,
+    parents: 4,
+    children: 4,
+    new_genes: 4,
+    generations: 9,
+    readapt_every: 3,
+    seed: 5,
+};
+
+/// The parcel budget `M` of the on-board decision ([`Pass::builtin`]).
+pub const ONBOARD_BUDGET: u32 = 128;
+
+impl<R: Real> Pass<R> {
+    /// The firmware's built-in pass, on the seed scenario (field, physics, isotropic noise,
+    /// centre nozzle, `Follow` horizon, adaptive scheme, no wind) with a parcel budget of
+    /// [`ONBOARD_BUDGET`]: the aircraft at `(125, -40, 150)` m, straight and level at 70 m/s
+    /// along +y, so that it crosses the field (the disk of radius 65 m about (125, 125)) along
+    /// its centre line during the 2.5 s pass; parcels of `R = 0.1` m, `A = 0.25`,
+    /// `zeta = 35` m^3/s, `v_drop = 250` m/s; GA settings [`ONBOARD_SEARCH`].
+    pub fn builtin() -> Self {
+        Pass {
+            scenario: Scenario {
+                parcel_budget: Some(ONBOARD_BUDGET),
+                ..Scenario::seed()
+            },
+            state: State {
+                position: [k!(125.0), k!(-40.0), k!(150.0)],
+                velocity: [R::ZERO, k!(70.0), R::ZERO],
+                omega: [R::ZERO; 3],
+            },
+            sprayer: Sprayer {
+                radius: k!(0.1),
+                amplitude: k!(0.25),
+                zeta: k!(35.0),
+                v_drop: k!(250.0),
+            },
+            search: ONBOARD_SEARCH,
+        }
+    }
+
+    /// The design (MODEL.md 5) of the window `(t_i, t_f)`.
+    pub fn design(&self, t_i: R, t_f: R) -> Design<R> {
+        Design {
+            v_plane: self.state.velocity[1],
+            omega: self.state.omega,
+            r0: self.state.position,
+            radius: self.sprayer.radius,
+            amplitude: self.sprayer.amplitude,
+            t_i,
+            t_f,
+            zeta: self.sprayer.zeta,
+            v_drop: self.sprayer.v_drop,
+        }
+    }
+
+    /// The search box of `(T_i, T_f)`: `[0, T]` each.
+    pub fn bounds(&self) -> [(R, R); 2] {
+        [(R::ZERO, self.scenario.t_total); 2]
+    }
+
+    /// Checks the pass: the scenario, the state (finite; velocity `(0, v, 0)` with `v >= 0`,
+    /// else `OutOfRange("state.velocity")`), the sprayer (`R > 0`; `A`, `zeta`, `v_drop >= 0`)
+    /// and the GA settings against the population capacity `capacity`.
+    pub fn validate(&self, capacity: usize) -> Result<(), Error> {
+        self.scenario.validate()?;
+        let s = &self.state;
+        let names = [
+            ["state.x", "state.y", "state.z"],
+            ["state.vx", "state.vy", "state.vz"],
+            ["state.omega_x", "state.omega_y", "state.omega_z"],
+        ];
+        for (v, n) in [s.position, s.velocity, s.omega].iter().zip(names) {
+            for (x, name) in v.iter().zip(n) {
+                finite(*x, name)?;
+            }
+        }
+        if s.velocity[0] != R::ZERO || s.velocity[2] != R::ZERO || s.velocity[1] < R::ZERO {
+            return Err(Error::OutOfRange("state.velocity"));
+        }
+        positive(self.sprayer.radius, "R")?;
+        non_negative(self.sprayer.amplitude, "A")?;
+        non_negative(self.sprayer.zeta, "zeta")?;
+        non_negative(self.sprayer.v_drop, "v_drop")?;
+        self.search.check(capacity)
+    }
+
+    /// `true` when the fan shortcut is exact (see the module docs): no rotation, no log-law
+    /// profile (or one with `u_star = 0`), and the `Follow` horizon.
+    pub fn shortcut_exact(&self) -> bool {
+        let straight = self.state.omega.iter().all(|w| *w == R::ZERO);
+        let uniform = match self.scenario.wind.log_law {
+            None => true,
+            Some(l) => l.u_star == R::ZERO,
+        };
+        let follow = matches!(self.scenario.horizon, Horizon::Follow { .. });
+        straight && uniform && follow
+    }
+}
+
+/// How the candidates of a decision were scored.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Method {
+    /// One simulated fan, then a hit test per parcel per candidate (exact, see the module docs).
+    Shortcut,
+    /// A full evaluation (all `M` parcels integrated) per candidate.
+    Full,
+}
+
+/// The decision.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Decision<R> {
+    /// Release start `T_i`, s (from the state's time 0).
+    pub t_i: R,
+    /// Release end `T_f`, s.
+    pub t_f: R,
+    /// `Pi` of the window under the parcel budget (the cost the search minimised).
+    pub pi: R,
+    /// How candidates were scored.
+    pub method: Method,
+    /// Candidate windows scored.
+    pub evaluations: u64,
+    /// Parcels in the fan (shortcut) or at most per candidate (full): `min(M, N(0, T))`.
+    pub parcels: u32,
+    /// Integration step attempts made, all candidates (or the fan) together.
+    pub steps: u64,
+}
+
+/// The evaluator a decision integrates with: `B` lanes and a dummy one-target field (the
+/// planner scores against its own field).
+type Integrator<R, const B: usize> = Evaluator<R, B, 1, 1>;
+
+/// The release-timing planner: `B` evaluator lanes, a field of `32 C` targets with `G` grid
+/// cells, a GA population capacity of `S`.
+#[derive(Clone, Debug)]
+pub struct Planner<R, const B: usize, const C: usize, const G: usize, const S: usize> {
+    field: TargetField<R, C, G>,
+}
+
+/// The firmware's planner: 8 lanes, 1024 targets, 1024 grid cells, 16 genes (about 21 KB).
+pub type Onboard = Planner<f32, 8, 32, 1024, 16>;
+
+impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
+    Planner<R, B, C, G, S>
+{
+    /// A planner with no targets (a constant, for static memory): [`init`](Self::init) it.
+    pub const EMPTY: Self = Planner {
+        field: TargetField::EMPTY,
+    };
+
+    /// A planner for `pass` (validated), its targets laid out by `pass.scenario.targets`.
+    pub fn new(pass: &Pass<R>) -> Result<Self, Error> {
+        let mut p = Self::EMPTY;
+        p.init(pass)?;
+        Ok(p)
+    }
+
+    /// [`new`](Self::new) in place: validates `pass` and lays out its disk field.
+    pub fn init(&mut self, pass: &Pass<R>) -> Result<(), Error> {
+        pass.validate(S)?;
+        self.field.fill_disk(&pass.scenario.targets)
+    }
+
+    /// In place, a planner for `pass` with explicit target points (x, y) instead of the disk.
+    pub fn init_with_targets(&mut self, pass: &Pass<R>, points: &[[R; 2]]) -> Result<(), Error> {
+        pass.validate(S)?;
+        self.field.fill_points(points)
+    }
+
+    /// The target field (its hit flags are those of the last candidate scored). The planner
+    /// scores every pass against this field: give it passes whose scenario has the targets it
+    /// was initialised with.
+    pub fn field(&self) -> &TargetField<R, C, G> {
+        &self.field
+    }
+
+    /// Validates `pass`, checks the field is laid out, indexes it for the hit distance
+    /// `beta R + R_t` and makes the integrator.
+    fn start(&mut self, pass: &Pass<R>) -> Result<Integrator<R, B>, Error> {
+        pass.validate(S)?;
+        if self.field.is_empty() {
+            return Err(Error::EmptyField);
+        }
+        let s = &pass.scenario;
+        self.field
+            .index(s.beta * pass.sprayer.radius + s.target_radius);
+        Integrator::with_targets(s, &[[R::ZERO; 2]])
+    }
+
+    /// `Pi` from the field's hit flags and `P_h` of `simulated` parcels (the evaluator's formula).
+    fn pi(&self, s: &Scenario<R>, parcels_hit: u32, simulated: u32) -> R {
+        let t_tot = R::from_u32(u32::try_from(self.field.len()).unwrap_or(u32::MAX));
+        let pi1 = R::ONE - R::from_u32(self.field.hit_count()) / t_tot;
+        let pi2 = if simulated == 0 {
+            R::ONE
+        } else {
+            R::ONE - R::from_u32(parcels_hit) / R::from_u32(simulated)
+        };
+        s.w1 * pi1 + s.w2 * pi2
+    }
+
+    /// Simulates the fan of `pass` (the window `[0, T]` under the budget) into `fan`: `fan[j]`
+    /// is parcel `j`'s landing point minus `(0, v_plane t_j)`, NaN for a parcel that never
+    /// lands (lost or step-limited). Returns the number of parcels and the step attempts.
+    /// Errors: `Capacity { what: "fan parcels" }` when `fan` is too short.
+    pub fn simulate_fan(
+        &mut self,
+        pass: &Pass<R>,
+        fan: &mut [[R; 2]],
+    ) -> Result<(u32, u64), Error> {
+        let mut ev = self.start(pass)?;
+        Self::fan(&mut ev, pass, fan)
+    }
+
+    fn fan(
+        ev: &mut Integrator<R, B>,
+        pass: &Pass<R>,
+        fan: &mut [[R; 2]],
+    ) -> Result<(u32, u64), Error> {
+        let design = pass.design(R::ZERO, pass.scenario.t_total);
+        let m = parcel_count(&design, &pass.scenario)?.simulated;
+        let cap = u32::try_from(fan.len()).unwrap_or(u32::MAX);
+        if m > cap {
+            return Err(Error::Capacity {
+                what: "fan parcels",
+                needed: m,
+                capacity: cap,
+            });
+        }
+        let nan = R::ZERO / R::ZERO;
+        let v = pass.state.velocity[1];
+        fan.fill([nan; 2]);
+        let out = ev.evaluate(&design, &mut |rec: &ParcelRecord<R>| {
+            if rec.fate == Fate::Landed {
+                if let Some(l) = fan.get_mut(rec.index as usize) {
+                    *l = [rec.landing[0], rec.landing[1] - v * rec.release_time];
+                }
+            }
+        })?;
+        Ok((m, out.steps))
+    }
+
+    /// `Pi` of `(t_i, t_f)` by the shortcut from a fan made by
+    /// [`simulate_fan`](Self::simulate_fan) for the same pass (`fan` its first `fan_len`
+    /// entries). Errors: `OutOfRange("shortcut")` when the pass is not one it is exact for.
+    pub fn score_shortcut(
+        &mut self,
+        pass: &Pass<R>,
+        fan: &[[R; 2]],
+        t_i: R,
+        t_f: R,
+    ) -> Result<R, Error> {
+        if !pass.shortcut_exact() {
+            return Err(Error::OutOfRange("shortcut"));
+        }
+        self.start(pass)?;
+        self.shortcut(pass, fan, t_i, t_f)
+    }
+
+    /// The shortcut's score; the field is indexed for the pass.
+    fn shortcut(&mut self, pass: &Pass<R>, fan: &[[R; 2]], t_i: R, t_f: R) -> Result<R, Error> {
+        let count = parcel_count(&pass.design(t_i, t_f), &pass.scenario)?;
+        let n = count.simulated;
+        let lands = fan.get(..n as usize).ok_or(Error::Capacity {
+            what: "fan parcels",
+            needed: n,
+            capacity: u32::try_from(fan.len()).unwrap_or(u32::MAX),
+        })?;
+        self.field.clear_hits();
+        let v = pass.state.velocity[1];
+        let mut parcels_hit = 0u32;
+        for (j, l) in lands.iter().enumerate() {
+            let t = count.time(j as u32);
+            parcels_hit += u32::from(self.field.hit(l[0], l[1] + v * t));
+        }
+        Ok(self.pi(&pass.scenario, parcels_hit, n))
+    }
+
+    /// `Pi` of `(t_i, t_f)` by a full evaluation under the pass's budget: every computational
+    /// parcel integrated and scored against the planner's field exactly as
+    /// [`Evaluator::evaluate`] scores (same hit test, same formula). Also returns the step
+    /// attempts.
+    pub fn score_full(&mut self, pass: &Pass<R>, t_i: R, t_f: R) -> Result<(R, u64), Error> {
+        let mut ev = self.start(pass)?;
+        self.full(&mut ev, pass, t_i, t_f)
+    }
+
+    fn full(
+        &mut self,
+        ev: &mut Integrator<R, B>,
+        pass: &Pass<R>,
+        t_i: R,
+        t_f: R,
+    ) -> Result<(R, u64), Error> {
+        self.field.clear_hits();
+        let mut parcels_hit = 0u32;
+        let field = &mut self.field;
+        let out = ev.evaluate(&pass.design(t_i, t_f), &mut |rec: &ParcelRecord<R>| {
+            let scored = matches!(rec.fate, Fate::Landed | Fate::Truncated);
+            parcels_hit += u32::from(scored && field.hit(rec.landing[0], rec.landing[1]));
+        })?;
+        Ok((
+            self.pi(&pass.scenario, parcels_hit, out.simulated),
+            out.steps,
+        ))
+    }
+
+    /// Chooses the release window for `pass` (see the module docs). `fan` is the shortcut's
+    /// buffer, one entry per parcel of the budget (`min(M, N(0, T))` entries; unused, so it may
+    /// be empty, when the shortcut is not exact).
+    pub fn decide(&mut self, pass: &Pass<R>, fan: &mut [[R; 2]]) -> Result<Decision<R>, Error> {
+        let mut ev = self.start(pass)?;
+        let method = if pass.shortcut_exact() {
+            Method::Shortcut
+        } else {
+            Method::Full
+        };
+        let (parcels, mut steps) = match method {
+            Method::Shortcut => Self::fan(&mut ev, pass, fan)?,
+            Method::Full => {
+                let d = pass.design(R::ZERO, pass.scenario.t_total);
+                (parcel_count(&d, &pass.scenario)?.simulated, 0)
+            }
+        };
+        let fan: &[[R; 2]] = fan.get(..parcels as usize).unwrap_or(&[]);
+        let mut ga: Ga<R, 2, S> = Ga::new_named(&pass.bounds(), &["T_i", "T_f"], &pass.search)?;
+        let mut costs = [R::ZERO; S];
+        let mut genes = [[R::ZERO; 2]; S];
+        while !ga.is_done() {
+            let pending = ga.pending();
+            let m = pending.len();
+            for (g, p) in genes.iter_mut().zip(pending) {
+                *g = *p;
+            }
+            for (c, g) in costs.iter_mut().zip(&genes[..m]) {
+                *c = match method {
+                    Method::Shortcut => self.shortcut(pass, fan, g[0], g[1])?,
+                    Method::Full => {
+                        let (pi, st) = self.full(&mut ev, pass, g[0], g[1])?;
+                        steps += st;
+                        pi
+                    }
+                };
+            }
+            ga.tell(&costs[..m])?;
+        }
+        let (best, pi) = ga.best().ok_or(Error::OutOfRange("generations"))?;
+        Ok(Decision {
+            t_i: best[0],
+            t_f: best[1],
+            pi,
+            method,
+            evaluations: ga.evaluations(),
+            parcels,
+            steps,
+        })
+    }
+}
+
+/// The fan buffer size of the on-board decision: [`ONBOARD_BUDGET`] entries.
+pub const ONBOARD_FAN: usize = ONBOARD_BUDGET as usize;
+
+/// The on-board decision with an initialised [`Onboard`] planner, exactly as the firmware makes
+/// it (fan of [`ONBOARD_FAN`] entries on the stack). The host calls the same function to check
+/// the firmware bit for bit.
+pub fn onboard_decision(planner: &mut Onboard, pass: &Pass<f32>) -> Result<Decision<f32>, Error> {
+    let mut fan = [[0.0_f32; 2]; ONBOARD_FAN];
+    planner.decide(pass, &mut fan)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::eval::{NoSink, SeedEvaluator};
+
+    type Host = Planner<f32, 16, 32, 4096, 16>;
+
+    fn onboard(p: &Pass<f32>) -> Decision<f32> {
+        let mut pl = Onboard::new(p).unwrap();
+        onboard_decision(&mut pl, p).unwrap()
+    }
+
+    #[test]
+    fn builtin_pass_is_valid_and_shortcut_applies() {
+        let p = Pass::<f32>::builtin();
+        p.validate(16).unwrap();
+        assert!(p.shortcut_exact());
+        let mut q = p;
+        q.state.omega[2] = 0.1;
+        assert!(!q.shortcut_exact());
+        let mut q = p;
+        q.scenario.horizon = Horizon::Truncate;
+        assert!(!q.shortcut_exact());
+        let mut q = p;
+        q.scenario.wind.log_law = Some(crate::scenario::LogLaw {
+            u_star: 0.3,
+            z0: 0.02,
+            direction: 0.0,
+        });
+        assert!(!q.shortcut_exact());
+    }
+
+    #[test]
+    fn bad_inputs_are_named() {
+        let mut p = Pass::<f32>::builtin();
+        p.state.velocity = [1.0, 70.0, 0.0];
+        assert_eq!(p.validate(16), Err(Error::OutOfRange("state.velocity")));
+        let mut p = Pass::<f32>::builtin();
+        p.state.position[2] = f32::NAN;
+        assert_eq!(p.validate(16), Err(Error::NonFinite("state.z")));
+        let mut p = Pass::<f32>::builtin();
+        p.sprayer.radius = 0.0;
+        assert!(matches!(Host::new(&p), Err(Error::NotPositive("R"))));
+        let p = Pass::<f32>::builtin();
+        let mut empty = Host::EMPTY;
+        assert_eq!(empty.decide(&p, &mut []), Err(Error::EmptyField));
+        let mut p = Pass::<f32>::builtin();
+        p.search.population = 40;
+        assert!(matches!(
+            Host::new(&p),
+            Err(Error::Capacity {
+                what: "population",
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn small_fan_buffer_is_a_capacity_error() {
+        let p = Pass::<f32>::builtin();
+        let mut pl = Host::new(&p).unwrap();
+        let mut fan = [[0.0; 2]; 10];
+        assert!(matches!(
+            pl.decide(&p, &mut fan),
+            Err(Error::Capacity {
+                what: "fan parcels",
+                needed: ONBOARD_BUDGET,
+                capacity: 10
+            })
+        ));
+    }
+
+    #[test]
+    fn full_scoring_equals_the_evaluator() {
+        // The planner's own scoring is the evaluator's Pi, bit for bit.
+        let p = Pass::<f32>::builtin();
+        let mut pl = Host::new(&p).unwrap();
+        let mut ev = SeedEvaluator::<f32>::new(&p.scenario).unwrap();
+        for (a, b) in [(0.3_f32, 1.9_f32), (1.0, 1.5), (2.0, 1.0), (0.0, 2.5)] {
+            let (pi, _) = pl.score_full(&p, a, b).unwrap();
+            let want = ev.evaluate(&p.design(a, b), &mut NoSink).unwrap().pi;
+            assert_eq!(pi.to_bits(), want.to_bits(), "window ({a}, {b})");
+        }
+    }
+
+    #[test]
+    fn shortcut_matches_full_evaluation() {
+        // Exact up to the rounding of the landing coordinates: on a sweep of windows, including
+        // one with all three nozzles and a constant crosswind, the two agree exactly.
+        let mut windy = Pass::<f32>::builtin();
+        windy.scenario.wind.constant = [3.0, -2.0, 0.0];
+        windy.scenario.nozzles = crate::scenario::Nozzles::All;
+        for p in [Pass::<f32>::builtin(), windy] {
+            let mut pl = Host::new(&p).unwrap();
+            let mut fan = [[0.0; 2]; ONBOARD_FAN];
+            let (m, _) = pl.simulate_fan(&p, &mut fan).unwrap();
+            assert_eq!(m, ONBOARD_BUDGET);
+            let mut equal = 0;
+            let mut total = 0;
+            for i in 0..10 {
+                for j in 0..10 {
+                    let (a, b) = (i as f32 * 0.25, 0.1 + j as f32 * 0.25);
+                    let fast = pl.score_shortcut(&p, &fan, a, b).unwrap();
+                    let (full, _) = pl.score_full(&p, a, b).unwrap();
+                    total += 1;
+                    equal += usize::from(fast == full);
+                    assert!(
+                        (fast - full).abs() <= 2.0 / m as f32 + 0.005,
+                        "window ({a}, {b}): shortcut {fast} full {full}"
+                    );
+                }
+            }
+            assert_eq!(equal, total, "{equal} of {total} windows agree exactly");
+        }
+    }
+
+    #[test]
+    fn decision_beats_spraying_the_whole_pass_and_is_deterministic() {
+        let p = Pass::<f32>::builtin();
+        let a = onboard(&p);
+        assert_eq!(a, onboard(&p));
+        assert_eq!(a.method, Method::Shortcut);
+        assert_eq!(a.evaluations, 76);
+        assert!(a.t_i < a.t_f && a.t_i >= 0.0 && a.t_f <= p.scenario.t_total);
+        let mut pl = Host::new(&p).unwrap();
+        let (whole, _) = pl.score_full(&p, 0.0, p.scenario.t_total).unwrap();
+        assert!(a.pi < whole, "decision {} vs whole pass {whole}", a.pi);
+        // The reported cost is the chosen window's.
+        let (full, _) = pl.score_full(&p, a.t_i, a.t_f).unwrap();
+        assert_eq!(full, a.pi);
+    }
+
+    #[test]
+    fn full_method_is_used_when_the_aircraft_turns() {
+        let mut p = Pass::<f32>::builtin();
+        p.state.omega = [0.0, 0.0, 0.05];
+        p.scenario.parcel_budget = Some(16);
+        p.search = Settings {
+            population: 4,
+            parents: 2,
+            children: 2,
+            new_genes: 0,
+            generations: 2,
+            readapt_every: 0,
+            seed: 1,
+        };
+        let mut pl = Host::new(&p).unwrap();
+        let d = pl.decide(&p, &mut []).unwrap();
+        assert_eq!(d.method, Method::Full);
+        assert_eq!(d.evaluations, 4 + 2);
+        assert!(d.steps > 0);
+        let (pi, _) = pl.score_full(&p, d.t_i, d.t_f).unwrap();
+        assert_eq!(pi, d.pi);
+    }
+}

@@ -1,0 +1,140 @@
+//! The release-timing firmware under QEMU against the host core (issue 5).
+//!
+//! Builds `firmware-sim/` for the Cortex-M4F (`mps2-an386`) and the Cortex-M0
+//! (`lm3s6965evb -cpu cortex-m0`), runs it under QEMU with a timeout, and checks that the decision
+//! and its cost it prints are bit-identical to what the host core computes for the same built-in
+//! pass (`cropdust_core::timing::Pass::builtin`). A missing QEMU or rustup target fails the test
+//! with a message saying how to install it (`firmware-sim/run.sh` installs both).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use cropdust_core::timing::{Onboard, Pass};
+
+fn firmware_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join("firmware-sim")
+}
+
+fn require_tools(target: &str) {
+    let qemu = Command::new("qemu-system-arm").arg("--version").output();
+    assert!(
+        matches!(&qemu, Ok(o) if o.status.success()),
+        "qemu-system-arm is not installed: run `apt-get install -y qemu-system-arm` \
+         (or firmware-sim/run.sh, which installs it)"
+    );
+    let installed = Command::new("rustup")
+        .args(["target", "list", "--installed"])
+        .output()
+        .expect("rustup is needed to check the Cortex-M targets");
+    let list = String::from_utf8_lossy(&installed.stdout);
+    assert!(
+        list.lines().any(|l| l.trim() == target),
+        "rust target {target} is not installed: run `rustup target add {target}` \
+         (or firmware-sim/run.sh, which installs it)"
+    );
+}
+
+/// Builds and runs the firmware for `target` under QEMU (the runner of
+/// `firmware-sim/.cargo/config.toml`, itself under `timeout`), returning its output.
+fn run_firmware(target: &str) -> String {
+    require_tools(target);
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = Command::new("timeout")
+        .arg("1200")
+        .arg(cargo)
+        .args(["run", "--release", "--quiet", "--target", target])
+        .current_dir(firmware_dir())
+        // The firmware's link flags come from its own config; a global RUSTFLAGS would replace them.
+        .env_remove("RUSTFLAGS")
+        .env_remove("CARGO_ENCODED_RUSTFLAGS")
+        .env_remove("CARGO_BUILD_TARGET")
+        .output()
+        .expect("running cargo for the firmware");
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "firmware for {target} failed ({}):\n{stdout}\n{stderr}",
+        out.status
+    );
+    stdout
+}
+
+/// The bit pattern printed as `name=<decimal> (0x<hex>)` on the line starting with `prefix`.
+fn bits(output: &str, prefix: &str, name: &str) -> u32 {
+    let line = output
+        .lines()
+        .find(|l| l.starts_with(prefix))
+        .unwrap_or_else(|| panic!("no `{prefix}` line in the firmware output:\n{output}"));
+    let at = line
+        .find(&format!("{name}="))
+        .unwrap_or_else(|| panic!("no `{name}=` in `{line}`"));
+    let rest = &line[at..];
+    let open = rest.find("(0x").unwrap_or_else(|| panic!("no bits for {name} in `{line}`"));
+    let hex = &rest[open + 3..open + 11];
+    u32::from_str_radix(hex, 16).unwrap_or_else(|e| panic!("bad hex {hex} in `{line}`: {e}"))
+}
+
+fn check_against_host(target: &str) {
+    let out = run_firmware(target);
+    let pass = Pass::<f32>::builtin();
+    let mut planner = Onboard::new(&pass).expect("built-in pass is valid");
+    let d = planner.decide(&pass).expect("host decision");
+    let got = (
+        bits(&out, "decision:", "T_i"),
+        bits(&out, "decision:", "T_f"),
+        bits(&out, "pi:", "pi"),
+    );
+    let want = (d.t_i.to_bits(), d.t_f.to_bits(), d.pi.to_bits());
+    assert_eq!(
+        got, want,
+        "{target}: firmware decision (T_i, T_f, Pi) bits differ from the host's \
+         ({} {} {}):\n{out}",
+        d.t_i, d.t_f, d.pi
+    );
+    // The firmware measured itself: the report lines are there and plausible.
+    assert!(out.contains("guest instructions per decision: "), "{out}");
+    assert!(out.contains("stack high-water: "), "{out}");
+}
+
+#[test]
+fn m4f_decision_is_bit_identical_to_host() {
+    check_against_host("thumbv7em-none-eabihf");
+}
+
+#[test]
+fn m0_decision_is_bit_identical_to_host() {
+    check_against_host("thumbv6m-none-eabi");
+}
+
+#[test]
+fn firmware_panic_exits_with_failure() {
+    let target = "thumbv7em-none-eabihf";
+    require_tools(target);
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let dir = firmware_dir();
+    let out = Command::new("timeout")
+        .arg("600")
+        .arg(cargo)
+        .args(["run", "--release", "--quiet", "--target", target])
+        .args(["--features", "panic-selftest"])
+        .current_dir(&dir)
+        // Its own target directory, so that this build does not evict the normal one.
+        .env("CARGO_TARGET_DIR", dir.join("target").join("panic-selftest"))
+        .env_remove("RUSTFLAGS")
+        .env_remove("CARGO_ENCODED_RUSTFLAGS")
+        .env_remove("CARGO_BUILD_TARGET")
+        .output()
+        .expect("running cargo for the firmware");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        !out.status.success(),
+        "a panicking firmware must exit with failure:\n{stdout}"
+    );
+    assert!(
+        stdout.contains("panic: "),
+        "the panic handler prints its reason:\n{stdout}"
+    );
+}

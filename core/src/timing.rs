@@ -99,16 +99,19 @@ pub struct Pass<R> {
     pub search: Settings,
 }
 
-/// The GA settings of the on-board decision ([`Pass::builtin`]): 12 genes (4 parents, 4
-/// children, 4 new), 9 generations, re-adaptation every 3: `12 + 8 * 8 = 76` windows scored.
+/// The GA settings of the on-board decision ([`Pass::builtin`]): 16 genes (4 parents, 4
+/// children, 8 new), 7 generations, re-adaptation every 4: `16 + 6 * 12 = 88` windows scored.
+/// Chosen on the built-in pass from a sweep of GA shapes with 20 GA seeds each (`cropdust
+/// release-timing --seeds 20` reports the spread), at the largest evaluation count that keeps the
+/// Cortex-M4F decision within its instruction budget.
 pub const ONBOARD_SEARCH: Settings = Settings {
-    population: 12,
+    population: 16,
     parents: 4,
     children: 4,
-    new_genes: 4,
-    generations: 9,
-    readapt_every: 3,
-    seed: 5,
+    new_genes: 8,
+    generations: 7,
+    readapt_every: 4,
+    seed: 1,
 };
 
 /// The parcel budget `M` of the on-board decision ([`Pass::builtin`]).
@@ -438,10 +441,11 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
                 *g = *p;
             }
             for (c, g) in costs.iter_mut().zip(&genes[..m]) {
+                let (a, b) = window(g);
                 *c = match method {
-                    Method::Shortcut => self.shortcut(pass, fan, g[0], g[1])?,
+                    Method::Shortcut => self.shortcut(pass, fan, a, b)?,
                     Method::Full => {
-                        let (pi, st) = self.full(&mut ev, pass, g[0], g[1])?;
+                        let (pi, st) = self.full(&mut ev, pass, a, b)?;
                         steps += st;
                         pi
                     }
@@ -450,9 +454,10 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
             ga.tell(&costs[..m])?;
         }
         let (best, pi) = ga.best().ok_or(Error::OutOfRange("generations"))?;
+        let (t_i, t_f) = window(&best);
         Ok(Decision {
-            t_i: best[0],
-            t_f: best[1],
+            t_i,
+            t_f,
             pi,
             method,
             evaluations: ga.evaluations(),
@@ -460,6 +465,13 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
             steps,
         })
     }
+}
+
+/// The window of a gene: its two times in increasing order. Both genes are searched in
+/// `[0, T]`, and a gene and its mirror image mean the same window, so no part of the search box
+/// is wasted on empty windows (`T_f < T_i`).
+fn window<R: Real>(g: &[R; 2]) -> (R, R) {
+    if g[1] < g[0] { (g[1], g[0]) } else { (g[0], g[1]) }
 }
 
 /// The fan buffer size of the on-board decision: [`ONBOARD_BUDGET`] entries.
@@ -595,7 +607,7 @@ mod tests {
         let a = onboard(&p);
         assert_eq!(a, onboard(&p));
         assert_eq!(a.method, Method::Shortcut);
-        assert_eq!(a.evaluations, 76);
+        assert_eq!(a.evaluations, 88);
         assert!(a.t_i < a.t_f && a.t_i >= 0.0 && a.t_f <= p.scenario.t_total);
         let mut pl = Host::new(&p).unwrap();
         let (whole, _) = pl.score_full(&p, 0.0, p.scenario.t_total).unwrap();

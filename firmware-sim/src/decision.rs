@@ -1,26 +1,62 @@
-//! The work the firmware measures. Phase 1 placeholder: a fixed workload of the core's numeric
-//! kernels, replaced by the release-timing decision.
+//! The work the firmware measures: the core's on-board release-timing decision for the built-in
+//! pass ([`Pass::builtin`]), exactly as the host computes it ([`onboard_decision`]).
 use cortex_m_semihosting::hprintln;
-use cropdust_core::Real;
+use cropdust_core::Error;
+use cropdust_core::timing::{Decision, Method, Onboard, Pass, onboard_decision};
+
+/// The planner (the target field and its grid, about 21 KB) in static memory: `Onboard::EMPTY`
+/// is all zeros, so it lands in `.bss` and is filled in place, with no stack copy.
+static mut PLANNER: Onboard = Onboard::EMPTY;
 
 /// What the firmware reports.
 pub struct Report {
-    sum: f32,
+    decision: Decision<f32>,
 }
 
 impl Report {
+    /// Prints the decision; the `decision:` and `pi:` lines carry the IEEE-754 bits that
+    /// tests/firmware.rs compares with the host's.
     pub fn print(&self) {
-        hprintln!("decision: placeholder {} ({:#010x})", self.sum, self.sum.to_bits());
+        let d = &self.decision;
+        hprintln!(
+            "decision: T_i={} ({:#010x}) T_f={} ({:#010x}) s",
+            d.t_i,
+            d.t_i.to_bits(),
+            d.t_f,
+            d.t_f.to_bits()
+        );
+        hprintln!(
+            "pi: pi={} ({:#010x}) under the parcel budget",
+            d.pi,
+            d.pi.to_bits()
+        );
+        hprintln!(
+            "search: {} windows scored by {}, {} parcels, {} integration steps",
+            d.evaluations,
+            match d.method {
+                Method::Shortcut => "the fan shortcut",
+                Method::Full => "full evaluation",
+            },
+            d.parcels,
+            d.steps
+        );
     }
 }
 
-/// Runs the workload.
-pub fn run() -> Result<Report, cropdust_core::Error> {
-    let mut sum = 0.0_f32;
-    let mut x = 0.5_f32;
-    for _ in 0..1000 {
-        sum += x.fast_pow(0.646) + x.sqrt();
-        x += 0.01;
-    }
-    Ok(Report { sum })
+/// The mission set-up, done once before any pass: validates the built-in pass and lays out
+/// its target field in the static planner. Call once.
+pub fn setup() -> Result<(&'static mut Onboard, Pass<f32>), Error> {
+    // SAFETY: called once from `main` (single core, no interrupt touches PLANNER), so this is
+    // the only reference to it.
+    let planner = unsafe { &mut *(&raw mut PLANNER) };
+    let pass = Pass::<f32>::builtin();
+    planner.init(&pass)?;
+    Ok((planner, pass))
+}
+
+/// The decision for one pass.
+pub fn run(planner: &mut Onboard, pass: &Pass<f32>) -> Result<Report, Error> {
+    Ok(Report {
+        decision: onboard_decision(planner, pass)?,
+    })
 }

@@ -123,29 +123,43 @@ fn main() -> ! {
     if cal_ticks == 0 {
         fail("SysTick does not count (run QEMU with -icount shift=0)");
     }
+    // Instructions per tick: the core clock is a whole number of instructions per tick under
+    // icount (40 on mps2-an386 at 25 MHz, 80 on lm3s6965evb at 12.5 MHz); the calibration can be
+    // off by one tick, so round.
+    let ipt = (cal_insns + cal_ticks / 2) / cal_ticks;
     hprintln!("board: {}", BOARD);
     hprintln!(
-        "calibration: {} instructions = {} SysTick ticks",
+        "SysTick: {} guest instructions per tick (calibration: {} instructions = {} ticks)",
+        ipt,
         cal_insns,
         cal_ticks
     );
 
-    let t0 = ticks();
-    let report = decision::run();
-    let t1 = ticks();
-    let insns = (t1 - t0) * cal_insns / cal_ticks;
-
-    match report {
-        Ok(r) => r.print(),
-        Err(e) => {
-            hprintln!("error: {}", e);
-            debug::exit(debug::EXIT_FAILURE);
-            halt();
-        }
+    if cfg!(feature = "panic-selftest") {
+        panic!("panic-selftest: deliberate panic");
     }
-    hprintln!("guest instructions per decision: {}", insns);
+
+    let t0 = ticks();
+    let (planner, pass) = decision::setup().unwrap_or_else(|e| fail_with(e));
+    let t1 = ticks();
+    let report = decision::run(planner, &pass).unwrap_or_else(|e| fail_with(e));
+    let t2 = ticks();
+    let insns = |dt: u64| dt * ipt;
+    report.print();
+    hprintln!(
+        "guest instructions per decision: {} (mission set-up, once: {})",
+        insns(t2 - t1),
+        insns(t1 - t0)
+    );
     hprintln!("stack high-water: {} bytes", stack_high_water());
     debug::exit(debug::EXIT_SUCCESS);
+    halt()
+}
+
+/// Prints the core's error and exits QEMU with failure.
+fn fail_with(e: cropdust_core::Error) -> ! {
+    hprintln!("error: {}", e);
+    debug::exit(debug::EXIT_FAILURE);
     halt()
 }
 

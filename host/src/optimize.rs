@@ -1,11 +1,492 @@
-//! Placeholder: filled in by its owner.
+//! `cropdust optimize`: the GA of MODEL.md 6 (`cropdust_core::ga`) on a scenario, the seed
+//! assignment by default.
+//!
+//! Each generation's pending genes are evaluated in parallel on a local rayon pool and collected
+//! in order, so the run is bit-identical for every `--threads`. Writes `history.csv`,
+//! `best.json`, `convergence.svg` and the top view of the best design into `--out`.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use cropdust_core::ga::{Ga, Record, Settings};
+use cropdust_core::scenario::{VAR_UNITS, seed_bounds};
+use cropdust_core::{NVARS, Real, Scenario, VAR_NAMES};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+
 use crate::cli_error::CliError;
 
-/// Arguments.
+/// Population capacity of the host's GA (the `--population` limit).
+pub const CAPACITY: usize = 256;
+
+/// The host's GA: the core's, in `f32` (the evaluator's precision), 13 variables.
+pub type HostGa = Ga<f32, NVARS, CAPACITY>;
+
+/// One generation's record.
+pub type HostRecord = Record<f32, NVARS>;
+
+/// The GA's sizes and seed (shared by `optimize` and `study ga`; each command has its own
+/// `--generations`).
+#[derive(clap::Args, Clone, Debug)]
+pub struct GaArgs {
+    /// Population size S.
+    #[arg(long, default_value_t = 50)]
+    pub population: usize,
+    /// Parents kept per generation, K.
+    #[arg(long, default_value_t = 10)]
+    pub parents: usize,
+    /// Children per generation (even, at most K; nearest pairs (1,2), (3,4), ...).
+    #[arg(long, default_value_t = 10)]
+    pub children: usize,
+    /// New random genes per generation (K + children + new = S).
+    #[arg(long, default_value_t = 30)]
+    pub new_genes: usize,
+    /// Re-adapt the search interval every this many generations (0: never).
+    #[arg(long, default_value_t = 20)]
+    pub readapt_every: u32,
+    /// Override a variable's search bounds: NAME=LOWER:UPPER (repeatable; names as in the
+    /// design table, e.g. --bound R=0.1:0.2).
+    #[arg(long = "bound", value_name = "NAME=LO:HI")]
+    pub bounds: Vec<String>,
+}
+
+/// Scenario settings `optimize` and `study` change on the seed scenario.
+#[derive(clap::Args, Clone, Debug)]
+pub struct CostArgs {
+    /// Duration of the pass T, s (sets the T_i, T_f bounds).
+    #[arg(long = "t-total", default_value_t = 2.5)]
+    pub t_total: f32,
+    /// Weight w1 of the missed-target term.
+    #[arg(long, default_value_t = 1.0)]
+    pub w1: f32,
+    /// Weight w2 of the wasted-parcel term.
+    #[arg(long, default_value_t = 1.0)]
+    pub w2: f32,
+    /// Worker threads (0: one per core). The result does not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+}
+
+/// Arguments of `cropdust optimize`.
 #[derive(clap::Args)]
-pub struct OptimizeArgs {}
+pub struct OptimizeArgs {
+    #[command(flatten)]
+    pub ga: GaArgs,
+    /// Number of generations G (the initial random population is the first).
+    #[arg(long, default_value_t = 400)]
+    pub generations: u32,
+    /// Seed of the GA's random stream.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    #[command(flatten)]
+    pub cost: CostArgs,
+    /// Directory for history.csv, best.json, convergence.svg and top_view.svg.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+impl GaArgs {
+    /// The core's settings with `generations` and `seed`.
+    pub fn settings(&self, generations: u32, seed: u64) -> Settings {
+        Settings {
+            population: self.population,
+            parents: self.parents,
+            children: self.children,
+            new_genes: self.new_genes,
+            generations,
+            readapt_every: self.readapt_every,
+            seed,
+        }
+    }
+
+    /// The seed bounds for `t_total`, with the `--bound` overrides applied.
+    pub fn bounds(&self, t_total: f32) -> Result<[(f32, f32); NVARS], CliError> {
+        let mut b = seed_bounds::<f32>(t_total);
+        for spec in &self.bounds {
+            let bad = || CliError::input(format!("--bound {spec:?}: expected NAME=LOWER:UPPER"));
+            let (name, range) = spec.split_once('=').ok_or_else(bad)?;
+            let (lo, hi) = range.split_once(':').ok_or_else(bad)?;
+            let i = VAR_NAMES.iter().position(|n| *n == name.trim()).ok_or_else(|| {
+                CliError::input(format!(
+                    "--bound {spec:?}: unknown variable {name:?} (one of {})",
+                    VAR_NAMES.join(", ")
+                ))
+            })?;
+            let parse = |s: &str| {
+                s.trim().parse::<f32>().map_err(|_| {
+                    CliError::input(format!("--bound {spec:?}: {s:?} is not a number"))
+                })
+            };
+            b[i] = (parse(lo)?, parse(hi)?);
+        }
+        Ok(b)
+    }
+}
+
+/// Settings problems in the user's words (the option names).
+pub fn ga_error(e: cropdust_core::Error) -> CliError {
+    use cropdust_core::Error as E;
+    let msg = match e {
+        E::Capacity { needed, capacity, .. } => {
+            format!("--population {needed}: at most {capacity}")
+        }
+        E::OutOfRange("population") => {
+            "--population must equal --parents + --children + --new-genes (and be at least 1)".into()
+        }
+        E::OutOfRange("parents") => "--parents must be between 1 and --population".into(),
+        E::OutOfRange("children") => "--children must be even and at most --parents".into(),
+        E::OutOfRange("generations") => "--generations must be at least 1".into(),
+        E::InvertedBounds(n) => format!("--bound {n}: lower bound above upper bound"),
+        E::NonFinite(n) => format!("--bound {n}: bounds must be finite numbers"),
+        E::OutOfRange(n) => format!("--bound {n}: the range is too wide"),
+        other => other.to_string(),
+    };
+    CliError::input(msg)
+}
+
+/// A local rayon pool with `threads` workers (0: one per core).
+pub fn pool(threads: usize) -> Result<rayon::ThreadPool, CliError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| CliError::input(format!("--threads {threads}: {e}")))
+}
+
+/// Evaluates `genes` on `pool`, one `init()` state per rayon job, results in input order (so
+/// identical for any number of threads).
+pub fn evaluate_all<E, I, F>(
+    pool: &rayon::ThreadPool,
+    genes: &[[f32; NVARS]],
+    init: &I,
+    cost: &F,
+) -> Result<Vec<f32>, CliError>
+where
+    I: Fn() -> E + Sync,
+    F: Fn(&mut E, &[f32; NVARS]) -> Result<f32, CliError> + Sync,
+{
+    pool.install(|| genes.par_iter().map_init(init, |e, g| cost(e, g)).collect())
+}
+
+/// Runs `ga` to the end, evaluating each generation with [`evaluate_all`] and calling
+/// `on_record` after it; returns every record.
+pub fn drive<E, I, F>(
+    ga: &mut HostGa,
+    pool: &rayon::ThreadPool,
+    init: &I,
+    cost: &F,
+    mut on_record: impl FnMut(&HostRecord),
+) -> Result<Vec<HostRecord>, CliError>
+where
+    I: Fn() -> E + Sync,
+    F: Fn(&mut E, &[f32; NVARS]) -> Result<f32, CliError> + Sync,
+{
+    let mut records = Vec::with_capacity(ga.settings().generations as usize);
+    while !ga.is_done() {
+        let costs = evaluate_all(pool, ga.pending(), init, cost)?;
+        let r = ga.tell(&costs).map_err(ga_error)?;
+        on_record(&r);
+        records.push(r);
+    }
+    Ok(records)
+}
+
+/// The seed scenario with the `CostArgs` changes, validated.
+pub fn scenario(c: &CostArgs) -> Result<Scenario<f32>, CliError> {
+    let mut s = Scenario::<f32>::seed();
+    s.t_total = c.t_total;
+    s.w1 = c.w1;
+    s.w2 = c.w2;
+    s.validate().map_err(|e| {
+        let opt = match e {
+            cropdust_core::Error::NotPositive("T") | cropdust_core::Error::NonFinite("T") => {
+                "--t-total"
+            }
+            cropdust_core::Error::Negative("w1") | cropdust_core::Error::NonFinite("w1") => {
+                "--w1"
+            }
+            cropdust_core::Error::Negative("w2") | cropdust_core::Error::NonFinite("w2") => {
+                "--w2"
+            }
+            _ => "scenario",
+        };
+        CliError::input(format!("{opt}: {e}"))
+    })?;
+    Ok(s)
+}
+
+/// A progress bar over `len` generations (hidden with `quiet` or when stderr is no terminal).
+pub fn progress(len: u64, quiet: bool) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let pb = ProgressBar::new(len);
+    pb.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] gen {pos}/{len} {msg} ETA {eta}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    pb
+}
+
+/// The progress message after a record.
+pub fn progress_message(r: &HostRecord, elapsed: Duration) -> String {
+    let rate = r.evaluations as f64 / elapsed.as_secs_f64().max(1e-9);
+    format!(
+        "best Pi {:.5} mean Pi {:.5} {:.0} eval/s",
+        r.best_cost, r.mean_cost, rate
+    )
+}
+
+/// Writes `history.csv`: generation, evaluations, best, mean, the best gene, the interval.
+pub fn write_history(path: &Path, records: &[HostRecord]) -> Result<(), CliError> {
+    let err = |e: &dyn std::fmt::Display| CliError::input(format!("{}: {e}", path.display()));
+    let mut w = csv::Writer::from_path(path).map_err(|e| err(&e))?;
+    let mut header: Vec<String> = vec![
+        "generation".into(),
+        "evaluations".into(),
+        "best".into(),
+        "mean".into(),
+    ];
+    header.extend(VAR_NAMES.iter().map(|n| format!("best_{n}")));
+    for n in VAR_NAMES {
+        header.push(format!("lower_{n}"));
+        header.push(format!("upper_{n}"));
+    }
+    w.write_record(&header).map_err(|e| err(&e))?;
+    for r in records {
+        let mut row: Vec<String> = vec![
+            r.generation.to_string(),
+            r.evaluations.to_string(),
+            r.best_cost.to_string(),
+            r.mean_cost.to_string(),
+        ];
+        row.extend(r.best.iter().map(|x| x.to_string()));
+        for (lo, hi) in r.interval {
+            row.push(lo.to_string());
+            row.push(hi.to_string());
+        }
+        w.write_record(&row).map_err(|e| err(&e))?;
+    }
+    w.flush().map_err(|e| err(&e))
+}
+
+/// Writes the convergence plot (best in red, population mean in green, against generation).
+pub fn write_convergence(path: &Path, records: &[HostRecord]) -> Result<(), CliError> {
+    use plotters::prelude::*;
+    let err = |e: &dyn std::fmt::Display| CliError::input(format!("{}: {e}", path.display()));
+    let last = records.last().map_or(1, |r| r.generation).max(2);
+    let ymax = records
+        .iter()
+        .flat_map(|r| [r.best_cost, r.mean_cost])
+        .filter(|x| x.is_finite())
+        .fold(0.0f32, f32::max)
+        .max(1e-3)
+        * 1.05;
+    let root = SVGBackend::new(path, (900, 560)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("GA convergence", ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(1u32..last, 0f32..ymax)
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc("generation")
+        .y_desc("cost Pi")
+        .draw()
+        .map_err(|e| err(&e))?;
+    let finite = |v: f32| v.is_finite();
+    chart
+        .draw_series(LineSeries::new(
+            records
+                .iter()
+                .filter(|r| finite(r.best_cost))
+                .map(|r| (r.generation, r.best_cost)),
+            RED.stroke_width(2),
+        ))
+        .map_err(|e| err(&e))?
+        .label("best")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED));
+    chart
+        .draw_series(LineSeries::new(
+            records
+                .iter()
+                .filter(|r| finite(r.mean_cost))
+                .map(|r| (r.generation, r.mean_cost)),
+            GREEN.stroke_width(2),
+        ))
+        .map_err(|e| err(&e))?
+        .label("population mean")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], GREEN));
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))
+}
+
+/// The best design as a table: name, value, unit, bounds.
+pub fn design_table(best: &[f32; NVARS], bounds: &[(f32, f32); NVARS]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<8} {:>12} {:<6} {:>10} {:>10}",
+        "variable", "value", "unit", "lower", "upper"
+    );
+    for i in 0..NVARS {
+        let _ = writeln!(
+            s,
+            "{:<8} {:>12.5} {:<6} {:>10.4} {:>10.4}",
+            VAR_NAMES[i], best[i], VAR_UNITS[i], bounds[i].0, bounds[i].1
+        );
+    }
+    s
+}
+
+/// The design as a JSON object keyed by variable name.
+pub fn design_json(g: &[f32; NVARS]) -> serde_json::Value {
+    serde_json::Value::Object(
+        VAR_NAMES
+            .iter()
+            .zip(g)
+            .map(|(n, x)| (n.to_string(), serde_json::json!(x)))
+            .collect(),
+    )
+}
+
+/// The GA settings as JSON (with the re-adaptation rule stated).
+pub fn settings_json(s: &Settings, bounds: &[(f32, f32); NVARS]) -> serde_json::Value {
+    serde_json::json!({
+        "population": s.population,
+        "parents": s.parents,
+        "children": s.children,
+        "new_genes": s.new_genes,
+        "generations": s.generations,
+        "readapt_every": s.readapt_every,
+        "readapt_rule": "best +- max(2 sigma_K (sample std over the K parents), 0.02 (upper - lower)), clipped to the bounds",
+        "seed": s.seed,
+        "evaluations": s.evaluations(),
+        "bounds": serde_json::Value::Object(VAR_NAMES.iter().zip(bounds).map(|(n, (lo, hi))| {
+            (n.to_string(), serde_json::json!([lo, hi]))
+        }).collect()),
+    })
+}
+
+/// Creates `dir` (and parents).
+pub fn make_dir(dir: &Path) -> Result<(), CliError> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| CliError::input(format!("--out {}: {e}", dir.display())))
+}
+
+/// Writes `value` as pretty JSON to `path`.
+pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), CliError> {
+    let text = serde_json::to_string_pretty(value)
+        .map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
+    std::fs::write(path, text + "\n")
+        .map_err(|e| CliError::input(format!("{}: {e}", path.display())))
+}
 
 /// Runs the subcommand.
-pub fn run(_a: OptimizeArgs) -> Result<(), CliError> {
-    Err(CliError::input("optimize: not built yet"))
+pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
+    let _ = (&a, Instant::now(), f32::ZERO);
+    Err(CliError::input("optimize: waiting for the core's evaluator"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A stand-in cost with the evaluator's shape: a per-worker state and a deterministic,
+    /// non-trivial function of the design.
+    fn stand_in(state: &mut u64, g: &[f32; NVARS]) -> Result<f32, CliError> {
+        *state += 1;
+        let b = seed_bounds::<f32>(2.5);
+        let mut s = 0.0f32;
+        for i in 0..NVARS {
+            let x = (g[i] - b[i].0) / (b[i].1 - b[i].0) - 0.3;
+            s += x * x * (1.0 + (7.0 * x).sin().abs());
+        }
+        Ok(s)
+    }
+
+    fn run_with(threads: usize, settings: &Settings) -> Vec<HostRecord> {
+        let b = seed_bounds::<f32>(2.5);
+        let mut ga = HostGa::new_named(&b, &VAR_NAMES, settings).unwrap();
+        let pool = pool(threads).unwrap();
+        drive(&mut ga, &pool, &|| 0u64, &stand_in, |_| {}).unwrap()
+    }
+
+    #[test]
+    fn bit_identical_for_any_thread_count() {
+        let mut s = Settings::seed();
+        s.generations = 40;
+        let one = run_with(1, &s);
+        for t in [2, 3, 5] {
+            let other = run_with(t, &s);
+            assert_eq!(one.len(), other.len());
+            for (a, b) in one.iter().zip(&other) {
+                assert_eq!(a.best_cost.to_bits(), b.best_cost.to_bits());
+                assert_eq!(a.mean_cost.to_bits(), b.mean_cost.to_bits());
+                assert_eq!(a.best.map(f32::to_bits), b.best.map(f32::to_bits));
+                assert_eq!(a.interval, b.interval);
+            }
+        }
+        assert!(one.last().unwrap().best_cost < one[0].best_cost);
+    }
+
+    #[test]
+    fn bound_overrides_and_their_errors() {
+        let mut a = GaArgs {
+            population: 50,
+            parents: 10,
+            children: 10,
+            new_genes: 30,
+            readapt_every: 20,
+            bounds: vec!["R=0.1:0.15".into()],
+        };
+        let b = a.bounds(2.5).unwrap();
+        assert_eq!(b[7], (0.1, 0.15));
+        assert_eq!(b[0], seed_bounds::<f32>(2.5)[0]);
+        a.bounds = vec!["Q=1:2".into()];
+        assert!(a.bounds(2.5).unwrap_err().to_string().contains("unknown variable"));
+        a.bounds = vec!["R=1".into()];
+        assert!(a.bounds(2.5).is_err());
+        a.bounds = vec!["R=x:1".into()];
+        assert!(a.bounds(2.5).unwrap_err().to_string().contains("not a number"));
+        a.bounds = vec!["R=0.3:0.1".into()];
+        let b = a.bounds(2.5).unwrap();
+        let e = HostGa::new_named(&b, &VAR_NAMES, &a.settings(10, 1)).unwrap_err();
+        assert_eq!(ga_error(e).to_string(), "--bound R: lower bound above upper bound");
+        let mut s = a.settings(10, 1);
+        s.new_genes = 29;
+        let e = HostGa::new_named(&seed_bounds(2.5), &VAR_NAMES, &s).unwrap_err();
+        assert!(ga_error(e).to_string().starts_with("--population must equal"));
+    }
+
+    #[test]
+    fn outputs_are_written() {
+        let mut s = Settings::seed();
+        s.generations = 12;
+        let recs = run_with(2, &s);
+        let dir = std::env::temp_dir().join(format!("cropdust-opt-test-{}", std::process::id()));
+        make_dir(&dir).unwrap();
+        write_history(&dir.join("history.csv"), &recs).unwrap();
+        write_convergence(&dir.join("convergence.svg"), &recs).unwrap();
+        let csv = std::fs::read_to_string(dir.join("history.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 13);
+        assert!(csv.starts_with("generation,evaluations,best,mean,best_v_plane"));
+        let svg = std::fs::read_to_string(dir.join("convergence.svg")).unwrap();
+        assert!(svg.contains("<svg") && svg.contains("generation"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -1,11 +1,364 @@
-//! Placeholder: filled in by its owner.
-use crate::cli_error::CliError;
+//! `cropdust study ...`: reports that measure the framework.
+//!
+//! `study ga` compares, at equal numbers of evaluations and over several GA seeds, the best cost
+//! Pi found by the seed GA (MODEL.md 6), the same GA without re-adaptation, and random search
+//! (uniform in the bounds). Figures are measured on every run; nothing is stored.
 
-/// Arguments.
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use cropdust_core::ga::Settings;
+use cropdust_core::{NVARS, Real, VAR_NAMES};
+use rand_core::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro128PlusPlus;
+
+use crate::cli_error::CliError;
+use crate::optimize::{
+    CostArgs, GaArgs, HostGa, HostRecord, drive, evaluate_all, ga_error, pool, progress,
+};
+
+/// Arguments of `cropdust study`.
 #[derive(clap::Args)]
-pub struct StudyArgs {}
+pub struct StudyArgs {
+    #[command(subcommand)]
+    pub which: StudyCommand,
+}
+
+/// The studies.
+#[derive(clap::Subcommand)]
+pub enum StudyCommand {
+    /// GA quality: seed GA vs GA without re-adaptation vs random search, equal evaluations.
+    Ga(GaStudyArgs),
+}
+
+/// Arguments of `cropdust study ga`.
+#[derive(clap::Args)]
+pub struct GaStudyArgs {
+    #[command(flatten)]
+    pub ga: GaArgs,
+    /// Generations per GA run (the seed assignment's full budget is 400).
+    #[arg(long, default_value_t = 100)]
+    pub generations: u32,
+    /// Number of seeds (runs per method).
+    #[arg(long, default_value_t = 10)]
+    pub seeds: u32,
+    /// First seed; runs use first-seed, first-seed + 1, ...
+    #[arg(long, default_value_t = 1)]
+    pub first_seed: u64,
+    #[command(flatten)]
+    pub cost: CostArgs,
+    /// Write the per-seed results as CSV here.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
 
 /// Runs the subcommand.
-pub fn run(_a: StudyArgs) -> Result<(), CliError> {
-    Err(CliError::input("study: not built yet"))
+pub fn run(a: StudyArgs) -> Result<(), CliError> {
+    match a.which {
+        StudyCommand::Ga(g) => {
+            let _ = g;
+            Err(CliError::input("study ga: waiting for the core's evaluator"))
+        }
+    }
+}
+
+/// The methods compared.
+pub const METHODS: [&str; 3] = ["GA (re-adaptation)", "GA (no re-adaptation)", "random search"];
+
+/// One seed's results.
+#[derive(Clone, Debug)]
+pub struct SeedResult {
+    /// The seed.
+    pub seed: u64,
+    /// Best cost per method, in the order of [`METHODS`].
+    pub best: [f32; 3],
+    /// Final interval width over the bounds' width, per variable, of the re-adapting GA.
+    pub final_width: [f32; NVARS],
+}
+
+/// The whole study.
+#[derive(Clone, Debug)]
+pub struct GaStudy {
+    /// GA settings (the re-adapting run's; the other GA differs only in `readapt_every = 0`).
+    pub settings: Settings,
+    /// Evaluations per run and method.
+    pub evaluations: u64,
+    /// Per-seed results.
+    pub seeds: Vec<SeedResult>,
+    /// Wall time, s.
+    pub wall: f64,
+}
+
+/// Best of `n` uniform genes in `bounds` from `Xoshiro128PlusPlus::seed_from_u64(seed)`
+/// (drawn in sequence, evaluated in parallel in order).
+pub fn random_search<E, I, F>(
+    pool: &rayon::ThreadPool,
+    bounds: &[(f32, f32); NVARS],
+    n: u64,
+    seed: u64,
+    init: &I,
+    cost: &F,
+    mut done: impl FnMut(u64),
+) -> Result<f32, CliError>
+where
+    I: Fn() -> E + Sync,
+    F: Fn(&mut E, &[f32; NVARS]) -> Result<f32, CliError> + Sync,
+{
+    let mut rng = Xoshiro128PlusPlus::seed_from_u64(seed);
+    let mut best = f32::NAN;
+    let mut left = n;
+    const CHUNK: u64 = 2000;
+    while left > 0 {
+        let m = left.min(CHUNK);
+        let genes: Vec<[f32; NVARS]> = (0..m)
+            .map(|_| {
+                let mut g = [0.0f32; NVARS];
+                for (x, (lo, hi)) in g.iter_mut().zip(bounds) {
+                    let u = f32::unit_from_bits(rng.next_u32());
+                    *x = (lo + u * (hi - lo)).clamp_to(*lo, *hi);
+                }
+                g
+            })
+            .collect();
+        for c in evaluate_all(pool, &genes, init, cost)? {
+            // NaN never wins; the first of equal costs is kept.
+            if c < best || (best.is_nan() && !c.is_nan()) {
+                best = c;
+            }
+        }
+        left -= m;
+        done(m);
+    }
+    Ok(best)
+}
+
+/// Runs the study with the cost `cost` (per-worker state from `init`); `done(n)` reports `n`
+/// more evaluations.
+#[allow(clippy::too_many_arguments)]
+pub fn study_ga<E, I, F>(
+    ga: &GaArgs,
+    generations: u32,
+    seeds: u32,
+    first_seed: u64,
+    bounds: &[(f32, f32); NVARS],
+    pool: &rayon::ThreadPool,
+    init: &I,
+    cost: &F,
+    mut done: impl FnMut(u64),
+) -> Result<GaStudy, CliError>
+where
+    I: Fn() -> E + Sync,
+    F: Fn(&mut E, &[f32; NVARS]) -> Result<f32, CliError> + Sync,
+{
+    if seeds == 0 {
+        return Err(CliError::input("--seeds must be at least 1"));
+    }
+    let t0 = Instant::now();
+    let settings = ga.settings(generations, first_seed);
+    // Check the settings once up front, with the user's option names.
+    HostGa::new_named(bounds, &VAR_NAMES, &settings).map_err(ga_error)?;
+    let evaluations = settings.evaluations();
+    let mut out = Vec::new();
+    for k in 0..seeds {
+        let seed = first_seed.wrapping_add(k as u64);
+        let mut best = [f32::NAN; 3];
+        let mut final_width = [0.0f32; NVARS];
+        for (m, readapt) in [settings.readapt_every, 0].into_iter().enumerate() {
+            let mut s = settings;
+            s.seed = seed;
+            s.readapt_every = readapt;
+            let mut g = HostGa::new_named(bounds, &VAR_NAMES, &s).map_err(ga_error)?;
+            let mut prev = 0;
+            let recs: Vec<HostRecord> = drive(&mut g, pool, init, cost, |r| {
+                done(r.evaluations - prev);
+                prev = r.evaluations;
+            })?;
+            let last = recs.last().ok_or_else(|| CliError::input("no generation ran"))?;
+            best[m] = last.best_cost;
+            if m == 0 {
+                for i in 0..NVARS {
+                    let w = bounds[i].1 - bounds[i].0;
+                    let iv = g.interval()[i];
+                    final_width[i] = if w > 0.0 { (iv.1 - iv.0) / w } else { 0.0 };
+                }
+            }
+        }
+        best[2] = random_search(pool, bounds, evaluations, seed, init, cost, &mut done)?;
+        out.push(SeedResult {
+            seed,
+            best,
+            final_width,
+        });
+    }
+    Ok(GaStudy {
+        settings,
+        evaluations,
+        seeds: out,
+        wall: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// The `q` quantile (0..=1) of sorted `xs`, linear between order statistics.
+pub fn quantile(xs: &[f32], q: f64) -> f32 {
+    if xs.is_empty() {
+        return f32::NAN;
+    }
+    let pos = q.clamp(0.0, 1.0) * (xs.len() - 1) as f64;
+    let i = pos.floor() as usize;
+    let j = (i + 1).min(xs.len() - 1);
+    let f = (pos - i as f64) as f32;
+    xs[i] + f * (xs[j] - xs[i])
+}
+
+/// The study's table.
+pub fn report(st: &GaStudy) -> String {
+    let mut s = String::new();
+    let set = &st.settings;
+    let _ = writeln!(
+        s,
+        "GA study: S={} K={} children={} new={} G={} re-adapt every {} | {} evaluations per run, {} seeds from {}",
+        set.population,
+        set.parents,
+        set.children,
+        set.new_genes,
+        set.generations,
+        set.readapt_every,
+        st.evaluations,
+        st.seeds.len(),
+        set.seed
+    );
+    let _ = writeln!(
+        s,
+        "{:<24} {:>9} {:>9} {:>9} {:>9} {:>9}",
+        "method (best Pi)", "median", "min", "q1", "q3", "max"
+    );
+    let mut medians = [0.0f32; 3];
+    for (m, name) in METHODS.iter().enumerate() {
+        let mut v: Vec<f32> = st.seeds.iter().map(|r| r.best[m]).collect();
+        v.sort_by(f32::total_cmp);
+        medians[m] = quantile(&v, 0.5);
+        let _ = writeln!(
+            s,
+            "{:<24} {:>9.5} {:>9.5} {:>9.5} {:>9.5} {:>9.5}",
+            name,
+            medians[m],
+            v.first().copied().unwrap_or(f32::NAN),
+            quantile(&v, 0.25),
+            quantile(&v, 0.75),
+            v.last().copied().unwrap_or(f32::NAN)
+        );
+    }
+    for m in 0..2 {
+        let wins = st.seeds.iter().filter(|r| r.best[m] < r.best[2]).count();
+        let _ = writeln!(
+            s,
+            "{} beats random search on {}/{} seeds; median ratio {:.3}",
+            METHODS[m],
+            wins,
+            st.seeds.len(),
+            medians[m] / medians[2]
+        );
+    }
+    let wins = st
+        .seeds
+        .iter()
+        .filter(|r| r.best[0] < r.best[1])
+        .count();
+    let _ = writeln!(
+        s,
+        "re-adaptation helps on {}/{} seeds",
+        wins,
+        st.seeds.len()
+    );
+    let _ = write!(s, "final interval width / bounds width (median over seeds):");
+    for i in 0..NVARS {
+        let mut v: Vec<f32> = st.seeds.iter().map(|r| r.final_width[i]).collect();
+        v.sort_by(f32::total_cmp);
+        let _ = write!(s, " {}={:.3}", VAR_NAMES[i], quantile(&v, 0.5));
+    }
+    let _ = writeln!(s);
+    let total = st.evaluations as f64 * 3.0 * st.seeds.len() as f64;
+    let _ = writeln!(
+        s,
+        "wall time {:.1} s, {:.0} evaluations/s",
+        st.wall,
+        total / st.wall.max(1e-9)
+    );
+    s
+}
+
+/// Writes the per-seed results as CSV.
+pub fn write_csv(path: &std::path::Path, st: &GaStudy) -> Result<(), CliError> {
+    let err = |e: &dyn std::fmt::Display| CliError::input(format!("{}: {e}", path.display()));
+    let mut w = csv::Writer::from_path(path).map_err(|e| err(&e))?;
+    w.write_record(["seed", "ga_readapt", "ga_no_readapt", "random_search"])
+        .map_err(|e| err(&e))?;
+    for r in &st.seeds {
+        w.write_record([
+            r.seed.to_string(),
+            r.best[0].to_string(),
+            r.best[1].to_string(),
+            r.best[2].to_string(),
+        ])
+        .map_err(|e| err(&e))?;
+    }
+    w.flush().map_err(|e| err(&e))
+}
+
+#[allow(dead_code)]
+fn unused(_: &CostArgs) {
+    let _ = progress;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use cropdust_core::scenario::seed_bounds;
+
+    fn stand_in(_: &mut (), g: &[f32; NVARS]) -> Result<f32, CliError> {
+        let b = seed_bounds::<f32>(2.5);
+        Ok((0..NVARS)
+            .map(|i| {
+                let x = (g[i] - b[i].0) / (b[i].1 - b[i].0) - 0.7;
+                x * x
+            })
+            .sum())
+    }
+
+    #[test]
+    fn quantiles() {
+        let v = [1.0, 2.0, 3.0, 4.0, 5.0];
+        assert_eq!(quantile(&v, 0.5), 3.0);
+        assert_eq!(quantile(&v, 0.25), 2.0);
+        assert_eq!(quantile(&[1.0, 2.0], 0.5), 1.5);
+        assert!(quantile(&[], 0.5).is_nan());
+    }
+
+    #[test]
+    fn study_runs_equal_budgets_and_the_ga_beats_random_search() {
+        let ga = GaArgs {
+            population: 50,
+            parents: 10,
+            children: 10,
+            new_genes: 30,
+            readapt_every: 20,
+            bounds: vec![],
+        };
+        let b = seed_bounds::<f32>(2.5);
+        let p = pool(2).unwrap();
+        let mut count = 0u64;
+        let st = study_ga(&ga, 60, 4, 1, &b, &p, &|| (), &stand_in, |n| count += n).unwrap();
+        assert_eq!(st.evaluations, 50 + 59 * 40);
+        assert_eq!(count, 3 * 4 * st.evaluations);
+        for r in &st.seeds {
+            assert!(r.best[0] < r.best[2], "{r:?}");
+        }
+        let text = report(&st);
+        assert!(text.contains("random search") && text.contains("median"));
+        assert!(study_ga(&ga, 60, 0, 1, &b, &p, &|| (), &stand_in, |_| {}).is_err());
+    }
 }

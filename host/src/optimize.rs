@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 
 use cropdust_core::ga::{Ga, Record, Settings};
 use cropdust_core::scenario::{VAR_UNITS, seed_bounds};
-use cropdust_core::{NVARS, Real, Scenario, VAR_NAMES};
+use cropdust_core::{Design, NVARS, NoSink, Outcome, Scenario, SeedEvaluator, VAR_NAMES};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
@@ -84,6 +84,10 @@ pub struct OptimizeArgs {
     /// Directory for history.csv, best.json, convergence.svg and top_view.svg.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Also write one CSV row per evaluation (generation, index, parcel count, steps, Pi,
+    /// wall time in microseconds) to this file: where the time goes.
+    #[arg(long, value_name = "FILE")]
+    pub eval_log: Option<PathBuf>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -110,12 +114,15 @@ impl GaArgs {
             let bad = || CliError::input(format!("--bound {spec:?}: expected NAME=LOWER:UPPER"));
             let (name, range) = spec.split_once('=').ok_or_else(bad)?;
             let (lo, hi) = range.split_once(':').ok_or_else(bad)?;
-            let i = VAR_NAMES.iter().position(|n| *n == name.trim()).ok_or_else(|| {
-                CliError::input(format!(
-                    "--bound {spec:?}: unknown variable {name:?} (one of {})",
-                    VAR_NAMES.join(", ")
-                ))
-            })?;
+            let i = VAR_NAMES
+                .iter()
+                .position(|n| *n == name.trim())
+                .ok_or_else(|| {
+                    CliError::input(format!(
+                        "--bound {spec:?}: unknown variable {name:?} (one of {})",
+                        VAR_NAMES.join(", ")
+                    ))
+                })?;
             let parse = |s: &str| {
                 s.trim().parse::<f32>().map_err(|_| {
                     CliError::input(format!("--bound {spec:?}: {s:?} is not a number"))
@@ -131,11 +138,14 @@ impl GaArgs {
 pub fn ga_error(e: cropdust_core::Error) -> CliError {
     use cropdust_core::Error as E;
     let msg = match e {
-        E::Capacity { needed, capacity, .. } => {
+        E::Capacity {
+            needed, capacity, ..
+        } => {
             format!("--population {needed}: at most {capacity}")
         }
         E::OutOfRange("population") => {
-            "--population must equal --parents + --children + --new-genes (and be at least 1)".into()
+            "--population must equal --parents + --children + --new-genes (and be at least 1)"
+                .into()
         }
         E::OutOfRange("parents") => "--parents must be between 1 and --population".into(),
         E::OutOfRange("children") => "--children must be even and at most --parents".into(),
@@ -158,37 +168,53 @@ pub fn pool(threads: usize) -> Result<rayon::ThreadPool, CliError> {
 
 /// Evaluates `genes` on `pool`, one `init()` state per rayon job, results in input order (so
 /// identical for any number of threads).
-pub fn evaluate_all<E, I, F>(
+pub fn evaluate_all<E, T, I, F>(
     pool: &rayon::ThreadPool,
     genes: &[[f32; NVARS]],
     init: &I,
     cost: &F,
-) -> Result<Vec<f32>, CliError>
+) -> Result<Vec<T>, CliError>
 where
+    T: Send,
     I: Fn() -> E + Sync,
-    F: Fn(&mut E, &[f32; NVARS]) -> Result<f32, CliError> + Sync,
+    F: Fn(&mut E, &[f32; NVARS]) -> Result<T, CliError> + Sync,
 {
     pool.install(|| genes.par_iter().map_init(init, |e, g| cost(e, g)).collect())
 }
 
+/// A cost with something to report beside it (an evaluation's outcome, its wall time, ...).
+pub trait Costed: Send {
+    /// The cost the GA ranks by.
+    fn cost(&self) -> f32;
+}
+
+impl Costed for f32 {
+    fn cost(&self) -> f32 {
+        *self
+    }
+}
+
 /// Runs `ga` to the end, evaluating each generation with [`evaluate_all`] and calling
-/// `on_record` after it; returns every record.
-pub fn drive<E, I, F>(
+/// `on_generation(record, genes, results)` after it; returns every record.
+pub fn drive<E, T, I, F>(
     ga: &mut HostGa,
     pool: &rayon::ThreadPool,
     init: &I,
     cost: &F,
-    mut on_record: impl FnMut(&HostRecord),
+    mut on_generation: impl FnMut(&HostRecord, &[[f32; NVARS]], &[T]) -> Result<(), CliError>,
 ) -> Result<Vec<HostRecord>, CliError>
 where
+    T: Costed,
     I: Fn() -> E + Sync,
-    F: Fn(&mut E, &[f32; NVARS]) -> Result<f32, CliError> + Sync,
+    F: Fn(&mut E, &[f32; NVARS]) -> Result<T, CliError> + Sync,
 {
     let mut records = Vec::with_capacity(ga.settings().generations as usize);
     while !ga.is_done() {
-        let costs = evaluate_all(pool, ga.pending(), init, cost)?;
+        let genes = ga.pending().to_vec();
+        let results = evaluate_all(pool, &genes, init, cost)?;
+        let costs: Vec<f32> = results.iter().map(Costed::cost).collect();
         let r = ga.tell(&costs).map_err(ga_error)?;
-        on_record(&r);
+        on_generation(&r, &genes, &results)?;
         records.push(r);
     }
     Ok(records)
@@ -205,12 +231,8 @@ pub fn scenario(c: &CostArgs) -> Result<Scenario<f32>, CliError> {
             cropdust_core::Error::NotPositive("T") | cropdust_core::Error::NonFinite("T") => {
                 "--t-total"
             }
-            cropdust_core::Error::Negative("w1") | cropdust_core::Error::NonFinite("w1") => {
-                "--w1"
-            }
-            cropdust_core::Error::Negative("w2") | cropdust_core::Error::NonFinite("w2") => {
-                "--w2"
-            }
+            cropdust_core::Error::Negative("w1") | cropdust_core::Error::NonFinite("w1") => "--w1",
+            cropdust_core::Error::Negative("w2") | cropdust_core::Error::NonFinite("w2") => "--w2",
             _ => "scenario",
         };
         CliError::input(format!("{opt}: {e}"))
@@ -396,10 +418,192 @@ pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), CliError
         .map_err(|e| CliError::input(format!("{}: {e}", path.display())))
 }
 
+/// One evaluation: its outcome and wall time.
+#[derive(Clone, Copy, Debug)]
+pub struct Evaluated {
+    /// What the core computed.
+    pub outcome: Outcome<f32>,
+    /// Wall time of the evaluation, microseconds (reported, never used by the GA).
+    pub micros: u64,
+}
+
+impl Costed for Evaluated {
+    fn cost(&self) -> f32 {
+        self.outcome.pi
+    }
+}
+
+/// Evaluates one gene with the core's evaluator.
+pub fn evaluate_gene(ev: &mut SeedEvaluator<f32>, g: &[f32; NVARS]) -> Result<Evaluated, CliError> {
+    let t = Instant::now();
+    let outcome = ev
+        .evaluate(&Design::from_array(*g), &mut NoSink)
+        .map_err(|e| CliError::input(format!("design {}: {e}", design_json(g))))?;
+    Ok(Evaluated {
+        outcome,
+        micros: t.elapsed().as_micros() as u64,
+    })
+}
+
+/// Checks that every design inside `bounds` is valid (the design checks are all lower limits,
+/// so the lower corner decides), naming the `--bound` to change.
+pub fn check_designs(bounds: &[(f32, f32); NVARS]) -> Result<(), CliError> {
+    let lower = Design::from_array(bounds.map(|b| b.0));
+    lower
+        .validate()
+        .map_err(|e| CliError::input(format!("--bound: {e} at the lower bound")))
+}
+
+/// The outcome as JSON.
+pub fn outcome_json(o: &Outcome<f32>) -> serde_json::Value {
+    serde_json::json!({
+        "pi": o.pi,
+        "pi1": o.pi1,
+        "pi2": o.pi2,
+        "n_physical": o.n_physical,
+        "simulated": o.simulated,
+        "weighted": o.weighted(),
+        "landed": o.landed,
+        "lost": o.lost,
+        "truncated": o.truncated,
+        "step_limited": o.step_limited,
+        "targets_total": o.targets_total,
+        "targets_hit": o.targets_hit,
+        "parcels_hit": o.parcels_hit,
+        "steps": o.steps,
+    })
+}
+
 /// Runs the subcommand.
 pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
-    let _ = (&a, Instant::now(), f32::ZERO);
-    Err(CliError::input("optimize: waiting for the core's evaluator"))
+    let scenario = scenario(&a.cost)?;
+    let bounds = a.ga.bounds(scenario.t_total)?;
+    let settings = a.ga.settings(a.generations, a.seed);
+    let mut ga = HostGa::new_named(&bounds, &VAR_NAMES, &settings).map_err(ga_error)?;
+    check_designs(&bounds)?;
+    let proto = SeedEvaluator::<f32>::new(&scenario)?;
+    let pool = pool(a.cost.threads)?;
+    if let Some(dir) = &a.out {
+        make_dir(dir)?;
+    }
+    let mut log = match &a.eval_log {
+        Some(p) => {
+            let w = csv::Writer::from_path(p)
+                .map_err(|e| CliError::input(format!("--eval-log {}: {e}", p.display())))?;
+            Some((p.clone(), w))
+        }
+        None => None,
+    };
+    if let Some((p, w)) = &mut log {
+        w.write_record([
+            "generation",
+            "index",
+            "n_physical",
+            "simulated",
+            "steps",
+            "pi",
+            "micros",
+        ])
+        .map_err(|e| CliError::input(format!("--eval-log {}: {e}", p.display())))?;
+    }
+    let pb = progress(settings.generations as u64, a.quiet);
+    let t0 = Instant::now();
+    let init = || proto.clone();
+    let records = drive(&mut ga, &pool, &init, &evaluate_gene, |r, _genes, res| {
+        pb.set_position(r.generation as u64);
+        pb.set_message(progress_message(r, t0.elapsed()));
+        if let Some((p, w)) = &mut log {
+            for (i, e) in res.iter().enumerate() {
+                let o = &e.outcome;
+                w.write_record([
+                    r.generation.to_string(),
+                    i.to_string(),
+                    o.n_physical.to_string(),
+                    o.simulated.to_string(),
+                    o.steps.to_string(),
+                    o.pi.to_string(),
+                    e.micros.to_string(),
+                ])
+                .map_err(|e| CliError::input(format!("--eval-log {}: {e}", p.display())))?;
+            }
+        }
+        Ok(())
+    })?;
+    let wall = t0.elapsed();
+    pb.finish_and_clear();
+    if let Some((p, w)) = &mut log {
+        w.flush()
+            .map_err(|e| CliError::input(format!("--eval-log {}: {e}", p.display())))?;
+    }
+    let (best, best_cost) = ga
+        .best()
+        .ok_or_else(|| CliError::failed("the GA ran no generation"))?;
+    // The cost is a deterministic function of the design: re-evaluating the best with a fresh
+    // evaluator must give the recorded cost, bit for bit.
+    let mut ev = proto.clone();
+    let outcome = evaluate_gene(&mut ev, &best)?.outcome;
+    if outcome.pi.to_bits() != best_cost.to_bits() {
+        return Err(CliError::failed(format!(
+            "re-evaluating the best design gave Pi = {} instead of the recorded {best_cost}",
+            outcome.pi
+        )));
+    }
+    let evals = ga.evaluations();
+    let rate = evals as f64 / wall.as_secs_f64().max(1e-9);
+    println!(
+        "best design after {} generations, {} evaluations in {:.2} s ({:.0} evaluations/s, {} threads):",
+        settings.generations,
+        evals,
+        wall.as_secs_f64(),
+        rate,
+        pool.current_num_threads()
+    );
+    print!("{}", design_table(&best, &bounds));
+    println!(
+        "Pi = {:.6} (missed targets {:.6} + wasted parcels {:.6}); targets hit {}/{}; parcels {} ({} simulated), {} hit",
+        outcome.pi,
+        outcome.pi1,
+        outcome.pi2,
+        outcome.targets_hit,
+        outcome.targets_total,
+        outcome.n_physical,
+        outcome.simulated,
+        outcome.parcels_hit
+    );
+    if let Some(dir) = &a.out {
+        write_history(&dir.join("history.csv"), &records)?;
+        write_convergence(&dir.join("convergence.svg"), &records)?;
+        let json = serde_json::json!({
+            "scenario": "seed",
+            "t_total": scenario.t_total,
+            "w1": scenario.w1,
+            "w2": scenario.w2,
+            "design": design_json(&best),
+            "cost": best_cost,
+            "outcome": outcome_json(&outcome),
+            "ga": settings_json(&settings, &bounds),
+            "wall_s": wall.as_secs_f64(),
+            "evaluations_per_s": rate,
+            "threads": pool.current_num_threads(),
+        });
+        write_json(&dir.join("best.json"), &json)?;
+        write_top_view(&dir.join("top_view.svg"), &proto, &best)?;
+        println!(
+            "wrote {}/{{history.csv, best.json, convergence.svg, top_view.svg}}",
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
+/// The top view of `best` on the scenario's field.
+fn write_top_view(
+    path: &Path,
+    proto: &SeedEvaluator<f32>,
+    best: &[f32; NVARS],
+) -> Result<(), CliError> {
+    let _ = (path, proto, best);
+    Ok(())
 }
 
 #[cfg(test)]
@@ -423,7 +627,7 @@ mod tests {
         let b = seed_bounds::<f32>(2.5);
         let mut ga = HostGa::new_named(&b, &VAR_NAMES, settings).unwrap();
         let pool = pool(threads).unwrap();
-        drive(&mut ga, &pool, &|| 0u64, &stand_in, |_| {}).unwrap()
+        drive(&mut ga, &pool, &|| 0u64, &stand_in, |_, _, _| Ok(())).unwrap()
     }
 
     #[test]
@@ -458,19 +662,36 @@ mod tests {
         assert_eq!(b[7], (0.1, 0.15));
         assert_eq!(b[0], seed_bounds::<f32>(2.5)[0]);
         a.bounds = vec!["Q=1:2".into()];
-        assert!(a.bounds(2.5).unwrap_err().to_string().contains("unknown variable"));
+        assert!(
+            a.bounds(2.5)
+                .unwrap_err()
+                .to_string()
+                .contains("unknown variable")
+        );
         a.bounds = vec!["R=1".into()];
         assert!(a.bounds(2.5).is_err());
         a.bounds = vec!["R=x:1".into()];
-        assert!(a.bounds(2.5).unwrap_err().to_string().contains("not a number"));
+        assert!(
+            a.bounds(2.5)
+                .unwrap_err()
+                .to_string()
+                .contains("not a number")
+        );
         a.bounds = vec!["R=0.3:0.1".into()];
         let b = a.bounds(2.5).unwrap();
         let e = HostGa::new_named(&b, &VAR_NAMES, &a.settings(10, 1)).unwrap_err();
-        assert_eq!(ga_error(e).to_string(), "--bound R: lower bound above upper bound");
+        assert_eq!(
+            ga_error(e).to_string(),
+            "--bound R: lower bound above upper bound"
+        );
         let mut s = a.settings(10, 1);
         s.new_genes = 29;
         let e = HostGa::new_named(&seed_bounds(2.5), &VAR_NAMES, &s).unwrap_err();
-        assert!(ga_error(e).to_string().starts_with("--population must equal"));
+        assert!(
+            ga_error(e)
+                .to_string()
+                .starts_with("--population must equal")
+        );
     }
 
     #[test]

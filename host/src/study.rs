@@ -15,8 +15,11 @@ use rand_xoshiro::Xoshiro128PlusPlus;
 
 use crate::cli_error::CliError;
 use crate::optimize::{
-    CostArgs, GaArgs, HostGa, HostRecord, drive, evaluate_all, ga_error, pool, progress,
+    CostArgs, GaArgs, HostGa, HostRecord, check_designs, drive, evaluate_all, evaluate_gene,
+    ga_error, pool, scenario,
 };
+use cropdust_core::SeedEvaluator;
+use indicatif::{ProgressBar, ProgressStyle};
 
 /// Arguments of `cropdust study`.
 #[derive(clap::Args)]
@@ -59,15 +62,62 @@ pub struct GaStudyArgs {
 /// Runs the subcommand.
 pub fn run(a: StudyArgs) -> Result<(), CliError> {
     match a.which {
-        StudyCommand::Ga(g) => {
-            let _ = g;
-            Err(CliError::input("study ga: waiting for the core's evaluator"))
-        }
+        StudyCommand::Ga(g) => run_ga(&g),
     }
 }
 
+/// `cropdust study ga` on the seed scenario with the core's evaluator.
+fn run_ga(a: &GaStudyArgs) -> Result<(), CliError> {
+    let scenario = scenario(&a.cost)?;
+    let bounds = a.ga.bounds(scenario.t_total)?;
+    check_designs(&bounds)?;
+    let proto = SeedEvaluator::<f32>::new(&scenario)?;
+    let pool = pool(a.cost.threads)?;
+    let per_run = a.ga.settings(a.generations, a.first_seed).evaluations();
+    let total = per_run.saturating_mul(3).saturating_mul(a.seeds as u64);
+    let pb = if a.quiet {
+        ProgressBar::hidden()
+    } else {
+        let pb = ProgressBar::new(total);
+        pb.set_style(
+            ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:30}] {pos}/{len} evaluations {per_sec} ETA {eta}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+        );
+        pb
+    };
+    let init = || proto.clone();
+    let cost =
+        |ev: &mut SeedEvaluator<f32>, g: &[f32; NVARS]| evaluate_gene(ev, g).map(|e| e.outcome.pi);
+    let st = study_ga(
+        &a.ga,
+        a.generations,
+        a.seeds,
+        a.first_seed,
+        &bounds,
+        &pool,
+        &init,
+        &cost,
+        |n| pb.inc(n),
+    )?;
+    pb.finish_and_clear();
+    print!("{}", report(&st));
+    println!("threads: {}", pool.current_num_threads());
+    if let Some(p) = &a.out {
+        write_csv(p, &st)?;
+        println!("wrote {}", p.display());
+    }
+    Ok(())
+}
+
 /// The methods compared.
-pub const METHODS: [&str; 3] = ["GA (re-adaptation)", "GA (no re-adaptation)", "random search"];
+pub const METHODS: [&str; 3] = [
+    "GA (re-adaptation)",
+    "GA (no re-adaptation)",
+    "random search",
+];
 
 /// One seed's results.
 #[derive(Clone, Debug)]
@@ -173,11 +223,14 @@ where
             s.readapt_every = readapt;
             let mut g = HostGa::new_named(bounds, &VAR_NAMES, &s).map_err(ga_error)?;
             let mut prev = 0;
-            let recs: Vec<HostRecord> = drive(&mut g, pool, init, cost, |r| {
+            let recs: Vec<HostRecord> = drive(&mut g, pool, init, cost, |r, _, _| {
                 done(r.evaluations - prev);
                 prev = r.evaluations;
+                Ok(())
             })?;
-            let last = recs.last().ok_or_else(|| CliError::input("no generation ran"))?;
+            let last = recs
+                .last()
+                .ok_or_else(|| CliError::input("no generation ran"))?;
             best[m] = last.best_cost;
             if m == 0 {
                 for i in 0..NVARS {
@@ -263,22 +316,21 @@ pub fn report(st: &GaStudy) -> String {
             medians[m] / medians[2]
         );
     }
-    let wins = st
-        .seeds
-        .iter()
-        .filter(|r| r.best[0] < r.best[1])
-        .count();
+    let wins = st.seeds.iter().filter(|r| r.best[0] < r.best[1]).count();
     let _ = writeln!(
         s,
         "re-adaptation helps on {}/{} seeds",
         wins,
         st.seeds.len()
     );
-    let _ = write!(s, "final interval width / bounds width (median over seeds):");
-    for i in 0..NVARS {
+    let _ = write!(
+        s,
+        "final interval width / bounds width (median over seeds):"
+    );
+    for (i, name) in VAR_NAMES.iter().enumerate() {
         let mut v: Vec<f32> = st.seeds.iter().map(|r| r.final_width[i]).collect();
         v.sort_by(f32::total_cmp);
-        let _ = write!(s, " {}={:.3}", VAR_NAMES[i], quantile(&v, 0.5));
+        let _ = write!(s, " {name}={:.3}", quantile(&v, 0.5));
     }
     let _ = writeln!(s);
     let total = st.evaluations as f64 * 3.0 * st.seeds.len() as f64;
@@ -307,11 +359,6 @@ pub fn write_csv(path: &std::path::Path, st: &GaStudy) -> Result<(), CliError> {
         .map_err(|e| err(&e))?;
     }
     w.flush().map_err(|e| err(&e))
-}
-
-#[allow(dead_code)]
-fn unused(_: &CostArgs) {
-    let _ = progress;
 }
 
 #[cfg(test)]

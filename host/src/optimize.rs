@@ -63,6 +63,10 @@ pub struct CostArgs {
     /// Weight w2 of the wasted-parcel term.
     #[arg(long, default_value_t = 1.0)]
     pub w2: f32,
+    /// Simulate at most this many computational parcels per evaluation, each standing for
+    /// N / M physical parcels (MODEL.md 3; outputs say so). Default: every physical parcel.
+    #[arg(long, value_name = "M")]
+    pub parcel_budget: Option<u32>,
     /// Worker threads (0: one per core). The result does not depend on it.
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
@@ -226,6 +230,7 @@ pub fn scenario(c: &CostArgs) -> Result<Scenario<f32>, CliError> {
     s.t_total = c.t_total;
     s.w1 = c.w1;
     s.w2 = c.w2;
+    s.parcel_budget = c.parcel_budget;
     s.validate().map_err(|e| {
         let opt = match e {
             cropdust_core::Error::NotPositive("T") | cropdust_core::Error::NonFinite("T") => {
@@ -233,6 +238,7 @@ pub fn scenario(c: &CostArgs) -> Result<Scenario<f32>, CliError> {
             }
             cropdust_core::Error::Negative("w1") | cropdust_core::Error::NonFinite("w1") => "--w1",
             cropdust_core::Error::Negative("w2") | cropdust_core::Error::NonFinite("w2") => "--w2",
+            cropdust_core::Error::OutOfRange("parcel_budget") => "--parcel-budget",
             _ => "scenario",
         };
         CliError::input(format!("{opt}: {e}"))
@@ -578,6 +584,7 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
             "t_total": scenario.t_total,
             "w1": scenario.w1,
             "w2": scenario.w2,
+            "parcel_budget": scenario.parcel_budget,
             "design": design_json(&best),
             "cost": best_cost,
             "outcome": outcome_json(&outcome),

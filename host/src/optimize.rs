@@ -327,6 +327,7 @@ pub fn write_convergence(path: &Path, records: &[HostRecord]) -> Result<(), CliE
         .map_err(|e| err(&e))?;
     chart
         .configure_mesh()
+        .max_light_lines(4)
         .x_desc("generation")
         .y_desc("cost Pi")
         .draw()

@@ -86,35 +86,83 @@ impl<R: Real, const C: usize, const G: usize> TargetField<R, C, G> {
         Ok(())
     }
 
+    /// An empty field (no targets; every hit test misses) as a constant, so that a field can
+    /// live in static memory and be filled in place by [`fill_disk`](Self::fill_disk) or
+    /// [`fill_points`](Self::fill_points) (firmware: no stack copies of a returned field).
+    pub const EMPTY: Self = TargetField {
+        len: 0,
+        x: [[R::ZERO; 32]; C],
+        y: [[R::ZERO; 32]; C],
+        sx: [[R::ZERO; 32]; C],
+        sy: [[R::ZERO; 32]; C],
+        order: [[0; 32]; C],
+        hits: [0; C],
+        cell_start: [0; G],
+        nx: 0,
+        ny: 0,
+        x0: R::ZERO,
+        y0: R::ZERO,
+        inv_cell: R::ZERO,
+        h2: R::ZERO,
+        h: R::ZERO,
+        bbox: [R::ZERO; 4],
+    };
+
+    /// Empties the field in place (no targets, no index).
+    fn clear(&mut self) {
+        self.len = 0;
+        self.nx = 0;
+        self.ny = 0;
+        self.hits = [0; C];
+        self.h2 = -R::ONE;
+    }
+
     /// `count` targets uniform in a disk (MODEL.md 4): `r = radius sqrt(U1)`,
     /// `theta = 2 pi U2`, from the stream of `seed`.
     pub fn disk(d: &DiskTargets<R>) -> Result<Self, Error> {
-        Self::check_capacity(d.count as usize)?;
         let mut f = Self::empty();
+        f.fill_disk(d)?;
+        Ok(f)
+    }
+
+    /// [`disk`](Self::disk) in place: replaces the field's targets (the field is left empty on
+    /// error).
+    pub fn fill_disk(&mut self, d: &DiskTargets<R>) -> Result<(), Error> {
+        self.clear();
+        Self::check_capacity(d.count as usize)?;
         let mut s = stream(d.seed);
         for _ in 0..d.count {
             let u1: R = uniform(&mut s);
             let u2: R = uniform(&mut s);
             let r = d.radius * u1.sqrt();
             let th = k!(2.0) * R::pi() * u2;
-            f.push(d.centre[0] + r * th.cos(), d.centre[1] + r * th.sin());
+            self.push(d.centre[0] + r * th.cos(), d.centre[1] + r * th.sin());
         }
-        f.finish_bbox();
-        Ok(f)
+        self.finish_bbox();
+        Ok(())
     }
 
     /// A field from explicit points (x, y), m. Non-finite points are refused.
     pub fn from_points(points: &[[R; 2]]) -> Result<Self, Error> {
-        Self::check_capacity(points.len())?;
         let mut f = Self::empty();
+        f.fill_points(points)?;
+        Ok(f)
+    }
+
+    /// [`from_points`](Self::from_points) in place: replaces the field's targets (the field is
+    /// left empty on error).
+    pub fn fill_points(&mut self, points: &[[R; 2]]) -> Result<(), Error> {
+        self.clear();
+        Self::check_capacity(points.len())?;
         for p in points {
             if !(p[0].is_finite() && p[1].is_finite()) {
+                self.clear();
                 return Err(Error::NonFinite("targets.points"));
             }
-            f.push(p[0], p[1]);
+            self.push(p[0], p[1]);
         }
-        f.finish_bbox();
-        Ok(f)
+        self.finish_bbox();
+        Ok(())
     }
 
     fn push(&mut self, x: R, y: R) {

@@ -471,7 +471,11 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
 /// `[0, T]`, and a gene and its mirror image mean the same window, so no part of the search box
 /// is wasted on empty windows (`T_f < T_i`).
 fn window<R: Real>(g: &[R; 2]) -> (R, R) {
-    if g[1] < g[0] { (g[1], g[0]) } else { (g[0], g[1]) }
+    if g[1] < g[0] {
+        (g[1], g[0])
+    } else {
+        (g[0], g[1])
+    }
 }
 
 /// The fan buffer size of the on-board decision: [`ONBOARD_BUDGET`] entries.

@@ -195,7 +195,15 @@ impl Real for f32 {
     }
     #[inline(always)]
     fn floor_i32(self) -> i32 {
-        libm::floorf(self) as i32
+        // Truncate (saturating, NaN -> 0), then step down where truncation rounded up: the same
+        // value as `libm::floorf(self) as i32` for every input (test `floor_i32_equals_floorf`),
+        // in a few instructions instead of a software `floorf` (a grid lookup does four).
+        let t = self as i32;
+        if (t as f32) > self {
+            t.saturating_sub(1)
+        } else {
+            t
+        }
     }
 }
 
@@ -376,6 +384,46 @@ mod tests {
     fn lit_picks_per_precision() {
         assert_eq!(f32::lit(0.1, 0.1), 0.1_f32);
         assert_eq!(f64::lit(0.1, 0.1), 0.1_f64);
+    }
+
+    #[test]
+    fn floor_i32_equals_floorf() {
+        let mut specials = vec![
+            0.0_f32,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            2.5,
+            -2.5,
+            1e-40,
+            -1e-40,
+            8_388_607.5,
+            -8_388_607.5,
+            16_777_217.0,
+            2_147_483_520.0,
+            2_147_483_648.0,
+            -2_147_483_648.0,
+            -2_147_483_904.0,
+            f32::MAX,
+            f32::MIN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+        ];
+        let mut x = 1e-6_f32;
+        while x < 1e12 {
+            let (up, down) = (
+                f32::from_bits(x.to_bits() + 1),
+                f32::from_bits(x.to_bits() - 1),
+            );
+            specials.extend([x, -x, up, -up, down, -down]);
+            x *= 1.000_7;
+        }
+        for x in specials {
+            assert_eq!(x.floor_i32(), libm::floorf(x) as i32, "x = {x:e}");
+        }
     }
 
     #[test]

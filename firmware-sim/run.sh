@@ -59,12 +59,14 @@ for target in thumbv7em-none-eabihf thumbv6m-none-eabi; do
   flash=$((text + data))
   ram=$((data + bss))
   stack="$(sed -n 's/^stack high-water: \([0-9]*\) bytes/\1/p' "$out")"
-  insns="$(sed -n 's/^guest instructions per decision: \([0-9]*\)/\1/p' "$out")"
+  insns="$(sed -n 's/^guest instructions per decision: \([0-9]*\).*/\1/p' "$out")"
+  setup="$(sed -n 's/^guest instructions per decision: .*once: \([0-9]*\))/\1/p' "$out")"
   echo "size $board: flash ${flash} B, static RAM ${ram} B, stack high-water ${stack:-?} B, RAM total $((ram + ${stack:-0})) B"
   new="flash $flash
 static_ram $ram
 stack_high_water ${stack:-0}
-decision_instructions ${insns:-0}"
+decision_instructions ${insns:-0}
+setup_instructions ${setup:-0}"
   if [[ $update == 1 ]]; then
     echo "$new" >"$board.size"
   elif [[ -f "$board.size" ]]; then

@@ -72,7 +72,9 @@ fn bits(output: &str, prefix: &str, name: &str) -> u32 {
         .find(&format!("{name}="))
         .unwrap_or_else(|| panic!("no `{name}=` in `{line}`"));
     let rest = &line[at..];
-    let open = rest.find("(0x").unwrap_or_else(|| panic!("no bits for {name} in `{line}`"));
+    let open = rest
+        .find("(0x")
+        .unwrap_or_else(|| panic!("no bits for {name} in `{line}`"));
     let hex = &rest[open + 3..open + 11];
     u32::from_str_radix(hex, 16).unwrap_or_else(|e| panic!("bad hex {hex} in `{line}`: {e}"))
 }
@@ -122,7 +124,10 @@ fn firmware_panic_exits_with_failure() {
         .args(["--features", "panic-selftest"])
         .current_dir(&dir)
         // Its own target directory, so that this build does not evict the normal one.
-        .env("CARGO_TARGET_DIR", dir.join("target").join("panic-selftest"))
+        .env(
+            "CARGO_TARGET_DIR",
+            dir.join("target").join("panic-selftest"),
+        )
         .env_remove("RUSTFLAGS")
         .env_remove("CARGO_ENCODED_RUSTFLAGS")
         .env_remove("CARGO_BUILD_TARGET")

@@ -9,7 +9,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use cropdust_core::timing::{Onboard, Pass};
+use cropdust_core::timing::{Onboard, Pass, onboard_decision};
 
 fn firmware_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -82,8 +82,9 @@ fn bits(output: &str, prefix: &str, name: &str) -> u32 {
 fn check_against_host(target: &str) {
     let out = run_firmware(target);
     let pass = Pass::<f32>::builtin();
-    let mut planner = Onboard::new(&pass).expect("built-in pass is valid");
-    let d = planner.decide(&pass).expect("host decision");
+    let mut planner = Box::new(Onboard::EMPTY);
+    planner.init(&pass).expect("built-in pass is valid");
+    let d = onboard_decision(&mut planner, &pass).expect("host decision");
     let got = (
         bits(&out, "decision:", "T_i"),
         bits(&out, "decision:", "T_f"),

@@ -308,7 +308,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
     }
 
     /// Simulates the fan of `pass` (the window `[0, T]` under the budget) into `fan`: `fan[j]`
-    /// is parcel `j`'s landing point minus `(0, v_plane t_j)`, NaN for a parcel that never
+    /// is parcel `j`'s landing point minus `(0, v_plane t_j)`, infinite for a parcel that never
     /// lands (lost or step-limited). Returns the number of parcels and the step attempts.
     /// Errors: `Capacity { what: "fan parcels" }` when `fan` is too short.
     pub fn simulate_fan(
@@ -335,9 +335,10 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
                 capacity: cap,
             });
         }
-        let nan = R::ZERO / R::ZERO;
+        // Infinite: the hit test misses a non-finite point.
+        let never = R::ONE / R::ZERO;
         let v = pass.state.velocity[1];
-        fan.fill([nan; 2]);
+        fan.fill([never; 2]);
         let out = ev.evaluate(&design, &mut |rec: &ParcelRecord<R>| {
             if rec.fate == Fate::Landed {
                 if let Some(l) = fan.get_mut(rec.index as usize) {

@@ -39,10 +39,10 @@ pub struct ReleaseTimingArgs {
     #[arg(long, value_name = "WX,WY,WZ", value_parser = parse_vec3)]
     omega: Option<[f64; 3]>,
     /// Parcel radius R, m. Default 0.1.
-    #[arg(long = "R", value_name = "M")]
+    #[arg(long, value_name = "M")]
     radius: Option<f64>,
     /// Sprayer amplitude A. Default 0.25.
-    #[arg(long = "A", value_name = "A")]
+    #[arg(long, value_name = "A")]
     amplitude: Option<f64>,
     /// Drop rate zeta, m^3/s. Default 35.
     #[arg(long, value_name = "M3S")]
@@ -82,9 +82,12 @@ fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
     Ok(v)
 }
 
+/// A pass, its explicit target points (if the scenario file lists them) and where it came from.
+type Inputs = (Pass<f32>, Option<Vec<[f32; 2]>>, String);
+
 /// The pass from the arguments: the built-in pass with the scenario and every option given
 /// replacing its part.
-fn pass_from(a: &ReleaseTimingArgs) -> Result<(Pass<f32>, Option<Vec<[f32; 2]>>, String), CliError> {
+fn pass_from(a: &ReleaseTimingArgs) -> Result<Inputs, CliError> {
     let mut pass = Pass::<f32>::builtin();
     let mut points = None;
     let mut source = String::from("built-in pass (seed scenario)");
@@ -105,6 +108,13 @@ fn pass_from(a: &ReleaseTimingArgs) -> Result<(Pass<f32>, Option<Vec<[f32; 2]>>,
         pass.state.position = p.map(f);
     }
     if let Some(v) = a.velocity {
+        if v[0] != 0.0 || v[2] != 0.0 || v[1] < 0.0 {
+            return Err(CliError::input(format!(
+                "--velocity {},{},{}: the core's aircraft flies along +y; give 0,v,0 with v >= 0 \
+                 (state in the pass frame)",
+                v[0], v[1], v[2]
+            )));
+        }
         pass.state.velocity = v.map(f);
     }
     if let Some(w) = a.omega {
@@ -113,7 +123,9 @@ fn pass_from(a: &ReleaseTimingArgs) -> Result<(Pass<f32>, Option<Vec<[f32; 2]>>,
     let set = |dst: &mut f32, v: Option<f64>, name: &str| -> Result<(), CliError> {
         if let Some(v) = v {
             if !v.is_finite() {
-                return Err(CliError::input(format!("--{name} {v}: not a finite number")));
+                return Err(CliError::input(format!(
+                    "--{name} {v}: not a finite number"
+                )));
             }
             *dst = v as f32;
         }
@@ -125,7 +137,9 @@ fn pass_from(a: &ReleaseTimingArgs) -> Result<(Pass<f32>, Option<Vec<[f32; 2]>>,
     set(&mut pass.sprayer.v_drop, a.v_drop, "v-drop")?;
     if let Some(b) = a.budget {
         if b == 0 {
-            return Err(CliError::input("--budget 0: the parcel budget must be at least 1"));
+            return Err(CliError::input(
+                "--budget 0: the parcel budget must be at least 1",
+            ));
         }
         pass.scenario.parcel_budget = Some(b);
     }
@@ -168,14 +182,23 @@ pub fn run(a: ReleaseTimingArgs) -> Result<(), CliError> {
             REFERENCE_SEARCH.evaluations()
         );
         let t1 = Instant::now();
-        let q = planner.quality(&pass, &decision, REFERENCE_BUDGET, REFERENCE_SEARCH, &mut fan)?;
+        let q = planner.quality(
+            &pass,
+            &decision,
+            REFERENCE_BUDGET,
+            REFERENCE_SEARCH,
+            &mut fan,
+        )?;
         eprintln!("release-timing: reference done in {:.2?}", t1.elapsed());
         if let Some(n) = a.seeds {
             for seed in 1..=n {
                 eprintln!("release-timing: GA seed {seed} of {n}");
                 let p = pass.with_search(
                     pass.scenario.parcel_budget,
-                    Settings { seed, ..pass.search },
+                    Settings {
+                        seed,
+                        ..pass.search
+                    },
                 );
                 let d = planner.decide(&p, &mut fan)?;
                 let every = pass.with_search(None, pass.search);
@@ -242,7 +265,10 @@ pub fn run(a: ReleaseTimingArgs) -> Result<(), CliError> {
             decide_time
         );
         if let Some(q) = &quality {
-            println!("every-parcel Pi of the decision's window: {}", q.decision_pi);
+            println!(
+                "every-parcel Pi of the decision's window: {}",
+                q.decision_pi
+            );
             println!(
                 "reference (budget {REFERENCE_BUDGET}, {} windows): T_i={} T_f={}, every-parcel Pi {}",
                 q.reference.evaluations, q.reference.t_i, q.reference.t_f, q.reference_pi

@@ -10,11 +10,7 @@ fn main() {
     if m0 {
         println!("cargo::rustc-cfg=board_m0");
     }
-    let file = if m0 {
-        "memory-lm3s.x"
-    } else {
-        "memory-mps2.x"
-    };
+    let file = if m0 { "memory-lm3s.x" } else { "memory-mps2.x" };
     let out = PathBuf::from(env::var_os("OUT_DIR").expect("cargo sets OUT_DIR"));
     let text = fs::read_to_string(file).unwrap_or_else(|e| panic!("reading {file}: {e}"));
     fs::write(out.join("memory.x"), text).expect("writing memory.x to OUT_DIR");
@@ -22,4 +18,8 @@ fn main() {
     println!("cargo:rerun-if-changed=memory-mps2.x");
     println!("cargo:rerun-if-changed=memory-lm3s.x");
     println!("cargo:rerun-if-changed=build.rs");
+    if env::var_os("CARGO_FEATURE_DEFMT").is_some() {
+        // defmt's linker script (its interned strings section).
+        println!("cargo:rustc-link-arg=-Tdefmt.x");
+    }
 }

@@ -4,10 +4,6 @@ use cortex_m_semihosting::hprintln;
 use cropdust_core::Error;
 use cropdust_core::timing::{Decision, Method, Onboard, Pass, onboard_decision};
 
-/// The planner (the target field and its grid, about 21 KB) in static memory: `Onboard::EMPTY`
-/// is all zeros, so it lands in `.bss` and is filled in place, with no stack copy.
-static mut PLANNER: Onboard = Onboard::EMPTY;
-
 /// What the firmware reports.
 pub struct Report {
     decision: Decision<f32>,
@@ -18,6 +14,8 @@ impl Report {
     /// tests/firmware.rs compares with the host's.
     pub fn print(&self) {
         let d = &self.decision;
+        #[cfg(feature = "defmt")]
+        defmt::println!("decision {}", d);
         hprintln!(
             "decision: T_i={} ({:#010x}) T_f={} ({:#010x}) s",
             d.t_i,
@@ -44,14 +42,11 @@ impl Report {
 }
 
 /// The mission set-up, done once before any pass: validates the built-in pass and lays out
-/// its target field in the static planner. Call once.
-pub fn setup() -> Result<(&'static mut Onboard, Pass<f32>), Error> {
-    // SAFETY: called once from `main` (single core, no interrupt touches PLANNER), so this is
-    // the only reference to it.
-    let planner = unsafe { &mut *(&raw mut PLANNER) };
+/// its target field in `planner` (in place: the planner lives in static memory).
+pub fn setup(planner: &mut Onboard) -> Result<Pass<f32>, Error> {
     let pass = Pass::<f32>::builtin();
     planner.init(&pass)?;
-    Ok((planner, pass))
+    Ok(pass)
 }
 
 /// The decision for one pass.

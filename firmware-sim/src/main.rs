@@ -22,8 +22,12 @@ use core::sync::atomic::{AtomicU32, Ordering};
 use cortex_m::peripheral::{SCB, SYST, syst::SystClkSource};
 use cortex_m_rt::{ExceptionFrame, entry, exception};
 use cortex_m_semihosting::{debug, hprintln};
+use cropdust_core::timing::Onboard;
 
 mod decision;
+
+#[cfg(feature = "defmt")]
+use defmt_semihosting as _; // the defmt global logger
 
 /// The board, for the report (`board_m0` is set by build.rs for `thumbv6m-*`).
 const BOARD: &str = if cfg!(board_m0) {
@@ -41,7 +45,10 @@ static WRAPS: AtomicU32 = AtomicU32::new(0);
 #[exception]
 fn SysTick() {
     // Only this handler writes WRAPS (load + store: thumbv6m has no atomic read-modify-write).
-    WRAPS.store(WRAPS.load(Ordering::Relaxed).wrapping_add(1), Ordering::Relaxed);
+    WRAPS.store(
+        WRAPS.load(Ordering::Relaxed).wrapping_add(1),
+        Ordering::Relaxed,
+    );
 }
 
 /// Core-clock ticks since SysTick was started.
@@ -110,6 +117,11 @@ fn stack_high_water() -> usize {
 
 #[entry]
 fn main() -> ! {
+    // The planner (the target field and its grid, about 21 KB). cortex-m-rt turns a `static mut`
+    // declared here into a safe `&'static mut`; `Onboard::EMPTY` is all zeros, so it lands in
+    // `.bss` and is filled in place (no stack copy).
+    static mut PLANNER: Onboard = Onboard::EMPTY;
+
     let mut cp = cortex_m::Peripherals::take().unwrap_or_else(|| fail("peripherals taken"));
     cp.SYST.set_clock_source(SystClkSource::Core);
     cp.SYST.set_reload(RELOAD);
@@ -140,9 +152,9 @@ fn main() -> ! {
     }
 
     let t0 = ticks();
-    let (planner, pass) = decision::setup().unwrap_or_else(|e| fail_with(e));
+    let pass = decision::setup(PLANNER).unwrap_or_else(|e| fail_with(e));
     let t1 = ticks();
-    let report = decision::run(planner, &pass).unwrap_or_else(|e| fail_with(e));
+    let report = decision::run(PLANNER, &pass).unwrap_or_else(|e| fail_with(e));
     let t2 = ticks();
     let insns = |dt: u64| dt * ipt;
     report.print();

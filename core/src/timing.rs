@@ -114,8 +114,10 @@ pub const ONBOARD_SEARCH: Settings = Settings {
     seed: 1,
 };
 
-/// The parcel budget `M` of the on-board decision ([`Pass::builtin`]).
-pub const ONBOARD_BUDGET: u32 = 128;
+/// The parcel budget `M` of the on-board decision ([`Pass::builtin`]): with [`ONBOARD_SEARCH`]
+/// the largest that keeps the Cortex-M4F decision within 8.4 M instructions (128 parcels take
+/// 10.3 M).
+pub const ONBOARD_BUDGET: u32 = 96;
 
 impl<R: Real> Pass<R> {
     /// The firmware's built-in pass, on the seed scenario (field, physics, isotropic noise,
@@ -245,8 +247,9 @@ pub struct Planner<R, const B: usize, const C: usize, const G: usize, const S: u
     field: TargetField<R, C, G>,
 }
 
-/// The firmware's planner: 8 lanes, 1024 targets, 1024 grid cells, 16 genes (about 21 KB).
-pub type Onboard = Planner<f32, 8, 32, 1024, 16>;
+/// The firmware's planner: 8 lanes, 1024 targets, 4096 grid cells (the finest grid the field's
+/// index builds for the built-in pass: fewer candidates per hit test), 16 genes (about 27 KB).
+pub type Onboard = Planner<f32, 8, 32, 4096, 16>;
 
 impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
     Planner<R, B, C, G, S>

@@ -117,7 +117,7 @@ fn stack_high_water() -> usize {
 
 #[entry]
 fn main() -> ! {
-    // The planner (the target field and its grid, about 21 KB). cortex-m-rt turns a `static mut`
+    // The planner (the target field and its grid, about 27 KB). cortex-m-rt turns a `static mut`
     // declared here into a safe `&'static mut`; `Onboard::EMPTY` is all zeros, so it lands in
     // `.bss` and is filled in place (no stack copy).
     static mut PLANNER: Onboard = Onboard::EMPTY;

@@ -31,6 +31,8 @@ if [[ -z "$size_tool" ]]; then echo "run.sh: installing llvm"; need_apt llvm; si
 
 # ---- build, run, measure ------------------------------------------------------------------------
 cd "$here"   # .cargo/config.toml (target, runner) is read from the current directory
+# A global RUSTFLAGS would replace the config's link flags (-Tlink.x).
+unset RUSTFLAGS CARGO_ENCODED_RUSTFLAGS CARGO_BUILD_TARGET
 status=0
 declare -A name=([thumbv7em-none-eabihf]=m4f [thumbv6m-none-eabi]=m0)
 for target in thumbv7em-none-eabihf thumbv6m-none-eabi; do

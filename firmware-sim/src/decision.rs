@@ -4,6 +4,28 @@ use cortex_m_semihosting::hprintln;
 use cropdust_core::Error;
 use cropdust_core::timing::{Decision, Method, Onboard, Pass, onboard_decision};
 
+/// `x` in decimal with six decimals, by integer arithmetic: `core`'s float formatting would
+/// add about 14 KB of flash for these three numbers. The bit patterns printed beside them are
+/// the exact values.
+struct Dec(f32);
+
+impl core::fmt::Display for Dec {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let x = self.0;
+        if !x.is_finite() || x.abs() >= 1.0e9 {
+            return f.write_str(if x.is_nan() { "NaN" } else { "(large)" });
+        }
+        // x * 1e6 rounded (|x| < 1e9, so it fits i64 exactly enough for six decimals of an f32).
+        let scaled = (x as f64 * 1.0e6 + if x < 0.0 { -0.5 } else { 0.5 }) as i64;
+        let (sign, m) = if scaled < 0 {
+            ("-", -scaled)
+        } else {
+            ("", scaled)
+        };
+        write!(f, "{sign}{}.{:06}", m / 1_000_000, m % 1_000_000)
+    }
+}
+
 /// What the firmware reports.
 pub struct Report {
     decision: Decision<f32>,
@@ -18,14 +40,14 @@ impl Report {
         defmt::println!("decision {}", d);
         hprintln!(
             "decision: T_i={} ({:#010x}) T_f={} ({:#010x}) s",
-            d.t_i,
+            Dec(d.t_i),
             d.t_i.to_bits(),
-            d.t_f,
+            Dec(d.t_f),
             d.t_f.to_bits()
         );
         hprintln!(
             "pi: pi={} ({:#010x}) under the parcel budget",
-            d.pi,
+            Dec(d.pi),
             d.pi.to_bits()
         );
         hprintln!(

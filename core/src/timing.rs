@@ -9,7 +9,8 @@
 //! A [`Pass`] is a scenario plus a [`State`] at the start of the pass (time 0: position,
 //! velocity, angular velocity) and a [`Sprayer`] (`R`, `A`, `zeta`, `v_drop`). It becomes the
 //! design of MODEL.md 5 with `T_i` and `T_f` free, both searched in `[0, T]` (`T` the scenario's
-//! pass duration); a gene with `T_f <= T_i` releases nothing and costs `w1 + w2`. The rate
+//! pass duration). A gene's two times in increasing order are the window, so a gene and its
+//! mirror image mean the same window and no part of the box is wasted on empty ones. The rate
 //! `zeta` is not searched: under a parcel budget `M < N` the scores count `M` weighted parcels,
 //! so `Pi` does not depend on `zeta`, and with every parcel simulated a higher rate only adds
 //! parcels to the same landing distribution (`T_h` can only grow, `P_h / P_tot` stays put).
@@ -101,9 +102,9 @@ pub struct Pass<R> {
 
 /// The GA settings of the on-board decision ([`Pass::builtin`]): 16 genes (4 parents, 4
 /// children, 8 new), 7 generations, re-adaptation every 4: `16 + 6 * 12 = 88` windows scored.
-/// Chosen on the built-in pass from a sweep of GA shapes with 20 GA seeds each (`cropdust
-/// release-timing --seeds 20` reports the spread), at the largest evaluation count that keeps the
-/// Cortex-M4F decision within its instruction budget.
+/// Chosen on the built-in pass from a sweep of GA shapes with 20 GA seeds each
+/// (`cropdust release-timing --quality --seeds 20` reports the spread), at the largest
+/// evaluation count that keeps the Cortex-M4F decision within its instruction budget.
 pub const ONBOARD_SEARCH: Settings = Settings {
     population: 16,
     parents: 4,

@@ -337,7 +337,14 @@ impl<R: Real, const B: usize> Lanes<R, B> {
     fn sweep_with<F: Fn(&mut Lane<R>, &mut ([R; 3], [R; 3])) -> u8>(&mut self, n: usize, f: F) {
         let n = n.min(B);
         let mut i0 = 0;
-        while i0 < n && i0 + CHUNK <= B {
+        // Chunks pay off only where the loop vectorises; elsewhere (Cortex-M) lanes are stepped
+        // one by one. The results are the same bits either way.
+        let chunked = cfg!(any(
+            target_arch = "x86_64",
+            target_arch = "x86",
+            target_arch = "aarch64"
+        ));
+        while chunked && i0 < n && i0 + CHUNK <= B {
             let mut c = Chunk::<R>::load(self, i0);
             for j in 0..CHUNK {
                 let mut l = Lane {

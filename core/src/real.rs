@@ -171,11 +171,11 @@ impl Real for f32 {
     }
     #[inline(always)]
     fn sin(self) -> Self {
-        libm::sinf(self)
+        sincos_f32(self).0
     }
     #[inline(always)]
     fn cos(self) -> Self {
-        libm::cosf(self)
+        sincos_f32(self).1
     }
     #[inline(always)]
     fn floor(self) -> Self {
@@ -273,6 +273,52 @@ impl Real for f64 {
     fn floor_i32(self) -> i32 {
         libm::floor(self) as i32
     }
+}
+
+/// `(sin x, cos x)` in `f32` arithmetic only.
+///
+/// `libm::sinf`/`cosf` (musl's) compute in `f64`, which is soft-float on Cortex-M; this is
+/// Cephes' `sinf`/`cosf`: reduction by pi/4 with a three-part constant (exact for `|x| < 8192`),
+/// then degree-7 and degree-8 polynomials on `[-pi/4, pi/4]`. Error below 2e-7 absolute for
+/// `|x| <= 100` (measured in the tests). Beyond 8192 the argument is first folded into
+/// `[-pi, pi]` with `f32` arithmetic (and taken as 0 where `f32` has no phase left): finite,
+/// deterministic, but no longer accurate (only
+/// hostile inputs get there: angles in the core are `omega t` and spray angles below 2 pi).
+/// NaN and infinities give NaN.
+pub fn sincos_f32(x: f32) -> (f32, f32) {
+    if !x.is_finite() {
+        return (f32::NAN, f32::NAN);
+    }
+    let mut x = x;
+    if x.abs() > 8192.0 {
+        let turns = libm::floorf(x * (0.5 / core::f32::consts::PI) + 0.5);
+        x -= turns * (2.0 * core::f32::consts::PI);
+        if x.abs() > 8192.0 {
+            // Beyond f32's resolution of a turn (|x| > 2^24 or so): no meaningful phase is left.
+            x = 0.0;
+        }
+    }
+    let neg = x < 0.0;
+    let ax = if neg { -x } else { x };
+    let mut j = (ax * (4.0 / core::f32::consts::PI)) as u32;
+    let mut y = j as f32;
+    if j & 1 == 1 {
+        j += 1;
+        y += 1.0;
+    }
+    let q = j & 7;
+    let r = ((ax - y * 0.785_156_25) - y * 2.418_756_5e-4) - y * 3.774_895e-8;
+    let z = r * r;
+    let s = r + r * z * (-1.666_665_5e-1 + z * (8.332_161e-3 + z * -1.951_529_6e-4));
+    let c = 1.0 - 0.5 * z + z * z * (4.166_664_6e-2 + z * (-1.388_731_6e-3 + z * 2.443_315_7e-5));
+    // Quadrant q (in units of pi/4, even): 0 -> (s, c), 2 -> (c, -s), 4 -> (-s, -c), 6 -> (-c, s).
+    let (sn, cs) = match q {
+        0 => (s, c),
+        2 => (c, -s),
+        4 => (-s, -c),
+        _ => (-c, s),
+    };
+    (if neg { -sn } else { sn }, cs)
 }
 
 /// `log2(x)` for normal `x > 0`, about 1 ulp of the result for `|log2 x| >= 1`, and 2e-7
@@ -392,6 +438,23 @@ mod tests {
             "max relative error: micromath powf {pow_err:.2e}, sqrt {sqrt_err:.2e}; fast_pow {ours:.2e}"
         );
         assert!(pow_err > 100.0 * ours && sqrt_err > 100.0 * ours);
+    }
+
+    #[test]
+    fn sincos_matches_f64() {
+        let mut worst: f64 = 0.0;
+        let mut x = -100.0_f32;
+        while x < 100.0 {
+            let (s, c) = sincos_f32(x);
+            worst = worst.max((s as f64 - (x as f64).sin()).abs());
+            worst = worst.max((c as f64 - (x as f64).cos()).abs());
+            x += 0.000_913;
+        }
+        assert!(worst < 2e-7, "worst sin/cos error {worst}");
+        let (s, c) = sincos_f32(1e30);
+        assert!(s.is_finite() && c.is_finite() && s.abs() <= 1.0 && c.abs() <= 1.0);
+        assert!(sincos_f32(f32::NAN).0.is_nan());
+        assert_eq!(sincos_f32(0.0), (0.0, 1.0));
     }
 
     #[test]

@@ -316,6 +316,7 @@ pub fn write_convergence(path: &Path, records: &[HostRecord]) -> Result<(), CliE
         .fold(0.0f32, f32::max)
         .max(1e-3)
         * 1.05;
+    crate::plot::register_font(); // text needs the embedded font (plotters' ab_glyph backend)
     let root = SVGBackend::new(path, (900, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let mut chart = ChartBuilder::on(&root)

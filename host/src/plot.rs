@@ -20,7 +20,9 @@ pub const MAX_DRAWN_LANDINGS: usize = 20_000;
 
 static FONT: Once = Once::new();
 
-fn register_font() {
+/// Registers the embedded DejaVu Sans as plotters' "sans-serif" (once; cheap afterwards). Every
+/// drawing with text needs it: plotters' `ab_glyph` font backend has no system fonts.
+pub fn register_font() {
     FONT.call_once(|| {
         // The bytes are a valid TrueType font shipped by the `dejavu` crate; failing to register
         // it only loses text (plotters then reports a font error, which `render` returns).

@@ -611,8 +611,8 @@ fn write_top_view(
     proto: &SeedEvaluator<f32>,
     best: &[f32; NVARS],
 ) -> Result<(), CliError> {
-    let _ = (path, proto, best);
-    Ok(())
+    let d = cropdust_core::Design::from_array(*best).cast::<f64>();
+    crate::simulate::plot_design(path, proto, &d, "optimize: best design", 12)
 }
 
 #[cfg(test)]

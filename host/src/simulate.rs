@@ -322,51 +322,8 @@ fn run_typed<R: Real>(
         write_landings(p, &recs)?;
     }
     let kin = Kinematics::new(d, s.coordinated);
-    // The centre nozzle's tip stands for the spray bar in the pictures.
-    let spray_tip = NOZZLE_TIPS[1];
     if let Some(p) = &a.plot {
-        plot::format_of(p)?;
-        let (targets, target_hit) = targets_and_hits(&ev);
-        let landings: Vec<[f64; 2]> = recs
-            .iter()
-            .filter(|r| matches!(r.fate, Fate::Landed | Fate::Truncated))
-            .map(|r| r.landing.map(|c| c.to_f64()))
-            .collect();
-        let t_end = s.t_total.max(d.t_f);
-        let track = (0..=200)
-            .map(|i| kin.centre(t_end * i as f64 / 200.0))
-            .collect();
-        let release_track = if d.t_f > d.t_i {
-            (0..=100)
-                .map(|i| kin.point(spray_tip, d.t_i + (d.t_f - d.t_i) * i as f64 / 100.0))
-                .collect()
-        } else {
-            Vec::new()
-        };
-        let mut trajectories = Vec::new();
-        for j in sample_indices(out.simulated, a.trajectories) {
-            let path = trace_path(&ev, d, j)?;
-            trajectories.push(path.into_iter().map(|(_, p)| p).collect());
-        }
-        let sp = plot::SimPlot {
-            title: format!(
-                "cropdust: {} - Pi = {:.4}, T_h = {}/{}, P_h = {}/{} ({})",
-                h.source,
-                out.pi.to_f64(),
-                out.targets_hit,
-                out.targets_total,
-                out.parcels_hit,
-                out.simulated,
-                R::NAME
-            ),
-            targets,
-            target_hit,
-            landings,
-            track,
-            release_track,
-            trajectories,
-        };
-        plot::render(p, (1600, 800), &sp)?;
+        draw(p, &ev, d, &out, &recs, &h.source, a.trajectories)?;
     }
     if let Some(p) = &a.animate {
         crate::animate::write(
@@ -381,6 +338,79 @@ fn run_typed<R: Real>(
         )?;
     }
     Ok(())
+}
+
+/// Draws the top and side views of an evaluation that `ev` has just made (its hit flags) with
+/// the records `recs` in index order.
+pub fn draw<R: Real>(
+    p: &std::path::Path,
+    ev: &HostEvaluator<R>,
+    d: &Design<f64>,
+    out: &Outcome<R>,
+    recs: &[ParcelRecord<R>],
+    source: &str,
+    trajectories: u32,
+) -> Result<(), CliError> {
+    plot::format_of(p)?;
+    let s = ev.scenario();
+    let kin = Kinematics::new(d, s.coordinated);
+    // The centre nozzle's tip stands for the spray bar in the pictures.
+    let spray_tip = NOZZLE_TIPS[1];
+    let (targets, target_hit) = targets_and_hits(ev);
+    let landings: Vec<[f64; 2]> = recs
+        .iter()
+        .filter(|r| matches!(r.fate, Fate::Landed | Fate::Truncated))
+        .map(|r| r.landing.map(|c| c.to_f64()))
+        .collect();
+    let t_end = s.t_total.to_f64().max(d.t_f);
+    let track = (0..=200)
+        .map(|i| kin.centre(t_end * i as f64 / 200.0))
+        .collect();
+    let release_track = if d.t_f > d.t_i {
+        (0..=100)
+            .map(|i| kin.point(spray_tip, d.t_i + (d.t_f - d.t_i) * i as f64 / 100.0))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let mut paths = Vec::new();
+    for j in sample_indices(out.simulated, trajectories) {
+        let path = trace_path(ev, d, j)?;
+        paths.push(path.into_iter().map(|(_, p)| p).collect());
+    }
+    let sp = plot::SimPlot {
+        title: format!(
+            "cropdust: {source} - Pi = {:.4}, T_h = {}/{}, P_h = {}/{} ({})",
+            out.pi.to_f64(),
+            out.targets_hit,
+            out.targets_total,
+            out.parcels_hit,
+            out.simulated,
+            R::NAME
+        ),
+        targets,
+        target_hit,
+        landings,
+        track,
+        release_track,
+        trajectories: paths,
+    };
+    plot::render(p, (1600, 800), &sp)
+}
+
+/// Evaluates `d` on a copy of `ev` and draws its top and side views (SVG or PNG by extension)
+/// with `trajectories` sample trajectories: the picture `simulate --plot` makes, for other
+/// subcommands (`optimize` draws its best design with it).
+pub fn plot_design<R: Real>(
+    p: &std::path::Path,
+    ev: &HostEvaluator<R>,
+    d: &Design<f64>,
+    source: &str,
+    trajectories: u32,
+) -> Result<(), CliError> {
+    let mut ev = ev.clone();
+    let (out, recs) = evaluate_records(&mut ev, d)?;
+    draw(p, &ev, d, &out, &recs, source, trajectories)
 }
 
 /// Runs `cropdust simulate`.

@@ -402,20 +402,54 @@ pub fn attempt_dp54<R: Real, D: Accel<R>>(
     let early = crosses && ok && !forced && theta < k!(0.8);
     let retry = (h * theta.clamp_to(R::ZERO, R::ONE) * k!(1.05)).max(dt_min);
     let next = if early { retry } else { next };
-    // Drag-crisis location: a rejected step whose |u|^2 crosses the jump of Chow's law at
-    // Re = 3e5 is retried to end just past the crossing (linear estimate), instead of being
-    // shrunk by the controller a dozen times around the jump.
-    let s2 = |z: R, v: [R; 3]| {
-        let w = d.wind_at(z);
-        let u = [w[0] - v[0], w[1] - v[1], w[2] - v[2]];
-        u[0] * u[0] + u[1] * u[1] + u[2] * u[2]
-    };
-    let (s0, s1, sc) = (s2(r[2], v), s2(rn[2], vn), d.crisis_s2());
-    let straddles = (s0 > sc) != (s1 > sc);
-    let phi = ((sc - s0) / (s1 - s0)).clamp_to(R::ZERO, R::ONE);
-    let jump = straddles && !ok && phi * h * k!(1.001) < next;
+    // Drag-crisis location. Chow's law jumps at Re = 3e5 (|u|^2 = sc); where a step's |u|^2
+    // crosses sc, the step is retried to end just past the first crossing, like the ground
+    // event, so that the jump only ever falls at the very end of a step, where the error
+    // estimate sees it. Crossings are found on the cubic Hermite interpolant of |u|^2 (values
+    // and slopes -2 u.a at both ends), sampled at eighths of the step: this also catches a
+    // grazing pass whose ends are both on one side (a dip below sc near an apex, which decides
+    // whether a parcel spends seconds in the high-drag regime). A crossing within the first 2 %
+    // of a step is left to the error control (no retry, so no Zeno-like creeping).
+    let w0 = d.wind_at(r[2]);
+    let w1 = d.wind_at(rn[2]);
+    let u0 = [w0[0] - v[0], w0[1] - v[1], w0[2] - v[2]];
+    let u1 = [w1[0] - vn[0], w1[1] - vn[1], w1[2] - vn[2]];
+    let dot = |a: [R; 3], b: [R; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let (s0, s1, sc) = (dot(u0, u0), dot(u1, u1), d.crisis_s2());
+    let two_h = k!(2.0) * h;
+    let (m0, m1) = (-two_h * dot(u0, lane.a), -two_h * dot(u1, an));
+    let above0 = s0 > sc;
+    let mut theta_c = R::ONE;
+    let mut prev_t = R::ZERO;
+    let mut prev_s = s0;
+    let mut found = false;
+    for k in 1..=8u32 {
+        let t = R::from_u32(k) * k!(0.125);
+        let (t2, t3) = (t * t, t * t * t);
+        let h00 = k!(2.0) * t3 - k!(3.0) * t2 + R::ONE;
+        let h10 = t3 - k!(2.0) * t2 + t;
+        let h01 = k!(3.0) * t2 - k!(2.0) * t3;
+        let h11 = t3 - t2;
+        // At t = 1 the interpolant is s1 itself.
+        let st = if k == 8 {
+            s1
+        } else {
+            h00 * s0 + h10 * m0 + h01 * s1 + h11 * m1
+        };
+        let cross = !found && ((st > sc) != above0);
+        let f = ((sc - prev_s) / (st - prev_s)).clamp_to(R::ZERO, R::ONE);
+        theta_c = if cross {
+            prev_t + (t - prev_t) * f
+        } else {
+            theta_c
+        };
+        found = found || cross;
+        prev_t = t;
+        prev_s = st;
+    }
+    let jump = found && !forced && theta_c >= k!(0.02) && theta_c < k!(0.98);
     let next = if jump {
-        (h * phi * k!(1.001)).max(dt_min)
+        (h * theta_c * k!(1.001)).max(dt_min)
     } else {
         next
     };
@@ -425,7 +459,7 @@ pub fn attempt_dp54<R: Real, D: Accel<R>>(
         (rn, vn, an),
         h,
         to_horizon,
-        ok && !early,
+        ok && !early && !jump,
         next,
     )
 }

@@ -13,6 +13,7 @@ mod io;
 mod optimize;
 mod plot;
 mod reference;
+mod release_timing;
 mod scenario_cmd;
 mod simulate;
 mod study;
@@ -44,6 +45,8 @@ enum Command {
     Optimize(optimize::OptimizeArgs),
     /// Reports that measure the framework (GA quality, integrator convergence, ...).
     Study(study::StudyArgs),
+    /// Choose the release window for an aircraft state (issue 5; the firmware's decision).
+    ReleaseTiming(release_timing::ReleaseTimingArgs),
 }
 
 /// Parses the command line; a usage error becomes one line on stderr with exit code 2 (help
@@ -84,6 +87,7 @@ fn main() {
         Command::Crosscheck(a) => crosscheck::run(a),
         Command::Optimize(a) => optimize::run(a),
         Command::Study(a) => study::run(a),
+        Command::ReleaseTiming(a) => release_timing::run(a),
     };
     if let Err(e) = result {
         eprintln!("cropdust: error: {e}");

@@ -20,6 +20,7 @@
 pub mod aircraft;
 pub mod drag;
 pub mod error;
+pub mod fixed;
 pub mod eval;
 pub mod integrate;
 pub mod real;

@@ -12,8 +12,10 @@
 //!
 //! # Arithmetic: saturating, never wrapping, never panicking
 //!
-//! `+ - *` and negation are `fixed`'s saturating operations (`*` rounds down, as `fixed` does).
-//! `/` is `fixed`'s saturating division, and division by zero saturates too: `x / 0` is
+//! `+ -` and negation are `fixed`'s saturating operations. `*` and `/` are this module's own
+//! saturating operations on the raw bits (`fixed`'s widen to `i128` and expand to hundreds of
+//! instructions per use on a Cortex-M0); both round the magnitude down (towards zero, so no
+//! drift of sign-symmetric sums). Division by zero saturates too: `x / 0` is
 //! [`I32F32::MAX`] for `x >= 0` and [`I32F32::MIN`] for `x < 0` (the core writes `1 / 0` for
 //! "infinity"). There is no NaN: [`Real::is_finite`] is `false` exactly for the two saturated
 //! values `MAX` and `MIN`, so a result that overflowed is caught by the same checks that catch
@@ -132,7 +134,7 @@ impl Mul for Fx {
     type Output = Fx;
     #[inline(always)]
     fn mul(self, o: Fx) -> Fx {
-        Fx(self.0.saturating_mul(o.0))
+        Fx::from_bits(mul_bits(self.to_bits(), o.to_bits()))
     }
 }
 
@@ -144,7 +146,7 @@ impl Div for Fx {
         if o.0 == I32F32::ZERO {
             if self.0 < I32F32::ZERO { Fx::MIN } else { Fx::MAX }
         } else {
-            Fx(self.0.saturating_div(o.0))
+            Fx::from_bits(div_bits(self.to_bits(), o.to_bits()))
         }
     }
 }
@@ -226,7 +228,7 @@ impl Real for Fx {
     fn unit_from_bits(bits: u32) -> Self {
         Fx::from_bits(i64::from(bits >> 8) << 8)
     }
-    #[inline]
+    #[inline(never)]
     fn sqrt(self) -> Self {
         let b = self.to_bits();
         if b <= 0 {
@@ -279,7 +281,64 @@ impl Real for Fx {
 
 // ---- integer-only functions ---------------------------------------------------------------------
 
+/// The saturated result of the sign `negative` (`MIN` or `MAX` bits).
+#[inline(always)]
+fn saturated(negative: bool) -> i64 {
+    if negative { i64::MIN } else { i64::MAX }
+}
+
+/// `a * b / 2^32` on raw bits, the magnitude rounded down (towards zero), saturating.
+///
+/// Four 32 x 32 -> 64-bit partial products of the magnitudes with checked sums: `fixed`'s own
+/// `saturating_mul` widens to `i128` and checks the 128-bit product, which LLVM expands inline
+/// to a few hundred instructions per multiplication on a Cortex-M0 (the firmware no longer fit
+/// its 256 KB of flash). Not inlined: one copy, called.
+#[inline(never)]
+fn mul_bits(a: i64, b: i64) -> i64 {
+    let negative = (a ^ b) < 0;
+    let (ua, ub) = (a.unsigned_abs(), b.unsigned_abs());
+    let (a1, a0) = (ua >> 32, ua & 0xffff_ffff);
+    let (b1, b0) = (ub >> 32, ub & 0xffff_ffff);
+    let hi = a1 * b1; // both < 2^32: no overflow
+    let limit = if negative { 1u64 << 63 } else { (1u64 << 63) - 1 };
+    if hi >= 1 << 31 {
+        return saturated(negative);
+    }
+    let sum = ((a0 * b0) >> 32)
+        .checked_add(a1 * b0)
+        .and_then(|s| s.checked_add(a0 * b1))
+        .and_then(|s| s.checked_add(hi << 32));
+    match sum {
+        Some(m) if m <= limit => {
+            if negative {
+                (m as i64).wrapping_neg() // m = 2^63 gives i64::MIN, exactly
+            } else {
+                m as i64
+            }
+        }
+        _ => saturated(negative),
+    }
+}
+
+/// `a * 2^32 / b` on raw bits, `b != 0`, the magnitude rounded down (towards zero), saturating.
+/// One 128 / 64-bit division (`__udivti3` on a Cortex-M0), not inlined.
+#[inline(never)]
+fn div_bits(a: i64, b: i64) -> i64 {
+    let negative = (a ^ b) < 0;
+    let n = u128::from(a.unsigned_abs()) << 32;
+    let q = n / u128::from(b.unsigned_abs().max(1));
+    let limit = if negative { 1u128 << 63 } else { (1u128 << 63) - 1 };
+    if q > limit {
+        saturated(negative)
+    } else if negative {
+        (q as i64).wrapping_neg()
+    } else {
+        q as i64
+    }
+}
+
 /// `x^e` (module docs).
+#[inline(never)]
 fn pow(x: Fx, e: Fx) -> Fx {
     let b = x.to_bits();
     if e == Fx::ZERO {
@@ -293,6 +352,7 @@ fn pow(x: Fx, e: Fx) -> Fx {
 }
 
 /// `ln x` (module docs).
+#[inline(never)]
 fn ln(x: Fx) -> Fx {
     let b = x.to_bits();
     if b <= 0 {
@@ -383,6 +443,7 @@ fn exp2_bits(y: i64) -> i64 {
 /// the octant-centred quadrant `q` and the offset
 /// `a` in `[-pi/4, pi/4)`; Taylor series of `sin a` to `a^11` and `cos a` to `a^12` (truncation
 /// below 1e-11) in Q31; then the quadrant's signs and swap.
+#[inline(never)]
 fn sin_cos(x: Fx) -> (Fx, Fx) {
     let b = x.to_bits();
     // Turns in Q96; keep the fractional 64 bits (modulo 1 turn).
@@ -525,6 +586,30 @@ mod tests {
         assert_eq!(fx(-4.0).sqrt(), Fx::ZERO);
         assert_eq!(fx(100.0).exp2(), Fx::MAX);
         assert_eq!(fx(-100.0).exp2(), Fx::ZERO);
+    }
+
+    /// `*` and `/` against exact 128-bit arithmetic on random and extreme operands.
+    #[test]
+    fn mul_div_equal_exact_arithmetic() {
+        let mut rng = crate::rng::stream(7);
+        let mut vals = std::vec![0i64, 1, -1, 2, i64::MAX, i64::MIN, i64::MIN + 1, 1 << 32, -(1 << 32)];
+        for _ in 0..20_000 {
+            let w = (rand_core::Rng::next_u64(&mut rng)) as i64;
+            let sh = (rand_core::Rng::next_u32(&mut rng) % 63) as u32;
+            vals.push(w >> sh);
+        }
+        let sat = |x: i128| x.clamp(i64::MIN as i128, i64::MAX as i128) as i64;
+        for w in vals.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let p = a as i128 * b as i128;
+            let want = sat(if p < 0 { -((-p) >> 32) } else { p >> 32 });
+            assert_eq!(mul_bits(a, b), want, "{a} * {b}");
+            if b != 0 {
+                let n = (a as i128) << 32;
+                let want = sat(n / b as i128); // Rust's i128 division rounds towards zero
+                assert_eq!(div_bits(a, b), want, "{a} / {b}");
+            }
+        }
     }
 
     #[test]

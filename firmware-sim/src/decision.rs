@@ -1,14 +1,72 @@
 //! The work the firmware measures: the core's on-board release-timing decision for the built-in
-//! pass ([`Pass::builtin`]), exactly as the host computes it ([`onboard_decision`]).
+//! pass ([`Pass::builtin`]), exactly as the host computes it (`onboard_decision`, or
+//! `cropdust_core::fixed::onboard_decision_fx` in the `fixed` build).
+//!
+//! The real type: `f32` by default; the cargo feature `fixed` switches the planner to the core's
+//! fixed-point type `cropdust_core::fixed::Fx` (I32F32). Values are printed in decimal and as
+//! their exact bit patterns: 8 hex digits (IEEE-754) for `f32`, 16 (the raw I32F32 bits) for
+//! `Fx`.
 use cortex_m_semihosting::hprintln;
 use cropdust_core::Error;
-use cropdust_core::timing::{Decision, Method, Onboard, Pass, onboard_decision};
+use cropdust_core::timing::{Decision, Method, Pass};
+
+#[cfg(not(feature = "fixed"))]
+pub use cropdust_core::timing::Onboard as Planner;
+#[cfg(not(feature = "fixed"))]
+use cropdust_core::timing::onboard_decision as decide;
+/// The real type of the planner.
+#[cfg(not(feature = "fixed"))]
+pub type R = f32;
+
+#[cfg(feature = "fixed")]
+pub use cropdust_core::fixed::OnboardFx as Planner;
+#[cfg(feature = "fixed")]
+use cropdust_core::fixed::onboard_decision_fx as decide;
+/// The real type of the planner.
+#[cfg(feature = "fixed")]
+pub type R = cropdust_core::fixed::Fx;
+
+/// The name of the real type, for the report.
+pub const REAL: &str = if cfg!(feature = "fixed") {
+    "fixed point I32F32 (cropdust_core::fixed::Fx)"
+} else {
+    "f32"
+};
+
+/// `x` in decimal with six decimals, by integer arithmetic on the raw I32F32 bits.
+#[cfg(feature = "fixed")]
+struct DecFx(R);
+
+#[cfg(feature = "fixed")]
+impl core::fmt::Display for DecFx {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let b = self.0.to_bits();
+        let (sign, m) = if b < 0 { ("-", b.unsigned_abs()) } else { ("", b as u64) };
+        // Six decimals, rounded: (m * 10^6 + 2^31) / 2^32, in 128 bits (no overflow).
+        let scaled = ((m as u128 * 1_000_000 + (1 << 31)) >> 32) as u64;
+        write!(f, "{sign}{}.{:06}", scaled / 1_000_000, scaled % 1_000_000)
+    }
+}
+
+/// A value and its exact bit pattern, as `<decimal> (0x<hex>)`.
+struct Shown(R);
+
+impl core::fmt::Display for Shown {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        #[cfg(not(feature = "fixed"))]
+        return write!(f, "{} ({:#010x})", Dec(self.0), self.0.to_bits());
+        #[cfg(feature = "fixed")]
+        return write!(f, "{} ({:#018x})", DecFx(self.0), self.0.to_bits());
+    }
+}
 
 /// `x` in decimal with six decimals, by integer arithmetic: `core`'s float formatting would
 /// add about 14 KB of flash for these three numbers. The bit patterns printed beside them are
 /// the exact values.
+#[cfg(not(feature = "fixed"))]
 struct Dec(f32);
 
+#[cfg(not(feature = "fixed"))]
 impl core::fmt::Display for Dec {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         let x = self.0;
@@ -28,7 +86,7 @@ impl core::fmt::Display for Dec {
 
 /// What the firmware reports.
 pub struct Report {
-    decision: Decision<f32>,
+    decision: Decision<R>,
 }
 
 impl Report {
@@ -38,18 +96,9 @@ impl Report {
         let d = &self.decision;
         #[cfg(feature = "defmt")]
         defmt::println!("decision {}", d);
-        hprintln!(
-            "decision: T_i={} ({:#010x}) T_f={} ({:#010x}) s",
-            Dec(d.t_i),
-            d.t_i.to_bits(),
-            Dec(d.t_f),
-            d.t_f.to_bits()
-        );
-        hprintln!(
-            "pi: pi={} ({:#010x}) under the parcel budget",
-            Dec(d.pi),
-            d.pi.to_bits()
-        );
+        hprintln!("real: {}", REAL);
+        hprintln!("decision: T_i={} T_f={} s", Shown(d.t_i), Shown(d.t_f));
+        hprintln!("pi: pi={} under the parcel budget", Shown(d.pi));
         hprintln!(
             "search: {} windows scored by {}, {} parcels, {} integration steps",
             d.evaluations,
@@ -65,15 +114,15 @@ impl Report {
 
 /// The mission set-up, done once before any pass: validates the built-in pass and lays out
 /// its target field in `planner` (in place: the planner lives in static memory).
-pub fn setup(planner: &mut Onboard) -> Result<Pass<f32>, Error> {
-    let pass = Pass::<f32>::builtin();
+pub fn setup(planner: &mut Planner) -> Result<Pass<R>, Error> {
+    let pass = Pass::<R>::builtin();
     planner.init(&pass)?;
     Ok(pass)
 }
 
 /// The decision for one pass.
-pub fn run(planner: &mut Onboard, pass: &Pass<f32>) -> Result<Report, Error> {
+pub fn run(planner: &mut Planner, pass: &Pass<R>) -> Result<Report, Error> {
     Ok(Report {
-        decision: onboard_decision(planner, pass)?,
+        decision: decide(planner, pass)?,
     })
 }

@@ -22,7 +22,6 @@ use core::sync::atomic::{AtomicU32, Ordering};
 use cortex_m::peripheral::{SCB, SYST, syst::SystClkSource};
 use cortex_m_rt::{ExceptionFrame, entry, exception};
 use cortex_m_semihosting::{debug, hprintln};
-use cropdust_core::timing::Onboard;
 
 mod decision;
 
@@ -31,7 +30,7 @@ use defmt_semihosting as _; // the defmt global logger
 
 /// The board, for the report (`board_m0` is set by build.rs for `thumbv6m-*`).
 const BOARD: &str = if cfg!(board_m0) {
-    "lm3s6965evb -cpu cortex-m0 (Cortex-M0, f32 in software)"
+    "lm3s6965evb -cpu cortex-m0 (Cortex-M0, no FPU: f32 in software)"
 } else {
     "mps2-an386 (Cortex-M4F, f32 in hardware)"
 };
@@ -118,9 +117,9 @@ fn stack_high_water() -> usize {
 #[entry]
 fn main() -> ! {
     // The planner (the target field and its grid, about 27 KB). cortex-m-rt turns a `static mut`
-    // declared here into a safe `&'static mut`; `Onboard::EMPTY` is all zeros, so it lands in
+    // declared here into a safe `&'static mut`; `Planner::EMPTY` is all zeros, so it lands in
     // `.bss` and is filled in place (no stack copy).
-    static mut PLANNER: Onboard = Onboard::EMPTY;
+    static mut PLANNER: decision::Planner = decision::Planner::EMPTY;
 
     let mut cp = cortex_m::Peripherals::take().unwrap_or_else(|| fail("peripherals taken"));
     cp.SYST.set_clock_source(SystClkSource::Core);

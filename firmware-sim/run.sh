@@ -3,6 +3,17 @@
 # flash/RAM sizes, and checks them against the checked-in files:
 #   firmware-sim/expected-decision.txt  the decision lines (bit patterns), the same on both boards
 #   firmware-sim/m4f.size, m0.size      llvm-size figures; a growth of more than 10 % fails
+# and the same for the fixed-point build (cargo feature `fixed`, planner in cropdust_core::fixed::Fx):
+#   firmware-sim/expected-decision-fixed.txt, m4f-fixed.size, m0-fixed.size
+#
+# Real type per board (issue 6), measured with this script (guest instructions per decision):
+#   M0 f32 143.3 M, M0 fixed (I32F32) 130.4 M (-9 %); M4F f32 6.57 M, M4F fixed 37.8 M (5.8x).
+# Fixed point also raises the planner's static RAM (26.8 -> 43.2 KB: 64-bit reals). The M0 ELF of
+# the fixed build contains no soft-float routine (llvm-nm: no __aeabi_f*, __aeabi_d*).
+# The M0 default stays f32 for now: fixed point saves only 9 % there, because an I32F32 multiply
+# needs four 32 x 32 -> 64-bit partial products, each a software routine on the M0 (no UMULL),
+# which costs about as much as a soft-float f32 multiply; the saving comes from additions and
+# comparisons. The fixed build gives the same decision to 6 decimals (different bits).
 #
 # Usage: firmware-sim/run.sh [--update]   (--update rewrites the checked-in files)
 # Installs what is missing: the two rustup targets, qemu-system-arm, llvm-size (needs root for apt).
@@ -35,14 +46,19 @@ cd "$here"   # .cargo/config.toml (target, runner) is read from the current dire
 unset RUSTFLAGS CARGO_ENCODED_RUSTFLAGS CARGO_BUILD_TARGET
 status=0
 declare -A name=([thumbv7em-none-eabihf]=m4f [thumbv6m-none-eabi]=m0)
-for target in thumbv7em-none-eabihf thumbv6m-none-eabi; do
-  board="${name[$target]}"
-  echo "== firmware $board ($target)"
-  cargo build --release --target "$target" --quiet
-  elf="target/$target/release/cropdust-firmware"
+for variant in thumbv7em-none-eabihf thumbv6m-none-eabi thumbv7em-none-eabihf:fixed thumbv6m-none-eabi:fixed; do
+  target="${variant%%:*}"
+  feature=""; suffix=""; tdir="target"
+  if [[ $variant == *:fixed ]]; then feature="--features=fixed"; suffix="-fixed"; tdir="target/fixed"; fi
+  board="${name[$target]}$suffix"
+  expected="expected-decision$suffix.txt"
+  echo "== firmware $board ($target${feature:+ $feature})"
+  # The fixed build has its own target dir (the one tests/firmware.rs uses): no rebuild churn.
+  CARGO_TARGET_DIR="$tdir" cargo build --release --target "$target" --quiet $feature
+  elf="$tdir/$target/release/cropdust-firmware"
   out="$(mktemp)"
   set +e
-  cargo run --release --target "$target" --quiet >"$out" 2>&1
+  CARGO_TARGET_DIR="$tdir" cargo run --release --target "$target" --quiet $feature >"$out" 2>&1
   rc=$?
   set -e
   cat "$out"
@@ -50,9 +66,9 @@ for target in thumbv7em-none-eabihf thumbv6m-none-eabi; do
     echo "run.sh: FAIL: firmware $board exited with code $rc"; status=1
   fi
   grep -E '^(decision|pi):' "$out" >"$out.decision" || true
-  if [[ $update == 1 && $board == m4f ]]; then cp "$out.decision" expected-decision.txt; fi
-  if ! diff -u expected-decision.txt "$out.decision"; then
-    echo "run.sh: FAIL: $board decision differs from firmware-sim/expected-decision.txt"; status=1
+  if [[ $update == 1 && $board == m4f* ]]; then cp "$out.decision" "$expected"; fi
+  if ! diff -u "$expected" "$out.decision"; then
+    echo "run.sh: FAIL: $board decision differs from firmware-sim/$expected"; status=1
   fi
 
   # Sizes: flash = .vector_table + .text + .rodata + .data (its load image); static RAM = .data

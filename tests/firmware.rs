@@ -9,6 +9,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use cropdust_core::fixed::{Fx, OnboardFx, onboard_decision_fx};
 use cropdust_core::timing::{Onboard, Pass, onboard_decision};
 
 fn firmware_dir() -> PathBuf {
@@ -39,13 +40,25 @@ fn require_tools(target: &str) {
 /// Builds and runs the firmware for `target` under QEMU (the runner of
 /// `firmware-sim/.cargo/config.toml`, itself under `timeout`), returning its output.
 fn run_firmware(target: &str) -> String {
+    run_firmware_with(target, &[])
+}
+
+/// [`run_firmware`] with extra cargo arguments (features); a build with features gets its own
+/// target directory so that it does not evict the default one.
+fn run_firmware_with(target: &str, extra: &[&str]) -> String {
     require_tools(target);
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let out = Command::new("timeout")
-        .arg("1200")
+    let dir = firmware_dir();
+    let mut cmd = Command::new("timeout");
+    cmd.arg("1200")
         .arg(cargo)
         .args(["run", "--release", "--quiet", "--target", target])
-        .current_dir(firmware_dir())
+        .args(extra)
+        .current_dir(&dir);
+    if !extra.is_empty() {
+        cmd.env("CARGO_TARGET_DIR", dir.join("target").join("fixed"));
+    }
+    let out = cmd
         // The firmware's link flags come from its own config; a global RUSTFLAGS would replace them.
         .env_remove("RUSTFLAGS")
         .env_remove("CARGO_ENCODED_RUSTFLAGS")
@@ -64,6 +77,18 @@ fn run_firmware(target: &str) -> String {
 
 /// The bit pattern printed as `name=<decimal> (0x<hex>)` on the line starting with `prefix`.
 fn bits(output: &str, prefix: &str, name: &str) -> u32 {
+    let hex = hex_of(output, prefix, name, 8);
+    u32::from_str_radix(&hex, 16).unwrap_or_else(|e| panic!("bad hex {hex}: {e}"))
+}
+
+/// The raw I32F32 bits (16 hex digits) printed as `name=<decimal> (0x<hex>)` by the `fixed` build.
+fn bits64(output: &str, prefix: &str, name: &str) -> i64 {
+    let hex = hex_of(output, prefix, name, 16);
+    u64::from_str_radix(&hex, 16).unwrap_or_else(|e| panic!("bad hex {hex}: {e}")) as i64
+}
+
+/// The `digits` hex digits after `name=<decimal> (0x` on the line starting with `prefix`.
+fn hex_of(output: &str, prefix: &str, name: &str, digits: usize) -> String {
     let line = output
         .lines()
         .find(|l| l.starts_with(prefix))
@@ -75,8 +100,14 @@ fn bits(output: &str, prefix: &str, name: &str) -> u32 {
     let open = rest
         .find("(0x")
         .unwrap_or_else(|| panic!("no bits for {name} in `{line}`"));
-    let hex = &rest[open + 3..open + 11];
-    u32::from_str_radix(hex, 16).unwrap_or_else(|e| panic!("bad hex {hex} in `{line}`: {e}"))
+    let hex = rest
+        .get(open + 3..open + 3 + digits)
+        .unwrap_or_else(|| panic!("short bits for {name} in `{line}`"));
+    assert!(
+        rest[open + 3 + digits..].starts_with(')'),
+        "expected {digits} hex digits for {name} in `{line}`"
+    );
+    hex.to_string()
 }
 
 fn check_against_host(target: &str) {
@@ -110,6 +141,39 @@ fn m4f_decision_is_bit_identical_to_host() {
 #[test]
 fn m0_decision_is_bit_identical_to_host() {
     check_against_host("thumbv6m-none-eabi");
+}
+
+/// The `fixed` build (planner in `cropdust_core::fixed::Fx`) against the host core in the same
+/// fixed-point type: bit-identical decision, as for f32.
+fn check_fixed_against_host(target: &str) {
+    let out = run_firmware_with(target, &["--features", "fixed"]);
+    assert!(out.contains("real: fixed point I32F32"), "{out}");
+    let pass = Pass::<Fx>::builtin();
+    let mut planner = Box::new(OnboardFx::EMPTY);
+    planner.init(&pass).expect("built-in pass is valid");
+    let d = onboard_decision_fx(&mut planner, &pass).expect("host decision");
+    let got = (
+        bits64(&out, "decision:", "T_i"),
+        bits64(&out, "decision:", "T_f"),
+        bits64(&out, "pi:", "pi"),
+    );
+    let want = (d.t_i.to_bits(), d.t_f.to_bits(), d.pi.to_bits());
+    assert_eq!(
+        got, want,
+        "{target}: fixed-point firmware decision bits differ from the host's ({:?}):\n{out}",
+        d
+    );
+    assert!(out.contains("guest instructions per decision: "), "{out}");
+}
+
+#[test]
+fn m0_fixed_decision_is_bit_identical_to_host() {
+    check_fixed_against_host("thumbv6m-none-eabi");
+}
+
+#[test]
+fn m4f_fixed_decision_is_bit_identical_to_host() {
+    check_fixed_against_host("thumbv7em-none-eabihf");
 }
 
 #[test]

@@ -47,7 +47,16 @@ fn fixed_point_evaluator_against_f64() {
     println!("  parcels beyond 1 cm: {over_cm}; beyond 1 ms: {over_ms}");
     // Measured: 2 of 2560 parcels beyond 1 cm (one at 1.1 cm after a 37.8 s drift, one at 78 m:
     // a trajectory that takes another branch, flight time 19.64 s vs 20.10 s; see the report).
-    assert!(lmed <= 1e-4 && tmed <= 1e-5, "median errors {lmed} m, {tmed} s");
-    assert!(over_cm <= 2 && over_ms <= 1, "{over_cm} parcels beyond 1 cm, {over_ms} beyond 1 ms");
-    assert!(th_max <= 3 && ph_max <= 2 && pmax <= 0.01, "{th_max} {ph_max} {pmax}");
+    assert!(
+        lmed <= 1e-4 && tmed <= 1e-5,
+        "median errors {lmed} m, {tmed} s"
+    );
+    assert!(
+        over_cm <= 2 && over_ms <= 1,
+        "{over_cm} parcels beyond 1 cm, {over_ms} beyond 1 ms"
+    );
+    assert!(
+        th_max <= 3 && ph_max <= 2 && pmax <= 0.01,
+        "{th_max} {ph_max} {pmax}"
+    );
 }

@@ -86,7 +86,15 @@ pub fn fixed_vs_f64(designs: &[Design<f64>], budget: u32) -> FixedVsF64 {
                         let dy = a.landing[1].to_f64() - b.landing[1];
                         let e = (dx * dx + dy * dy).sqrt();
                         if e > 0.01 && std::env::var_os("FIXED_DEBUG").is_some() {
-                            eprintln!("design {:?}\n parcel {} err {e} ft {:?} vs {} rel {:?} vel {:?}", d64.to_array(), a.index, a.flight_time, b.flight_time, b.release_pos, b.release_vel);
+                            eprintln!(
+                                "design {:?}\n parcel {} err {e} ft {:?} vs {} rel {:?} vel {:?}",
+                                d64.to_array(),
+                                a.index,
+                                a.flight_time,
+                                b.flight_time,
+                                b.release_pos,
+                                b.release_vel
+                            );
                         }
                         out.landing.push(e);
                         out.flight_time
@@ -97,8 +105,10 @@ pub fn fixed_vs_f64(designs: &[Design<f64>], budget: u32) -> FixedVsF64 {
                 _ => out.fate_differs += 1,
             }
         }
-        out.targets_hit.push(of.targets_hit.abs_diff(o64.targets_hit));
-        out.parcels_hit.push(of.parcels_hit.abs_diff(o64.parcels_hit));
+        out.targets_hit
+            .push(of.targets_hit.abs_diff(o64.targets_hit));
+        out.parcels_hit
+            .push(of.parcels_hit.abs_diff(o64.parcels_hit));
         out.pi.push((of.pi.to_f64() - o64.pi).abs());
     }
     out

@@ -144,7 +144,11 @@ impl Div for Fx {
     #[inline(always)]
     fn div(self, o: Fx) -> Fx {
         if o.0 == I32F32::ZERO {
-            if self.0 < I32F32::ZERO { Fx::MIN } else { Fx::MAX }
+            if self.0 < I32F32::ZERO {
+                Fx::MIN
+            } else {
+                Fx::MAX
+            }
         } else {
             Fx::from_bits(div_bits(self.to_bits(), o.to_bits()))
         }
@@ -300,7 +304,11 @@ fn mul_bits(a: i64, b: i64) -> i64 {
     let (a1, a0) = (ua >> 32, ua & 0xffff_ffff);
     let (b1, b0) = (ub >> 32, ub & 0xffff_ffff);
     let hi = a1 * b1; // both < 2^32: no overflow
-    let limit = if negative { 1u64 << 63 } else { (1u64 << 63) - 1 };
+    let limit = if negative {
+        1u64 << 63
+    } else {
+        (1u64 << 63) - 1
+    };
     if hi >= 1 << 31 {
         return saturated(negative);
     }
@@ -327,7 +335,11 @@ fn div_bits(a: i64, b: i64) -> i64 {
     let negative = (a ^ b) < 0;
     let n = u128::from(a.unsigned_abs()) << 32;
     let q = n / u128::from(b.unsigned_abs().max(1));
-    let limit = if negative { 1u128 << 63 } else { (1u128 << 63) - 1 };
+    let limit = if negative {
+        1u128 << 63
+    } else {
+        (1u128 << 63) - 1
+    };
     if q > limit {
         saturated(negative)
     } else if negative {
@@ -345,7 +357,11 @@ fn pow(x: Fx, e: Fx) -> Fx {
         return Fx::ONE;
     }
     if b <= 0 {
-        return if b == 0 && e < Fx::ZERO { Fx::MAX } else { Fx::ZERO };
+        return if b == 0 && e < Fx::ZERO {
+            Fx::MAX
+        } else {
+            Fx::ZERO
+        };
     }
     let l = Fx::from_bits(log2_bits(b as u64));
     Fx::from_bits(exp2_bits((e * l).to_bits()))
@@ -479,49 +495,95 @@ fn sin_cos(x: Fx) -> (Fx, Fx) {
 }
 /// `round(2^31 / (1 + (i + 1/2) / 64))`.
 const LOG_INV: [u32; 64] = [
-    0x7f01fc08, 0x7d119679, 0x7b301ecc, 0x795ceb24, 0x77975b90, 0x75ded953,
-    0x7432d63e, 0x7292cc15, 0x70fe3c07, 0x6f74ae26, 0x6df5b0f7, 0x6c80d902,
-    0x6b15c06b, 0x69b4069b, 0x685b4fe6, 0x670b453c, 0x65c393e0, 0x6483ed27,
-    0x634c0635, 0x621b97c3, 0x60f25deb, 0x5fd017f4, 0x5eb48824, 0x5d9f7391,
-    0x5c90a1fd, 0x5b87ddad, 0x5a84f345, 0x5987b1a9, 0x588fe9dc, 0x579d6ee3,
-    0x56b015ac, 0x55c7b4f1, 0x54e42524, 0x54054054, 0x532ae21d, 0x5254e78f,
-    0x51832f20, 0x50b59897, 0x4fec04ff, 0x4f265692, 0x4e6470b0, 0x4da637cf,
-    0x4ceb916d, 0x4c346405, 0x4b809701, 0x4ad012b4, 0x4a22c04a, 0x497889c2,
-    0x48d159e2, 0x482d1c32, 0x478bbced, 0x46ed2901, 0x46514e02, 0x45b81a25,
-    0x45217c38, 0x448d639d, 0x43fbc044, 0x436c82a2, 0x42df9bb1, 0x4254fce4,
-    0x41cc9829, 0x41465fdf, 0x40c246d4, 0x40404040,
+    0x7f01fc08, 0x7d119679, 0x7b301ecc, 0x795ceb24, 0x77975b90, 0x75ded953, 0x7432d63e, 0x7292cc15,
+    0x70fe3c07, 0x6f74ae26, 0x6df5b0f7, 0x6c80d902, 0x6b15c06b, 0x69b4069b, 0x685b4fe6, 0x670b453c,
+    0x65c393e0, 0x6483ed27, 0x634c0635, 0x621b97c3, 0x60f25deb, 0x5fd017f4, 0x5eb48824, 0x5d9f7391,
+    0x5c90a1fd, 0x5b87ddad, 0x5a84f345, 0x5987b1a9, 0x588fe9dc, 0x579d6ee3, 0x56b015ac, 0x55c7b4f1,
+    0x54e42524, 0x54054054, 0x532ae21d, 0x5254e78f, 0x51832f20, 0x50b59897, 0x4fec04ff, 0x4f265692,
+    0x4e6470b0, 0x4da637cf, 0x4ceb916d, 0x4c346405, 0x4b809701, 0x4ad012b4, 0x4a22c04a, 0x497889c2,
+    0x48d159e2, 0x482d1c32, 0x478bbced, 0x46ed2901, 0x46514e02, 0x45b81a25, 0x45217c38, 0x448d639d,
+    0x43fbc044, 0x436c82a2, 0x42df9bb1, 0x4254fce4, 0x41cc9829, 0x41465fdf, 0x40c246d4, 0x40404040,
 ];
 
 /// `round(-log2(LOG_INV[i] / 2^31) * 2^37)`.
 const LOG_C: [u64; 64] = [
-    0x5bf942d6, 0x111cd1d60, 0x1c4dfab94, 0x27545fba8, 0x323142dbd, 0x3ce5d8224,
-    0x4773465ba, 0x51daa7e93, 0x5c1d0b542, 0x663b74201, 0x7036db3a2, 0x7a102f9b2,
-    0x83c856de1, 0x8d602d965, 0x96d887e1d, 0xa03231d5c, 0xa96defe3d, 0xb28c7f253,
-    0xbb8e95d22, 0xc474e394a, 0xcd4011c76, 0xd5f0c3cc2, 0xde87974b7, 0xe70524907,
-    0xef69fea2f, 0xf7b6b399b, 0xffebccd6a, 0x10809cf2a3, 0x110113b157, 0x118028cf94,
-    0x11fde3d311, 0x127a4c05a9, 0x12f56875d1, 0x136f3ffb70, 0x13e7d93765, 0x145f3a9884,
-    0x14d56a5b1d, 0x154a6e8cd6, 0x15be4d0c90, 0x16310b8f4b, 0x16a2af9e94, 0x17133e9b5d,
-    0x1782bdc017, 0x17f132215e, 0x185ea0b0cf, 0x18cb0e3b4e, 0x19367f6db6, 0x19a0f8d3b2,
-    0x1a0a7eda90, 0x1a7315cff1, 0x1adac1e711, 0x1b418734bb, 0x1ba769b3bf, 0x1c0c6d4483,
-    0x1c7095aeaf, 0x1cd3e6a119, 0x1d3663b27c, 0x1d98106467, 0x1df8f0203e, 0x1e59063c8b,
-    0x1eb855f8e1, 0x1f16e2821d, 0x1f74aef149, 0x1fd1be4cad,
+    0x5bf942d6,
+    0x111cd1d60,
+    0x1c4dfab94,
+    0x27545fba8,
+    0x323142dbd,
+    0x3ce5d8224,
+    0x4773465ba,
+    0x51daa7e93,
+    0x5c1d0b542,
+    0x663b74201,
+    0x7036db3a2,
+    0x7a102f9b2,
+    0x83c856de1,
+    0x8d602d965,
+    0x96d887e1d,
+    0xa03231d5c,
+    0xa96defe3d,
+    0xb28c7f253,
+    0xbb8e95d22,
+    0xc474e394a,
+    0xcd4011c76,
+    0xd5f0c3cc2,
+    0xde87974b7,
+    0xe70524907,
+    0xef69fea2f,
+    0xf7b6b399b,
+    0xffebccd6a,
+    0x10809cf2a3,
+    0x110113b157,
+    0x118028cf94,
+    0x11fde3d311,
+    0x127a4c05a9,
+    0x12f56875d1,
+    0x136f3ffb70,
+    0x13e7d93765,
+    0x145f3a9884,
+    0x14d56a5b1d,
+    0x154a6e8cd6,
+    0x15be4d0c90,
+    0x16310b8f4b,
+    0x16a2af9e94,
+    0x17133e9b5d,
+    0x1782bdc017,
+    0x17f132215e,
+    0x185ea0b0cf,
+    0x18cb0e3b4e,
+    0x19367f6db6,
+    0x19a0f8d3b2,
+    0x1a0a7eda90,
+    0x1a7315cff1,
+    0x1adac1e711,
+    0x1b418734bb,
+    0x1ba769b3bf,
+    0x1c0c6d4483,
+    0x1c7095aeaf,
+    0x1cd3e6a119,
+    0x1d3663b27c,
+    0x1d98106467,
+    0x1df8f0203e,
+    0x1e59063c8b,
+    0x1eb855f8e1,
+    0x1f16e2821d,
+    0x1f74aef149,
+    0x1fd1be4cad,
 ];
 
 /// `round(2^(j / 64) * 2^31)`.
 const EXP_T: [u32; 64] = [
-    0x80000000, 0x8164d1f4, 0x82cd8699, 0x843a28c4, 0x85aac368, 0x871f6197,
-    0x88980e81, 0x8a14d575, 0x8b95c1e4, 0x8d1adf5b, 0x8ea4398b, 0x9031dc43,
-    0x91c3d374, 0x935a2b2f, 0x94f4efa9, 0x96942d37, 0x9837f052, 0x99e04593,
-    0x9b8d39ba, 0x9d3ed9a7, 0x9ef53261, 0xa0b05110, 0xa2704303, 0xa43515ae,
-    0xa5fed6aa, 0xa7cd93b5, 0xa9a15ab5, 0xab7a39b6, 0xad583eea, 0xaf3b78ad,
-    0xb123f582, 0xb311c413, 0xb504f334, 0xb6fd91e3, 0xb8fbaf47, 0xbaff5ab2,
-    0xbd08a39f, 0xbf1799b6, 0xc12c4cca, 0xc346ccda, 0xc5672a11, 0xc78d74c9,
-    0xc9b9bd86, 0xcbec14ff, 0xce248c15, 0xd06333db, 0xd2a81d92, 0xd4f35aac,
-    0xd744fccb, 0xd99d15c2, 0xdbfbb798, 0xde60f482, 0xe0ccdeec, 0xe33f8973,
-    0xe5b906e7, 0xe8396a50, 0xeac0c6e8, 0xed4f301f, 0xefe4b99c, 0xf281773c,
-    0xf5257d15, 0xf7d0df73, 0xfa83b2db, 0xfd3e0c0d,
+    0x80000000, 0x8164d1f4, 0x82cd8699, 0x843a28c4, 0x85aac368, 0x871f6197, 0x88980e81, 0x8a14d575,
+    0x8b95c1e4, 0x8d1adf5b, 0x8ea4398b, 0x9031dc43, 0x91c3d374, 0x935a2b2f, 0x94f4efa9, 0x96942d37,
+    0x9837f052, 0x99e04593, 0x9b8d39ba, 0x9d3ed9a7, 0x9ef53261, 0xa0b05110, 0xa2704303, 0xa43515ae,
+    0xa5fed6aa, 0xa7cd93b5, 0xa9a15ab5, 0xab7a39b6, 0xad583eea, 0xaf3b78ad, 0xb123f582, 0xb311c413,
+    0xb504f334, 0xb6fd91e3, 0xb8fbaf47, 0xbaff5ab2, 0xbd08a39f, 0xbf1799b6, 0xc12c4cca, 0xc346ccda,
+    0xc5672a11, 0xc78d74c9, 0xc9b9bd86, 0xcbec14ff, 0xce248c15, 0xd06333db, 0xd2a81d92, 0xd4f35aac,
+    0xd744fccb, 0xd99d15c2, 0xdbfbb798, 0xde60f482, 0xe0ccdeec, 0xe33f8973, 0xe5b906e7, 0xe8396a50,
+    0xeac0c6e8, 0xed4f301f, 0xefe4b99c, 0xf281773c, 0xf5257d15, 0xf7d0df73, 0xfa83b2db, 0xfd3e0c0d,
 ];
-
 
 // ---- the on-board planner in fixed point --------------------------------------------------------
 
@@ -575,11 +637,26 @@ mod tests {
         assert_eq!(Fx::lit(1e-12, 1e-12), Fx::ZERO);
         assert_eq!(Fx::from_u32(u32::MAX), Fx::MAX);
         // The functions at and beyond their domains.
-        for x in [Fx::MIN, -Fx::ONE, Fx::ZERO, Fx::from_bits(1), Fx::ONE, Fx::MAX] {
+        for x in [
+            Fx::MIN,
+            -Fx::ONE,
+            Fx::ZERO,
+            Fx::from_bits(1),
+            Fx::ONE,
+            Fx::MAX,
+        ] {
             for e in [Fx::MIN, fx(-0.2), Fx::ZERO, fx(0.71375), fx(2.5), Fx::MAX] {
                 let _ = (x.powf(e), x.fast_pow(e), x.exp2(), e.exp2());
             }
-            let _ = (x.sqrt(), x.ln(), x.fast_ln(), x.sin(), x.cos(), x.floor(), x.log2());
+            let _ = (
+                x.sqrt(),
+                x.ln(),
+                x.fast_ln(),
+                x.sin(),
+                x.cos(),
+                x.floor(),
+                x.log2(),
+            );
         }
         assert_eq!(Fx::ZERO.fast_pow(fx(-0.2)), Fx::MAX);
         assert_eq!(Fx::ZERO.fast_pow(fx(0.5)), Fx::ZERO);
@@ -592,7 +669,17 @@ mod tests {
     #[test]
     fn mul_div_equal_exact_arithmetic() {
         let mut rng = crate::rng::stream(7);
-        let mut vals = std::vec![0i64, 1, -1, 2, i64::MAX, i64::MIN, i64::MIN + 1, 1 << 32, -(1 << 32)];
+        let mut vals = std::vec![
+            0i64,
+            1,
+            -1,
+            2,
+            i64::MAX,
+            i64::MIN,
+            i64::MIN + 1,
+            1 << 32,
+            -(1 << 32)
+        ];
         for _ in 0..20_000 {
             let w = (rand_core::Rng::next_u64(&mut rng)) as i64;
             let sh = (rand_core::Rng::next_u32(&mut rng) % 63) as u32;
@@ -628,7 +715,19 @@ mod tests {
 
     #[test]
     fn floor_matches_f64() {
-        for x in [-3.5, -3.0, -2.9999, -1e-9, 0.0, 1e-9, 0.5, 1.0, 2.75, 1e6 + 0.5, -1e6 - 0.5] {
+        for x in [
+            -3.5,
+            -3.0,
+            -2.9999,
+            -1e-9,
+            0.0,
+            1e-9,
+            0.5,
+            1.0,
+            2.75,
+            1e6 + 0.5,
+            -1e6 - 0.5,
+        ] {
             assert_eq!(fx(x).floor().to_f64(), x.floor(), "{x}");
             assert_eq!(fx(x).floor_i32(), x.floor() as i32, "{x}");
         }
@@ -739,7 +838,10 @@ mod tests {
                 }
                 let want = kd * chow_cd_re(re) / c_r;
                 let got = m.factor(fx(s * s)).to_f64();
-                assert!((got / want - 1.0).abs() < 2e-6, "R {radius} s {s}: {got} vs {want}");
+                assert!(
+                    (got / want - 1.0).abs() < 2e-6,
+                    "R {radius} s {s}: {got} vs {want}"
+                );
             }
         }
     }

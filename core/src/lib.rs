@@ -20,8 +20,8 @@
 pub mod aircraft;
 pub mod drag;
 pub mod error;
-pub mod fixed;
 pub mod eval;
+pub mod fixed;
 pub mod integrate;
 pub mod real;
 pub mod release;

@@ -2,7 +2,9 @@
 //! pass ([`Pass::builtin`]), exactly as the host computes it (`onboard_decision`, or
 //! `cropdust_core::fixed::onboard_decision_fx` in the `fixed` build).
 //!
-//! The real type: `f32` by default; the cargo feature `fixed` switches the planner to the core's
+//! The real type: `f32` by default on both boards (figures and reason in `run.sh`: on the M0 the
+//! fixed-point decision takes 130.4 M guest instructions against 143.3 M for f32, only 9 % less,
+//! for 16 KB more RAM; on the M4F it takes 37.8 M against 6.57 M); the cargo feature `fixed` switches the planner to the core's
 //! fixed-point type `cropdust_core::fixed::Fx` (I32F32). Values are printed in decimal and as
 //! their exact bit patterns: 8 hex digits (IEEE-754) for `f32`, 16 (the raw I32F32 bits) for
 //! `Fx`.
@@ -41,7 +43,11 @@ struct DecFx(R);
 impl core::fmt::Display for DecFx {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         let b = self.0.to_bits();
-        let (sign, m) = if b < 0 { ("-", b.unsigned_abs()) } else { ("", b as u64) };
+        let (sign, m) = if b < 0 {
+            ("-", b.unsigned_abs())
+        } else {
+            ("", b as u64)
+        };
         // Six decimals, rounded: (m * 10^6 + 2^31) / 2^32, in 128 bits (no overflow).
         let scaled = ((m as u128 * 1_000_000 + (1 << 31)) >> 32) as u64;
         write!(f, "{sign}{}.{:06}", scaled / 1_000_000, scaled % 1_000_000)

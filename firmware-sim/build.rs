@@ -1,14 +1,22 @@
 //! Chooses the board's memory layout from the target: `memory-mps2.x` (QEMU `mps2-an386`,
 //! Cortex-M4F) for `thumbv7em-*`, `memory-lm3s.x` (QEMU `lm3s6965evb -cpu cortex-m0`) for
-//! `thumbv6m-*`, and hands it to cortex-m-rt's `link.x` as `memory.x`.
+//! `thumbv6m-*`, and hands it to cortex-m-rt's `link.x` as `memory.x`. Sets `real_fixed` when
+//! the planner computes in fixed point (feature `fixed`, or an M0 build without feature `f32`).
 use std::{env, fs, path::PathBuf};
 
 fn main() {
     let target = env::var("TARGET").unwrap_or_default();
     println!("cargo::rustc-check-cfg=cfg(board_m0)");
+    println!("cargo::rustc-check-cfg=cfg(real_fixed)");
     let m0 = target.starts_with("thumbv6m");
     if m0 {
         println!("cargo::rustc-cfg=board_m0");
+    }
+    // The planner's real type: fixed point when asked for, and by default on the M0 (issue 6:
+    // 40 % fewer instructions per decision than software f32 there; see run.sh).
+    let feature = |f: &str| env::var_os(format!("CARGO_FEATURE_{f}")).is_some();
+    if feature("FIXED") || (m0 && !feature("F32")) {
+        println!("cargo::rustc-cfg=real_fixed");
     }
     let file = if m0 { "memory-lm3s.x" } else { "memory-mps2.x" };
     let out = PathBuf::from(env::var_os("OUT_DIR").expect("cargo sets OUT_DIR"));

@@ -7,13 +7,15 @@
 #   firmware-sim/expected-decision-fixed.txt, m4f-fixed.size, m0-fixed.size
 #
 # Real type per board (issue 6), measured with this script (guest instructions per decision):
-#   M0 f32 143.3 M, M0 fixed (I32F32) 130.4 M (-9 %); M4F f32 6.57 M, M4F fixed 37.8 M (5.8x).
-# Fixed point also raises the planner's static RAM (26.8 -> 43.2 KB: 64-bit reals). The M0 ELF of
-# the fixed build contains no soft-float routine (llvm-nm: no __aeabi_f*, __aeabi_d*).
-# The M0 default stays f32 for now: fixed point saves only 9 % there, because an I32F32 multiply
-# needs four 32 x 32 -> 64-bit partial products, each a software routine on the M0 (no UMULL),
-# which costs about as much as a soft-float f32 multiply; the saving comes from additions and
-# comparisons. The fixed build gives the same decision to 6 decimals (different bits).
+#   M0:  f32 (software) 143.3 M, fixed point I32F32 85.8 M (-40 %)  -> default on the M0: fixed
+#   M4F: f32 (FPU) 6.57 M, fixed point I32F32 38.1 M (5.8x)        -> default on the M4F: f32
+# Fixed point raises the planner's static RAM from 26.8 to 43.2 KB (64-bit reals), within the
+# boards' 64 KB. On the M0 every f32 operation is a software routine, while fixed-point adds and
+# compares are a few integer instructions and a multiply is four 16 x 16-bit MULS products per
+# 32-bit partial product; on the M4F a hardware f32 operation is one instruction. The M0 ELF of
+# the fixed build contains no soft-float routine (llvm-nm: no __aeabi_f*, __aeabi_d*). Both
+# types give the same decision to 6 decimals (different bits; each is checked bit for bit
+# against the host core in the same type by tests/firmware.rs).
 #
 # Usage: firmware-sim/run.sh [--update]   (--update rewrites the checked-in files)
 # Installs what is missing: the two rustup targets, qemu-system-arm, llvm-size (needs root for apt).
@@ -46,14 +48,16 @@ cd "$here"   # .cargo/config.toml (target, runner) is read from the current dire
 unset RUSTFLAGS CARGO_ENCODED_RUSTFLAGS CARGO_BUILD_TARGET
 status=0
 declare -A name=([thumbv7em-none-eabihf]=m4f [thumbv6m-none-eabi]=m0)
-for variant in thumbv7em-none-eabihf thumbv6m-none-eabi thumbv7em-none-eabihf:fixed thumbv6m-none-eabi:fixed; do
-  target="${variant%%:*}"
-  feature=""; suffix=""; tdir="target"
-  if [[ $variant == *:fixed ]]; then feature="--features=fixed"; suffix="-fixed"; tdir="target/fixed"; fi
+# target:features:suffix. The M0's default build is fixed point (build.rs), its f32 build needs
+# the feature `f32`; the M4F's default is f32. Each feature set has its own target directory (the
+# ones tests/firmware.rs uses), so that the builds do not evict each other.
+for variant in thumbv7em-none-eabihf:: thumbv6m-none-eabi:f32: thumbv7em-none-eabihf:fixed:-fixed thumbv6m-none-eabi::-fixed; do
+  IFS=: read -r target feat suffix <<<"$variant"
+  feature=""; tdir="target"
+  if [[ -n $feat ]]; then feature="--features=$feat"; tdir="target/$feat"; fi
   board="${name[$target]}$suffix"
   expected="expected-decision$suffix.txt"
   echo "== firmware $board ($target${feature:+ $feature})"
-  # The fixed build has its own target dir (the one tests/firmware.rs uses): no rebuild churn.
   CARGO_TARGET_DIR="$tdir" cargo build --release --target "$target" --quiet $feature
   elf="$tdir/$target/release/cropdust-firmware"
   out="$(mktemp)"

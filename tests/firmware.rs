@@ -1,9 +1,10 @@
 //! The release-timing firmware under QEMU against the host core (issue 5).
 //!
 //! Builds `firmware-sim/` for the Cortex-M4F (`mps2-an386`) and the Cortex-M0
-//! (`lm3s6965evb -cpu cortex-m0`), runs it under QEMU with a timeout, and checks that the decision
-//! and its cost it prints are bit-identical to what the host core computes for the same built-in
-//! pass (`cropdust_core::timing::Pass::builtin`). A missing QEMU or rustup target fails the test
+//! (`lm3s6965evb -cpu cortex-m0`), in both real types (f32, the M4F's default, and the core's
+//! fixed point `cropdust_core::fixed::Fx`, the M0's default), runs it under QEMU with a timeout,
+//! and checks that the decision and its cost it prints are bit-identical to what the host core
+//! computes in the same type for the same built-in pass (`cropdust_core::timing::Pass::builtin`). A missing QEMU or rustup target fails the test
 //! with a message saying how to install it (`firmware-sim/run.sh` installs both).
 
 use std::path::{Path, PathBuf};
@@ -40,12 +41,13 @@ fn require_tools(target: &str) {
 /// Builds and runs the firmware for `target` under QEMU (the runner of
 /// `firmware-sim/.cargo/config.toml`, itself under `timeout`), returning its output.
 fn run_firmware(target: &str) -> String {
-    run_firmware_with(target, &[])
+    run_firmware_with(target, "")
 }
 
-/// [`run_firmware`] with extra cargo arguments (features); a build with features gets its own
-/// target directory so that it does not evict the default one.
-fn run_firmware_with(target: &str, extra: &[&str]) -> String {
+/// [`run_firmware`] with the cargo feature `feature` (`""` for none); a build with a feature gets
+/// its own target directory, `target/<feature>` (the one firmware-sim/run.sh uses), so that it
+/// does not evict the default one.
+fn run_firmware_with(target: &str, feature: &str) -> String {
     require_tools(target);
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let dir = firmware_dir();
@@ -53,10 +55,10 @@ fn run_firmware_with(target: &str, extra: &[&str]) -> String {
     cmd.arg("1200")
         .arg(cargo)
         .args(["run", "--release", "--quiet", "--target", target])
-        .args(extra)
         .current_dir(&dir);
-    if !extra.is_empty() {
-        cmd.env("CARGO_TARGET_DIR", dir.join("target").join("fixed"));
+    if !feature.is_empty() {
+        cmd.args(["--features", feature]);
+        cmd.env("CARGO_TARGET_DIR", dir.join("target").join(feature));
     }
     let out = cmd
         // The firmware's link flags come from its own config; a global RUSTFLAGS would replace them.
@@ -110,8 +112,11 @@ fn hex_of(output: &str, prefix: &str, name: &str, digits: usize) -> String {
     hex.to_string()
 }
 
-fn check_against_host(target: &str) {
-    let out = run_firmware(target);
+/// The f32 build (`feature`: `""` on the M4F, where f32 is the default, `"f32"` on the M0)
+/// against the host core in f32.
+fn check_against_host(target: &str, feature: &str) {
+    let out = run_firmware_with(target, feature);
+    assert!(out.contains("real: f32"), "{out}");
     let pass = Pass::<f32>::builtin();
     let mut planner = Box::new(Onboard::EMPTY);
     planner.init(&pass).expect("built-in pass is valid");
@@ -135,18 +140,20 @@ fn check_against_host(target: &str) {
 
 #[test]
 fn m4f_decision_is_bit_identical_to_host() {
-    check_against_host("thumbv7em-none-eabihf");
+    check_against_host("thumbv7em-none-eabihf", "");
 }
 
 #[test]
-fn m0_decision_is_bit_identical_to_host() {
-    check_against_host("thumbv6m-none-eabi");
+fn m0_f32_decision_is_bit_identical_to_host() {
+    check_against_host("thumbv6m-none-eabi", "f32");
 }
 
 /// The `fixed` build (planner in `cropdust_core::fixed::Fx`) against the host core in the same
 /// fixed-point type: bit-identical decision, as for f32.
-fn check_fixed_against_host(target: &str) {
-    let out = run_firmware_with(target, &["--features", "fixed"]);
+///
+/// `feature`: `"fixed"` on the M4F, `""` on the M0, where fixed point is the default.
+fn check_fixed_against_host(target: &str, feature: &str) {
+    let out = run_firmware_with(target, feature);
     assert!(out.contains("real: fixed point I32F32"), "{out}");
     let pass = Pass::<Fx>::builtin();
     let mut planner = Box::new(OnboardFx::EMPTY);
@@ -168,12 +175,12 @@ fn check_fixed_against_host(target: &str) {
 
 #[test]
 fn m0_fixed_decision_is_bit_identical_to_host() {
-    check_fixed_against_host("thumbv6m-none-eabi");
+    check_fixed_against_host("thumbv6m-none-eabi", "");
 }
 
 #[test]
 fn m4f_fixed_decision_is_bit_identical_to_host() {
-    check_fixed_against_host("thumbv7em-none-eabihf");
+    check_fixed_against_host("thumbv7em-none-eabihf", "fixed");
 }
 
 #[test]

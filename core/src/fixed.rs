@@ -291,19 +291,51 @@ fn saturated(negative: bool) -> i64 {
     if negative { i64::MIN } else { i64::MAX }
 }
 
+/// `a * b` for 32-bit `a`, `b`, from four 16 x 16 -> 32-bit products (`MULS`): exact, and on
+/// ARMv6-M (no `UMULL`) about a third of the instructions of the `__aeabi_lmul` call that a
+/// `u64` product compiles to there.
+#[inline(always)]
+fn mul32_pieces(a: u32, b: u32) -> u64 {
+    let (al, ah) = (a & 0xffff, a >> 16);
+    let (bl, bh) = (b & 0xffff, b >> 16);
+    let (mid, carry) = (al * bh).overflowing_add(ah * bl);
+    (u64::from(ah * bh) << 32)
+        + (u64::from(carry) << 48)
+        + (u64::from(mid) << 16)
+        + u64::from(al * bl)
+}
+
+/// `a * b` for 32-bit operands: [`mul32_pieces`] on ARMv6-M (recognised as an ARM target without
+/// 32-bit compare-and-swap, which only v6-M lacks), the native widening multiply elsewhere. Both
+/// are exact, so every target gets the same bits.
+#[inline(always)]
+fn mul32(a: u64, b: u64) -> u64 {
+    if cfg!(all(target_arch = "arm", not(target_has_atomic = "32"))) {
+        mul32_pieces(a as u32, b as u32)
+    } else {
+        a * b
+    }
+}
+
 /// `a * b / 2^32` on raw bits, the magnitude rounded down (towards zero), saturating.
 ///
-/// Four 32 x 32 -> 64-bit partial products of the magnitudes with checked sums: `fixed`'s own
-/// `saturating_mul` widens to `i128` and checks the 128-bit product, which LLVM expands inline
-/// to a few hundred instructions per multiplication on a Cortex-M0 (the firmware no longer fit
-/// its 256 KB of flash). Not inlined: one copy, called.
+/// Four 32 x 32 -> 64-bit partial products of the magnitudes ([`mul32`], the ones with a zero
+/// high word skipped) with checked sums: `fixed`'s own `saturating_mul` widens to `i128` and
+/// checks the 128-bit product, which LLVM expands inline to a few hundred instructions per
+/// multiplication on a Cortex-M0 (the firmware no longer fit its 256 KB of flash). Not inlined:
+/// one copy, called.
 #[inline(never)]
 fn mul_bits(a: i64, b: i64) -> i64 {
     let negative = (a ^ b) < 0;
     let (ua, ub) = (a.unsigned_abs(), b.unsigned_abs());
     let (a1, a0) = (ua >> 32, ua & 0xffff_ffff);
     let (b1, b0) = (ub >> 32, ub & 0xffff_ffff);
-    let hi = a1 * b1; // both < 2^32: no overflow
+    let low = mul32(a0, b0) >> 32;
+    if a1 == 0 && b1 == 0 {
+        // Both magnitudes below 1: no overflow possible.
+        return if negative { -(low as i64) } else { low as i64 };
+    }
+    let hi = if a1 == 0 || b1 == 0 { 0 } else { mul32(a1, b1) };
     let limit = if negative {
         1u64 << 63
     } else {
@@ -312,9 +344,11 @@ fn mul_bits(a: i64, b: i64) -> i64 {
     if hi >= 1 << 31 {
         return saturated(negative);
     }
-    let sum = ((a0 * b0) >> 32)
-        .checked_add(a1 * b0)
-        .and_then(|s| s.checked_add(a0 * b1))
+    let m1 = if a1 == 0 { 0 } else { mul32(a1, b0) };
+    let m2 = if b1 == 0 { 0 } else { mul32(a0, b1) };
+    let sum = low
+        .checked_add(m1)
+        .and_then(|s| s.checked_add(m2))
         .and_then(|s| s.checked_add(hi << 32));
     match sum {
         Some(m) if m <= limit => {
@@ -663,6 +697,18 @@ mod tests {
         assert_eq!(fx(-4.0).sqrt(), Fx::ZERO);
         assert_eq!(fx(100.0).exp2(), Fx::MAX);
         assert_eq!(fx(-100.0).exp2(), Fx::ZERO);
+    }
+
+    #[test]
+    fn mul32_pieces_is_exact() {
+        let mut rng = crate::rng::stream(11);
+        let mut v = std::vec![0u32, 1, 0xffff, 0x1_0000, 0xffff_ffff, 0x8000_0000];
+        for _ in 0..100_000 {
+            v.push(rand_core::Rng::next_u32(&mut rng));
+        }
+        for w in v.windows(2) {
+            assert_eq!(mul32_pieces(w[0], w[1]), u64::from(w[0]) * u64::from(w[1]));
+        }
     }
 
     /// `*` and `/` against exact 128-bit arithmetic on random and extreme operands.

@@ -2,44 +2,46 @@
 //! pass ([`Pass::builtin`]), exactly as the host computes it (`onboard_decision`, or
 //! `cropdust_core::fixed::onboard_decision_fx` in the `fixed` build).
 //!
-//! The real type: `f32` by default on both boards (figures and reason in `run.sh`: on the M0 the
-//! fixed-point decision takes 130.4 M guest instructions against 143.3 M for f32, only 9 % less,
-//! for 16 KB more RAM; on the M4F it takes 37.8 M against 6.57 M); the cargo feature `fixed` switches the planner to the core's
-//! fixed-point type `cropdust_core::fixed::Fx` (I32F32). Values are printed in decimal and as
-//! their exact bit patterns: 8 hex digits (IEEE-754) for `f32`, 16 (the raw I32F32 bits) for
-//! `Fx`.
+//! The real type (`cfg(real_fixed)`, set by build.rs): by default fixed point on the Cortex-M0
+//! and `f32` on the Cortex-M4F; the cargo features `fixed` and `f32` force one. The defaults
+//! come from the measured guest instructions per decision (run.sh has the figures): on the M0,
+//! which has no FPU, the fixed-point decision takes about 40 % fewer instructions than the
+//! software-f32 one, for about 16 KB more static RAM (64-bit reals), well within the board's
+//! 64 KB; on the M4F the hardware f32 decision is several times faster than fixed point.
+//! Values are printed in decimal and as their exact bit patterns: 8 hex digits (IEEE-754) for
+//! `f32`, 16 (the raw I32F32 bits) for `Fx`.
 use cortex_m_semihosting::hprintln;
 use cropdust_core::Error;
 use cropdust_core::timing::{Decision, Method, Pass};
 
-#[cfg(not(feature = "fixed"))]
+#[cfg(not(real_fixed))]
 pub use cropdust_core::timing::Onboard as Planner;
-#[cfg(not(feature = "fixed"))]
+#[cfg(not(real_fixed))]
 use cropdust_core::timing::onboard_decision as decide;
 /// The real type of the planner.
-#[cfg(not(feature = "fixed"))]
+#[cfg(not(real_fixed))]
 pub type R = f32;
 
-#[cfg(feature = "fixed")]
+#[cfg(real_fixed)]
 pub use cropdust_core::fixed::OnboardFx as Planner;
-#[cfg(feature = "fixed")]
+#[cfg(real_fixed)]
 use cropdust_core::fixed::onboard_decision_fx as decide;
 /// The real type of the planner.
-#[cfg(feature = "fixed")]
+#[cfg(real_fixed)]
 pub type R = cropdust_core::fixed::Fx;
 
 /// The name of the real type, for the report.
-pub const REAL: &str = if cfg!(feature = "fixed") {
+pub const REAL: &str = if cfg!(real_fixed) {
     "fixed point I32F32 (cropdust_core::fixed::Fx)"
 } else {
     "f32"
 };
 
 /// `x` in decimal with six decimals, by integer arithmetic on the raw I32F32 bits.
-#[cfg(feature = "fixed")]
+#[cfg(real_fixed)]
 struct DecFx(R);
 
-#[cfg(feature = "fixed")]
+#[cfg(real_fixed)]
 impl core::fmt::Display for DecFx {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         let b = self.0.to_bits();
@@ -59,9 +61,9 @@ struct Shown(R);
 
 impl core::fmt::Display for Shown {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        #[cfg(not(feature = "fixed"))]
+        #[cfg(not(real_fixed))]
         return write!(f, "{} ({:#010x})", Dec(self.0), self.0.to_bits());
-        #[cfg(feature = "fixed")]
+        #[cfg(real_fixed)]
         return write!(f, "{} ({:#018x})", DecFx(self.0), self.0.to_bits());
     }
 }
@@ -69,10 +71,10 @@ impl core::fmt::Display for Shown {
 /// `x` in decimal with six decimals, by integer arithmetic: `core`'s float formatting would
 /// add about 14 KB of flash for these three numbers. The bit patterns printed beside them are
 /// the exact values.
-#[cfg(not(feature = "fixed"))]
+#[cfg(not(real_fixed))]
 struct Dec(f32);
 
-#[cfg(not(feature = "fixed"))]
+#[cfg(not(real_fixed))]
 impl core::fmt::Display for Dec {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         let x = self.0;

@@ -38,15 +38,10 @@ fn require_tools(target: &str) {
     );
 }
 
-/// Builds and runs the firmware for `target` under QEMU (the runner of
-/// `firmware-sim/.cargo/config.toml`, itself under `timeout`), returning its output.
-fn run_firmware(target: &str) -> String {
-    run_firmware_with(target, "")
-}
-
-/// [`run_firmware`] with the cargo feature `feature` (`""` for none); a build with a feature gets
-/// its own target directory, `target/<feature>` (the one firmware-sim/run.sh uses), so that it
-/// does not evict the default one.
+/// Builds and runs the firmware for `target` with the cargo feature `feature` (`""` for none)
+/// under QEMU (the runner of `firmware-sim/.cargo/config.toml`, itself under `timeout`),
+/// returning its output. A build with a feature gets its own target directory,
+/// `target/<feature>` (the one firmware-sim/run.sh uses), so that it does not evict the default.
 fn run_firmware_with(target: &str, feature: &str) -> String {
     require_tools(target);
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());

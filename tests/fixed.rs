@@ -10,13 +10,22 @@
 //! takes another branch); the same fate for every parcel; `T_h` within 3 targets, `P_h` within
 //! 2 parcels and `Pi` within 0.01 per design (measured: identical T_h and P_h, Pi within 3e-10).
 
-use cropdust_tests::{fixed_vs_f64, median_max, random_designs};
+use cropdust_tests::{fixed_vs_f64, median_max, random_designs, real_vs_f64};
 
 #[test]
 fn fixed_point_evaluator_against_f64() {
     let designs = random_designs(40, 2026);
     let budget = 64;
     let r = fixed_vs_f64(&designs, budget);
+    // The same comparison for f32, for scale.
+    let r32 = real_vs_f64::<f32>(&designs, budget);
+    let (l32med, l32max) = median_max(&r32.landing);
+    let over32 = r32.landing.iter().filter(|e| **e > 0.01).count();
+    println!(
+        "f32 vs f64 (same designs): landing error median {l32med:.3e} m, max {l32max:.3e} m, \
+         {over32} beyond 1 cm; max Pi diff {:.3e}",
+        median_max(&r32.pi).1
+    );
     let (lmed, lmax) = median_max(&r.landing);
     let (tmed, tmax) = median_max(&r.flight_time);
     let (pmed, pmax) = median_max(&r.pi);
@@ -45,8 +54,11 @@ fn fixed_point_evaluator_against_f64() {
     let over_cm = r.landing.iter().filter(|e| **e > 0.01).count();
     let over_ms = r.flight_time.iter().filter(|e| **e > 1e-3).count();
     println!("  parcels beyond 1 cm: {over_cm}; beyond 1 ms: {over_ms}");
-    // Measured: 2 of 2560 parcels beyond 1 cm (one at 1.1 cm after a 37.8 s drift, one at 78 m:
-    // a trajectory that takes another branch, flight time 19.64 s vs 20.10 s; see the report).
+    // Measured: 2 of 2560 parcels beyond 1 cm. One at 1.1 cm after a 37.8 s drift; one at 78 m
+    // (design with v_plane = 54.66 of this draw, parcel 36, flight time 19.64 s vs 20.10 s): near
+    // its apex its relative speed sits at the drag crisis (Re = 3e5), where the f64 run steps at
+    // dt_min for a while and the fixed-point run steps across in 0.35 s; f32 follows f64 there.
+    // FIXED_DEBUG=1 prints every parcel beyond 1 cm.
     assert!(
         lmed <= 1e-4 && tmed <= 1e-5,
         "median errors {lmed} m, {tmed} s"

@@ -45,8 +45,14 @@ pub struct FixedVsF64 {
 /// This is what a `--real fixed` crosscheck computes; the host's crosscheck can do the same with
 /// its generic evaluation instantiated at `Fx`.
 pub fn fixed_vs_f64(designs: &[Design<f64>], budget: u32) -> FixedVsF64 {
-    use cropdust_core::fixed::Fx;
-    use cropdust_core::{Fate, ParcelRecord, Real, Scenario, SeedEvaluator};
+    real_vs_f64::<cropdust_core::fixed::Fx>(designs, budget)
+}
+
+/// [`fixed_vs_f64`] for any real type `Fx` (`f32` gives the single-precision figures to compare
+/// the fixed-point ones with): the scenario is `Scenario::<Fx>::seed()` with the budget, the
+/// designs are rounded to `Fx`, and `f64` gets the same inputs.
+pub fn real_vs_f64<Fx: cropdust_core::Real>(designs: &[Design<f64>], budget: u32) -> FixedVsF64 {
+    use cropdust_core::{Fate, ParcelRecord, Scenario, SeedEvaluator};
     let sf = Scenario::<Fx> {
         parcel_budget: Some(budget),
         ..Scenario::seed()
@@ -81,6 +87,7 @@ pub fn fixed_vs_f64(designs: &[Design<f64>], budget: u32) -> FixedVsF64 {
         for (a, b) in recf.iter().zip(&rec64) {
             match (a, b) {
                 (Some(a), Some(b)) if a.fate == b.fate => {
+                    let a: &ParcelRecord<Fx> = a;
                     if a.fate == Fate::Landed {
                         let dx = a.landing[0].to_f64() - b.landing[0];
                         let dy = a.landing[1].to_f64() - b.landing[1];

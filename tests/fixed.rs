@@ -56,9 +56,13 @@ fn fixed_point_evaluator_against_f64() {
     println!("  parcels beyond 1 cm: {over_cm}; beyond 1 ms: {over_ms}");
     // Measured: 2 of 2560 parcels beyond 1 cm. One at 1.1 cm after a 37.8 s drift; one at 78 m
     // (design with v_plane = 54.66 of this draw, parcel 36, flight time 19.64 s vs 20.10 s): near
-    // its apex its relative speed sits at the drag crisis (Re = 3e5), where the f64 run steps at
-    // dt_min for a while and the fixed-point run steps across in 0.35 s; f32 follows f64 there.
-    // FIXED_DEBUG=1 prints every parcel beyond 1 cm.
+    // its apex its speed dips just below the drag crisis (Re = 3e5, 37.03 m/s). The f64 run ends a
+    // step below it and switches to Cd = 0.5; the fixed-point run takes one 0.35 s step (8.33 s to
+    // 8.68 s) whose end speeds are both above it, so the integrator's crisis check (start and end
+    // of a step only) never sees the dip and the parcel keeps Cd = 0.08. With a tighter tolerance
+    // (2e-7) or dt_max = 0.05 s the fixed-point run lands within 2 mm of f64, and f64 lands on the
+    // same branch under 1e-5 relative changes of the drag: an integrator event miss that depends
+    // on the step sequence, not on the number type. FIXED_DEBUG=1 prints every parcel beyond 1 cm.
     assert!(
         lmed <= 1e-4 && tmed <= 1e-5,
         "median errors {lmed} m, {tmed} s"

@@ -7,7 +7,7 @@
 #   firmware-sim/expected-decision-fixed.txt, m4f-fixed.size, m0-fixed.size
 #
 # Real type per board (issue 6), measured with this script (guest instructions per decision):
-#   M0:  f32 (software) 143.3 M, fixed point I32F32 85.8 M (-40 %)  -> default on the M0: fixed
+#   M0:  f32 (software) 143.3 M, fixed point I32F32 84.6 M (-41 %)  -> default on the M0: fixed
 #   M4F: f32 (FPU) 6.57 M, fixed point I32F32 38.1 M (5.8x)        -> default on the M4F: f32
 # Fixed point raises the planner's static RAM from 26.8 to 43.2 KB (64-bit reals), within the
 # boards' 64 KB. On the M0 every f32 operation is a software routine, while fixed-point adds and

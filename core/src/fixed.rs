@@ -291,13 +291,18 @@ fn saturated(negative: bool) -> i64 {
     if negative { i64::MIN } else { i64::MAX }
 }
 
-/// `a * b` for 32-bit `a`, `b`, from four 16 x 16 -> 32-bit products (`MULS`): exact, and on
+/// `a * b` for 32-bit `a`, `b`, from four 16 x 16 -> 32-bit products (`MULS`; two when `a` has
+/// 16 bits): exact, and on
 /// ARMv6-M (no `UMULL`) about a third of the instructions of the `__aeabi_lmul` call that a
 /// `u64` product compiles to there.
 #[inline(always)]
 fn mul32_pieces(a: u32, b: u32) -> u64 {
     let (al, ah) = (a & 0xffff, a >> 16);
     let (bl, bh) = (b & 0xffff, b >> 16);
+    if ah == 0 {
+        // A 16-bit `a` (the integer part of most operands): two products.
+        return (u64::from(al * bh) << 16) + u64::from(al * bl);
+    }
     let (mid, carry) = (al * bh).overflowing_add(ah * bl);
     (u64::from(ah * bh) << 32)
         + (u64::from(carry) << 48)
@@ -345,7 +350,7 @@ fn mul_bits(a: i64, b: i64) -> i64 {
         return saturated(negative);
     }
     let m1 = if a1 == 0 { 0 } else { mul32(a1, b0) };
-    let m2 = if b1 == 0 { 0 } else { mul32(a0, b1) };
+    let m2 = if b1 == 0 { 0 } else { mul32(b1, a0) }; // the integer part first (16-bit path)
     let sum = low
         .checked_add(m1)
         .and_then(|s| s.checked_add(m2))

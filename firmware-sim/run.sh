@@ -3,6 +3,19 @@
 # flash/RAM sizes, and checks them against the checked-in files:
 #   firmware-sim/expected-decision.txt  the decision lines (bit patterns), the same on both boards
 #   firmware-sim/m4f.size, m0.size      llvm-size figures; a growth of more than 10 % fails
+# and the same for the fixed-point build (cargo feature `fixed`, planner in cropdust_core::fixed::Fx):
+#   firmware-sim/expected-decision-fixed.txt, m4f-fixed.size, m0-fixed.size
+#
+# Real type per board (issue 6), measured with this script (guest instructions per decision):
+#   M0:  f32 (software) 143.3 M, fixed point I32F32 84.6 M (-41 %)  -> default on the M0: fixed
+#   M4F: f32 (FPU) 6.57 M, fixed point I32F32 38.1 M (5.8x)        -> default on the M4F: f32
+# Fixed point raises the planner's static RAM from 26.8 to 43.2 KB (64-bit reals), within the
+# boards' 64 KB. On the M0 every f32 operation is a software routine, while fixed-point adds and
+# compares are a few integer instructions and a multiply is four 16 x 16-bit MULS products per
+# 32-bit partial product; on the M4F a hardware f32 operation is one instruction. The M0 ELF of
+# the fixed build contains no soft-float routine (llvm-nm: no __aeabi_f*, __aeabi_d*). Both
+# types give the same decision to 6 decimals (different bits; each is checked bit for bit
+# against the host core in the same type by tests/firmware.rs).
 #
 # Usage: firmware-sim/run.sh [--update]   (--update rewrites the checked-in files)
 # Installs what is missing: the two rustup targets, qemu-system-arm, llvm-size (needs root for apt).
@@ -35,14 +48,21 @@ cd "$here"   # .cargo/config.toml (target, runner) is read from the current dire
 unset RUSTFLAGS CARGO_ENCODED_RUSTFLAGS CARGO_BUILD_TARGET
 status=0
 declare -A name=([thumbv7em-none-eabihf]=m4f [thumbv6m-none-eabi]=m0)
-for target in thumbv7em-none-eabihf thumbv6m-none-eabi; do
-  board="${name[$target]}"
-  echo "== firmware $board ($target)"
-  cargo build --release --target "$target" --quiet
-  elf="target/$target/release/cropdust-firmware"
+# target:features:suffix. The M0's default build is fixed point (build.rs), its f32 build needs
+# the feature `f32`; the M4F's default is f32. Each feature set has its own target directory (the
+# ones tests/firmware.rs uses), so that the builds do not evict each other.
+for variant in thumbv7em-none-eabihf:: thumbv6m-none-eabi:f32: thumbv7em-none-eabihf:fixed:-fixed thumbv6m-none-eabi::-fixed; do
+  IFS=: read -r target feat suffix <<<"$variant"
+  feature=""; tdir="target"
+  if [[ -n $feat ]]; then feature="--features=$feat"; tdir="target/$feat"; fi
+  board="${name[$target]}$suffix"
+  expected="expected-decision$suffix.txt"
+  echo "== firmware $board ($target${feature:+ $feature})"
+  CARGO_TARGET_DIR="$tdir" cargo build --release --target "$target" --quiet $feature
+  elf="$tdir/$target/release/cropdust-firmware"
   out="$(mktemp)"
   set +e
-  cargo run --release --target "$target" --quiet >"$out" 2>&1
+  CARGO_TARGET_DIR="$tdir" cargo run --release --target "$target" --quiet $feature >"$out" 2>&1
   rc=$?
   set -e
   cat "$out"
@@ -50,9 +70,9 @@ for target in thumbv7em-none-eabihf thumbv6m-none-eabi; do
     echo "run.sh: FAIL: firmware $board exited with code $rc"; status=1
   fi
   grep -E '^(decision|pi):' "$out" >"$out.decision" || true
-  if [[ $update == 1 && $board == m4f ]]; then cp "$out.decision" expected-decision.txt; fi
-  if ! diff -u expected-decision.txt "$out.decision"; then
-    echo "run.sh: FAIL: $board decision differs from firmware-sim/expected-decision.txt"; status=1
+  if [[ $update == 1 && $board == m4f* ]]; then cp "$out.decision" "$expected"; fi
+  if ! diff -u "$expected" "$out.decision"; then
+    echo "run.sh: FAIL: $board decision differs from firmware-sim/$expected"; status=1
   fi
 
   # Sizes: flash = .vector_table + .text + .rodata + .data (its load image); static RAM = .data

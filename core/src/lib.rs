@@ -21,6 +21,7 @@ pub mod aircraft;
 pub mod drag;
 pub mod error;
 pub mod eval;
+pub mod fixed;
 pub mod integrate;
 pub mod real;
 pub mod release;

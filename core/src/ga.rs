@@ -121,7 +121,7 @@ impl Settings {
         if self.parents == 0 || self.parents > self.population {
             return Err(Error::OutOfRange("parents"));
         }
-        if self.children % 2 != 0 || self.children > self.parents {
+        if !self.children.is_multiple_of(2) || self.children > self.parents {
             return Err(Error::OutOfRange("children"));
         }
         let sum = self

@@ -158,6 +158,11 @@ fn axpy<R: Real>(x: [R; 3], h: R, y: [R; 3]) -> [R; 3] {
     [x[0] + h * y[0], x[1] + h * y[1], x[2] + h * y[2]]
 }
 
+/// Whether the drag-crisis sampling is skipped by a branch when no crossing is possible: on
+/// 32-bit ARM (lane by lane, no SIMD), yes; on hosts the loop must keep a constant trip count to
+/// vectorise. Same results either way.
+const SKIP_SAMPLING: bool = cfg!(target_arch = "arm");
+
 /// One forward Euler step (seed eqs. 1.4-1.5): `v += h a(r, v)`, `r += h v_old`.
 #[inline(always)]
 pub fn euler<R: Real, D: Accel<R>>(d: &D, r: [R; 3], v: [R; 3], h: R) -> ([R; 3], [R; 3]) {
@@ -423,7 +428,14 @@ pub fn attempt_dp54<R: Real, D: Accel<R>>(
     let mut prev_t = R::ZERO;
     let mut prev_s = s0;
     let mut found = false;
-    for k in 1..=8u32 {
+    // The interpolant stays within B = max(|m0 - D|, |m1 - D|) / 4 (D = s1 - s0) of the chord
+    // between its ends: when sc is outside that band no crossing is possible and the sampling
+    // is skipped (a real branch on the lane-by-lane Cortex-M path; vectorised host code always samples).
+    let dl = s1 - s0;
+    let band = (m0 - dl).abs().max((m1 - dl).abs()) * k!(0.25);
+    let maybe = sc > s0.min(s1) - band && sc < s0.max(s1) + band;
+    let samples = if SKIP_SAMPLING && !maybe { 0 } else { 8u32 };
+    for k in 1..=samples {
         let t = R::from_u32(k) * k!(0.125);
         let (t2, t3) = (t * t, t * t * t);
         let h00 = k!(2.0) * t3 - k!(3.0) * t2 + R::ONE;

@@ -46,8 +46,11 @@ pub fn parcel_count<R: Real>(d: &Design<R>, s: &Scenario<R>) -> Result<Count<R>,
     if window <= R::ZERO {
         return Ok(none);
     }
-    let volume = k!(4.0) / k!(3.0) * R::pi() * d.radius * d.radius * d.radius;
-    let n = (d.zeta * window / volume).floor();
+    // zeta (T_f - T_i) / (4/3 pi R^3), divided by R one factor at a time so that no
+    // intermediate underflows in narrow types (R^3 of a 0.1 mm droplet is 1e-12: zero in the
+    // fixed-point type's 2.3e-10 resolution).
+    let n =
+        (d.zeta * window / (k!(4.0) / k!(3.0) * R::pi() * d.radius) / d.radius / d.radius).floor();
     if !n.is_finite() || n >= k!(1.8e19) {
         return Err(Error::Capacity {
             what: "parcels",

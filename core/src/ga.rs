@@ -377,7 +377,7 @@ impl<R: Real, const NV: usize, const S: usize> Ga<R, NV, S> {
         let record = self.record();
         if !self.is_done() {
             let r = self.settings.readapt_every;
-            if r > 0 && self.done % r == 0 {
+            if r > 0 && self.done.is_multiple_of(r) {
                 let k = self.settings.parents;
                 self.interval = readapt_interval(&self.bounds, &self.genes[0], &self.genes[..k]);
             }

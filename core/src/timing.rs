@@ -344,10 +344,10 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
         let v = pass.state.velocity[1];
         fan.fill([never; 2]);
         let out = ev.evaluate(&design, &mut |rec: &ParcelRecord<R>| {
-            if rec.fate == Fate::Landed {
-                if let Some(l) = fan.get_mut(rec.index as usize) {
-                    *l = [rec.landing[0], rec.landing[1] - v * rec.release_time];
-                }
+            if rec.fate == Fate::Landed
+                && let Some(l) = fan.get_mut(rec.index as usize)
+            {
+                *l = [rec.landing[0], rec.landing[1] - v * rec.release_time];
             }
         })?;
         Ok((m, out.steps))

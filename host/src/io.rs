@@ -69,14 +69,14 @@ pub fn load_host_scenario(name_or_file: Option<&Path>) -> Result<HostScenario, C
             points: None,
         });
     };
-    if !p.exists() {
-        if let Some(s) = p.to_str().and_then(builtin) {
-            return Ok(HostScenario {
-                source: p.display().to_string(),
-                scenario: s,
-                points: None,
-            });
-        }
+    if !p.exists()
+        && let Some(s) = p.to_str().and_then(builtin)
+    {
+        return Ok(HostScenario {
+            source: p.display().to_string(),
+            scenario: s,
+            points: None,
+        });
     }
     let text = read_text(p, "scenario file")?;
     parse_scenario(&text, p)

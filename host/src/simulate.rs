@@ -417,13 +417,13 @@ pub fn plot_design<R: Real>(
 pub fn run(a: SimulateArgs) -> Result<(), CliError> {
     let h = a.scenario.load()?;
     let (d, source) = a.design.load(&h.scenario)?;
-    if let Some(p) = &a.animate {
-        if !p.extension().is_some_and(|e| e.eq_ignore_ascii_case("gif")) {
-            return Err(CliError::input(format!(
-                "{}: the animation is written as GIF: the file must end in .gif",
-                p.display()
-            )));
-        }
+    if let Some(p) = &a.animate
+        && !p.extension().is_some_and(|e| e.eq_ignore_ascii_case("gif"))
+    {
+        return Err(CliError::input(format!(
+            "{}: the animation is written as GIF: the file must end in .gif",
+            p.display()
+        )));
     }
     if let Some(p) = &a.plot {
         plot::format_of(p)?;

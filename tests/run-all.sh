@@ -25,5 +25,16 @@ step "core cross-builds (Cortex-M4F, Cortex-M0)"
 cargo build -p cropdust-core --release --target thumbv7em-none-eabihf
 cargo build -p cropdust-core --release --target thumbv6m-none-eabi
 
-step "host workspace tests (unit, cross-crate, end-to-end)"
+step "firmware: format and lints (its own workspace)"
+(cd firmware-sim && cargo fmt --check \
+  && cargo clippy --release -- -D warnings \
+  && cargo clippy --release --target thumbv6m-none-eabi -- -D warnings)
+
+step "firmware under QEMU: M4F and M0, f32 and fixed point (decisions, sizes, instruction counts)"
+bash firmware-sim/run.sh
+
+step "host workspace tests (unit, cross-crate, end-to-end, firmware vs host)"
 cargo test --workspace
+
+step "f32 / f64 core against the independent f64 reference, every parcel of 50 designs"
+cargo run --release -p cropdust-host -- crosscheck

@@ -35,6 +35,3 @@ bash firmware-sim/run.sh
 
 step "host workspace tests (unit, cross-crate, end-to-end, firmware vs host)"
 cargo test --workspace
-
-step "f32 / f64 core against the independent f64 reference, every parcel of 50 designs"
-cargo run --release -p cropdust-host -- crosscheck

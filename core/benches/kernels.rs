@@ -8,91 +8,54 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use cropdust_core::drag::DragModel;
-use cropdust_core::integrate::{Dynamics, Lane, Stepper, attempt_dp54, attempt_fixed};
 use cropdust_core::rng::{stream, uniform};
 use cropdust_core::scenario::{Scheme, seed_bounds};
 use cropdust_core::targets::TargetField;
-use cropdust_core::wind::WindModel;
 use cropdust_core::{Design, NoSink, Scenario, SeedEvaluator};
 use std::hint::black_box;
-
-fn dynamics(radius: f32) -> Dynamics<f32> {
-    let s = Scenario::<f32>::seed();
-    let p = s.physics;
-    Dynamics {
-        g: p.g,
-        drag: DragModel::new(radius, p.rho_p, p.rho_a, p.mu_f),
-        wind: WindModel::new(&s.wind),
-    }
-}
 
 fn bench_drag(c: &mut Criterion) {
     let d = DragModel::new(0.1_f32, 1000.0, 1.225, 1.8e-5);
     let s2: Vec<f32> = (0..1024).map(|i| (i as f32 * 0.37).powi(2)).collect();
     let mut g = c.benchmark_group("drag");
     g.throughput(Throughput::Elements(s2.len() as u64));
+    let mut out = vec![0.0_f32; s2.len()];
     g.bench_function("factor x1024 (f32)", |b| {
         b.iter(|| {
-            let mut acc = 0.0;
-            for &x in black_box(&s2) {
-                acc += d.factor(x);
+            for (o, &x) in out.iter_mut().zip(black_box(&s2)) {
+                *o = d.factor(x);
             }
-            acc
+            black_box(&out);
         })
     });
     g.finish();
 }
 
-/// 64 lanes in structure-of-arrays form, stepped like the evaluator's sweep.
-struct Soa {
-    lanes: [Lane<f32>; 64],
-}
-
-fn lanes(d: &Dynamics<f32>, st: &Stepper<f32>) -> Soa {
-    let mut s = stream(1);
-    Soa {
-        lanes: core::array::from_fn(|_| {
-            let v = [
-                uniform::<f32>(&mut s) * 50.0,
-                60.0 + uniform::<f32>(&mut s) * 200.0,
-                -150.0,
-            ];
-            st.start(d, [0.0, 0.0, 1.0e6], v, 1.0e9)
-        }),
-    }
-}
-
+/// The evaluator's batch loop per scheme, on one seed design (R = 0.1 m) with a budget of 512
+/// parcels: throughput in parcel-step attempts, so criterion's elements/s is parcel-steps/s
+/// (ns per parcel-step = 1e9 / that), release and retirement included.
 fn bench_step(c: &mut Criterion) {
-    let d = dynamics(0.1);
-    let mut g = c.benchmark_group("batch step (64 lanes)");
-    g.throughput(Throughput::Elements(64));
+    let d = designs()[2];
+    let mut g = c.benchmark_group("batch steps (evaluator loop)");
+    g.sample_size(10);
     for (name, scheme) in [
         ("dp54 default", Scheme::default_adaptive()),
-        ("rk4", Scheme::Rk4 { dt: 0.01 }),
-        ("euler", Scheme::Euler { dt: 1e-3 }),
+        ("rk4 dt=0.01", Scheme::Rk4 { dt: 0.01 }),
+        ("euler dt=0.001", Scheme::Euler { dt: 1e-3 }),
     ] {
-        let st = Stepper::new(scheme);
-        let mut soa = lanes(&d, &st);
-        let mut prev = [([0.0_f32; 3], [0.0_f32; 3]); 64];
+        let mut scen = Scenario::<f32>::seed();
+        scen.scheme = scheme;
+        scen.parcel_budget = Some(512);
+        let mut ev = SeedEvaluator::<f32>::new(&scen).unwrap();
+        let o = ev.evaluate(&d, &mut NoSink).unwrap();
+        println!(
+            "{name}: {} parcels, {:.1} step attempts per parcel",
+            o.simulated,
+            o.steps as f64 / o.simulated as f64
+        );
+        g.throughput(Throughput::Elements(o.steps));
         g.bench_function(name, |b| {
-            b.iter(|| {
-                for (l, p) in soa.lanes.iter_mut().zip(prev.iter_mut()) {
-                    // Keep the lanes in the air so every iteration does the same work.
-                    l.r[2] = 1.0e6;
-                    l.tau = 0.0;
-                    match scheme {
-                        Scheme::Dp54 {
-                            atol_pos,
-                            atol_vel,
-                            dt_max,
-                            ..
-                        } => attempt_dp54(&d, l, p, 1.0 / atol_pos, 1.0 / atol_vel, dt_max, 1e-6),
-                        Scheme::Rk4 { dt } => attempt_fixed::<f32, _, true>(&d, l, p, dt),
-                        Scheme::Euler { dt } => attempt_fixed::<f32, _, false>(&d, l, p, dt),
-                    };
-                }
-                black_box(&soa.lanes[7].v);
-            })
+            b.iter(|| ev.evaluate(black_box(&d), &mut NoSink).unwrap())
         });
     }
     g.finish();

@@ -1,4 +1,4 @@
-//! The file formats of docs/FORMATS.md through the binary: every scenario key round-trips,
+//! The file formats of host/FORMATS.md through the binary: every scenario key round-trips,
 //! unknown keys anywhere are refused with the key and file named.
 
 use std::process::{Command, Output};

@@ -1,5 +1,5 @@
 //! Files in and out: scenario TOML, design JSON/TOML with `--set` overrides, and the helpers that
-//! turn every bad input into one line naming the file, key or value (docs/FORMATS.md).
+//! turn every bad input into one line naming the file, key or value (host/FORMATS.md).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -524,7 +524,7 @@ pub fn scenario_toml(h: &HostScenario) -> String {
     let mut o = String::new();
     o.push_str(&format!(
         "# cropdust scenario ({}). Units SI. Every key is optional: a missing key keeps\n\
-         # the value of `base` (default \"seed\"). docs/FORMATS.md describes every key.\n\n",
+         # the value of `base` (default \"seed\"). host/FORMATS.md describes every key.\n\n",
         h.source
     ));
     o.push_str("# Duration of the pass, s: the design bounds T_i <= T/4 <= T_f <= T, and the truncate horizon.\n");
@@ -651,7 +651,7 @@ pub fn scenario_toml(h: &HostScenario) -> String {
 /// Scenario selection, shared by every subcommand (`#[command(flatten)]`).
 #[derive(clap::Args, Clone, Debug, Default)]
 pub struct ScenarioArgs {
-    /// Scenario: a built-in name (seed, script) or a TOML file (docs/FORMATS.md). Default: seed.
+    /// Scenario: a built-in name (seed, script) or a TOML file (host/FORMATS.md). Default: seed.
     #[arg(long, value_name = "NAME|FILE")]
     pub scenario: Option<PathBuf>,
 }
@@ -666,7 +666,7 @@ impl ScenarioArgs {
 /// Design selection, shared by every subcommand that takes one design (`#[command(flatten)]`).
 #[derive(clap::Args, Clone, Debug, Default)]
 pub struct DesignArgs {
-    /// Design file, JSON or TOML (by extension): the 13 variables by name (docs/FORMATS.md).
+    /// Design file, JSON or TOML (by extension): the 13 variables by name (host/FORMATS.md).
     /// Without it the design starts from the centre of the seed bounds.
     #[arg(long, value_name = "FILE")]
     pub design: Option<PathBuf>,

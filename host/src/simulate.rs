@@ -28,7 +28,7 @@ pub struct SimulateArgs {
     /// Evaluate in f64 instead of the production f32.
     #[arg(long)]
     f64: bool,
-    /// Write one CSV row per parcel (docs/FORMATS.md).
+    /// Write one CSV row per parcel (host/FORMATS.md).
     #[arg(long, value_name = "FILE.csv")]
     landings: Option<PathBuf>,
     /// Draw the top and side views (SVG or PNG by extension).

@@ -16,6 +16,7 @@ use crate::cli_error::CliError;
 use crate::io::{self, HostScenario, ScenarioArgs};
 use crate::reference::{self, BOUNDARY_BAND, RefFate, RefOutcome, RefTolerance};
 use crate::simulate::{HostEvaluator, evaluate_records, evaluator};
+use cropdust_core::fixed::Fx;
 
 /// Landing-point tolerance, m (issue 3, MODEL.md 1).
 pub const TOL_LANDING: f64 = 0.01;
@@ -29,7 +30,8 @@ pub const SLOW_CROSSING: f64 = 0.05;
 /// Why an exemption: Chow's law jumps at Re = 3e5 (Cd 0.5 to 0.080, a sixfold drag change). A
 /// parcel whose |u| passes that threshold slowly (near an apex) spends seconds more or less in
 /// the high-drag regime depending on exactly when, or whether, it crosses; the crossing time
-/// moves by (rounding error of |u|) / (d|u|/dt). With `f32` state (7 digits) and
+/// moves by (rounding error of |u|) / (d|u|/dt). With `f32` state (7 digits; fixed point is
+/// treated alike) and
 /// `|d ln Re/dt|` below 0.05 /s, that alone can exceed the 1 cm bar, whatever the step. The `f64`
 /// core gets no exemption (it meets the bar on every parcel); `f32` parcels that graze the crisis
 /// are counted, reported, and held to this looser cap instead.
@@ -56,6 +58,10 @@ pub struct CrosscheckArgs {
     /// Worker threads (default: all cores).
     #[arg(long, value_name = "N")]
     threads: Option<usize>,
+    /// Also run the core in fixed point (`cropdust_core::fixed::Fx`, I32F32) and compare it with
+    /// the reference under the same bar (slow on the host: combine with --budget).
+    #[arg(long)]
+    fixed: bool,
     /// Check this one design (file and/or --set) instead of K drawn ones.
     #[command(flatten)]
     design: io::DesignArgs,
@@ -167,7 +173,7 @@ pub fn compare<R: Real>(
     hit_targets: &[u32],
     r: &RefOutcome,
 ) -> Comparison {
-    // Only f32 gets the grazing exemption (see GRAZING_CAP).
+    // Only the narrow types (f32, fixed point) get the grazing exemption (see GRAZING_CAP).
     let exempt_grazing = R::MANTISSA_DIGITS < f64::MANTISSA_DIGITS;
     let mut c = Comparison {
         over_bar_slowest_crisis: f64::INFINITY,
@@ -261,6 +267,8 @@ pub struct DesignCheck {
     pub f32: Option<Comparison>,
     /// f64 core vs reference; `None` when the parcel counts differ.
     pub f64: Option<Comparison>,
+    /// Fixed-point core vs reference (with `--fixed`); `None` when not run or not paired.
+    pub fixed: Option<Comparison>,
     /// Reference accepted steps per parcel (mean).
     pub ref_steps: f64,
     /// Reference parcels crossing the drag crisis slower than [`SLOW_CROSSING`].
@@ -280,12 +288,17 @@ fn run_core<R: Real>(ev: &mut HostEvaluator<R>, d: &Design<f64>) -> Result<CoreR
 pub fn check_design(
     ev32: &mut HostEvaluator<f32>,
     ev64: &mut HostEvaluator<f64>,
+    evfx: Option<&mut HostEvaluator<Fx>>,
     sc: &cropdust_core::Scenario<f64>,
     targets: &[[f64; 2]],
     d: &Design<f64>,
 ) -> Result<DesignCheck, CliError> {
     let (o32, r32, h32) = run_core(ev32, d)?;
     let (o64, r64, h64) = run_core(ev64, d)?;
+    let fx = match evfx {
+        Some(ev) => Some(run_core(ev, d)?),
+        None => None,
+    };
     let r = reference::run(sc, targets, d, RefTolerance::default())
         .map_err(|e| CliError::input(e.to_string()))?;
     let n = r.simulated;
@@ -297,6 +310,7 @@ pub fn check_design(
         n_physical: r.n_physical,
         f32: (o32.simulated == n).then(|| compare(&o32, &r32, &h32, &r)),
         f64: (o64.simulated == n).then(|| compare(&o64, &r64, &h64, &r)),
+        fixed: fx.and_then(|(o, rs, hs)| (o.simulated == n).then(|| compare(&o, &rs, &hs, &r))),
         ref_steps,
         slow_crossings: r
             .parcels
@@ -328,9 +342,15 @@ pub fn check_all(
     h: &HostScenario,
     designs: &[Design<f64>],
     threads: Option<usize>,
+    fixed: bool,
 ) -> Result<Vec<DesignCheck>, CliError> {
     let ev32 = evaluator::<f32>(h)?;
     let ev64 = evaluator::<f64>(h)?;
+    let evfx = if fixed {
+        Some(evaluator::<Fx>(h)?)
+    } else {
+        None
+    };
     let targets = io::target_points_f64(h);
     let pb = progress(designs.len() as u64, "crosscheck");
     let res = pool(threads)?.install(|| {
@@ -338,9 +358,9 @@ pub fn check_all(
             .par_iter()
             .with_max_len(1)
             .map_init(
-                || (ev32.clone(), ev64.clone()),
-                |(a, b), d| {
-                    let r = check_design(a, b, &h.scenario, &targets, d);
+                || (ev32.clone(), ev64.clone(), evfx.clone()),
+                |(a, b, c), d| {
+                    let r = check_design(a, b, c.as_mut(), &h.scenario, &targets, d);
                     pb.inc(1);
                     r
                 },
@@ -439,7 +459,7 @@ pub fn run(a: CrosscheckArgs) -> Result<(), CliError> {
         draw_designs(&h.scenario.bounds(), a.seed, a.designs)
     };
     let t0 = Instant::now();
-    let checks = check_all(&h, &designs, a.threads)?;
+    let checks = check_all(&h, &designs, a.threads, a.fixed)?;
     let elapsed = t0.elapsed().as_secs_f64();
     if let Some(p) = &a.csv {
         write_csv(p, &checks)?;
@@ -568,6 +588,9 @@ pub fn run(a: CrosscheckArgs) -> Result<(), CliError> {
     };
     report("f32", &|c: &DesignCheck| c.f32.as_ref());
     report("f64", &|c: &DesignCheck| c.f64.as_ref());
+    if a.fixed {
+        report("fixed", &|c: &DesignCheck| c.fixed.as_ref());
+    }
     let steps: Vec<f64> = checks.iter().map(|c| c.ref_steps).collect();
     println!(
         "reference steps per parcel: mean over designs {:.1}; wall time {:.1} s",

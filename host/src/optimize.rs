@@ -51,20 +51,21 @@ pub struct GaArgs {
     pub bounds: Vec<String>,
 }
 
-/// Scenario settings `optimize` and `study` change on the seed scenario.
+/// Scenario settings `optimize` and `study` change on the scenario.
 #[derive(clap::Args, Clone, Debug)]
 pub struct CostArgs {
-    /// Duration of the pass T, s (sets the T_i, T_f bounds).
-    #[arg(long = "t-total", default_value_t = 2.5)]
-    pub t_total: f32,
-    /// Weight w1 of the missed-target term.
-    #[arg(long, default_value_t = 1.0)]
-    pub w1: f32,
-    /// Weight w2 of the wasted-parcel term.
-    #[arg(long, default_value_t = 1.0)]
-    pub w2: f32,
+    /// Duration of the pass T, s (sets the T_i, T_f bounds). Default: the scenario's (2.5).
+    #[arg(long = "t-total", value_name = "T")]
+    pub t_total: Option<f32>,
+    /// Weight w1 of the missed-target term. Default: the scenario's (1).
+    #[arg(long)]
+    pub w1: Option<f32>,
+    /// Weight w2 of the wasted-parcel term. Default: the scenario's (1).
+    #[arg(long)]
+    pub w2: Option<f32>,
     /// Simulate at most this many computational parcels per evaluation, each standing for
-    /// N / M physical parcels (MODEL.md 3; outputs say so). Default: every physical parcel.
+    /// N / M physical parcels (MODEL.md 3; outputs say so). Default: the scenario's (every
+    /// physical parcel in the seed).
     #[arg(long, value_name = "M")]
     pub parcel_budget: Option<u32>,
     /// Worker threads (0: one per core). The result does not depend on it.
@@ -224,21 +225,28 @@ where
     Ok(records)
 }
 
-/// The seed scenario with the `CostArgs` changes, validated.
-pub fn scenario(c: &CostArgs) -> Result<Scenario<f32>, CliError> {
-    let mut s = Scenario::<f32>::seed();
-    s.t_total = c.t_total;
-    s.w1 = c.w1;
-    s.w2 = c.w2;
-    s.parcel_budget = c.parcel_budget;
+/// `base` with the `CostArgs` changes, validated.
+pub fn scenario(base: &Scenario<f32>, c: &CostArgs) -> Result<Scenario<f32>, CliError> {
+    let mut s = *base;
+    if let Some(t) = c.t_total {
+        s.t_total = t;
+    }
+    if let Some(w) = c.w1 {
+        s.w1 = w;
+    }
+    if let Some(w) = c.w2 {
+        s.w2 = w;
+    }
+    if c.parcel_budget.is_some() {
+        s.parcel_budget = c.parcel_budget;
+    }
     s.validate().map_err(|e| {
+        use cropdust_core::Error as E;
         let opt = match e {
-            cropdust_core::Error::NotPositive("T") | cropdust_core::Error::NonFinite("T") => {
-                "--t-total"
-            }
-            cropdust_core::Error::Negative("w1") | cropdust_core::Error::NonFinite("w1") => "--w1",
-            cropdust_core::Error::Negative("w2") | cropdust_core::Error::NonFinite("w2") => "--w2",
-            cropdust_core::Error::OutOfRange("parcel_budget") => "--parcel-budget",
+            E::NotPositive("T") | E::NonFinite("T") => "--t-total",
+            E::Negative("w1") | E::NonFinite("w1") => "--w1",
+            E::Negative("w2") | E::NonFinite("w2") => "--w2",
+            E::OutOfRange("parcel_budget") => "--parcel-budget",
             _ => "scenario",
         };
         CliError::input(format!("{opt}: {e}"))
@@ -483,7 +491,7 @@ pub fn outcome_json(o: &Outcome<f32>) -> serde_json::Value {
 
 /// Runs the subcommand.
 pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
-    let scenario = scenario(&a.cost)?;
+    let scenario = scenario(&Scenario::<f32>::seed(), &a.cost)?;
     let bounds = a.ga.bounds(scenario.t_total)?;
     let settings = a.ga.settings(a.generations, a.seed);
     let mut ga = HostGa::new_named(&bounds, &VAR_NAMES, &settings).map_err(ga_error)?;

@@ -51,6 +51,10 @@ pub struct GaStudyArgs {
     pub first_seed: u64,
     #[command(flatten)]
     pub cost: CostArgs,
+    /// Simulate every physical parcel (up to ~286k per design: hours per study). By default
+    /// the study uses `--parcel-budget 300` unless another budget is given.
+    #[arg(long, conflicts_with = "parcel_budget")]
+    pub all_parcels: bool,
     /// Write the per-seed results as CSV here.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -68,7 +72,11 @@ pub fn run(a: StudyArgs) -> Result<(), CliError> {
 
 /// `cropdust study ga` on the seed scenario with the core's evaluator.
 fn run_ga(a: &GaStudyArgs) -> Result<(), CliError> {
-    let scenario = scenario(&a.cost)?;
+    let mut cost_args = a.cost.clone();
+    if !a.all_parcels && cost_args.parcel_budget.is_none() {
+        cost_args.parcel_budget = Some(DEFAULT_BUDGET);
+    }
+    let scenario = scenario(&cropdust_core::Scenario::<f32>::seed(), &cost_args)?;
     let bounds = a.ga.bounds(scenario.t_total)?;
     check_designs(&bounds)?;
     let proto = SeedEvaluator::<f32>::new(&scenario)?;
@@ -104,6 +112,12 @@ fn run_ga(a: &GaStudyArgs) -> Result<(), CliError> {
     )?;
     pb.finish_and_clear();
     print!("{}", report(&st));
+    match scenario.parcel_budget {
+        Some(m) => println!(
+            "parcel budget: at most {m} computational parcels per design, each standing for N/{m} physical parcels"
+        ),
+        None => println!("every physical parcel simulated"),
+    }
     println!("threads: {}", pool.current_num_threads());
     if let Some(p) = &a.out {
         write_csv(p, &st)?;
@@ -111,6 +125,9 @@ fn run_ga(a: &GaStudyArgs) -> Result<(), CliError> {
     }
     Ok(())
 }
+
+/// The study's default parcel budget (computational parcels per design).
+pub const DEFAULT_BUDGET: u32 = 300;
 
 /// The methods compared.
 pub const METHODS: [&str; 3] = [

@@ -294,7 +294,12 @@ pub fn fast_log2_f32(x: f32) -> f32 {
 pub fn fast_exp2_f32(y: f32) -> f32 {
     let y = y.clamp_to(-126.0, 127.0);
     const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23
-    let n = (y + MAGIC) - MAGIC;
+    let shifted = y + MAGIC;
+    let n = shifted - MAGIC;
+    // The integer n sits in the low mantissa bits of `shifted` (offset by 2^22): reading it from
+    // there keeps the whole function in vectorisable integer and float operations (a float to
+    // int `as` cast would be scalarised for its saturation rules).
+    let ni = (shifted.to_bits() as i32).wrapping_sub(0x4b40_0000);
     let t = (y - n) * core::f32::consts::LN_2;
     let p = 1.0
         + t * (1.0
@@ -302,7 +307,7 @@ pub fn fast_exp2_f32(y: f32) -> f32 {
                 + t * (1.0 / 6.0
                     + t * (1.0 / 24.0
                         + t * (1.0 / 120.0 + t * (1.0 / 720.0 + t * (1.0 / 5040.0)))))));
-    let scale = f32::from_bits(((n as i32 + 127) as u32) << 23);
+    let scale = f32::from_bits((ni.wrapping_add(127) as u32) << 23);
     p * scale
 }
 
@@ -360,6 +365,25 @@ mod tests {
             }
         }
         assert!(worst < 8e-7, "worst pow error {worst}");
+    }
+
+    /// micromath's approximations, measured against f64 on the same ranges: the reason the
+    /// kernels use `fast_pow` instead (printed with `--nocapture`).
+    #[test]
+    fn micromath_is_too_coarse_for_the_kernels() {
+        let (mut pow_err, mut sqrt_err, mut ours): (f64, f64, f64) = (0.0, 0.0, 0.0);
+        let mut x = 1.0 / 4096.0_f32;
+        while x < 4096.0 {
+            let want = (x as f64).powf(0.71375);
+            pow_err = pow_err.max(rel(micromath::F32Ext::powf(x, 0.71375) as f64, want));
+            ours = ours.max(rel(x.fast_pow(0.71375) as f64, want));
+            sqrt_err = sqrt_err.max(rel(micromath::F32Ext::sqrt(x) as f64, (x as f64).sqrt()));
+            x *= 1.0013;
+        }
+        std::println!(
+            "max relative error: micromath powf {pow_err:.2e}, sqrt {sqrt_err:.2e}; fast_pow {ours:.2e}"
+        );
+        assert!(pow_err > 100.0 * ours && sqrt_err > 100.0 * ours);
     }
 
     #[test]

@@ -9,9 +9,12 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+use cropdust_core::aircraft::Kinematics;
 use cropdust_core::ga::{Ga, Record, Settings};
 use cropdust_core::scenario::{VAR_UNITS, seed_bounds};
-use cropdust_core::{Design, NVARS, NoSink, Outcome, Scenario, SeedEvaluator, VAR_NAMES};
+use cropdust_core::{
+    Design, Fate, NVARS, NoSink, Outcome, ParcelRecord, Scenario, SeedEvaluator, VAR_NAMES,
+};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
@@ -612,14 +615,130 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The top view of `best` on the scenario's field.
+/// The top view of `best` on the scenario's field: targets (hit green, missed red), landing
+/// points (blue; at most 20 000 drawn, evenly spaced), and the aircraft's centre over the pass.
 fn write_top_view(
     path: &Path,
     proto: &SeedEvaluator<f32>,
     best: &[f32; NVARS],
 ) -> Result<(), CliError> {
-    let _ = (path, proto, best);
-    Ok(())
+    use plotters::prelude::*;
+    let err = |e: &dyn std::fmt::Display| CliError::input(format!("{}: {e}", path.display()));
+    let mut ev = proto.clone();
+    let design = Design::from_array(*best);
+    let mut landings: Vec<(f32, f32)> = Vec::new();
+    let outcome = ev
+        .evaluate(&design, &mut |r: &ParcelRecord<f32>| {
+            if matches!(r.fate, Fate::Landed | Fate::Truncated) {
+                landings.push((r.landing[0], r.landing[1]));
+            }
+        })
+        .map_err(|e| err(&e))?;
+    let field = ev.field();
+    let targets: Vec<(f32, f32)> = (0..field.len())
+        .filter_map(|i| field.point(i))
+        .map(|p| (p[0], p[1]))
+        .collect();
+    let mut hit = vec![false; targets.len()];
+    for j in ev.targets_hit() {
+        if let Some(h) = hit.get_mut(j as usize) {
+            *h = true;
+        }
+    }
+    let scenario = ev.scenario();
+    let kin = Kinematics::new(&design, scenario.coordinated);
+    let t_end = scenario.t_total.max(design.t_f);
+    let track: Vec<(f32, f32)> = (0..=200)
+        .map(|i| {
+            let c = kin.centre(t_end * i as f32 / 200.0);
+            (c[0], c[1])
+        })
+        .collect();
+    let step = landings.len().div_ceil(20_000).max(1);
+    let all = targets
+        .iter()
+        .chain(track.iter())
+        .chain(landings.iter().step_by(step));
+    let (mut x0, mut x1, mut y0, mut y1) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
+    for &(x, y) in all.filter(|p| p.0.is_finite() && p.1.is_finite()) {
+        (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+    }
+    if x0 > x1 {
+        (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+    }
+    // Equal scales: a square window around everything, padded by 5 %.
+    let w = (x1 - x0).max(y1 - y0).max(1.0) * 1.1;
+    let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+    let root = SVGBackend::new(path, (800, 800)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!(
+                "best design: Pi = {:.4}, targets hit {}/{}, parcels hit {}/{}{}",
+                outcome.pi,
+                outcome.targets_hit,
+                outcome.targets_total,
+                outcome.parcels_hit,
+                outcome.simulated,
+                if step > 1 {
+                    format!(" (every {step}th landing drawn)")
+                } else {
+                    String::new()
+                }
+            ),
+            ("sans-serif", 16),
+        )
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(
+            (cx - w / 2.0)..(cx + w / 2.0),
+            (cy - w / 2.0)..(cy + w / 2.0),
+        )
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .max_light_lines(2)
+        .x_desc("x (east), m")
+        .y_desc("y (north), m")
+        .draw()
+        .map_err(|e| err(&e))?;
+    let blue = RGBColor(30, 90, 200);
+    chart
+        .draw_series(
+            landings
+                .iter()
+                .step_by(step)
+                .map(|&p| Circle::new(p, 1, blue.mix(0.4).filled())),
+        )
+        .map_err(|e| err(&e))?
+        .label("landing points")
+        .legend(move |(x, y)| Circle::new((x + 10, y), 3, blue.filled()));
+    for (want, colour, label) in [(true, GREEN, "target hit"), (false, RED, "target missed")] {
+        chart
+            .draw_series(
+                targets
+                    .iter()
+                    .zip(&hit)
+                    .filter(|(_, h)| **h == want)
+                    .map(move |(&p, _)| Circle::new(p, 2, colour.filled())),
+            )
+            .map_err(|e| err(&e))?
+            .label(label)
+            .legend(move |(x, y)| Circle::new((x + 10, y), 3, colour.filled()));
+    }
+    chart
+        .draw_series(LineSeries::new(track, BLACK.stroke_width(2)))
+        .map_err(|e| err(&e))?
+        .label("aircraft centre")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))
 }
 
 #[cfg(test)]

@@ -801,6 +801,8 @@ mod tests {
             )
             .unwrap();
         assert!(r.best_cost < 1e-4, "{r:?}");
+        // Memory: the whole GA state for 3 variables and 24 genes is about half a kilobyte.
+        assert!(core::mem::size_of::<Ga<f32, 3, 24>>() <= 600);
         // Capacity larger than the population is fine.
         let g: Ga<f32, 2, 24> = Ga::new(&[(0.0, 1.0); 2], &s).unwrap();
         assert_eq!(g.pending().len(), 16);

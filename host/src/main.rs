@@ -5,9 +5,18 @@
 
 use clap::{Parser, Subcommand};
 
+mod animate;
+mod batch;
 mod cli_error;
+mod crosscheck;
+mod io;
 mod optimize;
+mod plot;
+mod reference;
+mod scenario_cmd;
+mod simulate;
 mod study;
+mod sweep;
 
 use cli_error::CliError;
 
@@ -21,15 +30,58 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Evaluate one design: table or JSON, landing CSV, top/side-view plot, GIF animation.
+    Simulate(simulate::SimulateArgs),
+    /// Evaluate many designs (CSV or JSON lines) in parallel, one result row per design.
+    Batch(batch::BatchArgs),
+    /// A 1-D or 2-D grid over named variables around a base design: CSV and plot.
+    Sweep(sweep::SweepArgs),
+    /// Print a scenario as TOML, list the built-ins, write the target field as CSV.
+    Scenario(scenario_cmd::ScenarioCmdArgs),
+    /// Compare the f32 core, the f64 core and the independent f64 reference on K designs.
+    Crosscheck(crosscheck::CrosscheckArgs),
     /// Run the genetic algorithm on a scenario (the seed assignment by default).
     Optimize(optimize::OptimizeArgs),
     /// Reports that measure the framework (GA quality, integrator convergence, ...).
     Study(study::StudyArgs),
 }
 
+/// Parses the command line; a usage error becomes one line on stderr with exit code 2 (help
+/// and version print as usual).
+fn parse() -> Cli {
+    use clap::error::ErrorKind;
+    match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => match e.kind() {
+            ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => e.exit(),
+            _ => {
+                let text = e.render().to_string();
+                // The message up to the first blank or usage line, joined into one line.
+                let msg: Vec<&str> = text
+                    .lines()
+                    .map(str::trim)
+                    .skip_while(|l| l.is_empty())
+                    .take_while(|l| !l.is_empty() && !l.starts_with("Usage:"))
+                    .collect();
+                let msg = msg.join(" ");
+                let msg = msg.strip_prefix("error: ").unwrap_or(&msg);
+                eprintln!("cropdust: error: {msg} (see --help)");
+                std::process::exit(2);
+            }
+        },
+    }
+}
+
 fn main() {
-    let cli = Cli::parse();
+    let cli = parse();
     let result: Result<(), CliError> = match cli.command {
+        Command::Simulate(a) => simulate::run(a),
+        Command::Batch(a) => batch::run(a),
+        Command::Sweep(a) => sweep::run(a),
+        Command::Scenario(a) => scenario_cmd::run(a),
+        Command::Crosscheck(a) => crosscheck::run(a),
         Command::Optimize(a) => optimize::run(a),
         Command::Study(a) => study::run(a),
     };

@@ -39,6 +39,8 @@ pub enum StudyCommand {
 #[derive(clap::Args)]
 pub struct GaStudyArgs {
     #[command(flatten)]
+    pub scenario: crate::io::ScenarioArgs,
+    #[command(flatten)]
     pub ga: GaArgs,
     /// Generations per GA run (the seed assignment's full budget is 400).
     #[arg(long, default_value_t = 100)]
@@ -70,16 +72,19 @@ pub fn run(a: StudyArgs) -> Result<(), CliError> {
     }
 }
 
-/// `cropdust study ga` on the seed scenario with the core's evaluator.
+/// `cropdust study ga` on the chosen scenario (seed by default) with the core's evaluator.
 fn run_ga(a: &GaStudyArgs) -> Result<(), CliError> {
-    let mut cost_args = a.cost.clone();
-    if !a.all_parcels && cost_args.parcel_budget.is_none() {
-        cost_args.parcel_budget = Some(DEFAULT_BUDGET);
+    let mut host = a.scenario.load()?;
+    host.scenario = scenario(&host.scenario, &a.cost)?;
+    if a.all_parcels {
+        host.scenario.parcel_budget = None;
+    } else if host.scenario.parcel_budget.is_none() {
+        host.scenario.parcel_budget = Some(DEFAULT_BUDGET);
     }
-    let scenario = scenario(&cropdust_core::Scenario::<f32>::seed(), &cost_args)?;
+    let scenario = host.scenario.cast::<f32>();
     let bounds = a.ga.bounds(scenario.t_total)?;
     check_designs(&bounds)?;
-    let proto = SeedEvaluator::<f32>::new(&scenario)?;
+    let proto = crate::simulate::evaluator::<f32>(&host)?;
     let pool = pool(a.cost.threads)?;
     let per_run = a.ga.settings(a.generations, a.first_seed).evaluations();
     let total = per_run.saturating_mul(3).saturating_mul(a.seeds as u64);
@@ -111,6 +116,7 @@ fn run_ga(a: &GaStudyArgs) -> Result<(), CliError> {
         |n| pb.inc(n),
     )?;
     pb.finish_and_clear();
+    println!("scenario: {}", host.source);
     print!("{}", report(&st));
     match scenario.parcel_budget {
         Some(m) => println!(

@@ -53,8 +53,9 @@ pub struct GaStudyArgs {
     pub first_seed: u64,
     #[command(flatten)]
     pub cost: CostArgs,
-    /// Simulate every physical parcel (up to ~286k per design: hours per study). By default
-    /// the study uses `--parcel-budget 300` unless another budget is given.
+    /// Simulate every physical parcel (up to ~286k per design; random designs average ~14k, so
+    /// this is far slower). By default the study uses `--parcel-budget 300` unless the scenario
+    /// or `--parcel-budget` gives one.
     #[arg(long, conflicts_with = "parcel_budget")]
     pub all_parcels: bool,
     /// Write the per-seed results as CSV here.

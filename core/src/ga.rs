@@ -121,7 +121,7 @@ impl Settings {
         if self.parents == 0 || self.parents > self.population {
             return Err(Error::OutOfRange("parents"));
         }
-        if self.children % 2 != 0 || self.children > self.parents {
+        if !self.children.is_multiple_of(2) || self.children > self.parents {
             return Err(Error::OutOfRange("children"));
         }
         let sum = self
@@ -377,7 +377,7 @@ impl<R: Real, const NV: usize, const S: usize> Ga<R, NV, S> {
         let record = self.record();
         if !self.is_done() {
             let r = self.settings.readapt_every;
-            if r > 0 && self.done % r == 0 {
+            if r > 0 && self.done.is_multiple_of(r) {
                 let k = self.settings.parents;
                 self.interval = readapt_interval(&self.bounds, &self.genes[0], &self.genes[..k]);
             }

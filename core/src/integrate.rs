@@ -158,6 +158,11 @@ fn axpy<R: Real>(x: [R; 3], h: R, y: [R; 3]) -> [R; 3] {
     [x[0] + h * y[0], x[1] + h * y[1], x[2] + h * y[2]]
 }
 
+/// Whether the drag-crisis sampling is skipped by a branch when no crossing is possible: on
+/// 32-bit ARM (lane by lane, no SIMD), yes; on hosts the loop must keep a constant trip count to
+/// vectorise. Same results either way.
+const SKIP_SAMPLING: bool = cfg!(target_arch = "arm");
+
 /// One forward Euler step (seed eqs. 1.4-1.5): `v += h a(r, v)`, `r += h v_old`.
 #[inline(always)]
 pub fn euler<R: Real, D: Accel<R>>(d: &D, r: [R; 3], v: [R; 3], h: R) -> ([R; 3], [R; 3]) {
@@ -402,20 +407,61 @@ pub fn attempt_dp54<R: Real, D: Accel<R>>(
     let early = crosses && ok && !forced && theta < k!(0.8);
     let retry = (h * theta.clamp_to(R::ZERO, R::ONE) * k!(1.05)).max(dt_min);
     let next = if early { retry } else { next };
-    // Drag-crisis location: a rejected step whose |u|^2 crosses the jump of Chow's law at
-    // Re = 3e5 is retried to end just past the crossing (linear estimate), instead of being
-    // shrunk by the controller a dozen times around the jump.
-    let s2 = |z: R, v: [R; 3]| {
-        let w = d.wind_at(z);
-        let u = [w[0] - v[0], w[1] - v[1], w[2] - v[2]];
-        u[0] * u[0] + u[1] * u[1] + u[2] * u[2]
-    };
-    let (s0, s1, sc) = (s2(r[2], v), s2(rn[2], vn), d.crisis_s2());
-    let straddles = (s0 > sc) != (s1 > sc);
-    let phi = ((sc - s0) / (s1 - s0)).clamp_to(R::ZERO, R::ONE);
-    let jump = straddles && !ok && phi * h * k!(1.001) < next;
+    // Drag-crisis location. Chow's law jumps at Re = 3e5 (|u|^2 = sc); where a step's |u|^2
+    // crosses sc, the step is retried to end just past the first crossing, like the ground
+    // event, so that the jump only ever falls at the very end of a step, where the error
+    // estimate sees it. Crossings are found on the cubic Hermite interpolant of |u|^2 (values
+    // and slopes -2 u.a at both ends), sampled at eighths of the step: this also catches a
+    // grazing pass whose ends are both on one side (a dip below sc near an apex, which decides
+    // whether a parcel spends seconds in the high-drag regime). A crossing within the first 2 %
+    // of a step is left to the error control (no retry, so no Zeno-like creeping).
+    let w0 = d.wind_at(r[2]);
+    let w1 = d.wind_at(rn[2]);
+    let u0 = [w0[0] - v[0], w0[1] - v[1], w0[2] - v[2]];
+    let u1 = [w1[0] - vn[0], w1[1] - vn[1], w1[2] - vn[2]];
+    let dot = |a: [R; 3], b: [R; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let (s0, s1, sc) = (dot(u0, u0), dot(u1, u1), d.crisis_s2());
+    let two_h = k!(2.0) * h;
+    let (m0, m1) = (-two_h * dot(u0, lane.a), -two_h * dot(u1, an));
+    let above0 = s0 > sc;
+    let mut theta_c = R::ONE;
+    let mut prev_t = R::ZERO;
+    let mut prev_s = s0;
+    let mut found = false;
+    // The interpolant stays within B = max(|m0 - D|, |m1 - D|) / 4 (D = s1 - s0) of the chord
+    // between its ends: when sc is outside that band no crossing is possible and the sampling
+    // is skipped (a real branch on the lane-by-lane Cortex-M path; vectorised host code always samples).
+    let dl = s1 - s0;
+    let band = (m0 - dl).abs().max((m1 - dl).abs()) * k!(0.25);
+    let maybe = sc > s0.min(s1) - band && sc < s0.max(s1) + band;
+    let samples = if SKIP_SAMPLING && !maybe { 0 } else { 8u32 };
+    for k in 1..=samples {
+        let t = R::from_u32(k) * k!(0.125);
+        let (t2, t3) = (t * t, t * t * t);
+        let h00 = k!(2.0) * t3 - k!(3.0) * t2 + R::ONE;
+        let h10 = t3 - k!(2.0) * t2 + t;
+        let h01 = k!(3.0) * t2 - k!(2.0) * t3;
+        let h11 = t3 - t2;
+        // At t = 1 the interpolant is s1 itself.
+        let st = if k == 8 {
+            s1
+        } else {
+            h00 * s0 + h10 * m0 + h01 * s1 + h11 * m1
+        };
+        let cross = !found && ((st > sc) != above0);
+        let f = ((sc - prev_s) / (st - prev_s)).clamp_to(R::ZERO, R::ONE);
+        theta_c = if cross {
+            prev_t + (t - prev_t) * f
+        } else {
+            theta_c
+        };
+        found = found || cross;
+        prev_t = t;
+        prev_s = st;
+    }
+    let jump = found && !forced && theta_c >= k!(0.02) && theta_c < k!(0.98);
     let next = if jump {
-        (h * phi * k!(1.001)).max(dt_min)
+        (h * theta_c * k!(1.001)).max(dt_min)
     } else {
         next
     };
@@ -425,7 +471,7 @@ pub fn attempt_dp54<R: Real, D: Accel<R>>(
         (rn, vn, an),
         h,
         to_horizon,
-        ok && !early,
+        ok && !early && !jump,
         next,
     )
 }

@@ -28,7 +28,7 @@ pub struct SimulateArgs {
     /// Evaluate in f64 instead of the production f32.
     #[arg(long)]
     f64: bool,
-    /// Write one CSV row per parcel (docs/FORMATS.md).
+    /// Write one CSV row per parcel (host/FORMATS.md).
     #[arg(long, value_name = "FILE.csv")]
     landings: Option<PathBuf>,
     /// Draw the top and side views (SVG or PNG by extension).
@@ -417,13 +417,13 @@ pub fn plot_design<R: Real>(
 pub fn run(a: SimulateArgs) -> Result<(), CliError> {
     let h = a.scenario.load()?;
     let (d, source) = a.design.load(&h.scenario)?;
-    if let Some(p) = &a.animate {
-        if !p.extension().is_some_and(|e| e.eq_ignore_ascii_case("gif")) {
-            return Err(CliError::input(format!(
-                "{}: the animation is written as GIF: the file must end in .gif",
-                p.display()
-            )));
-        }
+    if let Some(p) = &a.animate
+        && !p.extension().is_some_and(|e| e.eq_ignore_ascii_case("gif"))
+    {
+        return Err(CliError::input(format!(
+            "{}: the animation is written as GIF: the file must end in .gif",
+            p.display()
+        )));
     }
     if let Some(p) = &a.plot {
         plot::format_of(p)?;

@@ -51,20 +51,21 @@ pub struct GaArgs {
     pub bounds: Vec<String>,
 }
 
-/// Scenario settings `optimize` and `study` change on the seed scenario.
+/// Scenario settings `optimize` and `study` change on the scenario.
 #[derive(clap::Args, Clone, Debug)]
 pub struct CostArgs {
-    /// Duration of the pass T, s (sets the T_i, T_f bounds).
-    #[arg(long = "t-total", default_value_t = 2.5)]
-    pub t_total: f32,
-    /// Weight w1 of the missed-target term.
-    #[arg(long, default_value_t = 1.0)]
-    pub w1: f32,
-    /// Weight w2 of the wasted-parcel term.
-    #[arg(long, default_value_t = 1.0)]
-    pub w2: f32,
+    /// Duration of the pass T, s (sets the T_i, T_f bounds). Default: the scenario's (2.5).
+    #[arg(long = "t-total", value_name = "T")]
+    pub t_total: Option<f64>,
+    /// Weight w1 of the missed-target term. Default: the scenario's (1).
+    #[arg(long)]
+    pub w1: Option<f64>,
+    /// Weight w2 of the wasted-parcel term. Default: the scenario's (1).
+    #[arg(long)]
+    pub w2: Option<f64>,
     /// Simulate at most this many computational parcels per evaluation, each standing for
-    /// N / M physical parcels (MODEL.md 3; outputs say so). Default: every physical parcel.
+    /// N / M physical parcels (MODEL.md 3; outputs say so). Default: the scenario's (every
+    /// physical parcel in the seed).
     #[arg(long, value_name = "M")]
     pub parcel_budget: Option<u32>,
     /// Worker threads (0: one per core). The result does not depend on it.
@@ -75,6 +76,8 @@ pub struct CostArgs {
 /// Arguments of `cropdust optimize`.
 #[derive(clap::Args)]
 pub struct OptimizeArgs {
+    #[command(flatten)]
+    pub scenario: crate::io::ScenarioArgs,
     #[command(flatten)]
     pub ga: GaArgs,
     /// Number of generations G (the initial random population is the first).
@@ -224,21 +227,28 @@ where
     Ok(records)
 }
 
-/// The seed scenario with the `CostArgs` changes, validated.
-pub fn scenario(c: &CostArgs) -> Result<Scenario<f32>, CliError> {
-    let mut s = Scenario::<f32>::seed();
-    s.t_total = c.t_total;
-    s.w1 = c.w1;
-    s.w2 = c.w2;
-    s.parcel_budget = c.parcel_budget;
+/// `base` with the `CostArgs` changes, validated.
+pub fn scenario(base: &Scenario<f64>, c: &CostArgs) -> Result<Scenario<f64>, CliError> {
+    let mut s = *base;
+    if let Some(t) = c.t_total {
+        s.t_total = t;
+    }
+    if let Some(w) = c.w1 {
+        s.w1 = w;
+    }
+    if let Some(w) = c.w2 {
+        s.w2 = w;
+    }
+    if c.parcel_budget.is_some() {
+        s.parcel_budget = c.parcel_budget;
+    }
     s.validate().map_err(|e| {
+        use cropdust_core::Error as E;
         let opt = match e {
-            cropdust_core::Error::NotPositive("T") | cropdust_core::Error::NonFinite("T") => {
-                "--t-total"
-            }
-            cropdust_core::Error::Negative("w1") | cropdust_core::Error::NonFinite("w1") => "--w1",
-            cropdust_core::Error::Negative("w2") | cropdust_core::Error::NonFinite("w2") => "--w2",
-            cropdust_core::Error::OutOfRange("parcel_budget") => "--parcel-budget",
+            E::NotPositive("T") | E::NonFinite("T") => "--t-total",
+            E::Negative("w1") | E::NonFinite("w1") => "--w1",
+            E::Negative("w2") | E::NonFinite("w2") => "--w2",
+            E::OutOfRange("parcel_budget") => "--parcel-budget",
             _ => "scenario",
         };
         CliError::input(format!("{opt}: {e}"))
@@ -484,12 +494,14 @@ pub fn outcome_json(o: &Outcome<f32>) -> serde_json::Value {
 
 /// Runs the subcommand.
 pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
-    let scenario = scenario(&a.cost)?;
+    let mut host = a.scenario.load()?;
+    host.scenario = scenario(&host.scenario, &a.cost)?;
+    let scenario = host.scenario.cast::<f32>();
     let bounds = a.ga.bounds(scenario.t_total)?;
     let settings = a.ga.settings(a.generations, a.seed);
     let mut ga = HostGa::new_named(&bounds, &VAR_NAMES, &settings).map_err(ga_error)?;
     check_designs(&bounds)?;
-    let proto = SeedEvaluator::<f32>::new(&scenario)?;
+    let proto = crate::simulate::evaluator::<f32>(&host)?;
     let pool = pool(a.cost.threads)?;
     if let Some(dir) = &a.out {
         make_dir(dir)?;
@@ -582,7 +594,7 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
         write_history(&dir.join("history.csv"), &records)?;
         write_convergence(&dir.join("convergence.svg"), &records)?;
         let json = serde_json::json!({
-            "scenario": "seed",
+            "scenario": host.source,
             "t_total": scenario.t_total,
             "w1": scenario.w1,
             "w2": scenario.w2,
@@ -596,7 +608,7 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
             "threads": pool.current_num_threads(),
         });
         write_json(&dir.join("best.json"), &json)?;
-        write_top_view(&dir.join("top_view.svg"), &proto, &best)?;
+        write_top_view(&dir.join("top_view.svg"), &proto, &best, &host.source)?;
         println!(
             "wrote {}/{{history.csv, best.json, convergence.svg, top_view.svg}}",
             dir.display()
@@ -605,14 +617,16 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The top view of `best` on the scenario's field.
+/// The top and side views of `best` (helper A's `simulate::plot_design`: targets hit and missed,
+/// landing points, the aircraft's track, sample trajectories).
 fn write_top_view(
     path: &Path,
     proto: &SeedEvaluator<f32>,
     best: &[f32; NVARS],
+    source: &str,
 ) -> Result<(), CliError> {
     let d = cropdust_core::Design::from_array(*best).cast::<f64>();
-    crate::simulate::plot_design(path, proto, &d, "optimize: best design", 12)
+    crate::simulate::plot_design(path, proto, &d, &format!("{source}, best design"), 12)
 }
 
 #[cfg(test)]

@@ -39,6 +39,8 @@ pub enum StudyCommand {
 #[derive(clap::Args)]
 pub struct GaStudyArgs {
     #[command(flatten)]
+    pub scenario: crate::io::ScenarioArgs,
+    #[command(flatten)]
     pub ga: GaArgs,
     /// Generations per GA run (the seed assignment's full budget is 400).
     #[arg(long, default_value_t = 100)]
@@ -51,6 +53,11 @@ pub struct GaStudyArgs {
     pub first_seed: u64,
     #[command(flatten)]
     pub cost: CostArgs,
+    /// Simulate every physical parcel (up to ~286k per design; random designs average ~14k, so
+    /// this is far slower). By default the study uses `--parcel-budget 300` unless the scenario
+    /// or `--parcel-budget` gives one.
+    #[arg(long, conflicts_with = "parcel_budget")]
+    pub all_parcels: bool,
     /// Write the per-seed results as CSV here.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -66,12 +73,19 @@ pub fn run(a: StudyArgs) -> Result<(), CliError> {
     }
 }
 
-/// `cropdust study ga` on the seed scenario with the core's evaluator.
+/// `cropdust study ga` on the chosen scenario (seed by default) with the core's evaluator.
 fn run_ga(a: &GaStudyArgs) -> Result<(), CliError> {
-    let scenario = scenario(&a.cost)?;
+    let mut host = a.scenario.load()?;
+    host.scenario = scenario(&host.scenario, &a.cost)?;
+    if a.all_parcels {
+        host.scenario.parcel_budget = None;
+    } else if host.scenario.parcel_budget.is_none() {
+        host.scenario.parcel_budget = Some(DEFAULT_BUDGET);
+    }
+    let scenario = host.scenario.cast::<f32>();
     let bounds = a.ga.bounds(scenario.t_total)?;
     check_designs(&bounds)?;
-    let proto = SeedEvaluator::<f32>::new(&scenario)?;
+    let proto = crate::simulate::evaluator::<f32>(&host)?;
     let pool = pool(a.cost.threads)?;
     let per_run = a.ga.settings(a.generations, a.first_seed).evaluations();
     let total = per_run.saturating_mul(3).saturating_mul(a.seeds as u64);
@@ -103,7 +117,14 @@ fn run_ga(a: &GaStudyArgs) -> Result<(), CliError> {
         |n| pb.inc(n),
     )?;
     pb.finish_and_clear();
+    println!("scenario: {}", host.source);
     print!("{}", report(&st));
+    match scenario.parcel_budget {
+        Some(m) => println!(
+            "parcel budget: at most {m} computational parcels per design, each standing for N/{m} physical parcels"
+        ),
+        None => println!("every physical parcel simulated"),
+    }
     println!("threads: {}", pool.current_num_threads());
     if let Some(p) = &a.out {
         write_csv(p, &st)?;
@@ -111,6 +132,9 @@ fn run_ga(a: &GaStudyArgs) -> Result<(), CliError> {
     }
     Ok(())
 }
+
+/// The study's default parcel budget (computational parcels per design).
+pub const DEFAULT_BUDGET: u32 = 300;
 
 /// The methods compared.
 pub const METHODS: [&str; 3] = [

@@ -67,6 +67,22 @@ fn fifty_designs_within_the_bar() {
     assert!(o.status.success(), "{out}{err}");
 }
 
+/// The fixed-point core (issue 6) against the reference under the same bar, on 50 designs with
+/// a 64-parcel budget (fixed point is slow on the host).
+#[test]
+fn fixed_point_core_within_the_bar() {
+    let o = cropdust(&["crosscheck", "-k", "50", "--budget", "64", "--fixed"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    let err = String::from_utf8_lossy(&o.stderr);
+    let (l, t, pass) = block(&out, "fixed");
+    assert!(
+        pass,
+        "fixed-point core outside the bar: landing {l} m, flight time {t} s\n{out}"
+    );
+    assert!(l <= 0.01 && t <= 1e-3);
+    assert!(o.status.success(), "{out}{err}");
+}
+
 /// The reference is right, not merely close: with a converged core scheme the f64 core and the
 /// reference agree far inside the bar, on every option of the model (all nozzles, coordinated
 /// turns, octant noise, constant plus log-law wind; and the script's truncate horizon).

@@ -147,7 +147,9 @@ pub fn read_rows(p: &Path, base: &Design<f64>) -> Result<Vec<Row>, CliError> {
 
 /// A thread pool of `threads` workers (default: rayon's choice).
 pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool, CliError> {
-    let mut b = rayon::ThreadPoolBuilder::new();
+    // 16 MiB stacks (virtual memory, touched only as used): the evaluators live on the workers'
+    // stacks, and the fixed-point one's inlined kernels keep frames beyond rayon's 2 MiB default.
+    let mut b = rayon::ThreadPoolBuilder::new().stack_size(16 << 20);
     if let Some(n) = threads {
         if n == 0 {
             return Err(CliError::input("--threads must be at least 1"));

@@ -472,25 +472,6 @@ pub fn check_designs(bounds: &[(f32, f32); NVARS]) -> Result<(), CliError> {
         .map_err(|e| CliError::input(format!("--bound: {e} at the lower bound")))
 }
 
-/// The outcome as JSON.
-pub fn outcome_json(o: &Outcome<f32>) -> serde_json::Value {
-    serde_json::json!({
-        "pi": o.pi,
-        "pi1": o.pi1,
-        "pi2": o.pi2,
-        "n_physical": o.n_physical,
-        "simulated": o.simulated,
-        "weighted": o.weighted(),
-        "landed": o.landed,
-        "lost": o.lost,
-        "truncated": o.truncated,
-        "step_limited": o.step_limited,
-        "targets_total": o.targets_total,
-        "targets_hit": o.targets_hit,
-        "parcels_hit": o.parcels_hit,
-        "steps": o.steps,
-    })
-}
 
 /// Runs the subcommand.
 pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
@@ -601,7 +582,7 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
             "parcel_budget": scenario.parcel_budget,
             "design": design_json(&best),
             "cost": best_cost,
-            "outcome": outcome_json(&outcome),
+            "outcome": crate::simulate::outcome_json(&outcome),
             "ga": settings_json(&settings, &bounds),
             "wall_s": wall.as_secs_f64(),
             "evaluations_per_s": rate,

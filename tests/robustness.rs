@@ -168,5 +168,11 @@ fn every_error_variant_is_reached() {
             ..
         }
     ));
-    // GA_BOUNDS_CHECK
+    // Inverted bounds: the GA's bound check.
+    let mut b = seed_bounds(2.5_f32);
+    b[3] = (1.0, -1.0);
+    assert_eq!(
+        cropdust_core::ga::check_bounds(&b, &cropdust_core::VAR_NAMES),
+        Err(Error::InvertedBounds("omega_z"))
+    );
 }

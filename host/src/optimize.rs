@@ -472,7 +472,6 @@ pub fn check_designs(bounds: &[(f32, f32); NVARS]) -> Result<(), CliError> {
         .map_err(|e| CliError::input(format!("--bound: {e} at the lower bound")))
 }
 
-
 /// Runs the subcommand.
 pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
     let mut host = a.scenario.load()?;

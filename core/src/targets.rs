@@ -47,27 +47,6 @@ impl<R: Real, const C: usize, const G: usize> TargetField<R, C, G> {
     /// Target capacity, `32 * C`.
     pub const CAPACITY: usize = 32 * C;
 
-    fn empty() -> Self {
-        TargetField {
-            len: 0,
-            x: [[R::ZERO; 32]; C],
-            y: [[R::ZERO; 32]; C],
-            sx: [[R::ZERO; 32]; C],
-            sy: [[R::ZERO; 32]; C],
-            order: [[0; 32]; C],
-            hits: [0; C],
-            cell_start: [0; G],
-            nx: 0,
-            ny: 0,
-            x0: R::ZERO,
-            y0: R::ZERO,
-            inv_cell: R::ZERO,
-            h2: -R::ONE,
-            h: R::ZERO,
-            bbox: [R::ZERO; 4],
-        }
-    }
-
     fn check_capacity(n: usize) -> Result<(), Error> {
         if G == 0 || C == 0 || Self::CAPACITY > u16::MAX as usize {
             return Err(Error::Capacity {
@@ -123,7 +102,7 @@ impl<R: Real, const C: usize, const G: usize> TargetField<R, C, G> {
     /// `count` targets uniform in a disk (MODEL.md 4): `r = radius sqrt(U1)`,
     /// `theta = 2 pi U2`, from the stream of `seed`.
     pub fn disk(d: &DiskTargets<R>) -> Result<Self, Error> {
-        let mut f = Self::empty();
+        let mut f = Self::EMPTY;
         f.fill_disk(d)?;
         Ok(f)
     }
@@ -147,7 +126,7 @@ impl<R: Real, const C: usize, const G: usize> TargetField<R, C, G> {
 
     /// A field from explicit points (x, y), m. Non-finite points are refused.
     pub fn from_points(points: &[[R; 2]]) -> Result<Self, Error> {
-        let mut f = Self::empty();
+        let mut f = Self::EMPTY;
         f.fill_points(points)?;
         Ok(f)
     }

@@ -15,6 +15,10 @@ use cropdust_core::{Design, NoSink, Scenario, SeedEvaluator};
 use std::hint::black_box;
 
 fn bench_drag(c: &mut Criterion) {
+    println!(
+        "batch loop: {} (eval::VectorIsa::Auto on this CPU)",
+        cropdust_core::eval::VectorIsa::Auto.effective().name()
+    );
     let d = DragModel::new(0.1_f32, 1000.0, 1.225, 1.8e-5);
     let s2: Vec<f32> = (0..1024).map(|i| (i as f32 * 0.37).powi(2)).collect();
     let mut g = c.benchmark_group("drag");

@@ -168,37 +168,37 @@ struct Lanes<R, const B: usize> {
     meta: [Meta<R>; B],
 }
 
-/// Lanes stepped together by one pass of the vectorised loop.
+/// Lanes stepped together by one pass of the vectorised loop (SSE2 and AVX2: 8; AVX-512: 16).
 const CHUNK: usize = 8;
 
-/// A local copy of [`CHUNK`] lanes (structure of arrays).
-struct Chunk<R> {
-    x: [R; CHUNK],
-    y: [R; CHUNK],
-    z: [R; CHUNK],
-    vx: [R; CHUNK],
-    vy: [R; CHUNK],
-    vz: [R; CHUNK],
-    ax: [R; CHUNK],
-    ay: [R; CHUNK],
-    az: [R; CHUNK],
-    tau: [R; CHUNK],
-    dt: [R; CHUNK],
-    tmax: [R; CHUNK],
-    px: [R; CHUNK],
-    py: [R; CHUNK],
-    pz: [R; CHUNK],
-    pvx: [R; CHUNK],
-    pvy: [R; CHUNK],
-    pvz: [R; CHUNK],
-    ev: [u8; CHUNK],
+/// A local copy of `CH` lanes (structure of arrays).
+struct Chunk<R, const CH: usize> {
+    x: [R; CH],
+    y: [R; CH],
+    z: [R; CH],
+    vx: [R; CH],
+    vy: [R; CH],
+    vz: [R; CH],
+    ax: [R; CH],
+    ay: [R; CH],
+    az: [R; CH],
+    tau: [R; CH],
+    dt: [R; CH],
+    tmax: [R; CH],
+    px: [R; CH],
+    py: [R; CH],
+    pz: [R; CH],
+    pvx: [R; CH],
+    pvy: [R; CH],
+    pvz: [R; CH],
+    ev: [u8; CH],
 }
 
-impl<R: Real> Chunk<R> {
-    /// Lanes `i0..i0 + CHUNK` of `l` (the caller checks `i0 + CHUNK <= B`).
+impl<R: Real, const CH: usize> Chunk<R, CH> {
+    /// Lanes `i0..i0 + CH` of `l` (the caller checks `i0 + CH <= B`).
     #[inline(always)]
     fn load<const B: usize>(l: &Lanes<R, B>, i0: usize) -> Self {
-        let g = |a: &[R; B]| -> [R; CHUNK] { core::array::from_fn(|j| a[i0 + j]) };
+        let g = |a: &[R; B]| -> [R; CH] { core::array::from_fn(|j| a[i0 + j]) };
         Chunk {
             x: g(&l.x),
             y: g(&l.y),
@@ -212,19 +212,19 @@ impl<R: Real> Chunk<R> {
             tau: g(&l.tau),
             dt: g(&l.dt),
             tmax: g(&l.tmax),
-            px: [R::ZERO; CHUNK],
-            py: [R::ZERO; CHUNK],
-            pz: [R::ZERO; CHUNK],
-            pvx: [R::ZERO; CHUNK],
-            pvy: [R::ZERO; CHUNK],
-            pvz: [R::ZERO; CHUNK],
-            ev: [0; CHUNK],
+            px: [R::ZERO; CH],
+            py: [R::ZERO; CH],
+            pz: [R::ZERO; CH],
+            pvx: [R::ZERO; CH],
+            pvy: [R::ZERO; CH],
+            pvz: [R::ZERO; CH],
+            ev: [0; CH],
         }
     }
 
     #[inline(always)]
     fn store<const B: usize>(&self, l: &mut Lanes<R, B>, i0: usize) {
-        let put = |dst: &mut [R; B], src: &[R; CHUNK]| dst[i0..i0 + CHUNK].copy_from_slice(src);
+        let put = |dst: &mut [R; B], src: &[R; CH]| dst[i0..i0 + CH].copy_from_slice(src);
         put(&mut l.x, &self.x);
         put(&mut l.y, &self.y);
         put(&mut l.z, &self.z);
@@ -242,7 +242,7 @@ impl<R: Real> Chunk<R> {
         put(&mut l.pvx, &self.pvx);
         put(&mut l.pvy, &self.pvy);
         put(&mut l.pvz, &self.pvz);
-        l.ev[i0..i0 + CHUNK].copy_from_slice(&self.ev);
+        l.ev[i0..i0 + CH].copy_from_slice(&self.ev);
     }
 }
 
@@ -296,45 +296,61 @@ impl<R: Real, const B: usize> Lanes<R, B> {
     }
 
     /// One attempt for lanes `0..n`: the vectorised sweep, one loop per scheme so that the loop
-    /// body has no switch.
+    /// body has no switch. On x86-64 the loop is compiled three times (SSE2, AVX2, AVX-512) and
+    /// the widest one the CPU has and `isa` allows is run (see [`VectorIsa`]).
     #[inline(never)]
-    fn sweep(&mut self, n: usize, st: &Stepper<R>, d: &Dynamics<R>) {
+    fn sweep(&mut self, n: usize, st: &Stepper<R>, d: &Dynamics<R>, isa: VectorIsa) {
+        #[cfg(target_arch = "x86_64")]
+        match isa {
+            VectorIsa::Auto | VectorIsa::Avx512 if simd::avx512(self, n, st, d) => return,
+            VectorIsa::Auto | VectorIsa::Avx512 | VectorIsa::Avx2 if simd::avx2(self, n, st, d) => {
+                return;
+            }
+            _ => {}
+        }
+        let _ = isa;
+        self.sweep_body::<CHUNK>(n, st, d)
+    }
+
+    /// The sweep's body, inlined into each instruction-set variant of [`Lanes::sweep`].
+    #[inline(always)]
+    fn sweep_body<const CH: usize>(&mut self, n: usize, st: &Stepper<R>, d: &Dynamics<R>) {
         if d.wind.profile {
-            self.sweep_scheme(n, st, d)
+            self.sweep_scheme::<_, CH>(n, st, d)
         } else {
-            self.sweep_scheme(n, st, &integrate::UniformWind(d))
+            self.sweep_scheme::<_, CH>(n, st, &integrate::UniformWind(d))
         }
     }
 
     #[inline(always)]
-    fn sweep_scheme<D: Accel<R>>(&mut self, n: usize, st: &Stepper<R>, d: &D) {
+    fn sweep_scheme<D: Accel<R>, const CH: usize>(&mut self, n: usize, st: &Stepper<R>, d: &D) {
         match st.scheme {
-            Scheme::Euler { dt } => self.sweep_with(n, |l, p| {
-                integrate::attempt_fixed::<R, D, false>(d, l, p, dt)
-            }),
-            Scheme::Rk4 { dt } => self.sweep_with(n, |l, p| {
-                integrate::attempt_fixed::<R, D, true>(d, l, p, dt)
-            }),
+            Scheme::Euler { dt } => self.sweep_with::<_, CH>(n, &FixedStep::<_, _, false>(d, dt)),
+            Scheme::Rk4 { dt } => self.sweep_with::<_, CH>(n, &FixedStep::<_, _, true>(d, dt)),
             Scheme::Dp54 {
                 atol_pos,
                 atol_vel,
                 dt_max,
                 ..
             } => {
-                let (ip, iv, dmin) = (R::ONE / atol_pos, R::ONE / atol_vel, st.dt_min);
-                self.sweep_with(n, |l, p| {
-                    integrate::attempt_dp54(d, l, p, ip, iv, dt_max, dmin)
-                })
+                let step = Dp54Step {
+                    d,
+                    inv_atol_pos: R::ONE / atol_pos,
+                    inv_atol_vel: R::ONE / atol_vel,
+                    dt_max,
+                    dt_min: st.dt_min,
+                };
+                self.sweep_with::<_, CH>(n, &step)
             }
         }
     }
 
-    /// Steps lanes `0..n` in chunks of [`CHUNK`] lanes copied to local arrays: a loop with a
+    /// Steps lanes `0..n` in chunks of `CH` lanes copied to local arrays: a loop with a
     /// constant trip count over non-aliasing locals, which the compiler vectorises without
     /// run-time checks. A chunk may run past `n` into idle lanes (their results are ignored);
     /// lanes past the last full chunk of the buffer are stepped one by one.
     #[inline(always)]
-    fn sweep_with<F: Fn(&mut Lane<R>, &mut ([R; 3], [R; 3])) -> u8>(&mut self, n: usize, f: F) {
+    fn sweep_with<F: LaneStep<R>, const CH: usize>(&mut self, n: usize, f: &F) {
         let n = n.min(B);
         let mut i0 = 0;
         // Chunks pay off only where the loop vectorises; elsewhere (Cortex-M) lanes are stepped
@@ -344,9 +360,9 @@ impl<R: Real, const B: usize> Lanes<R, B> {
             target_arch = "x86",
             target_arch = "aarch64"
         ));
-        while chunked && i0 < n && i0 + CHUNK <= B {
-            let mut c = Chunk::<R>::load(self, i0);
-            for j in 0..CHUNK {
+        while chunked && i0 < n && i0 + CH <= B {
+            let mut c = Chunk::<R, CH>::load(self, i0);
+            for j in 0..CH {
                 let mut l = Lane {
                     r: [c.x[j], c.y[j], c.z[j]],
                     v: [c.vx[j], c.vy[j], c.vz[j]],
@@ -356,7 +372,7 @@ impl<R: Real, const B: usize> Lanes<R, B> {
                     tmax: c.tmax[j],
                 };
                 let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
-                c.ev[j] = f(&mut l, &mut prev);
+                c.ev[j] = f.attempt(&mut l, &mut prev);
                 (c.x[j], c.y[j], c.z[j]) = (l.r[0], l.r[1], l.r[2]);
                 (c.vx[j], c.vy[j], c.vz[j]) = (l.v[0], l.v[1], l.v[2]);
                 (c.ax[j], c.ay[j], c.az[j]) = (l.a[0], l.a[1], l.a[2]);
@@ -365,12 +381,12 @@ impl<R: Real, const B: usize> Lanes<R, B> {
                 (c.pvx[j], c.pvy[j], c.pvz[j]) = (prev.1[0], prev.1[1], prev.1[2]);
             }
             c.store(self, i0);
-            i0 += CHUNK;
+            i0 += CH;
         }
         for i in i0..n {
             let mut l = self.load(i);
             let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
-            let e = f(&mut l, &mut prev);
+            let e = f.attempt(&mut l, &mut prev);
             self.store(i, &l);
             (self.px[i], self.py[i], self.pz[i]) = (prev.0[0], prev.0[1], prev.0[2]);
             (self.pvx[i], self.pvy[i], self.pvz[i]) = (prev.1[0], prev.1[1], prev.1[2]);
@@ -385,6 +401,48 @@ impl<R: Real, const B: usize> Lanes<R, B> {
     }
 }
 
+/// One step attempt of one lane, for the batch loop. A trait with an `#[inline(always)]`
+/// method rather than a closure, so that the attempt is inlined into every instruction-set
+/// variant of the loop (a closure is not forced inline, and a call per lane stops the loop from
+/// vectorising).
+trait LaneStep<R> {
+    fn attempt(&self, lane: &mut Lane<R>, prev: &mut ([R; 3], [R; 3])) -> u8;
+}
+
+/// Forward Euler (`RK4 = false`) or classical RK4 with step `.1`.
+struct FixedStep<'a, R, D, const RK4: bool>(&'a D, R);
+
+impl<R: Real, D: Accel<R>, const RK4: bool> LaneStep<R> for FixedStep<'_, R, D, RK4> {
+    #[inline(always)]
+    fn attempt(&self, lane: &mut Lane<R>, prev: &mut ([R; 3], [R; 3])) -> u8 {
+        integrate::attempt_fixed::<R, D, RK4>(self.0, lane, prev, self.1)
+    }
+}
+
+/// Dormand-Prince 5(4) with its settings prepared once per sweep.
+struct Dp54Step<'a, R, D> {
+    d: &'a D,
+    inv_atol_pos: R,
+    inv_atol_vel: R,
+    dt_max: R,
+    dt_min: R,
+}
+
+impl<R: Real, D: Accel<R>> LaneStep<R> for Dp54Step<'_, R, D> {
+    #[inline(always)]
+    fn attempt(&self, lane: &mut Lane<R>, prev: &mut ([R; 3], [R; 3])) -> u8 {
+        integrate::attempt_dp54(
+            self.d,
+            lane,
+            prev,
+            self.inv_atol_pos,
+            self.inv_atol_vel,
+            self.dt_max,
+            self.dt_min,
+        )
+    }
+}
+
 /// Everything one evaluation needs, with fixed capacities: `B` lanes, `32 * C` targets, `G`
 /// grid cells. Build once per scenario ([`Evaluator::new`]), evaluate many designs. `Clone` it
 /// for each thread.
@@ -393,6 +451,7 @@ pub struct Evaluator<R, const B: usize, const C: usize, const G: usize> {
     scenario: Scenario<R>,
     field: TargetField<R, C, G>,
     lanes: Lanes<R, B>,
+    isa: VectorIsa,
 }
 
 /// The host's evaluator for the seed's sizes: 64 lanes, 1024 targets, 4096 grid cells
@@ -466,6 +525,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
             scenario: *scenario,
             field: TargetField::disk(&scenario.targets)?,
             lanes: Lanes::new(),
+            isa: VectorIsa::Auto,
         })
     }
 
@@ -477,6 +537,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
             scenario: *scenario,
             field: TargetField::from_points(points)?,
             lanes: Lanes::new(),
+            isa: VectorIsa::Auto,
         })
     }
 
@@ -489,6 +550,19 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
             });
         }
         Ok(())
+    }
+
+    /// Limits the vector instructions the batch loop may use (default [`VectorIsa::Auto`]: the
+    /// widest the CPU has). Every choice gives the same bits; this exists to measure and to
+    /// test that.
+    pub fn set_vector_isa(&mut self, isa: VectorIsa) {
+        self.isa = isa;
+    }
+
+    /// The vector instructions the batch loop runs with: the setting, capped by what this CPU
+    /// has (always [`VectorIsa::Baseline`] off x86-64).
+    pub fn vector_isa(&self) -> VectorIsa {
+        self.isa.effective()
     }
 
     /// The scenario.
@@ -606,7 +680,8 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
             if active == 0 {
                 break;
             }
-            self.lanes.sweep(active, &run.stepper, &run.dynamics);
+            self.lanes
+                .sweep(active, &run.stepper, &run.dynamics, self.isa);
             out.steps += active as u64;
             // Retire finished lanes (swap-remove).
             let mut i = 0;
@@ -787,6 +862,126 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
     }
 }
 
+/// The vector instruction sets the batch loop is compiled for (x86-64 hosts).
+///
+/// The step kernels are IEEE-754 `+ - * /`, compares and selects, with no fused multiply-add
+/// and no approximate reciprocals, so every variant computes the same bits as the baseline
+/// (test `vector_paths_agree`, every scheme, both precisions): only the number of lanes per instruction
+/// changes. The variant is picked at run time, after CPU detection (`cpufeatures`), so one
+/// binary runs everywhere. Off x86-64 (Cortex-M, aarch64) only the baseline exists.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum VectorIsa {
+    /// The widest variant the CPU supports.
+    #[default]
+    Auto,
+    /// The target's baseline (SSE2 on x86-64): 4 `f32` lanes per instruction.
+    Baseline,
+    /// AVX2: 8 `f32` lanes per instruction.
+    Avx2,
+    /// AVX-512 (F, VL, BW, DQ): 16 `f32` lanes per instruction, 16-lane chunks.
+    Avx512,
+}
+
+impl VectorIsa {
+    /// The variant that runs for this setting on this CPU.
+    pub fn effective(self) -> VectorIsa {
+        #[cfg(target_arch = "x86_64")]
+        {
+            let (avx2, avx512) = simd::detected();
+            match self {
+                VectorIsa::Auto | VectorIsa::Avx512 if avx512 => VectorIsa::Avx512,
+                VectorIsa::Auto | VectorIsa::Avx512 | VectorIsa::Avx2 if avx2 => VectorIsa::Avx2,
+                _ => VectorIsa::Baseline,
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            VectorIsa::Baseline
+        }
+    }
+
+    /// A short name: `auto`, `baseline`, `avx2`, `avx512`.
+    pub fn name(self) -> &'static str {
+        match self {
+            VectorIsa::Auto => "auto",
+            VectorIsa::Baseline => "baseline",
+            VectorIsa::Avx2 => "avx2",
+            VectorIsa::Avx512 => "avx512",
+        }
+    }
+}
+
+/// The AVX2 and AVX-512 compilations of the sweep. The crate's only `unsafe`: calling a
+/// `#[target_feature]` function, which is sound exactly when the CPU has the features; each
+/// call below is guarded by `cpufeatures`' detection (CPUID and the OS's XSAVE state).
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+mod simd {
+    use super::{CHUNK, Lanes};
+    use crate::integrate::{Dynamics, Stepper};
+    use crate::real::Real;
+
+    cpufeatures::new!(has_avx2, "avx2");
+    cpufeatures::new!(has_avx512, "avx512f", "avx512vl", "avx512bw", "avx512dq");
+
+    /// Whether the CPU has (AVX2, AVX-512 F/VL/BW/DQ); detected once, then cached.
+    pub(super) fn detected() -> (bool, bool) {
+        (has_avx2::get(), has_avx512::get())
+    }
+
+    /// Runs the AVX2 sweep and returns `true`, or returns `false` when the CPU lacks AVX2.
+    pub(super) fn avx2<R: Real, const B: usize>(
+        l: &mut Lanes<R, B>,
+        n: usize,
+        st: &Stepper<R>,
+        d: &Dynamics<R>,
+    ) -> bool {
+        if !has_avx2::get() {
+            return false;
+        }
+        // SAFETY: the CPU has AVX2 (checked just above).
+        unsafe { sweep_avx2(l, n, st, d) };
+        true
+    }
+
+    /// Runs the AVX-512 sweep (16-lane chunks) and returns `true`, or returns `false` when the
+    /// CPU lacks AVX-512 F/VL/BW/DQ.
+    pub(super) fn avx512<R: Real, const B: usize>(
+        l: &mut Lanes<R, B>,
+        n: usize,
+        st: &Stepper<R>,
+        d: &Dynamics<R>,
+    ) -> bool {
+        if !has_avx512::get() {
+            return false;
+        }
+        // SAFETY: the CPU has AVX-512 F, VL, BW and DQ (checked just above).
+        unsafe { sweep_avx512(l, n, st, d) };
+        true
+    }
+
+    #[target_feature(enable = "avx2")]
+    fn sweep_avx2<R: Real, const B: usize>(
+        l: &mut Lanes<R, B>,
+        n: usize,
+        st: &Stepper<R>,
+        d: &Dynamics<R>,
+    ) {
+        l.sweep_body::<CHUNK>(n, st, d)
+    }
+
+    #[target_feature(enable = "avx2,avx512f,avx512vl,avx512bw,avx512dq")]
+    fn sweep_avx512<R: Real, const B: usize>(
+        l: &mut Lanes<R, B>,
+        n: usize,
+        st: &Stepper<R>,
+        d: &Dynamics<R>,
+    ) {
+        l.sweep_body::<{ 2 * CHUNK }>(n, st, d)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -851,6 +1046,87 @@ mod tests {
             assert_eq!(o1, o64);
             assert_eq!(r1, r7);
             assert_eq!(r1, r64);
+        }
+    }
+
+    fn records_isa<R: Real, const B: usize>(
+        scen: &Scenario<R>,
+        d: &Design<R>,
+        isa: VectorIsa,
+    ) -> (Outcome<R>, std::vec::Vec<ParcelRecord<R>>) {
+        let mut ev = Evaluator::<R, B, 32, 4096>::new(scen).unwrap();
+        ev.set_vector_isa(isa);
+        let mut v = std::vec::Vec::new();
+        let out = ev
+            .evaluate(d, &mut |r: &ParcelRecord<R>| v.push(*r))
+            .unwrap();
+        v.sort_by_key(|r| r.index);
+        (out, v)
+    }
+
+    /// Every instruction-set variant of the batch loop (those this CPU has) gives the same
+    /// bits as the baseline, for every scheme, with and without a wind profile, in f32 and
+    /// f64, with lane buffers that are and are not multiples of the chunk sizes.
+    #[test]
+    fn vector_paths_agree() {
+        fn check<R: Real>(seed: u64) {
+            let mut s = stream(seed);
+            for (k, scheme) in [
+                Scheme::default_adaptive(),
+                Scheme::Rk4 { dt: 0.02 },
+                Scheme::Euler { dt: 0.005 },
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                let mut scen = Scenario::<f64>::seed();
+                scen.scheme = scheme;
+                scen.parcel_budget = Some(300);
+                if k != 1 {
+                    scen.wind.constant = [2.0, -1.0, 0.0];
+                    scen.wind.log_law = Some(crate::scenario::LogLaw {
+                        u_star: 0.4,
+                        z0: 0.05,
+                        direction: 0.9,
+                    });
+                }
+                let scen: Scenario<R> = scen.cast();
+                let d: Design<R> = random_design(&mut s).cast();
+                let (o, r) = records_isa::<R, 64>(&scen, &d, VectorIsa::Baseline);
+                let (o24, r24) = records_isa::<R, 24>(&scen, &d, VectorIsa::Baseline);
+                assert_eq!((o, &r), (o24, &r24));
+                for isa in [VectorIsa::Avx2, VectorIsa::Avx512, VectorIsa::Auto] {
+                    assert_eq!(
+                        records_isa::<R, 64>(&scen, &d, isa),
+                        (o, r.clone()),
+                        "{isa:?}"
+                    );
+                    assert_eq!(
+                        records_isa::<R, 24>(&scen, &d, isa),
+                        (o, r.clone()),
+                        "{isa:?}"
+                    );
+                }
+            }
+        }
+        check::<f32>(11);
+        check::<f64>(12);
+    }
+
+    #[test]
+    fn effective_isa_is_capped_by_the_cpu() {
+        let auto = VectorIsa::Auto.effective();
+        assert_ne!(auto, VectorIsa::Auto);
+        assert_eq!(VectorIsa::Baseline.effective(), VectorIsa::Baseline);
+        // A narrower request is honoured; a wider one is capped at what Auto found.
+        let rank = |i: VectorIsa| {
+            [VectorIsa::Baseline, VectorIsa::Avx2, VectorIsa::Avx512]
+                .iter()
+                .position(|&x| x == i)
+                .unwrap()
+        };
+        for isa in [VectorIsa::Avx2, VectorIsa::Avx512] {
+            assert!(rank(isa.effective()) <= rank(auto).min(rank(isa)));
         }
     }
 

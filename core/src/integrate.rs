@@ -424,7 +424,9 @@ pub fn attempt_dp54<R: Real, D: Accel<R>>(
     let two_h = k!(2.0) * h;
     let (m0, m1) = (-two_h * dot(u0, lane.a), -two_h * dot(u1, an));
     let above0 = s0 > sc;
-    let mut theta_c = R::ONE;
+    // The first crossing's bracket (t_a, s_a) .. (t_b, s_b); the crossing is placed by one
+    // linear interpolation after the loop (one division per step, not one per sample).
+    let (mut t_a, mut s_a, mut t_b, mut s_b) = (R::ZERO, s0, R::ONE, s1);
     let mut prev_t = R::ZERO;
     let mut prev_s = s0;
     let mut found = false;
@@ -449,16 +451,14 @@ pub fn attempt_dp54<R: Real, D: Accel<R>>(
             h00 * s0 + h10 * m0 + h01 * s1 + h11 * m1
         };
         let cross = !found && ((st > sc) != above0);
-        let f = ((sc - prev_s) / (st - prev_s)).clamp_to(R::ZERO, R::ONE);
-        theta_c = if cross {
-            prev_t + (t - prev_t) * f
-        } else {
-            theta_c
-        };
+        (t_a, s_a) = if cross { (prev_t, prev_s) } else { (t_a, s_a) };
+        (t_b, s_b) = if cross { (t, st) } else { (t_b, s_b) };
         found = found || cross;
         prev_t = t;
         prev_s = st;
     }
+    let f = ((sc - s_a) / (s_b - s_a)).clamp_to(R::ZERO, R::ONE);
+    let theta_c = if found { t_a + (t_b - t_a) * f } else { R::ONE };
     let jump = found && !forced && theta_c >= k!(0.02) && theta_c < k!(0.98);
     let next = if jump {
         (h * theta_c * k!(1.001)).max(dt_min)

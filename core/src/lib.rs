@@ -15,7 +15,7 @@
 //! * same seeds, same bits, on every machine.
 #![cfg_attr(not(test), no_std)]
 #![deny(missing_docs)]
-#![forbid(unsafe_code)]
+#![deny(unsafe_code)]
 
 pub mod aircraft;
 pub mod drag;

@@ -9,6 +9,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+use cropdust_core::eval::VectorIsa;
 use cropdust_core::ga::{Ga, Record, Settings};
 use cropdust_core::scenario::{VAR_UNITS, seed_bounds};
 use cropdust_core::{Design, NVARS, NoSink, Outcome, Scenario, SeedEvaluator, VAR_NAMES};
@@ -95,9 +96,24 @@ pub struct OptimizeArgs {
     /// wall time in microseconds) to this file: where the time goes.
     #[arg(long, value_name = "FILE")]
     pub eval_log: Option<PathBuf>,
+    /// Vector instructions of the core's batch loop: auto (the widest this CPU has), baseline
+    /// (SSE2), avx2, avx512. Every choice gives the same bits (core test `vector_paths_agree`);
+    /// for speed comparisons.
+    #[arg(long, value_name = "ISA", default_value = "auto", value_parser = parse_isa)]
+    pub batch_loop: VectorIsa,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+}
+
+fn parse_isa(s: &str) -> Result<VectorIsa, String> {
+    match s {
+        "auto" => Ok(VectorIsa::Auto),
+        "baseline" => Ok(VectorIsa::Baseline),
+        "avx2" => Ok(VectorIsa::Avx2),
+        "avx512" => Ok(VectorIsa::Avx512),
+        _ => Err(format!("'{s}' is not one of auto, baseline, avx2, avx512")),
+    }
 }
 
 impl GaArgs {
@@ -481,7 +497,8 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
     let settings = a.ga.settings(a.generations, a.seed);
     let mut ga = HostGa::new_named(&bounds, &VAR_NAMES, &settings).map_err(ga_error)?;
     check_designs(&bounds)?;
-    let proto = crate::simulate::evaluator::<f32>(&host)?;
+    let mut proto = crate::simulate::evaluator::<f32>(&host)?;
+    proto.set_vector_isa(a.batch_loop);
     let pool = pool(a.cost.threads)?;
     if let Some(dir) = &a.out {
         make_dir(dir)?;
@@ -551,12 +568,13 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
     let evals = ga.evaluations();
     let rate = evals as f64 / wall.as_secs_f64().max(1e-9);
     println!(
-        "best design after {} generations, {} evaluations in {:.2} s ({:.0} evaluations/s, {} threads):",
+        "best design after {} generations, {} evaluations in {:.2} s ({:.0} evaluations/s, {} threads, {} batch loop):",
         settings.generations,
         evals,
         wall.as_secs_f64(),
         rate,
-        pool.current_num_threads()
+        pool.current_num_threads(),
+        proto.vector_isa().name()
     );
     print!("{}", design_table(&best, &bounds));
     println!(

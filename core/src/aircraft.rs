@@ -87,13 +87,26 @@ impl<R: Real> Kinematics<R> {
         }
     }
 
+    /// `(theta, sin theta, cos theta)` of the rotation at time `t`, `theta = |omega| t`.
+    #[inline]
+    fn angle(&self, t: R) -> (R, R, R) {
+        let th = self.rate * t;
+        let (s, c) = th.sin_cos();
+        (th, s, c)
+    }
+
     /// `Rot(omega t) v`.
     pub fn rotate(&self, t: R, v: [R; 3]) -> [R; 3] {
         if self.rate <= R::ZERO {
             return v;
         }
-        let th = self.rate * t;
-        let (s, c) = (th.sin(), th.cos());
+        let (_, s, c) = self.angle(t);
+        self.rotate_sc(s, c, v)
+    }
+
+    /// `Rot(theta) v` given `sin theta`, `cos theta` (`rate > 0`).
+    #[inline]
+    fn rotate_sc(&self, s: R, c: R, v: [R; 3]) -> [R; 3] {
         let kv = cross(self.axis, v);
         let kd = dot(self.axis, v) * (R::ONE - c);
         [
@@ -105,11 +118,16 @@ impl<R: Real> Kinematics<R> {
 
     /// Centre position `r_c(t)`.
     pub fn centre(&self, t: R) -> [R; 3] {
+        self.centre_at(t, self.angle(t))
+    }
+
+    /// [`Kinematics::centre`] with the rotation angle of `t` and its sine and cosine.
+    #[inline]
+    fn centre_at(&self, t: R, (th, sn, cs): (R, R, R)) -> [R; 3] {
         let d = if self.coordinated && self.rate > R::ZERO {
             // Integral of Rot(omega s) v0 over [0, t]:
             // t v0 + t f1(th) (k x v0) + t f2(th) (k x (k x v0)),
             // f1 = (1 - cos th) / th, f2 = 1 - sin th / th (series for small th).
-            let th = self.rate * t;
             let (f1, f2) = if th.abs() < k!(0.02) {
                 let t2 = th * th;
                 (
@@ -117,7 +135,7 @@ impl<R: Real> Kinematics<R> {
                     t2 * (R::ONE / k!(6.0) - t2 / k!(120.0)),
                 )
             } else {
-                ((R::ONE - th.cos()) / th, R::ONE - th.sin() / th)
+                ((R::ONE - cs) / th, R::ONE - sn / th)
             };
             let kv = cross(self.axis, self.v0);
             let kkv = cross(self.axis, kv);
@@ -156,11 +174,74 @@ impl<R: Real> Kinematics<R> {
     pub fn nozzle_dir(&self, t: R) -> [R; 3] {
         self.rotate(t, [R::ZERO, R::ZERO, -R::ONE])
     }
+
+    /// `(nozzle_dir(t), point(i, t), point_velocity(i, t))`, the same values computed with one
+    /// sine and cosine of the rotation angle instead of one per rotation.
+    pub fn release_state(&self, i: usize, t: R) -> ([R; 3], [R; 3], [R; 3]) {
+        let ang = self.angle(t);
+        let (_, s, c) = ang;
+        let rot = |v: [R; 3]| {
+            if self.rate <= R::ZERO {
+                v
+            } else {
+                self.rotate_sc(s, c, v)
+            }
+        };
+        let n0 = rot([R::ZERO, R::ZERO, -R::ONE]);
+        let o = rot(body_point(i));
+        let cp = self.centre_at(t, ang);
+        let vc = if self.coordinated {
+            rot(self.v0)
+        } else {
+            self.v0
+        };
+        let w = cross(self.omega, o);
+        (
+            n0,
+            [cp[0] + o[0], cp[1] + o[1], cp[2] + o[2]],
+            [vc[0] + w[0], vc[1] + w[1], vc[2] + w[2]],
+        )
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `release_state` is the three separate calls, bit for bit, in both precisions, turning
+    /// or not, coordinated or not.
+    #[test]
+    fn release_state_equals_separate_calls() {
+        fn check<R: Real>() {
+            for (k, omega) in [
+                [0.0, 0.0, 0.0],
+                [0.1, -0.2, 0.3],
+                [0.0, 0.0, 1e-4],
+                [2.0, 1.0, -3.0],
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                let mut d = Design::<f64>::seed_midpoint(2.5);
+                d.omega = omega;
+                let d: Design<R> = d.cast();
+                for coordinated in [false, true] {
+                    let kin = Kinematics::new(&d, coordinated);
+                    for j in 0..50 {
+                        let t = R::from_f64(0.137 * j as f64 + 0.01 * k as f64);
+                        for i in NOZZLE_TIPS {
+                            let want =
+                                (kin.nozzle_dir(t), kin.point(i, t), kin.point_velocity(i, t));
+                            assert_eq!(kin.release_state(i, t), want);
+                        }
+                    }
+                }
+            }
+        }
+        check::<f32>();
+        check::<f64>();
+        check::<crate::fixed::Fx>();
+    }
 
     fn design(omega: [f64; 3]) -> Design<f64> {
         let mut d = Design::seed_midpoint(2.5);

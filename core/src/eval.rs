@@ -222,6 +222,31 @@ impl<R: Real, const CH: usize> Chunk<R, CH> {
         }
     }
 
+    /// Lane `j` of the chunk.
+    #[inline(always)]
+    fn lane(&self, j: usize) -> Lane<R> {
+        Lane {
+            r: [self.x[j], self.y[j], self.z[j]],
+            v: [self.vx[j], self.vy[j], self.vz[j]],
+            a: [self.ax[j], self.ay[j], self.az[j]],
+            tau: self.tau[j],
+            dt: self.dt[j],
+            tmax: self.tmax[j],
+        }
+    }
+
+    /// Writes lane `j`'s state after an attempt, the attempt's start and its event.
+    #[inline(always)]
+    fn put(&mut self, j: usize, l: &Lane<R>, prev: &([R; 3], [R; 3]), e: u8) {
+        (self.x[j], self.y[j], self.z[j]) = (l.r[0], l.r[1], l.r[2]);
+        (self.vx[j], self.vy[j], self.vz[j]) = (l.v[0], l.v[1], l.v[2]);
+        (self.ax[j], self.ay[j], self.az[j]) = (l.a[0], l.a[1], l.a[2]);
+        (self.tau[j], self.dt[j]) = (l.tau, l.dt);
+        (self.px[j], self.py[j], self.pz[j]) = (prev.0[0], prev.0[1], prev.0[2]);
+        (self.pvx[j], self.pvy[j], self.pvz[j]) = (prev.1[0], prev.1[1], prev.1[2]);
+        self.ev[j] = e;
+    }
+
     #[inline(always)]
     fn store<const B: usize>(&self, l: &mut Lanes<R, B>, i0: usize) {
         let put = |dst: &mut [R; B], src: &[R; CH]| dst[i0..i0 + CH].copy_from_slice(src);
@@ -362,23 +387,23 @@ impl<R: Real, const B: usize> Lanes<R, B> {
         ));
         while chunked && i0 < n && i0 + CH <= B {
             let mut c = Chunk::<R, CH>::load(self, i0);
+            let mut redo = [false; CH];
             for j in 0..CH {
-                let mut l = Lane {
-                    r: [c.x[j], c.y[j], c.z[j]],
-                    v: [c.vx[j], c.vy[j], c.vz[j]],
-                    a: [c.ax[j], c.ay[j], c.az[j]],
-                    tau: c.tau[j],
-                    dt: c.dt[j],
-                    tmax: c.tmax[j],
-                };
+                let mut l = c.lane(j);
                 let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
-                c.ev[j] = f.attempt(&mut l, &mut prev);
-                (c.x[j], c.y[j], c.z[j]) = (l.r[0], l.r[1], l.r[2]);
-                (c.vx[j], c.vy[j], c.vz[j]) = (l.v[0], l.v[1], l.v[2]);
-                (c.ax[j], c.ay[j], c.az[j]) = (l.a[0], l.a[1], l.a[2]);
-                (c.tau[j], c.dt[j]) = (l.tau, l.dt);
-                (c.px[j], c.py[j], c.pz[j]) = (prev.0[0], prev.0[1], prev.0[2]);
-                (c.pvx[j], c.pvy[j], c.pvz[j]) = (prev.1[0], prev.1[1], prev.1[2]);
+                let (e, again) = f.attempt_vectorised(&mut l, &mut prev);
+                redo[j] = again;
+                c.put(j, &l, &prev, e);
+            }
+            // Lanes whose attempt the vectorised pass could not finish: redone from their old
+            // state (still in `self`) on the scalar path.
+            if redo.iter().any(|&x| x) {
+                for (j, _) in redo.iter().enumerate().filter(|(_, x)| **x) {
+                    let mut l = self.load(i0 + j);
+                    let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
+                    let e = f.attempt(&mut l, &mut prev);
+                    c.put(j, &l, &prev, e);
+                }
             }
             c.store(self, i0);
             i0 += CH;
@@ -407,6 +432,12 @@ impl<R: Real, const B: usize> Lanes<R, B> {
 /// vectorising).
 trait LaneStep<R> {
     fn attempt(&self, lane: &mut Lane<R>, prev: &mut ([R; 3], [R; 3])) -> u8;
+    /// The attempt in the vectorised pass; `true` asks for the lane to be redone with
+    /// [`LaneStep::attempt`] from its old state (its result here is then discarded).
+    #[inline(always)]
+    fn attempt_vectorised(&self, lane: &mut Lane<R>, prev: &mut ([R; 3], [R; 3])) -> (u8, bool) {
+        (self.attempt(lane, prev), false)
+    }
 }
 
 /// Forward Euler (`RK4 = false`) or classical RK4 with step `.1`.
@@ -432,6 +463,20 @@ impl<R: Real, D: Accel<R>> LaneStep<R> for Dp54Step<'_, R, D> {
     #[inline(always)]
     fn attempt(&self, lane: &mut Lane<R>, prev: &mut ([R; 3], [R; 3])) -> u8 {
         integrate::attempt_dp54(
+            self.d,
+            lane,
+            prev,
+            self.inv_atol_pos,
+            self.inv_atol_vel,
+            self.dt_max,
+            self.dt_min,
+        )
+    }
+    /// Without the drag-crisis sampling (no crossing is possible in nearly every attempt); the
+    /// lanes where one is possible are redone.
+    #[inline(always)]
+    fn attempt_vectorised(&self, lane: &mut Lane<R>, prev: &mut ([R; 3], [R; 3])) -> (u8, bool) {
+        integrate::attempt_dp54_scan::<R, D, { integrate::scan::NEVER }>(
             self.d,
             lane,
             prev,

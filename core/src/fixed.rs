@@ -260,6 +260,10 @@ impl Real for Fx {
     fn cos(self) -> Self {
         sin_cos(self).1
     }
+    #[inline]
+    fn sin_cos(self) -> (Self, Self) {
+        sin_cos(self)
+    }
     #[inline(always)]
     fn floor(self) -> Self {
         Fx::from_bits(self.to_bits() & !0xffff_ffff)

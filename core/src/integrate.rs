@@ -158,10 +158,16 @@ fn axpy<R: Real>(x: [R; 3], h: R, y: [R; 3]) -> [R; 3] {
     [x[0] + h * y[0], x[1] + h * y[1], x[2] + h * y[2]]
 }
 
-/// Whether the drag-crisis sampling is skipped by a branch when no crossing is possible: on
-/// 32-bit ARM (lane by lane, no SIMD), yes; on hosts the loop must keep a constant trip count to
-/// vectorise. Same results either way.
-const SKIP_SAMPLING: bool = cfg!(target_arch = "arm");
+/// How [`attempt_dp54_scan`] treats the drag-crisis sampling (see [`attempt_dp54`]).
+pub mod scan {
+    /// Sample only when a crossing is possible (a branch): the scalar path.
+    pub const WHEN_POSSIBLE: u8 = 0;
+    /// Always sample (constant trip count); the reference the others are tested against.
+    pub const ALWAYS: u8 = 1;
+    /// Never sample: the vectorised first pass, which reports whether a crossing was possible;
+    /// the caller redoes those (rare) attempts with [`WHEN_POSSIBLE`].
+    pub const NEVER: u8 = 2;
+}
 
 /// One forward Euler step (seed eqs. 1.4-1.5): `v += h a(r, v)`, `r += h v_old`.
 #[inline(always)]
@@ -379,6 +385,9 @@ pub fn attempt_fixed<R: Real, D: Accel<R>, const RK4: bool>(
 
 /// A Dormand-Prince attempt with error control and ground-event location (see the module
 /// docs). `inv_atol_*` are the reciprocal tolerances.
+///
+/// The drag-crisis scan (below) samples the step only when a crossing is possible; the
+/// result is the same bits as always sampling (test `crisis_scan_skip_is_exact`).
 #[inline(always)]
 pub fn attempt_dp54<R: Real, D: Accel<R>>(
     d: &D,
@@ -389,6 +398,32 @@ pub fn attempt_dp54<R: Real, D: Accel<R>>(
     dt_max: R,
     dt_min: R,
 ) -> u8 {
+    attempt_dp54_scan::<R, D, { scan::WHEN_POSSIBLE }>(
+        d,
+        lane,
+        prev,
+        inv_atol_pos,
+        inv_atol_vel,
+        dt_max,
+        dt_min,
+    )
+    .0
+}
+
+/// [`attempt_dp54`] with the crisis sampling chosen by `SCAN` (a [`scan`] code). Returns the
+/// [`event`] code and whether a crisis crossing was possible in the step. With
+/// [`scan::NEVER`] the lane's new state is only valid when that flag is `false`; otherwise the
+/// attempt must be redone from the old state with another mode.
+#[inline(always)]
+pub fn attempt_dp54_scan<R: Real, D: Accel<R>, const SCAN: u8>(
+    d: &D,
+    lane: &mut Lane<R>,
+    prev: &mut ([R; 3], [R; 3]),
+    inv_atol_pos: R,
+    inv_atol_vel: R,
+    dt_max: R,
+    dt_min: R,
+) -> (u8, bool) {
     let (r, v) = (lane.r, lane.v);
     *prev = (r, v);
     let remaining = lane.tmax - lane.tau;
@@ -432,11 +467,21 @@ pub fn attempt_dp54<R: Real, D: Accel<R>>(
     let mut found = false;
     // The interpolant stays within B = max(|m0 - D|, |m1 - D|) / 4 (D = s1 - s0) of the chord
     // between its ends: when sc is outside that band no crossing is possible and the sampling
-    // is skipped (a real branch on the lane-by-lane Cortex-M path; vectorised host code always samples).
+    // is skipped: by a branch on the scalar path, and on the vectorised host path by redoing the
+    // (rare: ~0.04 % of attempts on the seed designs) lanes where a crossing is possible.
+    // The band is widened by a rounding margin (1e-6 of the magnitudes, several f32 ulps of
+    // every term of a sample), so that a sample that rounds across sc is never skipped: skipping
+    // gives the same bits as always sampling (test `crisis_scan_skip_is_exact`).
     let dl = s1 - s0;
-    let band = (m0 - dl).abs().max((m1 - dl).abs()) * k!(0.25);
+    let margin = (s0.abs() + s1.abs() + m0.abs() + m1.abs()) * k!(1e-6);
+    let band = (m0 - dl).abs().max((m1 - dl).abs()) * k!(0.25) + margin;
     let maybe = sc > s0.min(s1) - band && sc < s0.max(s1) + band;
-    let samples = if SKIP_SAMPLING && !maybe { 0 } else { 8u32 };
+    let samples = match SCAN {
+        scan::ALWAYS => 8u32,
+        scan::NEVER => 0,
+        _ if maybe => 8,
+        _ => 0,
+    };
     for k in 1..=samples {
         let t = R::from_u32(k) * k!(0.125);
         let (t2, t3) = (t * t, t * t * t);
@@ -465,7 +510,7 @@ pub fn attempt_dp54<R: Real, D: Accel<R>>(
     } else {
         next
     };
-    finish_attempt(
+    let e = finish_attempt(
         lane,
         (r, v),
         (rn, vn, an),
@@ -473,7 +518,8 @@ pub fn attempt_dp54<R: Real, D: Accel<R>>(
         to_horizon,
         ok && !early && !jump,
         next,
-    )
+    );
+    (e, maybe)
 }
 
 /// Landing inside a step of length `h` from `(r0, v0)` to `(r1, v1)` with `z0 > 0 >= z1`: the
@@ -525,11 +571,13 @@ pub fn land<R: Real>(r0: [R; 3], v0: [R; 3], r1: [R; 3], v1: [R; 3], h: R) -> (R
             } else {
                 (lo + hi) * k!(0.5)
             };
-            t = if nt >= lo && nt <= hi {
-                nt
-            } else {
-                (lo + hi) * k!(0.5)
-            };
+            let inside = nt >= lo && nt <= hi;
+            // A Newton fixed point inside the bracket: every further iteration would compute
+            // the same f, df, bracket and step, so stopping here changes no bit.
+            if df < R::ZERO && inside && nt == t {
+                break;
+            }
+            t = if inside { nt } else { (lo + hi) * k!(0.5) };
         }
     }
     let x = herm(t, r0[0], h * v0[0], r1[0], h * v1[0]).0;
@@ -620,6 +668,71 @@ mod tests {
         let st = Stepper::new(tight());
         let (_, _, _, vz) = fly(&st, &d, [0.0, 0.0, 2000.0], [0.0, 0.0, 0.0]);
         assert!((vz.abs() / vt - 1.0).abs() < 1e-6, "{} vs {vt}", vz.abs());
+    }
+
+    /// Skipping the crisis sampling where no crossing is possible gives the same bits as
+    /// always sampling, in f32 and f64: whole flights from states whose |u| is near the crisis
+    /// (thrown in every direction, so that some cross it, some graze it near an apex, and the
+    /// steps after a crossing retry start right at it), compared after every attempt.
+    #[test]
+    fn crisis_scan_skip_is_exact() {
+        fn check<R: Real>(seed: u64) {
+            use crate::rng::{stream, uniform};
+            let mut s = stream(seed);
+            let (mut attempts, mut sampled, mut retries) = (0u32, 0u32, 0u32);
+            for _ in 0..400 {
+                let mut u = |a: f64, b: f64| a + (b - a) * uniform::<f64>(&mut s);
+                let radius = u(0.05, 0.2);
+                let d = Dynamics {
+                    g: R::from_f64(9.81),
+                    drag: DragModel::new(
+                        R::from_f64(radius),
+                        R::from_f64(1000.0),
+                        R::from_f64(1.225),
+                        R::from_f64(1.8e-5),
+                    ),
+                    wind: WindModel::new(&Wind::default()),
+                };
+                let speed = libm::sqrt(d.drag.crisis_s2().to_f64()) * u(0.8, 2.0);
+                let (th, ph) = (u(0.0, 3.2), u(0.0, 6.3));
+                let v = [
+                    speed * libm::sin(th) * libm::cos(ph),
+                    speed * libm::sin(th) * libm::sin(ph),
+                    speed * libm::cos(th),
+                ]
+                .map(R::from_f64);
+                let r = [0.0, 0.0, u(5.0, 150.0)].map(R::from_f64);
+                let st = Stepper::new(Scheme::<R>::default_adaptive());
+                let (ia, dt_max, dt_min) = (R::from_f64(5e5), R::from_f64(0.5), st.dt_min);
+                let mut a = st.start(&d, r, v, R::from_f64(60.0));
+                let mut b = a;
+                let mut p = ([R::ZERO; 3], [R::ZERO; 3]);
+                for _ in 0..2000 {
+                    let before = a;
+                    let (ea, maybe) = attempt_dp54_scan::<R, _, { scan::ALWAYS }>(
+                        &d, &mut a, &mut p, ia, ia, dt_max, dt_min,
+                    );
+                    let (eb, _) = attempt_dp54_scan::<R, _, { scan::WHEN_POSSIBLE }>(
+                        &d, &mut b, &mut p, ia, ia, dt_max, dt_min,
+                    );
+                    assert_eq!((ea, a), (eb, b), "from {before:?}");
+                    attempts += 1;
+                    sampled += maybe as u32;
+                    // A crossing retry: not committed, although the error control accepted.
+                    retries += (maybe && a.tau == before.tau && a.dt < before.dt) as u32;
+                    if ea != event::NONE {
+                        break;
+                    }
+                }
+            }
+            assert!(
+                sampled > 100 && sampled < attempts / 2,
+                "{sampled} of {attempts}"
+            );
+            assert!(retries > 50, "{retries}");
+        }
+        check::<f32>(1);
+        check::<f64>(2);
     }
 
     #[test]

@@ -83,6 +83,12 @@ pub trait Real:
     fn sin(self) -> Self;
     /// Cosine (`libm`).
     fn cos(self) -> Self;
+    /// `(sin, cos)`: the same values as [`Real::sin`] and [`Real::cos`], in one call where the
+    /// type computes both together.
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        (self.sin(), self.cos())
+    }
     /// Largest integer not above `self` (`libm`).
     fn floor(self) -> Self;
     /// `self^e` for `self > 0` (normal) and `|e log2(self)| < 126`: fast, vectorisable, same bits on
@@ -176,6 +182,10 @@ impl Real for f32 {
     #[inline(always)]
     fn cos(self) -> Self {
         sincos_f32(self).1
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        sincos_f32(self)
     }
     #[inline(always)]
     fn floor(self) -> Self {

@@ -108,7 +108,8 @@ pub fn noise_direction<R: Real>(s: &mut Stream, noise: Noise) -> [R; 3] {
             let z = R::ONE - k!(2.0) * u1;
             let phi = k!(2.0) * R::pi() * u2;
             let rho = (R::ONE - z * z).max(R::ZERO).sqrt();
-            [rho * phi.cos(), rho * phi.sin(), z]
+            let (sn, cs) = phi.sin_cos();
+            [rho * cs, rho * sn, z]
         }
         Noise::Octant => {
             let v: [R; 3] = [uniform(s), uniform(s), uniform(s)];
@@ -153,7 +154,8 @@ pub fn release<R: Real>(
         Nozzles::All => (index % 3) as u8,
     };
     let tip = NOZZLE_TIPS[nozzle as usize];
-    let n0 = kin.nozzle_dir(time);
+    // One rotation (one sine and cosine) for the nozzle, the tip's position and velocity.
+    let (n0, pos, vt) = kin.release_state(tip, time);
     let raw: [R; 3] = core::array::from_fn(|i| n0[i] + d.amplitude * xi[i]);
     let norm = (raw[0] * raw[0] + raw[1] * raw[1] + raw[2] * raw[2]).sqrt();
     let n = if norm > R::ZERO {
@@ -161,12 +163,11 @@ pub fn release<R: Real>(
     } else {
         n0
     };
-    let vt = kin.point_velocity(tip, time);
     Release {
         index,
         nozzle,
         time,
-        pos: kin.point(tip, time),
+        pos,
         vel: core::array::from_fn(|i| vt[i] + d.v_drop * n[i]),
     }
 }

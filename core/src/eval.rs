@@ -388,11 +388,11 @@ impl<R: Real, const B: usize> Lanes<R, B> {
         while chunked && i0 < n && i0 + CH <= B {
             let mut c = Chunk::<R, CH>::load(self, i0);
             let mut redo = [false; CH];
-            for j in 0..CH {
+            for (j, again) in redo.iter_mut().enumerate() {
                 let mut l = c.lane(j);
                 let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
-                let (e, again) = f.attempt_vectorised(&mut l, &mut prev);
-                redo[j] = again;
+                let e;
+                (e, *again) = f.attempt_vectorised(&mut l, &mut prev);
                 c.put(j, &l, &prev, e);
             }
             // Lanes whose attempt the vectorised pass could not finish: redone from their old

@@ -9,6 +9,7 @@ use std::path::Path;
 use std::sync::Once;
 
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use crate::cli_error::CliError;
@@ -230,23 +231,7 @@ impl Draw for SimPlot {
                 LANDING.mix(0.6),
             ))?;
         }
-        c.draw_series(LineSeries::new(
-            self.track.iter().map(|p| (p[0], p[1])),
-            TRACK.stroke_width(2),
-        ))?
-        .label("aircraft centre")
-        .legend(|(x, y)| PathElement::new([(x - 8, y), (x + 8, y)], TRACK.stroke_width(2)));
-        c.draw_series(LineSeries::new(
-            self.release_track.iter().map(|p| (p[0], p[1])),
-            RELEASE.stroke_width(4),
-        ))?
-        .label("nozzle while spraying")
-        .legend(|(x, y)| PathElement::new([(x - 8, y), (x + 8, y)], RELEASE.stroke_width(4)));
-        c.configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 13))
-            .draw()?;
+        tracks_and_legend(&mut c, &self.track, &self.release_track, |p| (p[0], p[1]))?;
 
         // Side view: altitude along the track (y).
         let mut pts: Vec<[f64; 2]> = self.track.iter().map(|p| [p[1], p[2]]).collect();
@@ -296,25 +281,40 @@ impl Draw for SimPlot {
                     .legend(|(x, y)| PathElement::new([(x - 8, y), (x + 8, y)], LANDING));
             }
         }
-        c.draw_series(LineSeries::new(
-            self.track.iter().map(|p| (p[1], p[2])),
-            TRACK.stroke_width(2),
-        ))?
-        .label("aircraft centre")
-        .legend(|(x, y)| PathElement::new([(x - 8, y), (x + 8, y)], TRACK.stroke_width(2)));
-        c.draw_series(LineSeries::new(
-            self.release_track.iter().map(|p| (p[1], p[2])),
-            RELEASE.stroke_width(4),
-        ))?
-        .label("nozzle while spraying")
-        .legend(|(x, y)| PathElement::new([(x - 8, y), (x + 8, y)], RELEASE.stroke_width(4)));
-        c.configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 13))
-            .draw()?;
+        tracks_and_legend(&mut c, &self.track, &self.release_track, |p| (p[1], p[2]))?;
         Ok(())
     }
+}
+
+/// The aircraft's track and the nozzle's track while spraying, projected by `proj`, then the
+/// legend box (the last thing drawn on the top and side views).
+fn tracks_and_legend<'a, DB: DrawingBackend + 'a>(
+    c: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    track: &[[f64; 3]],
+    release_track: &[[f64; 3]],
+    proj: impl Fn(&[f64; 3]) -> (f64, f64),
+) -> PResult
+where
+    DB::ErrorType: 'static,
+{
+    c.draw_series(LineSeries::new(
+        track.iter().map(&proj),
+        TRACK.stroke_width(2),
+    ))?
+    .label("aircraft centre")
+    .legend(|(x, y)| PathElement::new([(x - 8, y), (x + 8, y)], TRACK.stroke_width(2)));
+    c.draw_series(LineSeries::new(
+        release_track.iter().map(&proj),
+        RELEASE.stroke_width(4),
+    ))?
+    .label("nozzle while spraying")
+    .legend(|(x, y)| PathElement::new([(x - 8, y), (x + 8, y)], RELEASE.stroke_width(4)));
+    c.configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .draw()?;
+    Ok(())
 }
 
 /// The three scores of a sweep, in plot order.

@@ -5,6 +5,9 @@
 #   firmware-sim/m4f.size, m0.size      llvm-size figures; a growth of more than 10 % fails
 # and the same for the fixed-point build (cargo feature `fixed`, planner in cropdust_core::fixed::Fx):
 #   firmware-sim/expected-decision-fixed.txt, m4f-fixed.size, m0-fixed.size
+# and, per board, the stress build's tally (feature `stress`, issue 7) and the panic paths the
+# release ELF links (firmware-sim/panics.sh: symbol and call-site count):
+#   firmware-sim/expected-stress-<board>.txt, panics-<board>.txt
 #
 # Real type per board (issue 6), measured with this script (guest instructions per decision):
 #   M0:  f32 (software) 143.3 M, fixed point I32F32 84.6 M (-41 %)  -> default on the M0: fixed
@@ -47,6 +50,11 @@ cd "$here"   # .cargo/config.toml (target, runner) is read from the current dire
 # A global RUSTFLAGS would replace the config's link flags (-Tlink.x).
 unset RUSTFLAGS CARGO_ENCODED_RUSTFLAGS CARGO_BUILD_TARGET
 status=0
+# The QEMU command lines of .cargo/config.toml's runners (the stress runs call QEMU directly,
+# under their own timeout).
+qemu_args=(-icount shift=0 -semihosting-config enable=on,target=native -nographic -monitor none -serial none)
+m4f_machine="-machine mps2-an386 -cpu cortex-m4"
+m0_machine="-machine lm3s6965evb -cpu cortex-m0"
 declare -A name=([thumbv7em-none-eabihf]=m4f [thumbv6m-none-eabi]=m0)
 # target:features:suffix. The M0's default build is fixed point (build.rs), its f32 build needs
 # the feature `f32`; the M4F's default is f32. Each feature set has its own target directory (the
@@ -111,5 +119,55 @@ setup_instructions ${setup:-0}"
       "RAM $((ram + ${stack:-0})) <= 65536 B: $(verdict "$((ram + ${stack:-0}))" 65536)"
   fi
   rm -f "$out" "$out.decision"
+
+  # Panic paths (issue 7): the panic symbols the release ELF links and their call sites
+  # (firmware-sim/panics.sh), against firmware-sim/panics-<board>.txt. A new symbol or more call
+  # sites fails; `panics.sh --sites <elf>` names each site's source line.
+  plist="panics-$board.txt"
+  pcur="$(bash panics.sh "$elf")"
+  if [[ $update == 1 ]]; then echo "$pcur" >"$plist"; fi
+  echo "panics $board: $(wc -l <<<"$pcur") symbols, $(awk '{s += $NF} END {print s + 0}' <<<"$pcur") call sites"
+  if [[ ! -f "$plist" ]]; then
+    echo "run.sh: FAIL: firmware-sim/$plist missing (run with --update)"; status=1
+  else
+    while read -r sym n; do
+      [[ -z $sym ]] && continue
+      old="$(awk -v s="$sym" '$1 == s {print $2}' "$plist")"
+      if [[ -z $old ]]; then
+        echo "run.sh: FAIL: $board links a new panic path: $sym ($n call sites; panics.sh --sites $elf)"; status=1
+      elif (( n > old )); then
+        echo "run.sh: FAIL: $board: $sym has $n call sites, $old in firmware-sim/$plist (panics.sh --sites $elf)"; status=1
+      elif (( n < old )); then
+        echo "run.sh: note: $board: $sym call sites $old -> $n (update firmware-sim/$plist)"
+      fi
+    done <<<"$pcur"
+  fi
+
+  # The stress build (feature `stress`, issue 7): random and malformed passes through the same
+  # decision; fails on a panic or a contract violation (the firmware exits non-zero) and on a
+  # tally that differs from firmware-sim/expected-stress-<board>.txt (deterministic under
+  # `-icount shift=0`; tests/firmware.rs checks the same tally against the host core).
+  sfeat="stress${feat:+,$feat}"; sdir="target/${sfeat//,/-}"
+  echo "== stress $board ($target --features=$sfeat)"
+  CARGO_TARGET_DIR="$sdir" cargo build --release --target "$target" --quiet --features="$sfeat"
+  sout="$(mktemp)"
+  start=$SECONDS
+  set +e
+  timeout 120 qemu-system-arm "${qemu_args[@]}" $( [[ $target == thumbv6m* ]] && echo "$m0_machine" || echo "$m4f_machine" ) \
+    -kernel "$sdir/$target/release/cropdust-firmware" >"$sout" 2>&1
+  rc=$?
+  set -e
+  grep -v '^Timer with period zero' "$sout" || true
+  echo "stress $board: QEMU wall time $((SECONDS - start)) s"
+  if [[ $rc != 0 ]]; then
+    echo "run.sh: FAIL: stress $board exited with code $rc (a panic, a violation or the timeout)"; status=1
+  fi
+  grep '^stress:' "$sout" >"$sout.tally" || true
+  sexp="expected-stress-$board.txt"
+  if [[ $update == 1 && $rc == 0 ]]; then cp "$sout.tally" "$sexp"; fi
+  if ! diff -u "$sexp" "$sout.tally"; then
+    echo "run.sh: FAIL: stress $board tally differs from firmware-sim/$sexp"; status=1
+  fi
+  rm -f "$sout" "$sout.tally"
 done
 exit $status

@@ -13,6 +13,10 @@ use std::process::Command;
 use cropdust_core::fixed::{Fx, OnboardFx, onboard_decision_fx};
 use cropdust_core::timing::{Onboard, Pass, onboard_decision};
 
+/// The firmware's stress cases and their tally, the same source the `stress` build compiles.
+#[path = "../firmware-sim/src/stress_cases.rs"]
+mod stress_cases;
+
 fn firmware_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("..")
@@ -40,8 +44,9 @@ fn require_tools(target: &str) {
 
 /// Builds and runs the firmware for `target` with the cargo feature `feature` (`""` for none)
 /// under QEMU (the runner of `firmware-sim/.cargo/config.toml`, itself under `timeout`),
-/// returning its output. A build with a feature gets its own target directory,
-/// `target/<feature>` (the one firmware-sim/run.sh uses), so that it does not evict the default.
+/// returning its output. A build with features gets its own target directory,
+/// `target/<features, joined by ->` (the one firmware-sim/run.sh uses), so that it does not
+/// evict the default.
 fn run_firmware_with(target: &str, feature: &str) -> String {
     require_tools(target);
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
@@ -53,7 +58,10 @@ fn run_firmware_with(target: &str, feature: &str) -> String {
         .current_dir(&dir);
     if !feature.is_empty() {
         cmd.args(["--features", feature]);
-        cmd.env("CARGO_TARGET_DIR", dir.join("target").join(feature));
+        cmd.env(
+            "CARGO_TARGET_DIR",
+            dir.join("target").join(feature.replace(',', "-")),
+        );
     }
     let out = cmd
         // The firmware's link flags come from its own config; a global RUSTFLAGS would replace them.
@@ -208,5 +216,114 @@ fn firmware_panic_exits_with_failure() {
     assert!(
         stdout.contains("panic: "),
         "the panic handler prints its reason:\n{stdout}"
+    );
+}
+
+/// The firmware's stress run (cargo feature `stress`, plus `extra`) on `target`, against the
+/// same stress cases run by the host core in the same real type: the `stress:` lines (counts
+/// per outcome and error variant, and the digest of every result's bits) must be identical.
+fn check_stress<R: cropdust_core::Real>(
+    target: &str,
+    extra: &str,
+    real: &str,
+    host: &mut stress_cases::Board<R>,
+    decide: fn(
+        &mut stress_cases::Board<R>,
+        &Pass<R>,
+    ) -> Result<cropdust_core::timing::Decision<R>, cropdust_core::Error>,
+    bits: fn(R) -> u64,
+) {
+    let features = if extra.is_empty() {
+        "stress".to_string()
+    } else {
+        format!("stress,{extra}")
+    };
+    let out = run_firmware_with(target, &features);
+    assert!(out.contains(&format!("real: {real}")), "{out}");
+    // The firmware's case count (a per-build constant of firmware-sim/src/stress.rs).
+    let cases: u32 = out
+        .lines()
+        .find_map(|l| l.strip_prefix("stress: "))
+        .and_then(|l| l.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no `stress: <n> cases` line:\n{out}"));
+    assert!(cases >= 200, "{out}");
+    let tally = stress_cases::run_all(cases, host, decide, bits);
+    assert_eq!(tally.violations, 0, "host: {tally}");
+    assert!(
+        tally.ok > cases / 4 && tally.error_count() > cases / 4,
+        "{tally}"
+    );
+    for (name, n) in stress_cases::ERROR_NAMES.iter().zip(tally.errors) {
+        // InvertedBounds is unreachable through a decision: the pass's bounds are [0, T] with
+        // T validated positive first.
+        assert!(n > 0 || *name == "InvertedBounds", "no {name} in {tally}");
+    }
+    let firmware: Vec<&str> = out.lines().filter(|l| l.starts_with("stress: ")).collect();
+    let want = tally.to_string();
+    let want: Vec<&str> = want.lines().collect();
+    assert_eq!(
+        firmware, want,
+        "{target} ({features}): the firmware's stress tally differs from the host's:\n{out}"
+    );
+}
+
+fn f32_bits(x: f32) -> u64 {
+    u64::from(x.to_bits())
+}
+
+fn fx_bits(x: Fx) -> u64 {
+    x.to_bits() as u64
+}
+
+#[test]
+fn m4f_stress_matches_host() {
+    let mut host = Box::new(Onboard::EMPTY);
+    check_stress(
+        "thumbv7em-none-eabihf",
+        "",
+        "f32",
+        &mut host,
+        onboard_decision,
+        f32_bits,
+    );
+}
+
+#[test]
+fn m0_f32_stress_matches_host() {
+    let mut host = Box::new(Onboard::EMPTY);
+    check_stress(
+        "thumbv6m-none-eabi",
+        "f32",
+        "f32",
+        &mut host,
+        onboard_decision,
+        f32_bits,
+    );
+}
+
+#[test]
+fn m4f_fixed_stress_matches_host() {
+    let mut host = Box::new(OnboardFx::EMPTY);
+    check_stress(
+        "thumbv7em-none-eabihf",
+        "fixed",
+        "fixed point",
+        &mut host,
+        onboard_decision_fx,
+        fx_bits,
+    );
+}
+
+#[test]
+fn m0_fixed_stress_matches_host() {
+    let mut host = Box::new(OnboardFx::EMPTY);
+    check_stress(
+        "thumbv6m-none-eabi",
+        "",
+        "fixed point",
+        &mut host,
+        onboard_decision_fx,
+        fx_bits,
     );
 }

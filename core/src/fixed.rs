@@ -54,7 +54,8 @@
 //! # Conversions
 //!
 //! [`Real::lit`] converts the `f32` constant with `fixed`'s `saturating_from_num` (bit work on
-//! the IEEE pattern, rounding to nearest; no float arithmetic, checked on the Cortex-M0 ELF).
+//! the IEEE pattern, rounding to nearest; no float arithmetic, checked on the Cortex-M0 ELF);
+//! NaN gives `MAX` (`fixed` would panic).
 //! [`Real::from_f64`] maps NaN to `MAX` (so validation reports it non-finite). The random
 //! numbers of [`Real::unit_from_bits`] are exact: the same 24-bit values as in `f32` and `f64`.
 
@@ -200,9 +201,16 @@ impl Real for Fx {
     const MANTISSA_DIGITS: u32 = 32;
     const NAME: &'static str = "i32f32";
 
+    /// NaN gives `MAX` (non-finite, like [`Real::from_f64`]): `fixed`'s conversion panics on
+    /// NaN, and the GA writes its "no finite cost" mean as `lit(NaN)`.
     #[inline(always)]
     fn lit(x32: f32, _x64: f64) -> Self {
-        Fx(I32F32::saturating_from_num(x32))
+        // NaN by its bits (no float compare: no soft-float routine on a Cortex-M0).
+        if x32.to_bits() & 0x7fff_ffff > 0x7f80_0000 {
+            Fx::MAX
+        } else {
+            Fx(I32F32::saturating_from_num(x32))
+        }
     }
     #[inline(always)]
     fn pi() -> Self {
@@ -647,6 +655,26 @@ mod tests {
 
     fn fx(x: f64) -> Fx {
         Fx::from_f64(x)
+    }
+
+    #[test]
+    fn ga_with_no_finite_cost_does_not_panic() {
+        // The GA's record writes its mean as `R::lit(NaN)` when no cost is finite: in `Fx` that
+        // is `MAX` (non-finite), not `fixed`'s panic on NaN.
+        assert_eq!(Fx::lit(f32::NAN, f64::NAN), Fx::MAX);
+        let s = crate::ga::Settings {
+            population: 4,
+            parents: 2,
+            children: 2,
+            new_genes: 0,
+            generations: 2,
+            readapt_every: 1,
+            seed: 1,
+        };
+        let mut ga = crate::ga::Ga::<Fx, 1, 4>::new(&[(Fx::ZERO, Fx::ONE)], &s).unwrap();
+        let rec = ga.tell(&[Fx::MAX; 4]).unwrap();
+        assert!(!rec.mean_cost.is_finite());
+        assert_eq!(rec.finite, 0);
     }
 
     /// Sweeps `x` geometrically over `[lo, hi)`.

@@ -379,7 +379,8 @@ impl<R: Real, const NV: usize, const S: usize> Ga<R, NV, S> {
             let r = self.settings.readapt_every;
             if r > 0 && self.done.is_multiple_of(r) {
                 let k = self.settings.parents;
-                self.interval = readapt_interval(&self.bounds, &self.genes[0], &self.genes[..k]);
+                let parents = self.genes.get(..k).unwrap_or(&[]);
+                self.interval = readapt_interval(&self.bounds, &self.genes[0], parents);
             }
             self.breed();
         } else {
@@ -388,27 +389,35 @@ impl<R: Real, const NV: usize, const S: usize> Ga<R, NV, S> {
         Ok(record)
     }
 
-    /// Stable insertion sort of the population by cost, NaN last.
+    /// Stable insertion sort of the population by cost, NaN last. (Indices are bounded by `S`
+    /// and looked up with `get`, so the firmware links no panic path here.)
     fn rank(&mut self) {
-        let n = self.settings.population;
-        let mut order = [0usize; S];
-        for (i, o) in order.iter_mut().enumerate() {
-            *o = i;
+        let n = self.settings.population.min(S);
+        // (cost, original index) pairs, sorted by cost.
+        let mut order = [(R::ZERO, 0usize); S];
+        for (i, (o, &c)) in order.iter_mut().zip(&self.costs).enumerate() {
+            *o = (c, i);
         }
         for i in 1..n {
             let x = order[i];
             let mut j = i;
-            while j > 0 && before(self.costs[x], self.costs[order[j - 1]]) {
+            while j > 0 && before(x.0, order[j - 1].0) {
                 order[j] = order[j - 1];
                 j -= 1;
             }
             order[j] = x;
         }
         let genes = self.genes;
-        let costs = self.costs;
-        for (i, &o) in order[..n].iter().enumerate() {
-            self.genes[i] = genes[o];
-            self.costs[i] = costs[o];
+        for ((g, c), &(cost, o)) in self
+            .genes
+            .iter_mut()
+            .zip(self.costs.iter_mut())
+            .zip(&order[..n])
+        {
+            if let Some(from) = genes.get(o) {
+                *g = *from;
+            }
+            *c = cost;
         }
     }
 
@@ -416,7 +425,7 @@ impl<R: Real, const NV: usize, const S: usize> Ga<R, NV, S> {
         let n = self.settings.population;
         let mut sum = R::ZERO;
         let mut finite = 0u32;
-        for &c in &self.costs[..n] {
+        for &c in self.costs.iter().take(n) {
             if c.is_finite() {
                 sum += c;
                 finite += 1;
@@ -443,8 +452,11 @@ impl<R: Real, const NV: usize, const S: usize> Ga<R, NV, S> {
         let k = self.settings.parents;
         let c = self.settings.children;
         for p in 0..c / 2 {
-            let a = self.genes[2 * p];
-            let b = self.genes[2 * p + 1];
+            // In range: `c <= k <= population <= S` (checked settings); `get` keeps the
+            // firmware free of panic paths.
+            let (Some(&a), Some(&b)) = (self.genes.get(2 * p), self.genes.get(2 * p + 1)) else {
+                break;
+            };
             let mut child1 = [R::ZERO; NV];
             let mut child2 = [R::ZERO; NV];
             for i in 0..NV {
@@ -461,11 +473,18 @@ impl<R: Real, const NV: usize, const S: usize> Ga<R, NV, S> {
             for (ch, &(lo, hi)) in child2.iter_mut().zip(&self.bounds) {
                 *ch = ch.clamp_to(lo, hi);
             }
-            self.genes[k + 2 * p] = child1;
-            self.genes[k + 2 * p + 1] = child2;
+            if let Some(g) = self.genes.get_mut(k + 2 * p) {
+                *g = child1;
+            }
+            if let Some(g) = self.genes.get_mut(k + 2 * p + 1) {
+                *g = child2;
+            }
         }
-        for i in k + c..self.settings.population {
-            self.genes[i] = self.random_gene();
+        for i in k + c..self.settings.population.min(S) {
+            let g = self.random_gene();
+            if let Some(to) = self.genes.get_mut(i) {
+                *to = g;
+            }
         }
         self.drawn_from = self.interval;
         self.pending_from = k;

@@ -371,6 +371,10 @@ impl<R: Real> Scenario<R> {
         non_negative(self.beta, "beta")?;
         non_negative(self.w1, "w1")?;
         non_negative(self.w2, "w2")?;
+        // `Pi <= w1 + w2`: weights whose sum overflows would give an infinite `Pi`.
+        if !(self.w1 + self.w2).is_finite() {
+            return Err(Error::OutOfRange("w1 + w2"));
+        }
         positive(self.t_total, "T")?;
         if let Horizon::Follow { max_flight_time } = self.horizon {
             positive(max_flight_time, "max_flight_time")?;
@@ -509,5 +513,8 @@ mod tests {
         let mut s = Scenario::<f64>::seed();
         s.parcel_budget = Some(0);
         assert_eq!(s.validate(), Err(Error::OutOfRange("parcel_budget")));
+        let mut s = Scenario::<f32>::seed();
+        (s.w1, s.w2) = (3.0e38, 3.0e38);
+        assert_eq!(s.validate(), Err(Error::OutOfRange("w1 + w2")));
     }
 }

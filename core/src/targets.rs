@@ -157,16 +157,16 @@ impl<R: Real, const C: usize, const G: usize> TargetField<R, C, G> {
     }
 
     fn finish_bbox(&mut self) {
-        let (xs, ys) = (
-            &self.x.as_flattened()[..self.len],
-            &self.y.as_flattened()[..self.len],
-        );
-        let mut b = [xs[0], xs[0], ys[0], ys[0]];
-        for i in 0..self.len {
-            b[0] = b[0].min(xs[i]);
-            b[1] = b[1].max(xs[i]);
-            b[2] = b[2].min(ys[i]);
-            b[3] = b[3].max(ys[i]);
+        let (xs, ys) = (self.x.as_flattened(), self.y.as_flattened());
+        let (Some(&x0), Some(&y0)) = (xs.first(), ys.first()) else {
+            return; // C == 0: refused by check_capacity before any push
+        };
+        let mut b = [x0, x0, y0, y0];
+        for (&x, &y) in xs.iter().zip(ys).take(self.len) {
+            b[0] = b[0].min(x);
+            b[1] = b[1].max(x);
+            b[2] = b[2].min(y);
+            b[3] = b[3].max(y);
         }
         self.bbox = b;
     }
@@ -238,49 +238,62 @@ impl<R: Real, const C: usize, const G: usize> TargetField<R, C, G> {
         self.x0 = xa;
         self.y0 = ya;
         self.inv_cell = R::ONE / cell;
-        // Counting sort by cell.
+        // Counting sort by cell. Every index below is in range (`ncell <= G`, cells
+        // `< ncell`, positions `< len <= 32 C`); `get` instead of indexing keeps the firmware
+        // free of panic paths the compiler cannot prove away.
         let n = self.len;
         let ncell = nx * ny;
-        self.cell_start[..ncell].fill(0);
-        let cell_of = |f: &Self, x: R, y: R| {
-            let cx = (((x - f.x0) * f.inv_cell).floor_i32().max(0) as usize).min(nx - 1);
-            let cy = (((y - f.y0) * f.inv_cell).floor_i32().max(0) as usize).min(ny - 1);
+        let (x0, y0, inv_cell) = (self.x0, self.y0, self.inv_cell);
+        let cell_of = |x: R, y: R| {
+            let cx = (((x - x0) * inv_cell).floor_i32().max(0) as usize).min(nx - 1);
+            let cy = (((y - y0) * inv_cell).floor_i32().max(0) as usize).min(ny - 1);
             cy * nx + cx
         };
+        let (xs, ys) = (self.x.as_flattened(), self.y.as_flattened());
+        let Some(starts) = self.cell_start.get_mut(..ncell) else {
+            return;
+        };
+        starts.fill(0);
         // Count into cell_start[c] (as counts), then exclusive prefix sums.
-        for i in 0..n {
-            let c = cell_of(self, self.x.as_flattened()[i], self.y.as_flattened()[i]);
-            self.cell_start[c] += 1;
+        for (&x, &y) in xs.iter().zip(ys).take(n) {
+            if let Some(s) = starts.get_mut(cell_of(x, y)) {
+                *s += 1;
+            }
         }
         let mut acc = 0u16;
-        for c in 0..ncell {
-            let cnt = self.cell_start[c];
-            self.cell_start[c] = acc;
+        for s in starts.iter_mut() {
+            let cnt = *s;
+            *s = acc;
             acc += cnt;
         }
         // Scatter; `cursor` reuses the hit words' space is not possible, so walk cells again:
         // place each target at start[c] + (number already placed in c), tracked by bumping
         // start and restoring afterwards.
-        for i in 0..n {
-            let (x, y) = (self.x.as_flattened()[i], self.y.as_flattened()[i]);
-            let c = cell_of(self, x, y);
-            let pos = self.cell_start[c] as usize;
-            self.cell_start[c] += 1;
-            self.sx.as_flattened_mut()[pos] = x;
-            self.sy.as_flattened_mut()[pos] = y;
-            self.order.as_flattened_mut()[pos] = i as u16;
+        let (sx, sy) = (self.sx.as_flattened_mut(), self.sy.as_flattened_mut());
+        let order = self.order.as_flattened_mut();
+        for (i, (&x, &y)) in xs.iter().zip(ys).take(n).enumerate() {
+            let Some(s) = starts.get_mut(cell_of(x, y)) else {
+                continue;
+            };
+            let pos = *s as usize;
+            *s += 1;
+            if let (Some(px), Some(py), Some(o)) =
+                (sx.get_mut(pos), sy.get_mut(pos), order.get_mut(pos))
+            {
+                (*px, *py, *o) = (x, y, i as u16);
+            }
         }
         // Each start now equals the next cell's start: shift back by one cell.
-        for c in (1..ncell).rev() {
-            self.cell_start[c] = self.cell_start[c - 1];
+        let mut prev = 0u16;
+        for s in starts.iter_mut() {
+            (*s, prev) = (prev, *s);
         }
-        self.cell_start[0] = 0;
     }
 
     #[inline]
     fn run_end(&self, c: usize) -> usize {
         if c + 1 < self.nx * self.ny {
-            self.cell_start[c + 1] as usize
+            self.cell_start.get(c + 1).map_or(self.len, |&s| s as usize)
         } else {
             self.len
         }
@@ -306,12 +319,15 @@ impl<R: Real, const C: usize, const G: usize> TargetField<R, C, G> {
         let mut any = 0u32;
         let (sx, sy) = (self.sx.as_flattened(), self.sy.as_flattened());
         for cy in cy0..=cy1 {
-            let a = self.cell_start[cy * self.nx + cx0] as usize;
-            let b = self.run_end(cy * self.nx + cx1).min(self.len);
-            if a >= b {
+            let Some(&a) = self.cell_start.get(cy * self.nx + cx0) else {
                 continue;
-            }
-            for (j, (&tx, &ty)) in sx[a..b].iter().zip(&sy[a..b]).enumerate() {
+            };
+            let a = a as usize;
+            let b = self.run_end(cy * self.nx + cx1).min(self.len);
+            let (Some(rx), Some(ry)) = (sx.get(a..b), sy.get(a..b)) else {
+                continue; // a >= b: an empty run
+            };
+            for (j, (&tx, &ty)) in rx.iter().zip(ry).enumerate() {
                 let (dx, dy) = (tx - x, ty - y);
                 let j = a + j;
                 if BRANCH_FREE {

@@ -441,11 +441,13 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
         let mut genes = [[R::ZERO; 2]; S];
         while !ga.is_done() {
             let pending = ga.pending();
-            let m = pending.len();
+            // At most `S` (the GA's capacity); the bound lets the compiler drop the slices'
+            // index checks (no panic path in the firmware).
+            let m = pending.len().min(S);
             for (g, p) in genes.iter_mut().zip(pending) {
                 *g = *p;
             }
-            for (c, g) in costs.iter_mut().zip(&genes[..m]) {
+            for (c, g) in costs.iter_mut().zip(&genes).take(m) {
                 let (a, b) = window(g);
                 *c = match method {
                     Method::Shortcut => self.shortcut(pass, fan, a, b)?,

@@ -10,25 +10,36 @@
 //! 64 KB; on the M4F the hardware f32 decision is several times faster than fixed point.
 //! Values are printed in decimal and as their exact bit patterns: 8 hex digits (IEEE-754) for
 //! `f32`, 16 (the raw I32F32 bits) for `Fx`.
-use cortex_m_semihosting::hprintln;
+use crate::host::hprintln;
 use cropdust_core::Error;
 use cropdust_core::timing::{Decision, Method, Pass};
 
 #[cfg(not(real_fixed))]
 pub use cropdust_core::timing::Onboard as Planner;
+/// The on-board decision in the planner's real type.
 #[cfg(not(real_fixed))]
-use cropdust_core::timing::onboard_decision as decide;
+pub use cropdust_core::timing::onboard_decision as decide;
 /// The real type of the planner.
 #[cfg(not(real_fixed))]
 pub type R = f32;
 
 #[cfg(real_fixed)]
 pub use cropdust_core::fixed::OnboardFx as Planner;
+/// The on-board decision in the planner's real type.
 #[cfg(real_fixed)]
-use cropdust_core::fixed::onboard_decision_fx as decide;
+pub use cropdust_core::fixed::onboard_decision_fx as decide;
 /// The real type of the planner.
 #[cfg(real_fixed)]
 pub type R = cropdust_core::fixed::Fx;
+
+/// The bit pattern of `x` (IEEE-754 for `f32`, the raw I32F32 bits for `Fx`), widened.
+#[cfg(feature = "stress")]
+pub fn bits(x: R) -> u64 {
+    #[cfg(not(real_fixed))]
+    return u64::from(x.to_bits());
+    #[cfg(real_fixed)]
+    return x.to_bits() as u64;
+}
 
 /// The name of the real type, for the report.
 pub const REAL: &str = if cfg!(real_fixed) {

@@ -21,9 +21,18 @@ use core::sync::atomic::{AtomicU32, Ordering};
 
 use cortex_m::peripheral::{SCB, SYST, syst::SystClkSource};
 use cortex_m_rt::{ExceptionFrame, entry, exception};
-use cortex_m_semihosting::{debug, hprintln};
+use cortex_m_semihosting::debug;
 
+mod host;
+use host::hprintln;
+
+// The stress build uses the planner and decision, not the built-in pass's report.
+#[cfg_attr(feature = "stress", allow(dead_code))]
 mod decision;
+#[cfg(feature = "stress")]
+mod stress;
+#[cfg(feature = "stress")]
+mod stress_cases;
 
 #[cfg(feature = "defmt")]
 use defmt_semihosting as _; // the defmt global logger
@@ -99,7 +108,7 @@ unsafe extern "C" {
 
 /// Bytes of stack used so far: from the top of the stack down to the deepest word that lost its
 /// paint (`cortex_m_rt::STACK_PAINT_VALUE`).
-fn stack_high_water() -> usize {
+pub fn stack_high_water() -> usize {
     let top = &raw const _stack_start as usize;
     let bottom = &raw const _stack_end as usize;
     let mut p = bottom;
@@ -149,11 +158,20 @@ fn main() -> ! {
     if cfg!(feature = "panic-selftest") {
         panic!("panic-selftest: deliberate panic");
     }
+    #[cfg(feature = "stress")]
+    stress::run(PLANNER, ticks, ipt);
+    #[cfg(not(feature = "stress"))]
+    builtin_pass(PLANNER, ipt)
+}
 
+/// The normal firmware: the decision for the built-in pass, its cost in guest instructions
+/// (`ipt` per SysTick tick) and the stack high-water mark; exits QEMU.
+#[cfg(not(feature = "stress"))]
+fn builtin_pass(planner: &mut decision::Planner, ipt: u64) -> ! {
     let t0 = ticks();
-    let pass = decision::setup(PLANNER).unwrap_or_else(|e| fail_with(e));
+    let pass = decision::setup(planner).unwrap_or_else(|e| fail_with(e));
     let t1 = ticks();
-    let report = decision::run(PLANNER, &pass).unwrap_or_else(|e| fail_with(e));
+    let report = decision::run(planner, &pass).unwrap_or_else(|e| fail_with(e));
     let t2 = ticks();
     let insns = |dt: u64| dt * ipt;
     report.print();
@@ -168,6 +186,7 @@ fn main() -> ! {
 }
 
 /// Prints the core's error and exits QEMU with failure.
+#[cfg_attr(feature = "stress", allow(dead_code))]
 fn fail_with(e: cropdust_core::Error) -> ! {
     hprintln!("error: {}", e);
     debug::exit(debug::EXIT_FAILURE);

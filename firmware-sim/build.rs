@@ -1,6 +1,7 @@
 //! Chooses the board's memory layout from the target: `memory-mps2.x` (QEMU `mps2-an386`,
 //! Cortex-M4F) for `thumbv7em-*`, `memory-lm3s.x` (QEMU `lm3s6965evb -cpu cortex-m0`) for
-//! `thumbv6m-*`, and hands it to cortex-m-rt's `link.x` as `memory.x`. Sets `real_fixed` when
+//! `thumbv6m-*`, and hands it to cortex-m-rt's `link.x` as `memory.x` (for the M4F's `stress`
+//! build with 256 KiB of flash instead of the 128 KiB budget). Sets `real_fixed` when
 //! the planner computes in fixed point (feature `fixed`, or an M0 build without feature `f32`).
 use std::{env, fs, path::PathBuf};
 
@@ -20,7 +21,14 @@ fn main() {
     }
     let file = if m0 { "memory-lm3s.x" } else { "memory-mps2.x" };
     let out = PathBuf::from(env::var_os("OUT_DIR").expect("cargo sets OUT_DIR"));
-    let text = fs::read_to_string(file).unwrap_or_else(|e| panic!("reading {file}: {e}"));
+    let mut text = fs::read_to_string(file).unwrap_or_else(|e| panic!("reading {file}: {e}"));
+    if !m0 && feature("STRESS") {
+        // The stress build (a test image: the case generator besides the planner) does not fit
+        // the 128 KiB flash budget in fixed point; it gets 256 KiB of the board's 4 MiB.
+        let budget = "FLASH : ORIGIN = 0x00000000, LENGTH = 128K";
+        assert!(text.contains(budget), "{file}: no `{budget}`");
+        text = text.replace(budget, "FLASH : ORIGIN = 0x00000000, LENGTH = 256K");
+    }
     fs::write(out.join("memory.x"), text).expect("writing memory.x to OUT_DIR");
     println!("cargo:rustc-link-search={}", out.display());
     println!("cargo:rerun-if-changed=memory-mps2.x");

@@ -201,16 +201,12 @@ impl Real for Fx {
     const MANTISSA_DIGITS: u32 = 32;
     const NAME: &'static str = "i32f32";
 
-    /// NaN gives `MAX` (non-finite, like [`Real::from_f64`]): `fixed`'s conversion panics on
-    /// NaN, and the GA writes its "no finite cost" mean as `lit(NaN)`.
+    /// `fixed`'s `saturating_from_num` of `x32`, except that NaN gives `MAX` (non-finite, like
+    /// [`Real::from_f64`]) where `fixed` panics; the GA writes its "no finite cost" mean as
+    /// `lit(NaN)`. By [`from_f32_bits`] (integer work on the IEEE bits, no panic path).
     #[inline(always)]
     fn lit(x32: f32, _x64: f64) -> Self {
-        // NaN by its bits (no float compare: no soft-float routine on a Cortex-M0).
-        if x32.to_bits() & 0x7fff_ffff > 0x7f80_0000 {
-            Fx::MAX
-        } else {
-            Fx(I32F32::saturating_from_num(x32))
-        }
+        Fx::from_bits(from_f32_bits(x32.to_bits()))
     }
     #[inline(always)]
     fn pi() -> Self {
@@ -292,6 +288,59 @@ impl Real for Fx {
 }
 
 // ---- integer-only functions ---------------------------------------------------------------------
+
+/// The I32F32 bits of the `f32` with IEEE bits `b`: rounded to nearest, ties to even (the same
+/// as `fixed`'s `saturating_from_num`, test `lit_equals_fixed_conversion`), saturating at
+/// `MIN`/`MAX`; infinities saturate by their sign and NaN gives `MAX`. Integer operations only.
+fn from_f32_bits(b: u32) -> i64 {
+    let negative = b >> 31 != 0;
+    let exp = ((b >> 23) & 0xff) as i32;
+    let frac = u64::from(b & 0x7f_ffff);
+    if exp == 0xff {
+        return if frac != 0 {
+            i64::MAX
+        } else {
+            saturated(negative)
+        };
+    }
+    // |x| = m 2^e, then the result's magnitude is m 2^(e + 32).
+    let (m, e) = if exp == 0 {
+        (frac, -149)
+    } else {
+        (frac | 0x80_0000, exp - 150)
+    };
+    let shift = e + 32;
+    let magnitude: u64 = if shift >= 0 {
+        // m < 2^24: anything shifted by 40 or more is beyond 2^63.
+        if shift >= 40 {
+            return saturated(negative);
+        }
+        m << shift
+    } else {
+        let sh = (-shift) as u32;
+        if sh >= 25 {
+            0 // below half an ulp (m < 2^24 <= 2^(sh - 1))
+        } else {
+            let (q, r, half) = (m >> sh, m & ((1 << sh) - 1), 1u64 << (sh - 1));
+            if r > half || (r == half && q & 1 == 1) {
+                q + 1
+            } else {
+                q
+            }
+        }
+    };
+    if negative {
+        if magnitude >= 1 << 63 {
+            i64::MIN
+        } else {
+            -(magnitude as i64)
+        }
+    } else if magnitude > i64::MAX as u64 {
+        i64::MAX
+    } else {
+        magnitude as i64
+    }
+}
 
 /// The saturated result of the sign `negative` (`MIN` or `MAX` bits).
 #[inline(always)]
@@ -655,6 +704,51 @@ mod tests {
 
     fn fx(x: f64) -> Fx {
         Fx::from_f64(x)
+    }
+
+    #[test]
+    fn lit_equals_fixed_conversion() {
+        // `Real::lit` is `fixed`'s saturating conversion (except NaN, where `fixed` panics) on a
+        // sweep of every 251st f32 bit pattern plus the edges of the format.
+        let mut checked = 0u32;
+        let edges = [
+            0.0_f32,
+            -0.0,
+            1.0,
+            -1.0,
+            0.5,
+            2.3283064e-10,
+            1.1641532e-10,
+            -1.1641532e-10,
+            1.7462298e-10,
+            2147483648.0,
+            -2147483648.0,
+            2147483520.0,
+            -2147483520.0,
+            3.0e9,
+            f32::MAX,
+            f32::MIN,
+            f32::MIN_POSITIVE,
+            1.0e-45,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+        ];
+        let sweep = (0..=u32::MAX / 251).map(|k| f32::from_bits(k * 251));
+        for x in edges.into_iter().chain(sweep) {
+            if x.is_nan() {
+                assert_eq!(Fx::lit(x, 0.0), Fx::MAX);
+                continue;
+            }
+            let want = I32F32::saturating_from_num(x).to_bits();
+            assert_eq!(
+                Fx::lit(x, 0.0).to_bits(),
+                want,
+                "{x:e} ({:#010x})",
+                x.to_bits()
+            );
+            checked += 1;
+        }
+        assert!(checked > 16_000_000);
     }
 
     #[test]

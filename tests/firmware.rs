@@ -227,10 +227,7 @@ fn check_stress<R: cropdust_core::Real>(
     extra: &str,
     real: &str,
     host: &mut stress_cases::Board<R>,
-    decide: fn(
-        &mut stress_cases::Board<R>,
-        &Pass<R>,
-    ) -> Result<cropdust_core::timing::Decision<R>, cropdust_core::Error>,
+    decide: stress_cases::Decide<R>,
     bits: fn(R) -> u64,
 ) {
     let features = if extra.is_empty() {

@@ -322,7 +322,7 @@ pub fn sincos_f32(x: f32) -> (f32, f32) {
 }
 
 /// `log2(x)` for normal `x > 0`, about 1 ulp of the result for `|log2 x| >= 1`, and 2e-7
-/// absolute near `x = 1`.
+/// absolute near `x = 1`. NaN gives NaN (on every target; see the code).
 ///
 /// Method (after musl's `logf`): split `x = 2^k m` with `m` in `[sqrt(1/2), sqrt(2))`, then
 /// `ln m = 2 atanh(s)`, `s = (m - 1) / (m + 1)`, `|s| <= 0.1716`, by its odd series to `s^9`
@@ -336,17 +336,21 @@ pub fn fast_log2_f32(x: f32) -> f32 {
     let s = f / (2.0 + f);
     let z = s * s;
     let p = 2.0 + z * (2.0 / 3.0 + z * (2.0 / 5.0 + z * (2.0 / 7.0 + z * (2.0 / 9.0))));
-    k as f32 + (s * p) * core::f32::consts::LOG2_E
+    let r = k as f32 + (s * p) * core::f32::consts::LOG2_E;
+    // NaN stays NaN (a select, still vectorisable): the bit split above would turn it into a
+    // finite number that depends on the NaN's sign bit, which differs between targets (x86
+    // makes `inf - inf` a negative NaN, an ARM FPU a positive one).
+    if x.is_nan() { x } else { r }
 }
 
-/// `2^y` for `y` in `[-126, 127]`, within 2 ulp.
+/// `2^y` for `y` in `[-126, 127]`, within 2 ulp; NaN gives NaN.
 ///
 /// Method: `y = n + f` with `n` the nearest integer (the `1.5 * 2^23` rounding trick, exact
 /// under round-to-nearest) and `|f| <= 1/2`; `2^f = e^(f ln 2)` by its Taylor series to degree 7
 /// (truncation below 6e-9 relative); `2^n` assembled in the exponent bits.
 #[inline(always)]
-pub fn fast_exp2_f32(y: f32) -> f32 {
-    let y = y.clamp_to(-126.0, 127.0);
+pub fn fast_exp2_f32(y0: f32) -> f32 {
+    let y = y0.clamp_to(-126.0, 127.0);
     const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23
     let shifted = y + MAGIC;
     let n = shifted - MAGIC;
@@ -362,12 +366,30 @@ pub fn fast_exp2_f32(y: f32) -> f32 {
                     + t * (1.0 / 24.0
                         + t * (1.0 / 120.0 + t * (1.0 / 720.0 + t * (1.0 / 5040.0)))))));
     let scale = f32::from_bits((ni.wrapping_add(127) as u32) << 23);
-    p * scale
+    // NaN stays NaN (the clamp above would make it 2^-126).
+    if y0.is_nan() { y0 } else { p * scale }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fast_functions_keep_nan_whatever_its_sign() {
+        // x86 and ARM make NaNs of opposite signs: a bit hack must not read one.
+        for nan in [
+            f32::NAN,
+            -f32::NAN,
+            f32::from_bits(0xffc0_0000),
+            f32::from_bits(0x7fc0_0001),
+        ] {
+            assert!(fast_log2_f32(nan).is_nan());
+            assert!(fast_exp2_f32(nan).is_nan());
+            assert!(nan.fast_pow(0.5).is_nan());
+            assert!(2.0_f32.fast_pow(nan).is_nan());
+            assert!(nan.fast_ln().is_nan());
+        }
+    }
 
     fn rel(a: f64, b: f64) -> f64 {
         ((a - b) / b).abs()

@@ -42,6 +42,10 @@ pub const STRESS_SEED: u64 = 0x5EED_7000;
 /// cells, 16 genes.
 pub type Board<R> = Planner<R, 8, 32, 4096, 16>;
 
+/// The firmware's decision function in the real type `R` (`onboard_decision`,
+/// `onboard_decision_fx`).
+pub type Decide<R> = fn(&mut Board<R>, &Pass<R>) -> Result<Decision<R>, Error>;
+
 /// The number of distinct mutations [`case`] chooses from.
 pub const MUTATIONS: u32 = 66;
 
@@ -203,7 +207,7 @@ pub fn run_case<R: Real>(
     t: &mut Tally,
     i: u32,
     planner: &mut Board<R>,
-    decide: fn(&mut Board<R>, &Pass<R>) -> Result<Decision<R>, Error>,
+    decide: Decide<R>,
     bits: fn(R) -> u64,
 ) {
     let c = case::<R>(i);
@@ -240,7 +244,7 @@ pub fn run_case<R: Real>(
 pub fn run_all<R: Real>(
     n: u32,
     planner: &mut Board<R>,
-    decide: fn(&mut Board<R>, &Pass<R>) -> Result<Decision<R>, Error>,
+    decide: Decide<R>,
     bits: fn(R) -> u64,
 ) -> Tally {
     let mut t = Tally::new();
@@ -275,11 +279,16 @@ fn lit<R: Real>(x: f32) -> R {
     R::lit(x, x as f64)
 }
 
+/// NaN (the fixed-point type's `MAX`, its non-finite value).
+fn nan<R: Real>() -> R {
+    R::lit(f32::NAN, f64::NAN)
+}
+
 /// A hostile value: NaN, +-infinity, huge, tiny, negative, zero (for the fixed-point type NaN
 /// and infinity are its saturated, non-finite values).
 fn hostile<R: Real>(d: &mut Draw) -> R {
     match d.below(8) {
-        0 => R::ZERO / R::ZERO,
+        0 => nan::<R>(),
         1 => R::ONE / R::ZERO,
         2 => -R::ONE / R::ZERO,
         3 => lit(1.0e30),
@@ -501,13 +510,19 @@ fn mutate<R: Real>(d: &mut Draw, p: &mut Pass<R>, m: u32) {
         // GA shapes past the capacity of 16 genes and malformed ones.
         54 => {
             p.search.population = 17 + d.below(1000) as usize;
-            p.search.new_genes = p.search.population - p.search.parents - p.search.children;
+            // Saturating: an earlier mutation may have made the shape absurd already (the
+            // generator must not overflow, in debug builds on the host either).
+            p.search.new_genes = p
+                .search
+                .population
+                .saturating_sub(p.search.parents)
+                .saturating_sub(p.search.children);
         }
         55 => p.search.population = 0,
         56 => p.search.parents = 0,
-        57 => p.search.parents = p.search.population + 1,
+        57 => p.search.parents = p.search.population.saturating_add(1),
         58 => p.search.children = 1,
-        59 => p.search.new_genes += 1,
+        59 => p.search.new_genes = p.search.new_genes.saturating_add(1),
         60 => p.search.generations = 0,
         61 => p.search.population = usize::MAX,
         // Everything hostile at once in the sprayer.
@@ -582,7 +597,7 @@ pub fn case<R: Real>(i: u32) -> Case<R> {
         Some(match d.below(6) {
             0 => (a, a),
             1 => (a, a - R::ONE),
-            2 => (a, R::ZERO / R::ZERO),
+            2 => (a, nan::<R>()),
             3 => (-R::ONE / R::ZERO, a),
             4 => (-a, R::ONE / R::ZERO),
             _ => (a, d.real(-t, t + t)),

@@ -20,6 +20,16 @@
 # types give the same decision to 6 decimals (different bits; each is checked bit for bit
 # against the host core in the same type by tests/firmware.rs).
 #
+# Stress build (issue 7, src/stress.rs and src/stress_cases.rs): 1000 seeded random and
+# malformed passes (200 on the M0 in software f32) through the same decision; every result must
+# be a typed Error or finite with Pi in [0, w1 + w2] and 0 <= T_i <= T_f <= T, and the tally
+# (counts per outcome and Error variant, FNV digest of every result's bits) must match the
+# checked-in file; tests/firmware.rs checks the same tally against the host core. Measured with
+# this script: 1.08 G guest instructions on the M4F (f32), 3.7 G (fixed), 8.3 G on the M0
+# (fixed), 4.8 G for 200 on the M0 (f32); 8-20 s of QEMU each.
+# Panic paths: firmware-sim/panics.sh lists the panic symbols each release ELF links with their
+# call-site counts (`--sites` names the source lines); a new one fails against panics-<board>.txt.
+#
 # Usage: firmware-sim/run.sh [--update]   (--update rewrites the checked-in files)
 # Installs what is missing: the two rustup targets, qemu-system-arm, llvm-size (needs root for apt).
 set -euo pipefail
@@ -126,7 +136,7 @@ setup_instructions ${setup:-0}"
   plist="panics-$board.txt"
   pcur="$(bash panics.sh "$elf")"
   if [[ $update == 1 ]]; then echo "$pcur" >"$plist"; fi
-  echo "panics $board: $(wc -l <<<"$pcur") symbols, $(awk '{s += $NF} END {print s + 0}' <<<"$pcur") call sites"
+  echo "panics $board: $(grep -c . <<<"$pcur" || true) symbols, $(awk '{s += $NF} END {print s + 0}' <<<"$pcur") call sites"
   if [[ ! -f "$plist" ]]; then
     echo "run.sh: FAIL: firmware-sim/$plist missing (run with --update)"; status=1
   else
@@ -141,6 +151,12 @@ setup_instructions ${setup:-0}"
         echo "run.sh: note: $board: $sym call sites $old -> $n (update firmware-sim/$plist)"
       fi
     done <<<"$pcur"
+    while read -r sym _; do
+      [[ -z $sym ]] && continue
+      if ! grep -q "^$sym " <<<"$pcur"; then
+        echo "run.sh: note: $board no longer links $sym (update firmware-sim/$plist)"
+      fi
+    done <"$plist"
   fi
 
   # The stress build (feature `stress`, issue 7): random and malformed passes through the same

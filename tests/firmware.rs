@@ -6,6 +6,12 @@
 //! and checks that the decision and its cost it prints are bit-identical to what the host core
 //! computes in the same type for the same built-in pass (`cropdust_core::timing::Pass::builtin`). A missing QEMU or rustup target fails the test
 //! with a message saying how to install it (`firmware-sim/run.sh` installs both).
+//!
+//! The stress build (cargo feature `stress`, issue 7) runs seeded random and malformed passes
+//! through the same decision on each board; the `*_stress_matches_host` tests run the same
+//! cases (the same source, `firmware-sim/src/stress_cases.rs`) through the host core in the same
+//! real type and require the identical tally: counts per outcome and error variant and the
+//! digest of every result's bits.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -11,9 +11,9 @@ use crate::host::hprintln;
 use crate::decision::{self, Planner};
 use crate::stress_cases::run_all;
 
-/// Stress cases per run: 1000 (about 0.9 G guest instructions on the Cortex-M4F in f32, 7.4 G
-/// on the Cortex-M0 in fixed point), 200 for the Cortex-M0 in software f32 (1000 take 34.6 G
-/// instructions, about three minutes of QEMU); run.sh prints the figures.
+/// Stress cases per run: 1000 (measured by run.sh: 1.08 G guest instructions on the Cortex-M4F
+/// in f32, 3.7 G in fixed point; 8.3 G on the Cortex-M0 in fixed point), 200 on the Cortex-M0
+/// in software f32 (24 M instructions per case: 200 take 4.8 G, about 20 s of QEMU).
 pub const CASES: u32 = if cfg!(board_m0) && !cfg!(real_fixed) {
     200
 } else {

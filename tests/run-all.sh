@@ -28,9 +28,11 @@ cargo build -p cropdust-core --release --target thumbv6m-none-eabi
 step "firmware: format and lints (its own workspace)"
 (cd firmware-sim && cargo fmt --check \
   && cargo clippy --release -- -D warnings \
-  && cargo clippy --release --target thumbv6m-none-eabi -- -D warnings)
+  && cargo clippy --release --target thumbv6m-none-eabi -- -D warnings \
+  && cargo clippy --release --features stress -- -D warnings \
+  && cargo clippy --release --features stress,f32 --target thumbv6m-none-eabi -- -D warnings)
 
-step "firmware under QEMU: M4F and M0, f32 and fixed point (decisions, sizes, instruction counts)"
+step "firmware under QEMU: M4F and M0, f32 and fixed point (decisions, sizes, instruction counts, stress mode, panic paths)"
 bash firmware-sim/run.sh
 
 step "host workspace tests (unit, cross-crate, end-to-end, firmware vs host)"

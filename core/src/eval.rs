@@ -728,9 +728,12 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
             self.lanes
                 .sweep(active, &run.stepper, &run.dynamics, self.isa);
             out.steps += active as u64;
-            // Retire finished lanes (swap-remove).
+            // Retire finished lanes (swap-remove). `active <= B` always holds (the fill loop
+            // stops at B); saying so lets the compiler drop the bounds checks, so that the
+            // firmware links no panic path (firmware-sim/panics-*.txt).
+            active = active.min(B);
             let mut i = 0;
-            while i < active {
+            while i < active && active <= B {
                 self.lanes.meta[i].steps += 1;
                 let e = self.lanes.ev[i];
                 let over = self.lanes.meta[i].steps >= s.max_steps_per_parcel;

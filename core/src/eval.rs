@@ -166,6 +166,8 @@ struct Lanes<R, const B: usize> {
     pvz: [R; B],
     ev: [u8; B],
     meta: [Meta<R>; B],
+    /// Per chunk (indexed by its first lane): a lane was near the drag crisis in the last sweep.
+    hot: [bool; B],
 }
 
 /// Lanes stepped together by one pass of the vectorised loop (SSE2 and AVX2: 8; AVX-512: 16).
@@ -295,6 +297,7 @@ impl<R: Real, const B: usize> Lanes<R, B> {
             pvz: z,
             ev: [0; B],
             meta: [Meta::default(); B],
+            hot: [false; B],
         }
     }
 
@@ -388,22 +391,35 @@ impl<R: Real, const B: usize> Lanes<R, B> {
         while chunked && i0 < n && i0 + CH <= B {
             let mut c = Chunk::<R, CH>::load(self, i0);
             let mut redo = [false; CH];
+            // A chunk that had a lane near the drag crisis in its last sweep is likely to have
+            // one again (parcels approach it over several steps): it takes the pass that always
+            // samples; the others take the pass without sampling, and the rare lane that needs
+            // it is redone. Same bits either way (`attempt_sampled` equals `attempt`).
+            let hot = self.hot.get(i0).copied().unwrap_or(false);
             for (j, again) in redo.iter_mut().enumerate() {
                 let mut l = c.lane(j);
                 let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
                 let e;
-                (e, *again) = f.attempt_vectorised(&mut l, &mut prev);
+                (e, *again) = if hot {
+                    f.attempt_sampled(&mut l, &mut prev)
+                } else {
+                    f.attempt_vectorised(&mut l, &mut prev)
+                };
                 c.put(j, &l, &prev, e);
             }
-            // Lanes whose attempt the vectorised pass could not finish: redone from their old
-            // state (still in `self`) on the scalar path.
-            if redo.iter().any(|&x| x) {
+            let any = redo.iter().any(|&x| x);
+            // Lanes whose attempt the pass without sampling could not finish: redone from their
+            // old state (still in `self`) on the scalar path.
+            if any && !hot {
                 for (j, _) in redo.iter().enumerate().filter(|(_, x)| **x) {
                     let mut l = self.load(i0 + j);
                     let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
                     let e = f.attempt(&mut l, &mut prev);
                     c.put(j, &l, &prev, e);
                 }
+            }
+            if let Some(h) = self.hot.get_mut(i0) {
+                *h = any;
             }
             c.store(self, i0);
             i0 += CH;
@@ -438,6 +454,12 @@ trait LaneStep<R> {
     fn attempt_vectorised(&self, lane: &mut Lane<R>, prev: &mut ([R; 3], [R; 3])) -> (u8, bool) {
         (self.attempt(lane, prev), false)
     }
+    /// [`LaneStep::attempt`] with a constant trip count (vectorises), and whether the lane was
+    /// near the drag crisis.
+    #[inline(always)]
+    fn attempt_sampled(&self, lane: &mut Lane<R>, prev: &mut ([R; 3], [R; 3])) -> (u8, bool) {
+        (self.attempt(lane, prev), false)
+    }
 }
 
 /// Forward Euler (`RK4 = false`) or classical RK4 with step `.1`.
@@ -463,6 +485,19 @@ impl<R: Real, D: Accel<R>> LaneStep<R> for Dp54Step<'_, R, D> {
     #[inline(always)]
     fn attempt(&self, lane: &mut Lane<R>, prev: &mut ([R; 3], [R; 3])) -> u8 {
         integrate::attempt_dp54(
+            self.d,
+            lane,
+            prev,
+            self.inv_atol_pos,
+            self.inv_atol_vel,
+            self.dt_max,
+            self.dt_min,
+        )
+    }
+    /// Always sampling the step for a drag-crisis crossing.
+    #[inline(always)]
+    fn attempt_sampled(&self, lane: &mut Lane<R>, prev: &mut ([R; 3], [R; 3])) -> (u8, bool) {
+        integrate::attempt_dp54_scan::<R, D, { integrate::scan::ALWAYS }>(
             self.d,
             lane,
             prev,
@@ -1119,10 +1154,14 @@ mod tests {
     fn vector_paths_agree() {
         fn check<R: Real>(seed: u64) {
             let mut s = stream(seed);
-            for (k, scheme) in [
-                Scheme::default_adaptive(),
-                Scheme::Rk4 { dt: 0.02 },
-                Scheme::Euler { dt: 0.005 },
+            // Small parcels too: their crisis speed is near the release speeds, so parcels cross
+            // it and chunks take the always-sampling pass as well as the skipping one.
+            for (k, (scheme, radius)) in [
+                (Scheme::default_adaptive(), 0.17),
+                (Scheme::default_adaptive(), 0.05),
+                (Scheme::default_adaptive(), 0.06),
+                (Scheme::Rk4 { dt: 0.02 }, 0.15),
+                (Scheme::Euler { dt: 0.005 }, 0.15),
             ]
             .into_iter()
             .enumerate()
@@ -1130,7 +1169,7 @@ mod tests {
                 let mut scen = Scenario::<f64>::seed();
                 scen.scheme = scheme;
                 scen.parcel_budget = Some(300);
-                if k != 1 {
+                if k != 3 {
                     scen.wind.constant = [2.0, -1.0, 0.0];
                     scen.wind.log_law = Some(crate::scenario::LogLaw {
                         u_star: 0.4,
@@ -1139,10 +1178,14 @@ mod tests {
                     });
                 }
                 let scen: Scenario<R> = scen.cast();
-                let d: Design<R> = random_design(&mut s).cast();
+                let mut d: Design<R> = random_design(&mut s).cast();
+                d.radius = R::from_f64(radius);
                 let (o, r) = records_isa::<R, 64>(&scen, &d, VectorIsa::Baseline);
                 let (o24, r24) = records_isa::<R, 24>(&scen, &d, VectorIsa::Baseline);
                 assert_eq!((o, &r), (o24, &r24));
+                // 4 lanes: fewer than a chunk, stepped one by one on the scalar path.
+                let (o4, r4) = records_isa::<R, 4>(&scen, &d, VectorIsa::Baseline);
+                assert_eq!((o, &r), (o4, &r4));
                 for isa in [VectorIsa::Avx2, VectorIsa::Avx512, VectorIsa::Auto] {
                     assert_eq!(
                         records_isa::<R, 64>(&scen, &d, isa),

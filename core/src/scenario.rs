@@ -371,6 +371,10 @@ impl<R: Real> Scenario<R> {
         non_negative(self.beta, "beta")?;
         non_negative(self.w1, "w1")?;
         non_negative(self.w2, "w2")?;
+        // Pi <= w1 + w2: a sum that overflows would make Pi infinite (found by tests/fuzz).
+        if !(self.w1 + self.w2).is_finite() {
+            return Err(Error::OutOfRange("w1 + w2"));
+        }
         positive(self.t_total, "T")?;
         if let Horizon::Follow { max_flight_time } = self.horizon {
             positive(max_flight_time, "max_flight_time")?;

@@ -5,21 +5,10 @@
 
 use clap::{Parser, Subcommand};
 
-mod animate;
-mod batch;
-mod cli_error;
-mod crosscheck;
-mod io;
-mod optimize;
-mod plot;
-mod reference;
-mod release_timing;
-mod scenario_cmd;
-mod simulate;
-mod study;
-mod sweep;
-
-use cli_error::CliError;
+use cropdust_host::cli_error::CliError;
+use cropdust_host::{
+    batch, crosscheck, optimize, release_timing, scenario_cmd, simulate, study, sweep,
+};
 
 /// Plans aerial releases of water and agricultural chemicals.
 #[derive(Parser)]

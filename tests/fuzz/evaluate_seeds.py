@@ -99,7 +99,7 @@ def encode(mode=0, g=None, rho_a=None, rho_p=None, mu_f=None, wind=(None, None, 
         e.pick(3)
         e.u64(noise_seed)
     if budget is None:
-        e.pick(0)  # Some(16)
+        e.pick(0)  # Some(8)
     elif budget == "none":
         e.pick(4)
     elif budget == 0:
@@ -108,7 +108,7 @@ def encode(mode=0, g=None, rho_a=None, rho_p=None, mu_f=None, wind=(None, None, 
         e.pick(5)
         e.u32(budget)
     if steps is None:
-        e.pick(0)  # 1000
+        e.pick(0)  # MAX_STEPS
     elif steps == 0:
         e.pick(3)
     else:

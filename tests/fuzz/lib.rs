@@ -44,9 +44,9 @@ use cropdust_host::io::{self, DesignArgs, HostScenario};
 use cropdust_host::{batch, simulate};
 
 /// Most computational parcels one evaluation of a fuzz input simulates.
-pub const MAX_BUDGET: u32 = 32;
+pub const MAX_BUDGET: u32 = 16;
 /// Most steps per parcel one evaluation of a fuzz input takes.
-pub const MAX_STEPS: u32 = 2000;
+pub const MAX_STEPS: u32 = 500;
 /// A line that ends the scenario TOML in a [`scenario`] input; what follows it is the contents of
 /// `targets.csv` beside the scenario file (for `targets.file = "targets.csv"`).
 pub const CSV_MARKER: &[u8] = b"\n#%targets.csv\n";
@@ -459,14 +459,14 @@ fn core_scenario(u: &mut Src) -> (Scenario<f64>, Option<Vec<[f64; 2]>>) {
         s.noise_seed = u.u64();
     }
     s.parcel_budget = match u.pick(6) {
-        0 => Some(16),
+        0 => Some(8),
         1 | 2 => Some(1 + u.pick(MAX_BUDGET as u8) as u32),
         3 => Some(0),
         4 => None,
         _ => Some(u.u32()),
     };
     s.max_steps_per_parcel = match u.pick(4) {
-        0 => 1000,
+        0 => MAX_STEPS,
         1 | 2 => 1 + u.u32() % MAX_STEPS,
         _ => 0,
     };

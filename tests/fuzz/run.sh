@@ -1,0 +1,112 @@
+#!/usr/bin/env bash
+# Bounded coverage-guided fuzzing of cropdust (issue 7): libFuzzer through cargo-fuzz, on the
+# stable toolchain, for each target (scenario, design, evaluate; tests/fuzz/lib.rs).
+#
+#   bash tests/fuzz/run.sh [SECONDS_PER_TARGET] [TARGET...]     (default: 60 s, every target)
+#
+# Installs what it needs on a fresh machine (cargo-fuzz from crates.io; g++ for libFuzzer's C++
+# sources), builds the targets with coverage instrumentation, runs each for the given time from
+# the checked-in seed corpus, and exits 1 if any target crashed, panicked, timed out or ran out
+# of memory. The input that did so is left in tests/fuzz/cargo-fuzz/artifacts/<target>/ (the
+# script prints its path); copy it into tests/fuzz/corpus/<target>/ to make it a regression case
+# of the corpus replay test (`cargo test -p cropdust-fuzz`).
+#
+# New interesting inputs go to tests/fuzz/cargo-fuzz/corpus/<target>/ (not checked in; kept
+# between runs, so longer or repeated runs build on each other). Logs: tests/fuzz/cargo-fuzz/logs/.
+#
+# Environment:
+#   FUZZ_TARGET_DIR  cargo target dir of the instrumented build
+#                    (default: tests/fuzz/cargo-fuzz/target)
+#   FUZZ_ARGS        extra libFuzzer flags, e.g. "-jobs=2 -workers=2" or "-seed=1"
+#
+# Why --sanitizer none: AddressSanitizer needs a nightly compiler (-Zsanitizer), and only stable
+# Rust is available here. Safe Rust needs no ASan to be memory-safe; what the fuzzer looks for is
+# panics (overflow checks and debug assertions are on), broken invariants (the targets assert
+# them), hangs (-timeout) and memory blow-ups (-rss_limit_mb). Coverage guidance (SanitizerCoverage
+# counters, comparison tracing) works on stable.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+
+SECS="${1:-60}"
+shift || true
+TARGETS=("$@")
+[ ${#TARGETS[@]} -eq 0 ] && TARGETS=(scenario design evaluate)
+FUZZ_DIR=tests/fuzz/cargo-fuzz
+TARGET_DIR="${FUZZ_TARGET_DIR:-$FUZZ_DIR/target}"
+CARGO_FUZZ_VERSION=0.13.2
+# The same flags for build and run, so `cargo fuzz run` does not rebuild.
+FLAGS=(--fuzz-dir "$FUZZ_DIR" --sanitizer none --codegen-units 16 --target-dir "$TARGET_DIR")
+
+case "$SECS" in
+  '' | *[!0-9]*) echo "usage: $0 [SECONDS_PER_TARGET] [TARGET...]" >&2; exit 2 ;;
+esac
+
+t0=$(date +%s)
+if ! cargo fuzz --version 2>/dev/null | grep -q "$CARGO_FUZZ_VERSION"; then
+  echo "fuzz: installing cargo-fuzz $CARGO_FUZZ_VERSION"
+  cargo install cargo-fuzz --version "$CARGO_FUZZ_VERSION" --locked
+fi
+if ! command -v c++ >/dev/null 2>&1; then
+  echo "fuzz: installing g++ (libFuzzer is C++)"
+  if [ "$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi
+  $SUDO apt-get update -q && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q g++
+fi
+t1=$(date +%s)
+
+echo "fuzz: building the fuzz targets (instrumented, release) in $TARGET_DIR"
+cargo fuzz build "${FLAGS[@]}" 2>&1 | grep -v '^\s*Compiling' || true
+# The pipe hides the build's exit code: check that every binary is there.
+for t in "${TARGETS[@]}"; do
+  if [ ! -x "$TARGET_DIR/x86_64-unknown-linux-gnu/release/$t" ]; then
+    echo "fuzz: the build of target $t failed" >&2
+    exit 1
+  fi
+done
+t2=$(date +%s)
+
+mkdir -p "$FUZZ_DIR/logs"
+failed=()
+for t in "${TARGETS[@]}"; do
+  work="$FUZZ_DIR/corpus/$t"
+  mkdir -p "$work" "$FUZZ_DIR/artifacts/$t"
+  log="$FUZZ_DIR/logs/$t.log"
+  case "$t" in
+    evaluate) max_len=1024 ;;
+    *) max_len=8192 ;;
+  esac
+  echo "fuzz: $t for ${SECS} s (seeds: tests/fuzz/corpus/$t, log: $log)"
+  marker="$FUZZ_DIR/logs/$t.start"
+  touch "$marker"
+  # New inputs go to the first corpus folder (the work folder); the seeds are only read.
+  # shellcheck disable=SC2086
+  if cargo fuzz run "${FLAGS[@]}" "$t" "$work" "tests/fuzz/corpus/$t" -- \
+      -max_total_time="$SECS" -timeout=10 -rss_limit_mb=2048 -max_len="$max_len" \
+      -print_final_stats=1 ${FUZZ_ARGS:-} >"$log" 2>&1; then
+    status=ok
+  else
+    status=FAILED
+    failed+=("$t")
+  fi
+  execs=$(grep -oE 'stat::number_of_executed_units: *[0-9]+' "$log" | tail -1 | grep -o '[0-9]*$' || echo '?')
+  rate=$(grep -oE 'stat::average_exec_per_sec: *[0-9]+' "$log" | tail -1 | grep -o '[0-9]*$' || echo '?')
+  cov=$(grep -o 'cov: [0-9]* ft: [0-9]* corp: [0-9]*/[0-9a-zA-Z]*' "$log" | tail -1 || echo '?')
+  echo "fuzz: $t: $status, $execs runs, $rate exec/s, $cov"
+  if [ "$status" = FAILED ]; then
+    grep -E "panicked at|^SUMMARY|ERROR: libFuzzer|Test unit written|^==[0-9]+== ERROR" "$log" | head -8 | sed 's/^/    /' || true
+    new=$(find "$FUZZ_DIR/artifacts/$t" -type f -newer "$marker")
+    if [ -n "$new" ]; then
+      echo "$new" | sed 's/^/    input: /'
+    else
+      echo "    (no new artifact; see $log)"
+    fi
+  fi
+done
+t3=$(date +%s)
+
+echo "fuzz: install $((t1 - t0)) s, build $((t2 - t1)) s, fuzzing $((t3 - t2)) s, total $((t3 - t0)) s"
+if [ ${#failed[@]} -gt 0 ]; then
+  echo "fuzz: $((${#TARGETS[@]} - ${#failed[@]})) passed, ${#failed[@]} failed"
+  echo "fuzz: FAILED: ${failed[*]}: the inputs are in $FUZZ_DIR/artifacts/<target>/; copy them into tests/fuzz/corpus/<target>/ as regression cases once fixed" >&2
+  exit 1
+fi
+echo "fuzz: ${#TARGETS[@]} passed, 0 failed"

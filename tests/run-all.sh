@@ -35,3 +35,6 @@ bash firmware-sim/run.sh
 
 step "host workspace tests (unit, cross-crate, end-to-end, firmware vs host)"
 cargo test --workspace
+
+step "fuzzing: libFuzzer, each target ${FUZZ_SECONDS:-60} s from the seed corpus (tests/fuzz/run.sh; installs cargo-fuzz)"
+bash tests/fuzz/run.sh "${FUZZ_SECONDS:-60}"

@@ -64,10 +64,17 @@ fn sandbox() -> PathBuf {
     SANDBOX.with(|s| {
         s.borrow_mut()
             .get_or_insert_with(|| {
-                tempfile::Builder::new()
-                    .prefix("cropdust-fuzz-")
-                    .tempdir()
-                    .expect("a scratch folder in the temp dir")
+                // In memory where there is a tmpfs: the design target writes four files per
+                // input, and on a disk file system the syscalls are a third of its time.
+                let shm = Path::new("/dev/shm");
+                let b = tempfile::Builder::new().prefix("cropdust-fuzz-").clone();
+                (if shm.is_dir() {
+                    b.tempdir_in(shm)
+                } else {
+                    b.tempdir()
+                })
+                .or_else(|_| b.tempdir())
+                .expect("a scratch folder in the temp dir")
             })
             .path()
             .to_path_buf()

@@ -371,7 +371,7 @@ impl<R: Real> Scenario<R> {
         non_negative(self.beta, "beta")?;
         non_negative(self.w1, "w1")?;
         non_negative(self.w2, "w2")?;
-        // Pi <= w1 + w2: a sum that overflows would make Pi infinite (found by tests/fuzz).
+        // `Pi <= w1 + w2`: weights whose sum overflows would give an infinite `Pi`.
         if !(self.w1 + self.w2).is_finite() {
             return Err(Error::OutOfRange("w1 + w2"));
         }
@@ -513,5 +513,8 @@ mod tests {
         let mut s = Scenario::<f64>::seed();
         s.parcel_budget = Some(0);
         assert_eq!(s.validate(), Err(Error::OutOfRange("parcel_budget")));
+        let mut s = Scenario::<f32>::seed();
+        (s.w1, s.w2) = (3.0e38, 3.0e38);
+        assert_eq!(s.validate(), Err(Error::OutOfRange("w1 + w2")));
     }
 }

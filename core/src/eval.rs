@@ -166,9 +166,13 @@ struct Lanes<R, const B: usize> {
     pvz: [R; B],
     ev: [u8; B],
     meta: [Meta<R>; B],
-    /// Per chunk (indexed by its first lane): a lane was near the drag crisis in the last sweep.
-    hot: [bool; B],
+    /// Per chunk (indexed by its first lane): sweeps left in the always-sampling pass (see
+    /// `sweep_with`).
+    hot: [u8; B],
 }
+
+/// Sweeps a chunk stays in the always-sampling pass after a lane was near the drag crisis.
+const HOT_SWEEPS: u8 = 8;
 
 /// Lanes stepped together by one pass of the vectorised loop (SSE2 and AVX2: 8; AVX-512: 16).
 const CHUNK: usize = 8;
@@ -221,6 +225,26 @@ impl<R: Real, const CH: usize> Chunk<R, CH> {
             pvy: [R::ZERO; CH],
             pvz: [R::ZERO; CH],
             ev: [0; CH],
+        }
+    }
+
+    /// One attempt for every lane of the chunk by one of [`LaneStep`]'s two passes, its second
+    /// result into `flags`. A loop with a constant trip count and no branch: it
+    /// vectorises.
+    /// (`SAMPLED` picks the pass at compile time: an `impl Fn` argument would not be inlined
+    /// into the AVX variants.)
+    #[inline(always)]
+    fn sweep<F: LaneStep<R>, const SAMPLED: bool>(&mut self, f: &F, flags: &mut [bool; CH]) {
+        for (j, flag) in flags.iter_mut().enumerate() {
+            let mut l = self.lane(j);
+            let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
+            let e;
+            (e, *flag) = if SAMPLED {
+                f.attempt_sampled(&mut l, &mut prev)
+            } else {
+                f.attempt_vectorised(&mut l, &mut prev)
+            };
+            self.put(j, &l, &prev, e);
         }
     }
 
@@ -297,7 +321,7 @@ impl<R: Real, const B: usize> Lanes<R, B> {
             pvz: z,
             ev: [0; B],
             meta: [Meta::default(); B],
-            hot: [false; B],
+            hot: [0; B],
         }
     }
 
@@ -393,24 +417,20 @@ impl<R: Real, const B: usize> Lanes<R, B> {
             let mut redo = [false; CH];
             // A chunk that had a lane near the drag crisis in its last sweep is likely to have
             // one again (parcels approach it over several steps): it takes the pass that always
-            // samples; the others take the pass without sampling, and the rare lane that needs
-            // it is redone. Same bits either way (`attempt_sampled` equals `attempt`).
-            let hot = self.hot.get(i0).copied().unwrap_or(false);
-            for (j, again) in redo.iter_mut().enumerate() {
-                let mut l = c.lane(j);
-                let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
-                let e;
-                (e, *again) = if hot {
-                    f.attempt_sampled(&mut l, &mut prev)
-                } else {
-                    f.attempt_vectorised(&mut l, &mut prev)
-                };
-                c.put(j, &l, &prev, e);
+            // samples. The others take the pass without sampling; where a lane needed the
+            // sampling, that lane is redone on the scalar path, or the whole chunk by the
+            // sampling pass when several did. Same bits every way (`attempt_sampled` and
+            // `attempt` equal the sampling-free pass wherever no crossing is possible).
+            let hot = self.hot.get(i0).copied().unwrap_or(0) > 0;
+            if !hot {
+                c.sweep::<F, false>(f, &mut redo);
             }
-            let any = redo.iter().any(|&x| x);
-            // Lanes whose attempt the pass without sampling could not finish: redone from their
-            // old state (still in `self`) on the scalar path.
-            if any && !hot {
+            let needed = redo.iter().filter(|&&x| x).count();
+            if hot || needed > 1 {
+                c = Chunk::<R, CH>::load(self, i0);
+                c.sweep::<F, true>(f, &mut redo);
+            } else if needed == 1 {
+                // The old state is still in `self`.
                 for (j, _) in redo.iter().enumerate().filter(|(_, x)| **x) {
                     let mut l = self.load(i0 + j);
                     let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
@@ -419,7 +439,14 @@ impl<R: Real, const B: usize> Lanes<R, B> {
                 }
             }
             if let Some(h) = self.hot.get_mut(i0) {
-                *h = any;
+                // `redo` holds the flags of the last pass over the chunk. A chunk stays hot for
+                // HOT_SWEEPS sweeps after its last lane near the crisis: such lanes come and go
+                // from sweep to sweep, and a cold pass that must be redone costs two passes.
+                *h = if redo.iter().any(|&x| x) {
+                    HOT_SWEEPS
+                } else {
+                    h.saturating_sub(1)
+                };
             }
             c.store(self, i0);
             i0 += CH;

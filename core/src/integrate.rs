@@ -482,7 +482,7 @@ pub fn attempt_dp54_scan<R: Real, D: Accel<R>, const SCAN: u8>(
         _ if maybe => 8,
         _ => 0,
     };
-    for k in 1..=samples {
+    for k in 1..samples + 1 {
         let t = R::from_u32(k) * k!(0.125);
         let (t2, t3) = (t * t, t * t * t);
         let h00 = k!(2.0) * t3 - k!(3.0) * t2 + R::ONE;

@@ -93,7 +93,7 @@ pub struct OptimizeArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Also write one CSV row per evaluation (generation, index, parcel count, steps, Pi,
-    /// wall time in microseconds) to this file: where the time goes.
+    /// wall time in microseconds, the 13 variables) to this file: where the time goes.
     #[arg(long, value_name = "FILE")]
     pub eval_log: Option<PathBuf>,
     /// Vector instructions of the core's batch loop: auto (the widest this CPU has), baseline
@@ -512,35 +512,43 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
         None => None,
     };
     if let Some((p, w)) = &mut log {
-        w.write_record([
-            "generation",
-            "index",
-            "n_physical",
-            "simulated",
-            "steps",
-            "pi",
-            "micros",
-        ])
+        w.write_record(
+            [
+                "generation",
+                "index",
+                "n_physical",
+                "simulated",
+                "steps",
+                "pi",
+                "micros",
+            ]
+            .into_iter()
+            .chain(VAR_NAMES),
+        )
         .map_err(|e| CliError::input(format!("--eval-log {}: {e}", p.display())))?;
     }
     let pb = progress(settings.generations as u64, a.quiet);
     let t0 = Instant::now();
     let init = || proto.clone();
-    let records = drive(&mut ga, &pool, &init, &evaluate_gene, |r, _genes, res| {
+    let records = drive(&mut ga, &pool, &init, &evaluate_gene, |r, genes, res| {
         pb.set_position(r.generation as u64);
         pb.set_message(progress_message(r, t0.elapsed()));
         if let Some((p, w)) = &mut log {
             for (i, e) in res.iter().enumerate() {
                 let o = &e.outcome;
-                w.write_record([
-                    r.generation.to_string(),
-                    i.to_string(),
-                    o.n_physical.to_string(),
-                    o.simulated.to_string(),
-                    o.steps.to_string(),
-                    o.pi.to_string(),
-                    e.micros.to_string(),
-                ])
+                w.write_record(
+                    [
+                        r.generation.to_string(),
+                        i.to_string(),
+                        o.n_physical.to_string(),
+                        o.simulated.to_string(),
+                        o.steps.to_string(),
+                        o.pi.to_string(),
+                        e.micros.to_string(),
+                    ]
+                    .into_iter()
+                    .chain(genes[i].iter().map(|g| g.to_string())),
+                )
                 .map_err(|e| CliError::input(format!("--eval-log {}: {e}", p.display())))?;
             }
         }

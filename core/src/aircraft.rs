@@ -97,16 +97,16 @@ impl<R: Real> Kinematics<R> {
 
     /// `Rot(omega t) v`.
     pub fn rotate(&self, t: R, v: [R; 3]) -> [R; 3] {
-        if self.rate <= R::ZERO {
-            return v;
-        }
         let (_, s, c) = self.angle(t);
         self.rotate_sc(s, c, v)
     }
 
-    /// `Rot(theta) v` given `sin theta`, `cos theta` (`rate > 0`).
+    /// `Rot(theta) v` given `sin theta`, `cos theta` (`v` itself when not turning).
     #[inline]
     fn rotate_sc(&self, s: R, c: R, v: [R; 3]) -> [R; 3] {
+        if self.rate <= R::ZERO {
+            return v;
+        }
         let kv = cross(self.axis, v);
         let kd = dot(self.axis, v) * (R::ONE - c);
         [
@@ -180,13 +180,7 @@ impl<R: Real> Kinematics<R> {
     pub fn release_state(&self, i: usize, t: R) -> ([R; 3], [R; 3], [R; 3]) {
         let ang = self.angle(t);
         let (_, s, c) = ang;
-        let rot = |v: [R; 3]| {
-            if self.rate <= R::ZERO {
-                v
-            } else {
-                self.rotate_sc(s, c, v)
-            }
-        };
+        let rot = |v: [R; 3]| self.rotate_sc(s, c, v);
         let n0 = rot([R::ZERO, R::ZERO, -R::ONE]);
         let o = rot(body_point(i));
         let cp = self.centre_at(t, ang);

@@ -422,12 +422,17 @@ impl<R: Real, const B: usize> Lanes<R, B> {
             // sampling pass when several did. Same bits every way (`attempt_sampled` and
             // `attempt` equal the sampling-free pass wherever no crossing is possible).
             let hot = self.hot.get(i0).copied().unwrap_or(0) > 0;
-            if !hot {
+            let needed = if hot {
+                0
+            } else {
                 c.sweep::<F, false>(f, &mut redo);
-            }
-            let needed = redo.iter().filter(|&&x| x).count();
+                redo.iter().filter(|&&x| x).count()
+            };
             if hot || needed > 1 {
-                c = Chunk::<R, CH>::load(self, i0);
+                if !hot {
+                    // Back to the old state (still in `self`).
+                    c = Chunk::<R, CH>::load(self, i0);
+                }
                 c.sweep::<F, true>(f, &mut redo);
             } else if needed == 1 {
                 // The old state is still in `self`.
@@ -508,10 +513,11 @@ struct Dp54Step<'a, R, D> {
     dt_min: R,
 }
 
-impl<R: Real, D: Accel<R>> LaneStep<R> for Dp54Step<'_, R, D> {
+impl<R: Real, D: Accel<R>> Dp54Step<'_, R, D> {
+    /// The attempt with the drag-crisis sampling chosen by `SCAN` (an [`integrate::scan`] code).
     #[inline(always)]
-    fn attempt(&self, lane: &mut Lane<R>, prev: &mut ([R; 3], [R; 3])) -> u8 {
-        integrate::attempt_dp54(
+    fn scan<const SCAN: u8>(&self, lane: &mut Lane<R>, prev: &mut ([R; 3], [R; 3])) -> (u8, bool) {
+        integrate::attempt_dp54_scan::<R, D, SCAN>(
             self.d,
             lane,
             prev,
@@ -521,32 +527,25 @@ impl<R: Real, D: Accel<R>> LaneStep<R> for Dp54Step<'_, R, D> {
             self.dt_min,
         )
     }
+}
+
+impl<R: Real, D: Accel<R>> LaneStep<R> for Dp54Step<'_, R, D> {
+    /// Sampling only where a crossing is possible (the scalar path).
+    #[inline(always)]
+    fn attempt(&self, lane: &mut Lane<R>, prev: &mut ([R; 3], [R; 3])) -> u8 {
+        self.scan::<{ integrate::scan::WHEN_POSSIBLE }>(lane, prev)
+            .0
+    }
     /// Always sampling the step for a drag-crisis crossing.
     #[inline(always)]
     fn attempt_sampled(&self, lane: &mut Lane<R>, prev: &mut ([R; 3], [R; 3])) -> (u8, bool) {
-        integrate::attempt_dp54_scan::<R, D, { integrate::scan::ALWAYS }>(
-            self.d,
-            lane,
-            prev,
-            self.inv_atol_pos,
-            self.inv_atol_vel,
-            self.dt_max,
-            self.dt_min,
-        )
+        self.scan::<{ integrate::scan::ALWAYS }>(lane, prev)
     }
     /// Without the drag-crisis sampling (no crossing is possible in nearly every attempt); the
     /// lanes where one is possible are redone.
     #[inline(always)]
     fn attempt_vectorised(&self, lane: &mut Lane<R>, prev: &mut ([R; 3], [R; 3])) -> (u8, bool) {
-        integrate::attempt_dp54_scan::<R, D, { integrate::scan::NEVER }>(
-            self.d,
-            lane,
-            prev,
-            self.inv_atol_pos,
-            self.inv_atol_vel,
-            self.dt_max,
-            self.dt_min,
-        )
+        self.scan::<{ integrate::scan::NEVER }>(lane, prev)
     }
 }
 
@@ -994,6 +993,14 @@ pub enum VectorIsa {
 }
 
 impl VectorIsa {
+    /// Every setting, in order of width (`Auto` first).
+    pub const ALL: [VectorIsa; 4] = [
+        VectorIsa::Auto,
+        VectorIsa::Baseline,
+        VectorIsa::Avx2,
+        VectorIsa::Avx512,
+    ];
+
     /// The variant that runs for this setting on this CPU.
     pub fn effective(self) -> VectorIsa {
         #[cfg(target_arch = "x86_64")]

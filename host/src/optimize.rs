@@ -107,13 +107,10 @@ pub struct OptimizeArgs {
 }
 
 fn parse_isa(s: &str) -> Result<VectorIsa, String> {
-    match s {
-        "auto" => Ok(VectorIsa::Auto),
-        "baseline" => Ok(VectorIsa::Baseline),
-        "avx2" => Ok(VectorIsa::Avx2),
-        "avx512" => Ok(VectorIsa::Avx512),
-        _ => Err(format!("'{s}' is not one of auto, baseline, avx2, avx512")),
-    }
+    VectorIsa::ALL
+        .into_iter()
+        .find(|i| i.name() == s)
+        .ok_or_else(|| format!("'{s}' is not one of auto, baseline, avx2, avx512"))
 }
 
 impl GaArgs {

@@ -139,7 +139,6 @@ struct Meta<R> {
     time: R,
     pos: [R; 3],
     vel: [R; 3],
-    steps: u32,
 }
 
 /// Structure-of-arrays lane buffer.
@@ -165,11 +164,168 @@ struct Lanes<R, const B: usize> {
     pvy: [R; B],
     pvz: [R; B],
     ev: [u8; B],
+    /// Step attempts so far.
+    steps: [u32; B],
+    /// Whether the lane finished in the last sweep (set by `retire`).
+    done: [bool; B],
     meta: [Meta<R>; B],
+    /// The lanes that finished in the last sweep, in retirement order.
+    out: Retired<R, B>,
     /// Per chunk (indexed by its first lane): sweeps left in the always-sampling pass (see
     /// `sweep_with`).
     hot: [u8; B],
 }
+
+/// The parcels that finished in one sweep (at most `B`), with what scoring them needs: the
+/// state at both ends of the last attempt and, for those that landed, the landing point.
+#[derive(Clone, Debug)]
+struct Retired<R, const B: usize> {
+    /// Entries in use.
+    n: usize,
+    ev: [u8; B],
+    /// Abandoned at the step limit.
+    over: [bool; B],
+    meta: [Meta<R>; B],
+    x: [R; B],
+    y: [R; B],
+    z: [R; B],
+    vx: [R; B],
+    vy: [R; B],
+    vz: [R; B],
+    tau: [R; B],
+    dt: [R; B],
+    px: [R; B],
+    py: [R; B],
+    pz: [R; B],
+    pvx: [R; B],
+    pvy: [R; B],
+    pvz: [R; B],
+    /// Landing point and the fraction of the last step at which it lands (for `ev == LAND`).
+    lx: [R; B],
+    ly: [R; B],
+    th: [R; B],
+}
+
+impl<R: Real, const B: usize> Retired<R, B> {
+    fn new() -> Self {
+        let z = [R::ZERO; B];
+        Retired {
+            n: 0,
+            ev: [0; B],
+            over: [false; B],
+            meta: [Meta::default(); B],
+            x: z,
+            y: z,
+            z,
+            vx: z,
+            vy: z,
+            vz: z,
+            tau: z,
+            dt: z,
+            px: z,
+            py: z,
+            pz: z,
+            pvx: z,
+            pvy: z,
+            pvz: z,
+            lx: z,
+            ly: z,
+            th: z,
+        }
+    }
+
+    /// Interpolates the landing of every entry that landed. On hosts the entries are landed
+    /// in chunks of `CH` by the branch-free iteration ([`integrate::land_branch_free`]'s
+    /// parts), one loop over the chunk per Newton iteration, which vectorises (entries that did
+    /// not land are computed too and ignored); elsewhere (Cortex-M) only the landed ones, one
+    /// by one, by [`land`], which stops early. The same bits either way.
+    #[inline(always)]
+    fn land_all<const CH: usize>(&mut self) {
+        let n = self.n.min(B);
+        let mut k0 = 0;
+        while VECTOR_LOOPS && k0 < n && k0 + CH <= B {
+            self.land_chunk::<CH>(k0);
+            k0 += CH;
+        }
+        for k in k0..n {
+            if self.ev[k] != event::LAND {
+                continue;
+            }
+            let r0 = [self.px[k], self.py[k], self.pz[k]];
+            let v0 = [self.pvx[k], self.pvy[k], self.pvz[k]];
+            let r1 = [self.x[k], self.y[k], self.z[k]];
+            let v1 = [self.vx[k], self.vy[k], self.vz[k]];
+            (self.lx[k], self.ly[k], self.th[k]) = land(r0, v0, r1, v1, self.dt[k]);
+        }
+    }
+
+    /// Lands entries `k0..k0 + CH` (the caller checks `k0 + CH <= B`).
+    #[inline(always)]
+    fn land_chunk<const CH: usize>(&mut self, k0: usize) {
+        let g = |a: &[R; B]| -> [R; CH] { window(a, k0) };
+        let (px, py, pz) = (g(&self.px), g(&self.py), g(&self.pz));
+        let (pvx, pvy, pvz) = (g(&self.pvx), g(&self.pvy), g(&self.pvz));
+        let (x, y, z) = (g(&self.x), g(&self.y), g(&self.z));
+        let (vx, vy, vz, dt) = (g(&self.vx), g(&self.vy), g(&self.vz), g(&self.dt));
+        let (mut m0, mut m1) = ([R::ZERO; CH], [R::ZERO; CH]);
+        for j in 0..CH {
+            (m0[j], m1[j]) = (dt[j] * pvz[j], dt[j] * vz[j]);
+        }
+        let mut t = [R::ZERO; CH];
+        let mut lo = [R::ZERO; CH];
+        let mut hi = [R::ZERO; CH];
+        let mut done = [false; CH];
+        for j in 0..CH {
+            let s = integrate::LandNewton::start(pz[j], z[j]);
+            (t[j], lo[j], hi[j], done[j]) = (s.t, s.lo, s.hi, s.done);
+        }
+        for _ in 0..8 {
+            for j in 0..CH {
+                let mut s = integrate::LandNewton {
+                    t: t[j],
+                    lo: lo[j],
+                    hi: hi[j],
+                    done: done[j],
+                };
+                s.iterate(pz[j], m0[j], z[j], m1[j]);
+                (t[j], lo[j], hi[j], done[j]) = (s.t, s.lo, s.hi, s.done);
+            }
+        }
+        for j in 0..CH {
+            let (lx, ly) = integrate::land_xy(
+                t[j],
+                [px[j], py[j], pz[j]],
+                [pvx[j], pvy[j], pvz[j]],
+                [x[j], y[j], z[j]],
+                [vx[j], vy[j], vz[j]],
+                dt[j],
+            );
+            (self.lx[k0 + j], self.ly[k0 + j], self.th[k0 + j]) = (lx, ly, t[j]);
+        }
+    }
+}
+
+/// `a[i0..i0 + CH]` as an array (zeros if out of range; callers check `i0 + CH <= B`). A slice
+/// copy, which is inlined into the vector variants: `core::array::from_fn` over an index
+/// closure was compiled out of line, as a scalar loop with bounds checks, and took 11 % of an
+/// evaluation of random seed designs (sampled profile).
+#[inline(always)]
+fn window<R: Real, const B: usize, const CH: usize>(a: &[R; B], i0: usize) -> [R; CH] {
+    let mut out = [R::ZERO; CH];
+    if let Some(src) = a.get(i0..i0 + CH) {
+        out.copy_from_slice(src);
+    }
+    out
+}
+
+/// Whether the batch loop is written for vector units (chunks of lanes, branch-free landing):
+/// where the loops vectorise. Elsewhere (Cortex-M) lanes are stepped and landed one by one,
+/// with branches that skip work. The results are the same bits either way.
+const VECTOR_LOOPS: bool = cfg!(any(
+    target_arch = "x86_64",
+    target_arch = "x86",
+    target_arch = "aarch64"
+));
 
 /// Sweeps a chunk stays in the always-sampling pass after a lane was near the drag crisis.
 const HOT_SWEEPS: u8 = 8;
@@ -204,7 +360,7 @@ impl<R: Real, const CH: usize> Chunk<R, CH> {
     /// Lanes `i0..i0 + CH` of `l` (the caller checks `i0 + CH <= B`).
     #[inline(always)]
     fn load<const B: usize>(l: &Lanes<R, B>, i0: usize) -> Self {
-        let g = |a: &[R; B]| -> [R; CH] { core::array::from_fn(|j| a[i0 + j]) };
+        let g = |a: &[R; B]| -> [R; CH] { window(a, i0) };
         Chunk {
             x: g(&l.x),
             y: g(&l.y),
@@ -320,7 +476,10 @@ impl<R: Real, const B: usize> Lanes<R, B> {
             pvy: z,
             pvz: z,
             ev: [0; B],
+            steps: [0; B],
+            done: [false; B],
             meta: [Meta::default(); B],
+            out: Retired::new(),
             hot: [0; B],
         }
     }
@@ -347,31 +506,148 @@ impl<R: Real, const B: usize> Lanes<R, B> {
         self.tmax[i] = l.tmax;
     }
 
-    /// One attempt for lanes `0..n`: the vectorised sweep, one loop per scheme so that the loop
-    /// body has no switch. On x86-64 the loop is compiled three times (SSE2, AVX2, AVX-512) and
-    /// the widest one the CPU has and `isa` allows is run (see [`VectorIsa`]).
+    /// One sweep of lanes `0..n`: one attempt each (the vectorised loop, one per scheme so that
+    /// the loop body has no switch), then the lanes that finished move to `self.out` (landings
+    /// interpolated) and the others close up. Returns the lanes still active, `0..` that.
+    /// On x86-64 the sweep is compiled three times (SSE2, AVX2, AVX-512) and the widest one the
+    /// CPU has and `isa` allows is run (see [`VectorIsa`]).
     #[inline(never)]
-    fn sweep(&mut self, n: usize, st: &Stepper<R>, d: &Dynamics<R>, isa: VectorIsa) {
+    fn sweep(
+        &mut self,
+        lanes: core::ops::Range<usize>,
+        st: &Stepper<R>,
+        d: &Dynamics<R>,
+        isa: VectorIsa,
+        max_steps: u32,
+    ) -> usize {
+        let (fresh, n) = (lanes.start, lanes.end);
         #[cfg(target_arch = "x86_64")]
         match isa {
-            VectorIsa::Auto | VectorIsa::Avx512 if simd::avx512(self, n, st, d) => return,
-            VectorIsa::Auto | VectorIsa::Avx512 | VectorIsa::Avx2 if simd::avx2(self, n, st, d) => {
-                return;
+            VectorIsa::Auto | VectorIsa::Avx512 => {
+                if let Some(a) = simd::avx512(self, fresh, n, st, d, max_steps) {
+                    return a;
+                }
+                if let Some(a) = simd::avx2(self, fresh, n, st, d, max_steps) {
+                    return a;
+                }
             }
-            _ => {}
+            VectorIsa::Avx2 => {
+                if let Some(a) = simd::avx2(self, fresh, n, st, d, max_steps) {
+                    return a;
+                }
+            }
+            VectorIsa::Baseline => {}
         }
         let _ = isa;
-        self.sweep_body::<CHUNK>(n, st, d)
+        self.sweep_body::<CHUNK>(fresh, n, st, d, max_steps)
     }
 
     /// The sweep's body, inlined into each instruction-set variant of [`Lanes::sweep`].
     #[inline(always)]
-    fn sweep_body<const CH: usize>(&mut self, n: usize, st: &Stepper<R>, d: &Dynamics<R>) {
+    fn sweep_body<const CH: usize>(
+        &mut self,
+        fresh: usize,
+        n: usize,
+        st: &Stepper<R>,
+        d: &Dynamics<R>,
+        max_steps: u32,
+    ) -> usize {
         if d.wind.profile {
+            self.prime(fresh, n, d);
             self.sweep_scheme::<_, CH>(n, st, d)
         } else {
-            self.sweep_scheme::<_, CH>(n, st, &integrate::UniformWind(d))
+            let u = integrate::UniformWind(d);
+            self.prime(fresh, n, &u);
+            self.sweep_scheme::<_, CH>(n, st, &u)
         }
+        self.retire::<CH>(n, max_steps)
+    }
+
+    /// The first-stage acceleration of the new lanes `fresh..n`, [`Stepper::start`]'s value, in
+    /// one loop (it vectorises; one lane at a time it took 13 % of an evaluation of the best
+    /// seed design). [`integrate::UniformWind`] gives the same bits as [`Dynamics`] when the
+    /// wind has no profile.
+    #[inline(always)]
+    fn prime<D: Accel<R>>(&mut self, fresh: usize, n: usize, d: &D) {
+        let n = n.min(B);
+        let (Some(z), Some(vx), Some(vy), Some(vz)) = (
+            self.z.get(fresh..n),
+            self.vx.get(fresh..n),
+            self.vy.get(fresh..n),
+            self.vz.get(fresh..n),
+        ) else {
+            return;
+        };
+        let (Some(ax), Some(ay), Some(az)) = (
+            self.ax.get_mut(fresh..n),
+            self.ay.get_mut(fresh..n),
+            self.az.get_mut(fresh..n),
+        ) else {
+            return;
+        };
+        for i in 0..z.len().min(vx.len()).min(vy.len()).min(vz.len()) {
+            let a = d.accel(z[i], [vx[i], vy[i], vz[i]]);
+            if let (Some(x), Some(y), Some(w)) = (ax.get_mut(i), ay.get_mut(i), az.get_mut(i)) {
+                (*x, *y, *w) = (a[0], a[1], a[2]);
+            }
+        }
+    }
+
+    /// Counts the sweep's attempt of lanes `0..n` and moves the lanes that finished (an event,
+    /// or `max_steps` attempts) to `self.out`, in lane order, each freed lane taking the last
+    /// active one (swap-remove: the moved lane is examined next). Then lands them. Returns the
+    /// lanes left.
+    #[inline(always)]
+    fn retire<const CH: usize>(&mut self, n: usize, max_steps: u32) -> usize {
+        let n = n.min(B);
+        let mut any = false;
+        let (steps, done, ev) = (&mut self.steps[..n], &mut self.done[..n], &self.ev[..n]);
+        for ((s, d), &e) in steps.iter_mut().zip(done.iter_mut()).zip(ev) {
+            // Retired at `max_steps` <= u32::MAX: never wraps.
+            *s = s.wrapping_add(1);
+            *d = e != event::NONE || *s >= max_steps;
+            any |= *d;
+        }
+        self.out.n = 0;
+        if !any {
+            return n;
+        }
+        let mut active = n;
+        let mut i = 0;
+        // `active <= B` always holds; saying so lets the compiler drop the bounds checks, so
+        // that the firmware links no panic path (firmware-sim/panics-*.txt).
+        while i < active && active <= B {
+            if !self.done[i] {
+                i += 1;
+                continue;
+            }
+            self.retire_lane(i, max_steps);
+            active -= 1;
+            if i != active {
+                self.move_lane(active, i);
+            }
+        }
+        self.out.land_all::<CH>();
+        active
+    }
+
+    /// Appends lane `i` to `self.out`.
+    #[inline(always)]
+    fn retire_lane(&mut self, i: usize, max_steps: u32) {
+        let o = &mut self.out;
+        let k = o.n;
+        if k >= B || i >= B {
+            return; // unreachable: at most B lanes retire per sweep
+        }
+        o.n += 1;
+        o.ev[k] = self.ev[i];
+        o.over[k] = self.steps[i] >= max_steps;
+        o.meta[k] = self.meta[i];
+        (o.x[k], o.y[k], o.z[k]) = (self.x[i], self.y[i], self.z[i]);
+        (o.vx[k], o.vy[k], o.vz[k]) = (self.vx[i], self.vy[i], self.vz[i]);
+        (o.tau[k], o.dt[k]) = (self.tau[i], self.dt[i]);
+        (o.px[k], o.py[k], o.pz[k]) = (self.px[i], self.py[i], self.pz[i]);
+        (o.pvx[k], o.pvy[k], o.pvz[k]) = (self.pvx[i], self.pvy[i], self.pvz[i]);
     }
 
     #[inline(always)]
@@ -407,12 +683,7 @@ impl<R: Real, const B: usize> Lanes<R, B> {
         let mut i0 = 0;
         // Chunks pay off only where the loop vectorises; elsewhere (Cortex-M) lanes are stepped
         // one by one. The results are the same bits either way.
-        let chunked = cfg!(any(
-            target_arch = "x86_64",
-            target_arch = "x86",
-            target_arch = "aarch64"
-        ));
-        while chunked && i0 < n && i0 + CH <= B {
+        while VECTOR_LOOPS && i0 < n && i0 + CH <= B {
             let mut c = Chunk::<R, CH>::load(self, i0);
             let mut redo = [false; CH];
             // A chunk that had a lane near the drag crisis in its last sweep is likely to have
@@ -467,9 +738,17 @@ impl<R: Real, const B: usize> Lanes<R, B> {
         }
     }
 
-    fn copy_lane(&mut self, from: usize, to: usize) {
+    /// Moves lane `from` to lane `to`: its state, last attempt, event, counters and metadata.
+    #[inline(always)]
+    fn move_lane(&mut self, from: usize, to: usize) {
         let l = self.load(from);
         self.store(to, &l);
+        (self.px[to], self.py[to], self.pz[to]) = (self.px[from], self.py[from], self.pz[from]);
+        (self.pvx[to], self.pvy[to], self.pvz[to]) =
+            (self.pvx[from], self.pvy[from], self.pvz[from]);
+        self.ev[to] = self.ev[from];
+        self.steps[to] = self.steps[from];
+        self.done[to] = self.done[from];
         self.meta[to] = self.meta[from];
     }
 }
@@ -757,6 +1036,9 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
         let total = run.count.simulated;
         let mut active = 0usize;
         loop {
+            // Lanes `fresh..active` are new this sweep: the sweep computes their first-stage
+            // accelerations.
+            let fresh = active;
             // Fill free lanes; parcels released on or below the ground, or with no time left,
             // are scored at once.
             while active < B && run.next < total {
@@ -771,7 +1053,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
                     self.finish(&mut out, sink, &rel, rel.pos, R::ZERO, fate);
                     continue;
                 }
-                let lane = run.stepper.start(&run.dynamics, rel.pos, rel.vel, tmax);
+                let lane = run.stepper.start_unprimed(rel.pos, rel.vel, tmax);
                 self.lanes.store(active, &lane);
                 self.lanes.meta[active] = Meta {
                     index: rel.index,
@@ -779,30 +1061,30 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
                     time: rel.time,
                     pos: rel.pos,
                     vel: rel.vel,
-                    steps: 0,
                 };
+                self.lanes.steps[active] = 0;
                 active += 1;
             }
             if active == 0 {
                 break;
             }
-            self.lanes
-                .sweep(active, &run.stepper, &run.dynamics, self.isa);
             out.steps += active as u64;
-            // Retire finished lanes (swap-remove). `active <= B` always holds (the fill loop
-            // stops at B); saying so lets the compiler drop the bounds checks, so that the
-            // firmware links no panic path (firmware-sim/panics-*.txt).
-            active = active.min(B);
-            let mut i = 0;
-            while i < active && active <= B {
-                self.lanes.meta[i].steps += 1;
-                let e = self.lanes.ev[i];
-                let over = self.lanes.meta[i].steps >= s.max_steps_per_parcel;
-                if e == event::NONE && !over {
-                    i += 1;
-                    continue;
-                }
-                let m = self.lanes.meta[i];
+            // One attempt for every active lane; the lanes that finished are in `lanes.out`,
+            // the others in `0..active`.
+            active = self.lanes.sweep(
+                fresh..active,
+                &run.stepper,
+                &run.dynamics,
+                self.isa,
+                s.max_steps_per_parcel,
+            );
+            let done = self.lanes.out.n.min(B);
+            for k in 0..done {
+                let o = &self.lanes.out;
+                let (Some(m), Some(&e), Some(&over)) = (o.meta.get(k), o.ev.get(k), o.over.get(k))
+                else {
+                    break; // unreachable: k < n <= B
+                };
                 let rel = Release {
                     index: m.index,
                     nozzle: m.nozzle,
@@ -810,19 +1092,10 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
                     pos: m.pos,
                     vel: m.vel,
                 };
-                let l = self.lanes.load(i);
+                let (r, tau) = ([o.x[k], o.y[k], o.z[k]], o.tau[k]);
                 if e == event::LAND {
-                    let p0 = [self.lanes.px[i], self.lanes.py[i], self.lanes.pz[i]];
-                    let v0 = [self.lanes.pvx[i], self.lanes.pvy[i], self.lanes.pvz[i]];
-                    let (x, y, th) = land(p0, v0, l.r, l.v, l.dt);
-                    self.finish(
-                        &mut out,
-                        sink,
-                        &rel,
-                        [x, y, R::ZERO],
-                        l.tau + th * l.dt,
-                        Fate::Landed,
-                    );
+                    let (at, ft) = ([o.lx[k], o.ly[k], R::ZERO], tau + o.th[k] * o.dt[k]);
+                    self.finish(&mut out, sink, &rel, at, ft, Fate::Landed);
                 } else {
                     let fate = if over && e == event::NONE {
                         Fate::StepLimited
@@ -831,20 +1104,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
                     } else {
                         Fate::Lost
                     };
-                    self.finish(&mut out, sink, &rel, l.r, l.tau, fate);
-                }
-                active -= 1;
-                if i != active {
-                    self.lanes.copy_lane(active, i);
-                    self.lanes.ev[i] = self.lanes.ev[active];
-                    self.lanes.px[i] = self.lanes.px[active];
-                    self.lanes.py[i] = self.lanes.py[active];
-                    self.lanes.pz[i] = self.lanes.pz[active];
-                    self.lanes.pvx[i] = self.lanes.pvx[active];
-                    self.lanes.pvy[i] = self.lanes.pvy[active];
-                    self.lanes.pvz[i] = self.lanes.pvz[active];
-                    // The moved lane has not been counted yet this sweep: its step counter was
-                    // not bumped, so do not advance i.
+                    self.finish(&mut out, sink, &rel, r, tau, fate);
                 }
             }
         }
@@ -1047,55 +1307,61 @@ mod simd {
         (has_avx2::get(), has_avx512::get())
     }
 
-    /// Runs the AVX2 sweep and returns `true`, or returns `false` when the CPU lacks AVX2.
+    /// Runs the AVX2 sweep and returns the lanes left, or `None` when the CPU lacks AVX2.
     pub(super) fn avx2<R: Real, const B: usize>(
         l: &mut Lanes<R, B>,
+        fresh: usize,
         n: usize,
         st: &Stepper<R>,
         d: &Dynamics<R>,
-    ) -> bool {
+        max_steps: u32,
+    ) -> Option<usize> {
         if !has_avx2::get() {
-            return false;
+            return None;
         }
         // SAFETY: the CPU has AVX2 (checked just above).
-        unsafe { sweep_avx2(l, n, st, d) };
-        true
+        Some(unsafe { sweep_avx2(l, fresh, n, st, d, max_steps) })
     }
 
-    /// Runs the AVX-512 sweep (16-lane chunks) and returns `true`, or returns `false` when the
+    /// Runs the AVX-512 sweep (16-lane chunks) and returns the lanes left, or `None` when the
     /// CPU lacks AVX-512 F/VL/BW/DQ.
     pub(super) fn avx512<R: Real, const B: usize>(
         l: &mut Lanes<R, B>,
+        fresh: usize,
         n: usize,
         st: &Stepper<R>,
         d: &Dynamics<R>,
-    ) -> bool {
+        max_steps: u32,
+    ) -> Option<usize> {
         if !has_avx512::get() {
-            return false;
+            return None;
         }
         // SAFETY: the CPU has AVX-512 F, VL, BW and DQ (checked just above).
-        unsafe { sweep_avx512(l, n, st, d) };
-        true
+        Some(unsafe { sweep_avx512(l, fresh, n, st, d, max_steps) })
     }
 
     #[target_feature(enable = "avx2")]
     fn sweep_avx2<R: Real, const B: usize>(
         l: &mut Lanes<R, B>,
+        fresh: usize,
         n: usize,
         st: &Stepper<R>,
         d: &Dynamics<R>,
-    ) {
-        l.sweep_body::<CHUNK>(n, st, d)
+        max_steps: u32,
+    ) -> usize {
+        l.sweep_body::<{ 2 * CHUNK }>(fresh, n, st, d, max_steps)
     }
 
     #[target_feature(enable = "avx2,avx512f,avx512vl,avx512bw,avx512dq")]
     fn sweep_avx512<R: Real, const B: usize>(
         l: &mut Lanes<R, B>,
+        fresh: usize,
         n: usize,
         st: &Stepper<R>,
         d: &Dynamics<R>,
-    ) {
-        l.sweep_body::<{ 2 * CHUNK }>(n, st, d)
+        max_steps: u32,
+    ) -> usize {
+        l.sweep_body::<{ 4 * CHUNK }>(fresh, n, st, d, max_steps)
     }
 }
 

@@ -138,6 +138,16 @@ impl<R: Real> Stepper<R> {
     /// The first step and first-stage acceleration of a new parcel.
     #[inline]
     pub fn start(&self, dynamics: &Dynamics<R>, r: [R; 3], v: [R; 3], tmax: R) -> Lane<R> {
+        Lane {
+            a: dynamics.accel(r[2], v),
+            ..self.start_unprimed(r, v, tmax)
+        }
+    }
+
+    /// [`start`](Self::start) with the acceleration left zero: the batch loop computes it for
+    /// all new lanes together (the same value, `dynamics.accel(r[2], v)`).
+    #[inline]
+    pub fn start_unprimed(&self, r: [R; 3], v: [R; 3], tmax: R) -> Lane<R> {
         let dt = match self.scheme {
             Scheme::Euler { dt } | Scheme::Rk4 { dt } => dt,
             Scheme::Dp54 { dt_init, .. } => dt_init,
@@ -145,7 +155,7 @@ impl<R: Real> Stepper<R> {
         Lane {
             r,
             v,
-            a: dynamics.accel(r[2], v),
+            a: [R::ZERO; 3],
             tau: R::ZERO,
             dt,
             tmax,
@@ -527,23 +537,7 @@ pub fn attempt_dp54_scan<R: Real, D: Accel<R>, const SCAN: u8>(
 /// to `[0, 1]`), and the interpolated `(x, y)`. Returns `(x, y, theta)`, the landing time being
 /// `tau + theta h`.
 pub fn land<R: Real>(r0: [R; 3], v0: [R; 3], r1: [R; 3], v1: [R; 3], h: R) -> (R, R, R) {
-    let herm = |t: R, p0: R, m0: R, p1: R, m1: R| -> (R, R) {
-        let t2 = t * t;
-        let t3 = t2 * t;
-        let two = k!(2.0);
-        let three = k!(3.0);
-        let h00 = two * t3 - three * t2 + R::ONE;
-        let h10 = t3 - two * t2 + t;
-        let h01 = three * t2 - two * t3;
-        let h11 = t3 - t2;
-        let val = h00 * p0 + h10 * m0 + h01 * p1 + h11 * m1;
-        // d/dt
-        let d00 = k!(6.0) * (t2 - t);
-        let d10 = three * t2 - k!(4.0) * t + R::ONE;
-        let d11 = three * t2 - two * t;
-        let der = d00 * p0 + d10 * m0 - d00 * p1 + d11 * m1;
-        (val, der)
-    };
+    let herm = hermite::<R>;
     let (z0, z1) = (r0[2], r1[2]);
     let (m0, m1) = (h * v0[2], h * v1[2]);
     let denom = z0 - z1;
@@ -583,6 +577,123 @@ pub fn land<R: Real>(r0: [R; 3], v0: [R; 3], r1: [R; 3], v1: [R; 3], h: R) -> (R
     let x = herm(t, r0[0], h * v0[0], r1[0], h * v1[0]).0;
     let y = herm(t, r0[1], h * v0[1], r1[1], h * v1[1]).0;
     (x, y, t)
+}
+
+/// [`land`] without branches: a fixed 8 Newton iterations under a `done` mask instead of the
+/// early exits, and selects for the safeguards. Every value it computes is the one [`land`]
+/// computes (the exits only skip iterations that would leave `t` unchanged, or, for `f == 0`,
+/// that the mask skips here), so the results are the same bits for every input (test
+/// `branch_free_landing_equals_land`). It exists for the batch loop, which lands the parcels
+/// of a sweep together in a loop that vectorises; the scalar path (Cortex-M, [`Evaluator::trace`])
+/// keeps [`land`], which usually stops after two or three iterations.
+///
+/// [`Evaluator::trace`]: crate::eval::Evaluator::trace
+#[inline(always)]
+pub fn land_branch_free<R: Real>(
+    r0: [R; 3],
+    v0: [R; 3],
+    r1: [R; 3],
+    v1: [R; 3],
+    h: R,
+) -> (R, R, R) {
+    let (z0, z1, m0, m1) = (r0[2], r1[2], h * v0[2], h * v1[2]);
+    let mut n = LandNewton::start(z0, z1);
+    for _ in 0..8 {
+        n.iterate(z0, m0, z1, m1);
+    }
+    let (x, y) = land_xy(n.t, r0, v0, r1, v1, h);
+    (x, y, n.t)
+}
+
+/// The state of [`land_branch_free`]'s Newton iteration for one parcel: `t`, the bracket and
+/// whether it stopped. Its parts are public so that a batch can run each iteration for all its
+/// parcels in one loop (which vectorises; a loop of 8 iterations inside a loop over parcels
+/// does not).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LandNewton<R> {
+    /// Fraction of the step at the current estimate.
+    pub t: R,
+    /// Bracket `[lo, hi]` of the root.
+    pub lo: R,
+    /// Upper end of the bracket.
+    pub hi: R,
+    /// Whether [`land`] would have stopped iterating.
+    pub done: bool,
+}
+
+impl<R: Real> LandNewton<R> {
+    /// The linear estimate for a step from altitude `z0` to `z1` (0 when `z0 <= 0`).
+    #[inline(always)]
+    pub fn start(z0: R, z1: R) -> Self {
+        let denom = z0 - z1;
+        let t_lin = if denom > R::ZERO {
+            (z0 / denom).clamp_to(R::ZERO, R::ONE)
+        } else {
+            R::ONE
+        };
+        let below = z0 <= R::ZERO;
+        LandNewton {
+            t: if below { R::ZERO } else { t_lin },
+            lo: R::ZERO,
+            hi: R::ONE,
+            done: below,
+        }
+    }
+
+    /// One iteration of [`land`]'s loop on `z`'s interpolant (end values `z0`, `z1`, slopes
+    /// `m0`, `m1` scaled by the step), as selects: a stopped iteration changes nothing.
+    #[inline(always)]
+    pub fn iterate(&mut self, z0: R, m0: R, z1: R, m1: R) {
+        let t = self.t;
+        let (f, df) = hermite(t, z0, m0, z1, m1);
+        // `f == 0` (or an earlier exit) stops the iteration; then nothing below changes.
+        let run = !self.done && f != R::ZERO;
+        let up = f > R::ZERO;
+        let lo = if run && up { t } else { self.lo };
+        let hi = if run && !up { t } else { self.hi };
+        let falling = df < R::ZERO;
+        let mid = (lo + hi) * k!(0.5);
+        let nt = if falling { t - f / df } else { mid };
+        let inside = nt >= lo && nt <= hi;
+        // At a Newton fixed point inside the bracket `t` stays as it is (`nt == t`, but keep
+        // the sign of a zero).
+        let fixed = falling && inside && nt == t;
+        let step = if inside { nt } else { mid };
+        self.t = if run && !fixed { step } else { t };
+        self.lo = lo;
+        self.hi = hi;
+        self.done = self.done || !run || fixed;
+    }
+}
+
+/// The horizontal landing point at fraction `t` of a step of length `h` from `(r0, v0)` to
+/// `(r1, v1)`: the cubic Hermite interpolants of `x` and `y`.
+#[inline(always)]
+pub fn land_xy<R: Real>(t: R, r0: [R; 3], v0: [R; 3], r1: [R; 3], v1: [R; 3], h: R) -> (R, R) {
+    let x = hermite(t, r0[0], h * v0[0], r1[0], h * v1[0]).0;
+    let y = hermite(t, r0[1], h * v0[1], r1[1], h * v1[1]).0;
+    (x, y)
+}
+
+/// The cubic Hermite interpolant on `[0, 1]` with end values `p0`, `p1` and end slopes `m0`,
+/// `m1` (already scaled by the step), and its derivative, at `t`: the same operations, in the
+/// same order, as [`land`]'s.
+#[inline(always)]
+fn hermite<R: Real>(t: R, p0: R, m0: R, p1: R, m1: R) -> (R, R) {
+    let t2 = t * t;
+    let t3 = t2 * t;
+    let two = k!(2.0);
+    let three = k!(3.0);
+    let h00 = two * t3 - three * t2 + R::ONE;
+    let h10 = t3 - two * t2 + t;
+    let h01 = three * t2 - two * t3;
+    let h11 = t3 - t2;
+    let val = h00 * p0 + h10 * m0 + h01 * p1 + h11 * m1;
+    let d00 = k!(6.0) * (t2 - t);
+    let d10 = three * t2 - k!(4.0) * t + R::ONE;
+    let d11 = three * t2 - two * t;
+    let der = d00 * p0 + d10 * m0 - d00 * p1 + d11 * m1;
+    (val, der)
 }
 
 #[cfg(test)]
@@ -749,5 +860,50 @@ mod tests {
         );
         assert!((th * 2.0 - 1.0).abs() < 1e-12, "{th}");
         assert!((x - 3.0).abs() < 1e-12);
+    }
+
+    /// The branch-free landing equals [`land`] bit for bit: on random steps across the ground
+    /// (and the pathological ones: start at or below the ground, rising, flat, NaN, infinite),
+    /// in every real type.
+    #[test]
+    fn branch_free_landing_equals_land() {
+        fn same(a: f64, b: f64) -> bool {
+            a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+        }
+        fn check<R: Real>(seed: u64, n: usize) {
+            use crate::rng::{stream, uniform};
+            let mut s = stream(seed);
+            let specials = [0.0, -0.0, 1e-30, -1e-30, 1.0, f64::NAN, f64::INFINITY, -f64::INFINITY];
+            for k in 0..n {
+                let mut u = |a: f64, b: f64| R::from_f64(a + (b - a) * uniform::<f64>(&mut s));
+                let mut r0 = [u(-300.0, 300.0), u(-300.0, 300.0), u(-0.5, 30.0)];
+                let v0 = [u(-200.0, 200.0), u(-200.0, 200.0), u(-300.0, 5.0)];
+                let mut r1 = [u(-300.0, 300.0), u(-300.0, 300.0), u(-30.0, 0.5)];
+                let v1 = [u(-200.0, 200.0), u(-200.0, 200.0), u(-300.0, 5.0)];
+                let mut h = u(1e-6, 3.0);
+                if k % 7 == 0 {
+                    let pick = |i: usize| R::from_f64(specials[i % specials.len()]);
+                    match k % 5 {
+                        0 => r0[2] = pick(k / 7),
+                        1 => r1[2] = pick(k / 7),
+                        2 => h = pick(k / 7),
+                        3 => r1[2] = r0[2],
+                        _ => r0[0] = pick(k / 7),
+                    }
+                }
+                let a = land(r0, v0, r1, v1, h);
+                let b = land_branch_free(r0, v0, r1, v1, h);
+                assert!(
+                    same(a.0.to_f64(), b.0.to_f64())
+                        && same(a.1.to_f64(), b.1.to_f64())
+                        && same(a.2.to_f64(), b.2.to_f64()),
+                    "{} case {k}: {r0:?} {v0:?} {r1:?} {v1:?} {h:?}: {a:?} vs {b:?}",
+                    R::NAME
+                );
+            }
+        }
+        check::<f32>(11, 200_000);
+        check::<f64>(12, 200_000);
+        check::<crate::fixed::Fx>(13, 50_000);
     }
 }

@@ -327,18 +327,14 @@ impl<R: Real, const C: usize, const G: usize> TargetField<R, C, G> {
             let (Some(rx), Some(ry)) = (sx.get(a..b), sy.get(a..b)) else {
                 continue; // a >= b: an empty run
             };
+            if BRANCH_FREE {
+                any |= Self::mark_run(&mut self.hits, self.h2, a, rx, ry, x, y);
+                continue;
+            }
             for (j, (&tx, &ty)) in rx.iter().zip(ry).enumerate() {
                 let (dx, dy) = (tx - x, ty - y);
                 let j = a + j;
-                if BRANCH_FREE {
-                    // One compare and one bit-or per candidate: about half the candidates are
-                    // hits, a branch on them mispredicts on the host.
-                    let inside = (dx * dx + dy * dy <= self.h2) as u32;
-                    if let Some(w) = self.hits.get_mut(j / 32) {
-                        *w |= inside << (j % 32);
-                    }
-                    any |= inside;
-                } else if dx * dx + dy * dy <= self.h2 {
+                if dx * dx + dy * dy <= self.h2 {
                     // Cortex-M: no branch predictor to miss, and the branch skips the work
                     // (17 % fewer instructions per on-board decision, measured under QEMU).
                     if let Some(w) = self.hits.get_mut(j / 32) {
@@ -349,6 +345,38 @@ impl<R: Real, const C: usize, const G: usize> TargetField<R, C, G> {
             }
         }
         any != 0
+    }
+
+    /// Marks in `hits` the candidates `rx`, `ry` (sorted positions `a..`) within `sqrt(h2)` of
+    /// `(x, y)`; returns the bits marked (non-zero when any). Branch-free, one compare and one
+    /// bit-or per candidate (about half the candidates are hits: a branch on them mispredicts
+    /// on the host), with the bits of each hit word gathered in a register and or-ed into the
+    /// word once: or-ing each into memory chains every candidate through a store and a load
+    /// of the same word.
+    #[inline(always)]
+    fn mark_run(hits: &mut [u32; C], h2: R, a: usize, rx: &[R], ry: &[R], x: R, y: R) -> u32 {
+        let mut any = 0u32;
+        let mut done = 0;
+        let n = rx.len().min(ry.len());
+        while done < n {
+            let j = a + done;
+            // The candidates up to the end of hit word j / 32.
+            let len = (32 - j % 32).min(n - done);
+            let (Some(wx), Some(wy)) = (rx.get(done..done + len), ry.get(done..done + len)) else {
+                break;
+            };
+            let mut bits = 0u32;
+            for (k, (&tx, &ty)) in wx.iter().zip(wy).enumerate() {
+                let (dx, dy) = (tx - x, ty - y);
+                bits |= ((dx * dx + dy * dy <= h2) as u32) << ((j + k) % 32);
+            }
+            if let Some(w) = hits.get_mut(j / 32) {
+                *w |= bits;
+            }
+            any |= bits;
+            done += len;
+        }
+        any
     }
 
     /// Brute-force version of [`hit`](Self::hit) that marks nothing (for tests and references).

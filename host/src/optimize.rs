@@ -1,8 +1,9 @@
 //! `cropdust optimize`: the GA of MODEL.md 6 (`cropdust_core::ga`) on a scenario, the seed
 //! assignment by default.
 //!
-//! Each generation's pending genes are evaluated in parallel on a local rayon pool and collected
-//! in order, so the run is bit-identical for every `--threads`. Writes `history.csv`,
+//! Each generation's pending genes are evaluated in parallel on a local rayon pool, largest
+//! first ([`evaluate_all`]), and collected in order, so the run is bit-identical for every
+//! `--threads`. Writes `history.csv`,
 //! `best.json`, `convergence.svg` and the top view of the best design into `--out`.
 
 use std::fmt::Write as _;
@@ -14,7 +15,8 @@ use cropdust_core::ga::{Ga, Record, Settings};
 use cropdust_core::scenario::{VAR_UNITS, seed_bounds};
 use cropdust_core::{Design, NVARS, NoSink, Outcome, Scenario, SeedEvaluator, VAR_NAMES};
 use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::cli_error::CliError;
 
@@ -186,8 +188,26 @@ pub fn pool(threads: usize) -> Result<rayon::ThreadPool, CliError> {
         .map_err(|e| CliError::input(format!("--threads {threads}: {e}")))
 }
 
-/// Evaluates `genes` on `pool`, one `init()` state per rayon job, results in input order (so
-/// identical for any number of threads).
+/// A rough work estimate for `gene`, used only to order a generation's evaluations: the physical
+/// parcel count `zeta (T_f - T_i) / (4/3 pi R^3)` (MODEL.md 3) plus a fixed overhead. It never
+/// changes a result, only which thread evaluates what, and when.
+pub fn work_estimate(gene: &[f32; NVARS]) -> f64 {
+    let d = Design::from_array(*gene);
+    let r = d.radius as f64;
+    let n = d.zeta as f64 * (d.t_f as f64 - d.t_i as f64) / (4.0 / 3.0 * std::f64::consts::PI * r * r * r);
+    // NaN (a hostile gene) sorts as no work; the evaluation itself reports the error.
+    64.0 + if n > 0.0 { n.min(1e12) } else { 0.0 }
+}
+
+/// Evaluates `genes` on `pool`; results come back in input order, so they are identical for any
+/// number of threads.
+///
+/// Scheduling: each of the pool's threads takes one `init()` state and then repeatedly claims
+/// the next unclaimed gene, largest [`work_estimate`] first (longest-processing-time-first list
+/// scheduling). A generation's evaluations differ up to 100x in cost (early generations have
+/// designs of 100k parcels beside ones of 100); claiming the big ones first keeps both cores
+/// busy until the end of the generation. On a failure the error of the first failing gene in
+/// input order is returned.
 pub fn evaluate_all<E, T, I, F>(
     pool: &rayon::ThreadPool,
     genes: &[[f32; NVARS]],
@@ -199,7 +219,34 @@ where
     I: Fn() -> E + Sync,
     F: Fn(&mut E, &[f32; NVARS]) -> Result<T, CliError> + Sync,
 {
-    pool.install(|| genes.par_iter().map_init(init, |e, g| cost(e, g)).collect())
+    let work: Vec<f64> = genes.iter().map(work_estimate).collect();
+    let mut order: Vec<usize> = (0..genes.len()).collect();
+    order.sort_by(|&a, &b| work[b].total_cmp(&work[a]).then(a.cmp(&b)));
+    let next = AtomicUsize::new(0);
+    let slots: Vec<Mutex<Option<Result<T, CliError>>>> =
+        genes.iter().map(|_| Mutex::new(None)).collect();
+    pool.broadcast(|_| {
+        let mut state = None;
+        loop {
+            let k = next.fetch_add(1, Ordering::Relaxed);
+            let Some((i, gene)) = order.get(k).and_then(|&i| Some((i, genes.get(i)?))) else {
+                break;
+            };
+            let e = state.get_or_insert_with(init);
+            let r = cost(e, gene);
+            if let Some(slot) = slots.get(i) {
+                *slot.lock().unwrap_or_else(|p| p.into_inner()) = Some(r);
+            }
+        }
+    });
+    slots
+        .into_iter()
+        .map(|m| {
+            m.into_inner()
+                .unwrap_or_else(|p| p.into_inner())
+                .unwrap_or_else(|| Err(CliError::failed("an evaluation did not run")))
+        })
+        .collect()
 }
 
 /// A cost with something to report beside it (an evaluation's outcome, its wall time, ...).

@@ -127,6 +127,27 @@ pub trait Real:
     }
     /// `floor(self)` as `i32`, saturating; NaN gives 0.
     fn floor_i32(self) -> i32;
+
+    /// [`Real::sqrt`] in a form the compiler can vectorise when it is inlined into a loop over
+    /// lanes: the same value, bit for bit, for every input (NaN payloads included). `f32` on
+    /// x86-64 computes it with the `sqrtss` semantics that `libm::sqrtf` itself uses there (see
+    /// [`sqrt_lane_f32`]); every other type and target calls [`Real::sqrt`].
+    #[inline(always)]
+    fn sqrt_lane(self) -> Self {
+        self.sqrt()
+    }
+
+    /// [`Real::sin_cos`] of every lane of `x`, into `sin` and `cos`: lane for lane the same bits
+    /// as `x[k].sin_cos()`. `f32` computes the lanes with the branch-free [`sincos_f32_lane`]
+    /// (vectorisable when inlined into a vector-ISA function) and redoes the rare lanes outside
+    /// its range (non-finite or `|x| > 8192`) with the scalar [`sincos_f32`]; other types call
+    /// [`Real::sin_cos`] per lane.
+    #[inline(always)]
+    fn sin_cos_lanes<const N: usize>(x: &[Self; N], sin: &mut [Self; N], cos: &mut [Self; N]) {
+        for ((x, s), c) in x.iter().zip(sin.iter_mut()).zip(cos.iter_mut()) {
+            (*s, *c) = x.sin_cos();
+        }
+    }
 }
 
 /// A constant in the generic real type `R` in scope, from one literal for both precisions.
@@ -186,6 +207,27 @@ impl Real for f32 {
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
         sincos_f32(self)
+    }
+    #[inline(always)]
+    fn sqrt_lane(self) -> Self {
+        sqrt_lane_f32(self)
+    }
+    #[inline(always)]
+    fn sin_cos_lanes<const N: usize>(x: &[Self; N], sin: &mut [Self; N], cos: &mut [Self; N]) {
+        // Every lane by the branch-free form, with an and-reduction of "in its range" (both
+        // vectorise); the rare block with a lane outside redoes those lanes on the scalar path.
+        let mut common = true;
+        for ((&x, s), c) in x.iter().zip(sin.iter_mut()).zip(cos.iter_mut()) {
+            (*s, *c) = sincos_f32_lane(x);
+            common &= sincos_f32_lane_covers(x);
+        }
+        if !common {
+            for ((&x, s), c) in x.iter().zip(sin.iter_mut()).zip(cos.iter_mut()) {
+                if !sincos_f32_lane_covers(x) {
+                    (*s, *c) = sincos_f32(x);
+                }
+            }
+        }
     }
     #[inline(always)]
     fn floor(self) -> Self {
@@ -331,6 +373,84 @@ pub fn sincos_f32(x: f32) -> (f32, f32) {
     (if neg { -sn } else { sn }, cs)
 }
 
+/// Whether [`sincos_f32_lane`] covers `x`: finite and `|x| <= 8192` (where [`sincos_f32`] needs
+/// no folding). NaN gives `false`.
+#[inline(always)]
+pub fn sincos_f32_lane_covers(x: f32) -> bool {
+    f32::from_bits(x.to_bits() & 0x7fff_ffff) <= 8192.0
+}
+
+/// [`sincos_f32`] without branches, for loops over lanes: the same bits for every `x` that
+/// [`sincos_f32_lane_covers`] (test `sincos_lane_equals_scalar`, every such `f32` in its
+/// ignored form); other inputs give an unspecified value (no panic), which
+/// [`Real::sin_cos_lanes`] replaces by the scalar path's.
+///
+/// The same reduction and polynomials as [`sincos_f32`], with its integer steps written so that
+/// they vectorise: `trunc(|x| 4/pi)` (below `2^14` here) by the `1.5 * 2^23` rounding trick and
+/// a step down where it rounded up (a float to int `as` cast would be scalarised for its
+/// saturation rules), and the quadrant's `match` as selects: `q & 2` swaps sine and cosine,
+/// `q & 4` negates the sine, `(q + 2) & 4` the cosine.
+#[inline(always)]
+pub fn sincos_f32_lane(x: f32) -> (f32, f32) {
+    const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23
+    let neg = x < 0.0;
+    let ax = if neg { -x } else { x };
+    let v = ax * (4.0 / core::f32::consts::PI);
+    // Nearest integer (exact for 0 <= v < 2^22), then down to the truncation.
+    let shifted = v + MAGIC;
+    let near = shifted - MAGIC;
+    let up = near > v;
+    let jf = if up { near - 1.0 } else { near };
+    let ji = (shifted.to_bits().wrapping_sub(0x4b40_0000)).wrapping_sub(up as u32);
+    let odd = ji & 1;
+    let y = if odd == 1 { jf + 1.0 } else { jf };
+    let q = ji.wrapping_add(odd) & 7;
+    let r = ((ax - y * 0.785_156_25) - y * 2.418_756_5e-4) - y * 3.774_895e-8;
+    let z = r * r;
+    let s = r + r * z * (-1.666_665_5e-1 + z * (8.332_161e-3 + z * -1.951_529_6e-4));
+    let c = 1.0 - 0.5 * z + z * z * (4.166_664_6e-2 + z * (-1.388_731_6e-3 + z * 2.443_315_7e-5));
+    let swap = q & 2 != 0;
+    let (a, b) = if swap { (c, s) } else { (s, c) };
+    let sn = if q & 4 != 0 { -a } else { a };
+    let cs = if q.wrapping_add(2) & 4 != 0 { -b } else { b };
+    (if neg { -sn } else { sn }, cs)
+}
+
+/// `libm::sqrtf(x)` in a form that vectorises in a loop over lanes: the same bits for every
+/// `x` (test `sqrt_lane_equals_libm`, every `f32` in its ignored form). On x86-64, `libm::sqrtf`
+/// is the `sqrtss` instruction (inline assembly, which the compiler cannot vectorise); this is
+/// the same operation through the `_mm_sqrt_ss` intrinsic, which the compiler widens to
+/// `sqrtps`/`vsqrtps` (IEEE-754's correctly rounded square root, the same NaN rules). Elsewhere
+/// it is `libm::sqrtf`.
+#[inline(always)]
+pub fn sqrt_lane_f32(x: f32) -> f32 {
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse"))]
+    {
+        sse::sqrt_ss(x)
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "sse")))]
+    {
+        libm::sqrtf(x)
+    }
+}
+
+/// The SSE square root of [`sqrt_lane_f32`]. `unsafe` only because `core::arch`'s intrinsics
+/// are `#[target_feature(enable = "sse")]` functions; SSE is enabled for the whole build here
+/// (the `cfg`; it is part of the x86-64 baseline), so the call is sound on every CPU this code
+/// can run on.
+#[cfg(all(target_arch = "x86_64", target_feature = "sse"))]
+#[allow(unsafe_code)]
+mod sse {
+    use core::arch::x86_64::{_mm_cvtss_f32, _mm_set_ss, _mm_sqrt_ss};
+
+    #[inline(always)]
+    pub(super) fn sqrt_ss(x: f32) -> f32 {
+        // SAFETY: SSE is enabled at compile time (the module's cfg), so every CPU that runs
+        // this binary has it; the intrinsics touch no memory.
+        unsafe { _mm_cvtss_f32(_mm_sqrt_ss(_mm_set_ss(x))) }
+    }
+}
+
 /// `log2(x)` for normal `x > 0`, about 1 ulp of the result for `|log2 x| >= 1`, and 2e-7
 /// absolute near `x = 1`. NaN gives NaN (on every target; see the code).
 ///
@@ -470,6 +590,166 @@ mod tests {
             "max relative error: micromath powf {pow_err:.2e}, sqrt {sqrt_err:.2e}; fast_pow {ours:.2e}"
         );
         assert!(pow_err > 100.0 * ours && sqrt_err > 100.0 * ours);
+    }
+
+    /// `sincos_f32_lane` against `sincos_f32` on the positive bit patterns `0..=8192.0` taken
+    /// with `stride` (and each pattern's negative), bit for bit; the number of values checked.
+    fn sincos_lane_sweep(stride: u32) -> u64 {
+        let top = 8192.0_f32.to_bits();
+        let mut n = 0;
+        let mut b = 0u32;
+        loop {
+            for x in [f32::from_bits(b), -f32::from_bits(b)] {
+                assert!(sincos_f32_lane_covers(x), "{x:e}");
+                let (s, c) = sincos_f32(x);
+                let (ls, lc) = sincos_f32_lane(x);
+                assert_eq!(
+                    (ls.to_bits(), lc.to_bits()),
+                    (s.to_bits(), c.to_bits()),
+                    "x = {x:e} ({:#010x})",
+                    x.to_bits()
+                );
+                n += 1;
+            }
+            if b == top {
+                return n;
+            }
+            b = (b + stride).min(top);
+        }
+    }
+
+    /// The branch-free sine and cosine equal the scalar ones: a dense stride over every `f32`
+    /// in `[-8192, 8192]` (about 76 million values), and every value within 300 ulp of each
+    /// quadrant boundary `k pi/4` (where the reduction's integer step decides).
+    #[test]
+    fn sincos_lane_equals_scalar() {
+        let n = sincos_lane_sweep(31);
+        assert!(n > 75_000_000, "{n}");
+        let mut k = 0u32;
+        loop {
+            let x = k as f32 * (core::f32::consts::PI / 4.0);
+            if x > 8192.0 {
+                break;
+            }
+            let b = x.to_bits();
+            for d in 0..601u32 {
+                let y = f32::from_bits((b + d).saturating_sub(300));
+                if !sincos_f32_lane_covers(y) {
+                    continue;
+                }
+                for y in [y, -y] {
+                    let (s, c) = sincos_f32(y);
+                    let (ls, lc) = sincos_f32_lane(y);
+                    assert_eq!((ls.to_bits(), lc.to_bits()), (s.to_bits(), c.to_bits()), "{y:e}");
+                }
+            }
+            k += 1;
+        }
+        // The edge of the range.
+        assert!(sincos_f32_lane_covers(8192.0) && sincos_f32_lane_covers(-8192.0));
+        assert!(!sincos_f32_lane_covers(f32::from_bits(8192.0_f32.to_bits() + 1)));
+        for x in [f32::NAN, -f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 1e30] {
+            assert!(!sincos_f32_lane_covers(x));
+        }
+    }
+
+    /// Every `f32` in `[-8192, 8192]` (2.3 billion values; `cargo test --release -p
+    /// cropdust-core sincos_lane_every -- --ignored`).
+    #[test]
+    #[ignore]
+    fn sincos_lane_every_value_in_range() {
+        let n = sincos_lane_sweep(1);
+        assert_eq!(n, 2 * (8192.0_f32.to_bits() as u64 + 1));
+        std::println!("{n} values, all equal");
+    }
+
+    /// `sin_cos_lanes` equals `sin_cos` per lane for blocks mixing covered and uncovered lanes
+    /// (NaN, infinities, beyond 8192, huge), and blocks with only covered ones.
+    #[test]
+    fn sin_cos_lanes_equal_per_lane() {
+        fn check<R: Real, const N: usize>(x: [R; N], bits: impl Fn(R) -> u64) {
+            let (mut s, mut c) = ([R::ZERO; N], [R::ZERO; N]);
+            R::sin_cos_lanes(&x, &mut s, &mut c);
+            for k in 0..N {
+                let (ws, wc) = x[k].sin_cos();
+                assert_eq!((bits(s[k]), bits(c[k])), (bits(ws), bits(wc)), "{:?}", x[k]);
+            }
+        }
+        let specials = [
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            8192.5,
+            -1e5,
+            3e7,
+            f32::MAX,
+            -0.0,
+        ];
+        let mut st = crate::rng::stream(9);
+        for round in 0..2000 {
+            let mut x: [f32; 16] = core::array::from_fn(|_| {
+                (crate::rng::uniform::<f32>(&mut st) - 0.5) * 200.0
+            });
+            if round % 2 == 0 {
+                let k = round % 16;
+                x[k] = specials[round % specials.len()];
+            }
+            check(x, |v: f32| v.to_bits() as u64);
+            let y: [f64; 5] = core::array::from_fn(|k| x[k] as f64);
+            check(y, f64::to_bits);
+            let z: [crate::fixed::Fx; 3] = core::array::from_fn(|k| crate::fixed::Fx::lit(x[k], 0.0));
+            check(z, |v: crate::fixed::Fx| v.to_bits() as u64);
+        }
+    }
+
+    /// `sqrt_lane_f32` against `libm::sqrtf` on the bit patterns taken with `stride`; the count.
+    fn sqrt_lane_sweep(stride: u64) -> u64 {
+        let mut n = 0;
+        let mut b = 0u64;
+        while b <= u32::MAX as u64 {
+            let x = f32::from_bits(b as u32);
+            assert_eq!(
+                sqrt_lane_f32(x).to_bits(),
+                libm::sqrtf(x).to_bits(),
+                "{x:e} ({b:#010x})"
+            );
+            assert_eq!(x.sqrt_lane().to_bits(), x.sqrt().to_bits());
+            n += 1;
+            b += stride;
+        }
+        n
+    }
+
+    /// The vectorisable square root equals `libm::sqrtf` on a stride of every bit pattern
+    /// (42 million values: both signs, subnormals, infinities, NaNs), and on specials.
+    #[test]
+    fn sqrt_lane_equals_libm() {
+        assert!(sqrt_lane_sweep(101) > 42_000_000);
+        for x in [
+            0.0_f32,
+            -0.0,
+            f32::MIN_POSITIVE,
+            f32::from_bits(1),
+            f32::MAX,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            -f32::NAN,
+            -1.0,
+            2.0,
+        ] {
+            assert_eq!(sqrt_lane_f32(x).to_bits(), libm::sqrtf(x).to_bits(), "{x:e}");
+        }
+        for x in [0.0_f64, 2.0, -1.0, f64::NAN] {
+            assert_eq!(x.sqrt_lane().to_bits(), libm::sqrt(x).to_bits());
+        }
+    }
+
+    /// Every `f32` bit pattern (`-- --ignored`).
+    #[test]
+    #[ignore]
+    fn sqrt_lane_every_value() {
+        assert_eq!(sqrt_lane_sweep(1), 1 << 32);
     }
 
     #[test]

@@ -107,6 +107,18 @@ impl<R: Real> Kinematics<R> {
         if self.rate <= R::ZERO {
             return v;
         }
+        self.rotate_formula(s, c, v)
+    }
+
+    /// [`Kinematics::rotate_formula`] when `ROT`, else `v` (for the lane loops).
+    #[inline(always)]
+    fn rotate_if<const ROT: bool>(&self, s: R, c: R, v: [R; 3]) -> [R; 3] {
+        if ROT { self.rotate_formula(s, c, v) } else { v }
+    }
+
+    /// Rodrigues' formula `v c + (k x v) s + k (k . v)(1 - c)` with `k` the axis.
+    #[inline(always)]
+    fn rotate_formula(&self, s: R, c: R, v: [R; 3]) -> [R; 3] {
         let kv = cross(self.axis, v);
         let kd = dot(self.axis, v) * (R::ONE - c);
         [
@@ -196,6 +208,109 @@ impl<R: Real> Kinematics<R> {
             [vc[0] + w[0], vc[1] + w[1], vc[2] + w[2]],
         )
     }
+
+    /// [`Kinematics::release_state`] for `N` lanes at once, in structure-of-arrays form: lane
+    /// `k` of `n0`, `pos` and `vel` gets, bit for bit, `release_state(i, t[k])` for the body
+    /// point `i` whose offset [`body_point`]`(i)` is `(body[0][k], body[1][k], body[2][k])`
+    /// (test `release_states_equal_release_state`; also for NaN, infinite or huge `t` and
+    /// `omega`).
+    ///
+    /// Written for vectorisation when inlined into a vector-ISA function: the design's
+    /// branches (turning or not, `coordinated`, the exact centre integral) are picked once,
+    /// outside the lane loops (one loop per case, by const generics), the per-lane branch of
+    /// the small-angle series is a select, and the sines and cosines go through
+    /// [`Real::sin_cos_lanes`] (skipped when not turning, where the scalar path's values are
+    /// not used).
+    #[inline(always)]
+    pub fn release_states<const N: usize>(
+        &self,
+        body: &[[R; N]; 3],
+        t: &[R; N],
+        n0: &mut [[R; N]; 3],
+        pos: &mut [[R; N]; 3],
+        vel: &mut [[R; N]; 3],
+    ) {
+        // The scalar path's tests: `rotate_sc` rotates unless `rate <= 0` (so also for a NaN
+        // rate); `centre_at` integrates when `coordinated && rate > 0`; `vc` rotates with
+        // `coordinated` (the identity when not turning).
+        let turning = !(self.rate <= R::ZERO);
+        let integral = self.coordinated && self.rate > R::ZERO;
+        match (turning, self.coordinated, integral) {
+            (false, _, _) => self.release_lanes::<N, false, false, false>(body, t, n0, pos, vel),
+            (true, false, _) => self.release_lanes::<N, true, false, false>(body, t, n0, pos, vel),
+            (true, true, false) => {
+                self.release_lanes::<N, true, true, false>(body, t, n0, pos, vel)
+            }
+            (true, true, true) => self.release_lanes::<N, true, true, true>(body, t, n0, pos, vel),
+        }
+    }
+
+    /// One case of [`Kinematics::release_states`]: `ROT` rotates, `CVC` rotates the centre
+    /// velocity, `INT` takes the exact centre integral.
+    #[inline(always)]
+    fn release_lanes<const N: usize, const ROT: bool, const CVC: bool, const INT: bool>(
+        &self,
+        body: &[[R; N]; 3],
+        t: &[R; N],
+        n0: &mut [[R; N]; 3],
+        pos: &mut [[R; N]; 3],
+        vel: &mut [[R; N]; 3],
+    ) {
+        let mut th = [R::ZERO; N];
+        let (mut sn, mut cs) = ([R::ZERO; N], [R::ZERO; N]);
+        if ROT {
+            for k in 0..N {
+                th[k] = self.rate * t[k];
+            }
+            R::sin_cos_lanes(&th, &mut sn, &mut cs);
+        }
+        // Loop invariants of `centre_at`'s integral (the same values it computes per call).
+        let kv0 = cross(self.axis, self.v0);
+        let kkv0 = cross(self.axis, kv0);
+        let down = [R::ZERO, R::ZERO, -R::ONE];
+        for k in 0..N {
+            let (s, c, tk) = (sn[k], cs[k], t[k]);
+            let nd = self.rotate_if::<ROT>(s, c, down);
+            let o = self.rotate_if::<ROT>(s, c, [body[0][k], body[1][k], body[2][k]]);
+            let cp: [R; 3] = if INT {
+                let thk = th[k];
+                // Both of `centre_at`'s branches, then its test as a select.
+                let t2 = thk * thk;
+                let small = (
+                    thk * (k!(0.5) - t2 / k!(24.0)),
+                    t2 * (R::ONE / k!(6.0) - t2 / k!(120.0)),
+                );
+                let large = ((R::ONE - c) / thk, R::ONE - s / thk);
+                let series = thk.abs() < k!(0.02);
+                let f1 = if series { small.0 } else { large.0 };
+                let f2 = if series { small.1 } else { large.1 };
+                let (v, r0) = (self.v0, self.r0);
+                [
+                    r0[0] + tk * (v[0] + f1 * kv0[0] + f2 * kkv0[0]),
+                    r0[1] + tk * (v[1] + f1 * kv0[1] + f2 * kkv0[1]),
+                    r0[2] + tk * (v[2] + f1 * kv0[2] + f2 * kkv0[2]),
+                ]
+            } else {
+                let v = self.v0;
+                [
+                    self.r0[0] + v[0] * tk,
+                    self.r0[1] + v[1] * tk,
+                    self.r0[2] + v[2] * tk,
+                ]
+            };
+            let vc = if CVC {
+                self.rotate_if::<ROT>(s, c, self.v0)
+            } else {
+                self.v0
+            };
+            let w = cross(self.omega, o);
+            for i in 0..3 {
+                n0[i][k] = nd[i];
+                pos[i][k] = cp[i] + o[i];
+                vel[i][k] = vc[i] + w[i];
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -235,6 +350,58 @@ mod tests {
         check::<f32>();
         check::<f64>();
         check::<crate::fixed::Fx>();
+    }
+
+    /// `release_states` is `release_state` lane for lane (NaN as one value: its sign is
+    /// unspecified in Rust), for every case of the design's branches, hostile rates and times
+    /// included, in every precision.
+    #[test]
+    fn release_states_equal_release_state() {
+        fn check<R: Real>(bits: impl Fn(R) -> u64) {
+            let omegas = [
+                [0.0, 0.0, 0.0],
+                [0.1, -0.2, 0.3],
+                [0.0, 0.0, 1e-4],
+                [2.0, 1.0, -3.0],
+                [f64::NAN, 0.0, 0.0],
+                [1e30, 0.0, -1e30],
+                [f64::INFINITY, 1.0, 0.0],
+            ];
+            for (k, omega) in omegas.into_iter().enumerate() {
+                let mut d = Design::<f64>::seed_midpoint(2.5);
+                d.omega = omega;
+                let d: Design<R> = d.cast();
+                for coordinated in [false, true] {
+                    let kin = Kinematics::new(&d, coordinated);
+                    let t: [R; 16] = core::array::from_fn(|j| match j {
+                        13 => R::from_f64(f64::NAN),
+                        14 => R::from_f64(1e7),
+                        15 => R::from_f64(-f64::INFINITY),
+                        _ => R::from_f64(0.137 * j as f64 + 0.01 * k as f64 - 0.3),
+                    });
+                    let tips: [usize; 16] = core::array::from_fn(|j| NOZZLE_TIPS[j % 3]);
+                    let body: [[R; 16]; 3] =
+                        core::array::from_fn(|c| core::array::from_fn(|j| body_point(tips[j])[c]));
+                    let (mut n0, mut pos, mut vel) =
+                        ([[R::ZERO; 16]; 3], [[R::ZERO; 16]; 3], [[R::ZERO; 16]; 3]);
+                    kin.release_states(&body, &t, &mut n0, &mut pos, &mut vel);
+                    for j in 0..16 {
+                        let (wn, wp, wv) = kin.release_state(tips[j], t[j]);
+                        let lane = |a: &[[R; 16]; 3]| [a[0][j], a[1][j], a[2][j]].map(&bits);
+                        assert_eq!(
+                            (lane(&n0), lane(&pos), lane(&vel)),
+                            (wn.map(&bits), wp.map(&bits), wv.map(&bits)),
+                            "{} omega {omega:?} coordinated {coordinated} lane {j}",
+                            R::NAME
+                        );
+                    }
+                }
+            }
+        }
+        let canon = |nan: bool, b: u64| if nan { u64::MAX } else { b };
+        check::<f32>(|x| canon(x.is_nan(), x.to_bits() as u64));
+        check::<f64>(|x| canon(x.is_nan(), x.to_bits()));
+        check::<crate::fixed::Fx>(|x| x.to_bits() as u64);
     }
 
     fn design(omega: [f64; 3]) -> Design<f64> {

@@ -640,14 +640,20 @@ mod tests {
                 for y in [y, -y] {
                     let (s, c) = sincos_f32(y);
                     let (ls, lc) = sincos_f32_lane(y);
-                    assert_eq!((ls.to_bits(), lc.to_bits()), (s.to_bits(), c.to_bits()), "{y:e}");
+                    assert_eq!(
+                        (ls.to_bits(), lc.to_bits()),
+                        (s.to_bits(), c.to_bits()),
+                        "{y:e}"
+                    );
                 }
             }
             k += 1;
         }
         // The edge of the range.
         assert!(sincos_f32_lane_covers(8192.0) && sincos_f32_lane_covers(-8192.0));
-        assert!(!sincos_f32_lane_covers(f32::from_bits(8192.0_f32.to_bits() + 1)));
+        assert!(!sincos_f32_lane_covers(f32::from_bits(
+            8192.0_f32.to_bits() + 1
+        )));
         for x in [f32::NAN, -f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 1e30] {
             assert!(!sincos_f32_lane_covers(x));
         }
@@ -687,9 +693,8 @@ mod tests {
         ];
         let mut st = crate::rng::stream(9);
         for round in 0..2000 {
-            let mut x: [f32; 16] = core::array::from_fn(|_| {
-                (crate::rng::uniform::<f32>(&mut st) - 0.5) * 200.0
-            });
+            let mut x: [f32; 16] =
+                core::array::from_fn(|_| (crate::rng::uniform::<f32>(&mut st) - 0.5) * 200.0);
             if round % 2 == 0 {
                 let k = round % 16;
                 x[k] = specials[round % specials.len()];
@@ -697,7 +702,8 @@ mod tests {
             check(x, |v: f32| v.to_bits() as u64);
             let y: [f64; 5] = core::array::from_fn(|k| x[k] as f64);
             check(y, f64::to_bits);
-            let z: [crate::fixed::Fx; 3] = core::array::from_fn(|k| crate::fixed::Fx::lit(x[k], 0.0));
+            let z: [crate::fixed::Fx; 3] =
+                core::array::from_fn(|k| crate::fixed::Fx::lit(x[k], 0.0));
             check(z, |v: crate::fixed::Fx| v.to_bits() as u64);
         }
     }
@@ -738,7 +744,11 @@ mod tests {
             -1.0,
             2.0,
         ] {
-            assert_eq!(sqrt_lane_f32(x).to_bits(), libm::sqrtf(x).to_bits(), "{x:e}");
+            assert_eq!(
+                sqrt_lane_f32(x).to_bits(),
+                libm::sqrtf(x).to_bits(),
+                "{x:e}"
+            );
         }
         for x in [0.0_f64, 2.0, -1.0, f64::NAN] {
             assert_eq!(x.sqrt_lane().to_bits(), libm::sqrt(x).to_bits());

@@ -1,10 +1,12 @@
 //! Release: how many parcels, when, from where, in which direction (MODEL.md 3).
 
-use crate::aircraft::{Kinematics, NOZZLE_TIPS};
+use crate::aircraft::{Kinematics, NOZZLE_TIPS, body_point};
 use crate::error::Error;
+use crate::eval::VectorIsa;
 use crate::real::{Real, k};
 use crate::rng::{Stream, uniform};
 use crate::scenario::{Design, Noise, Nozzles, Scenario};
+use rand_core::Rng;
 
 /// Largest number of physical parcels an evaluation accepts without a parcel budget: `2^24`,
 /// where `f32` still counts exactly (and far beyond the seed's 286 479).
@@ -172,6 +174,337 @@ pub fn release<R: Real>(
     }
 }
 
+/// A block of up to `N` releases in structure-of-arrays form, filled by [`release_block`]:
+/// entry `k < len` holds computational parcel `index[k]`; `pos[c][k]` and `vel[c][k]` are
+/// component `c` (x, y, z) of its position and velocity. Entries at `len` and beyond hold
+/// unspecified (deterministic) values; [`ReleaseBlock::get`] hides them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReleaseBlock<R, const N: usize> {
+    /// Number of valid entries (`<= N`).
+    pub len: usize,
+    /// Computational index of each entry.
+    pub index: [u32; N],
+    /// Nozzle of each entry: 0 left, 1 centre, 2 right.
+    pub nozzle: [u8; N],
+    /// Release time of each entry, s.
+    pub time: [R; N],
+    /// Position components `[x, y, z]`, each over the entries, m.
+    pub pos: [[R; N]; 3],
+    /// Velocity components `[vx, vy, vz]`, each over the entries, m/s.
+    pub vel: [[R; N]; 3],
+}
+
+impl<R: Real, const N: usize> ReleaseBlock<R, N> {
+    /// An empty block (`len == 0`, every entry zero).
+    pub const fn new() -> Self {
+        ReleaseBlock {
+            len: 0,
+            index: [0; N],
+            nozzle: [0; N],
+            time: [R::ZERO; N],
+            pos: [[R::ZERO; N]; 3],
+            vel: [[R::ZERO; N]; 3],
+        }
+    }
+
+    /// Entry `i` as a [`Release`], or `None` when `i >= len`.
+    #[inline]
+    pub fn get(&self, i: usize) -> Option<Release<R>> {
+        if i >= self.len {
+            return None;
+        }
+        let c = |a: &[[R; N]; 3]| -> Option<[R; 3]> {
+            Some([*a[0].get(i)?, *a[1].get(i)?, *a[2].get(i)?])
+        };
+        Some(Release {
+            index: *self.index.get(i)?,
+            nozzle: *self.nozzle.get(i)?,
+            time: *self.time.get(i)?,
+            pos: c(&self.pos)?,
+            vel: c(&self.vel)?,
+        })
+    }
+
+    /// The valid entries in order, as [`Release`]s.
+    pub fn iter(&self) -> impl Iterator<Item = Release<R>> + '_ {
+        (0..self.len).filter_map(|i| self.get(i))
+    }
+}
+
+impl<R: Real, const N: usize> Default for ReleaseBlock<R, N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Releases computational parcels `first ..` into `out`, in structure-of-arrays form and in
+/// straight-line loops over the `N` lanes (vectorised when inlined into a vector-ISA function,
+/// see [`release_block_isa`]).
+///
+/// `out.len` becomes `min(n, N, count.simulated - first)` (0 when `first >= count.simulated`):
+/// the block never runs past the schedule nor past its capacity; the caller sees from `len` how
+/// many it got and asks again from `first + len`. Entry `k < out.len` equals, bit for bit,
+/// `release(kin, d, nozzles, j, count.time(j), noise_direction(stream, noise))` for
+/// `j = first + k`, those calls made in order of `j` on `stream`, and `stream` ends in the state
+/// they leave (it advances by exactly `out.len` parcels' draws: 2 each for
+/// [`Noise::Isotropic`], 3 for [`Noise::Octant`]). This holds for every `R` and every input,
+/// NaN, infinite or huge times and rates included (tests `block_equals_scalar_sequence`,
+/// `hostile_blocks_equal_scalar`); nothing panics.
+///
+/// The random words are drawn first (a short scalar loop, the stream is sequential); then every
+/// lane is computed, the lanes at `out.len` and beyond from zero draws, so the loops have the
+/// fixed trip count `N` and no branch per lane (the design's branches are taken once per block).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn release_block<R: Real, const N: usize>(
+    kin: &Kinematics<R>,
+    d: &Design<R>,
+    nozzles: Nozzles,
+    noise: Noise,
+    stream: &mut Stream,
+    count: &Count<R>,
+    first: u32,
+    n: usize,
+    out: &mut ReleaseBlock<R, N>,
+) {
+    let left = count.simulated.saturating_sub(first) as usize;
+    let len = n.min(N).min(left);
+    out.len = len;
+    // The random words, in the scalar sequence's order (parcel by parcel).
+    let mut bits = [[0u32; N]; 3];
+    let [b0, b1, b2] = &mut bits;
+    match noise {
+        Noise::Isotropic => {
+            for (u1, u2) in b0.iter_mut().zip(b1.iter_mut()).take(len) {
+                *u1 = stream.next_u32();
+                *u2 = stream.next_u32();
+            }
+        }
+        Noise::Octant => {
+            for ((u1, u2), u3) in b0
+                .iter_mut()
+                .zip(b1.iter_mut())
+                .zip(b2.iter_mut())
+                .take(len)
+            {
+                *u1 = stream.next_u32();
+                *u2 = stream.next_u32();
+                *u3 = stream.next_u32();
+            }
+        }
+    }
+    // Index, nozzle, body offset of the nozzle tip, time.
+    match nozzles {
+        Nozzles::Centre => out.nozzle = [1; N],
+        Nozzles::All => {
+            for (k, nz) in out.nozzle.iter_mut().enumerate() {
+                *nz = (first.wrapping_add(k as u32) % 3) as u8;
+            }
+        }
+    }
+    let tips = NOZZLE_TIPS.map(body_point::<R>);
+    let mut body = [[R::ZERO; N]; 3];
+    for k in 0..N {
+        let j = first.wrapping_add(k as u32);
+        out.index[k] = j;
+        out.time[k] = count.time(j);
+        let nz = out.nozzle[k];
+        for c in 0..3 {
+            body[c][k] = if nz == 0 {
+                tips[0][c]
+            } else if nz == 1 {
+                tips[1][c]
+            } else {
+                tips[2][c]
+            };
+        }
+    }
+    // The noise directions.
+    let mut xi = [[R::ZERO; N]; 3];
+    match noise {
+        Noise::Isotropic => isotropic_lanes(&bits, &mut xi),
+        Noise::Octant => octant_lanes(&bits, &mut xi),
+    }
+    // The aircraft's state at each release (velocities into `out.vel` for now).
+    let mut n0 = [[R::ZERO; N]; 3];
+    kin.release_states(&body, &out.time, &mut n0, &mut out.pos, &mut out.vel);
+    // `release`'s spray direction and the parcel's velocity.
+    let (amp, v_drop) = (d.amplitude, d.v_drop);
+    for k in 0..N {
+        let raw = [
+            n0[0][k] + amp * xi[0][k],
+            n0[1][k] + amp * xi[1][k],
+            n0[2][k] + amp * xi[2][k],
+        ];
+        let norm = (raw[0] * raw[0] + raw[1] * raw[1] + raw[2] * raw[2]).sqrt_lane();
+        let unit = norm > R::ZERO;
+        for c in 0..3 {
+            let dir = if unit { raw[c] / norm } else { n0[c][k] };
+            out.vel[c][k] = out.vel[c][k] + v_drop * dir;
+        }
+    }
+}
+
+/// [`noise_direction`]'s `Isotropic` branch over the lanes, from its two words per lane.
+#[inline(always)]
+fn isotropic_lanes<R: Real, const N: usize>(bits: &[[u32; N]; 3], xi: &mut [[R; N]; 3]) {
+    let mut phi = [R::ZERO; N];
+    let mut rho = [R::ZERO; N];
+    for k in 0..N {
+        let u1 = R::unit_from_bits(bits[0][k]);
+        let u2 = R::unit_from_bits(bits[1][k]);
+        let z = R::ONE - k!(2.0) * u1;
+        phi[k] = k!(2.0) * R::pi() * u2;
+        rho[k] = (R::ONE - z * z).max(R::ZERO).sqrt_lane();
+        xi[2][k] = z;
+    }
+    let (mut sn, mut cs) = ([R::ZERO; N], [R::ZERO; N]);
+    R::sin_cos_lanes(&phi, &mut sn, &mut cs);
+    for k in 0..N {
+        xi[0][k] = rho[k] * cs[k];
+        xi[1][k] = rho[k] * sn[k];
+    }
+}
+
+/// [`noise_direction`]'s `Octant` branch over the lanes, from its three words per lane.
+#[inline(always)]
+fn octant_lanes<R: Real, const N: usize>(bits: &[[u32; N]; 3], xi: &mut [[R; N]; 3]) {
+    let diag = R::ONE / k!(3.0).sqrt();
+    for k in 0..N {
+        let v = [
+            R::unit_from_bits(bits[0][k]),
+            R::unit_from_bits(bits[1][k]),
+            R::unit_from_bits(bits[2][k]),
+        ];
+        let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt_lane();
+        let unit = n > R::ZERO;
+        for c in 0..3 {
+            xi[c][k] = if unit { v[c] / n } else { diag };
+        }
+    }
+}
+
+/// [`release_block`] compiled for the widest vector instruction set that `isa` allows and the
+/// CPU has, picked exactly as the evaluator's batch loop picks its variant (AVX-512 F/VL/BW/DQ,
+/// else AVX2, else the baseline; no FMA anywhere). Every variant gives the same bits (test
+/// `isa_variants_agree`). Off x86-64 this is [`release_block`].
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn release_block_isa<R: Real, const N: usize>(
+    isa: VectorIsa,
+    kin: &Kinematics<R>,
+    d: &Design<R>,
+    nozzles: Nozzles,
+    noise: Noise,
+    stream: &mut Stream,
+    count: &Count<R>,
+    first: u32,
+    n: usize,
+    out: &mut ReleaseBlock<R, N>,
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let args = simd::Args {
+            kin,
+            d,
+            nozzles,
+            noise,
+            count,
+            first,
+            n,
+        };
+        match isa {
+            VectorIsa::Auto | VectorIsa::Avx512 if simd::avx512(&args, stream, out) => return,
+            VectorIsa::Auto | VectorIsa::Avx512 | VectorIsa::Avx2
+                if simd::avx2(&args, stream, out) =>
+            {
+                return;
+            }
+            _ => {}
+        }
+    }
+    let _ = isa;
+    release_block(kin, d, nozzles, noise, stream, count, first, n, out)
+}
+
+/// The AVX2 and AVX-512 compilations of [`release_block`] (the same feature sets as the
+/// evaluator's `simd` module: `avx2`, and `avx2,avx512f,avx512vl,avx512bw,avx512dq`; no `fma`,
+/// so no contraction). This module's only `unsafe`: calling a `#[target_feature]` function,
+/// which is sound exactly when the CPU has the features; each call is guarded by
+/// `cpufeatures`' detection (CPUID and the OS's XSAVE state), done here so that soundness
+/// does not depend on another module.
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+mod simd {
+    use super::{Count, Design, Kinematics, Noise, Nozzles, ReleaseBlock, Stream, release_block};
+    use crate::real::Real;
+
+    cpufeatures::new!(has_avx2, "avx2");
+    cpufeatures::new!(has_avx512, "avx512f", "avx512vl", "avx512bw", "avx512dq");
+
+    /// [`release_block`]'s inputs besides the stream and the block.
+    pub(super) struct Args<'a, R> {
+        pub kin: &'a Kinematics<R>,
+        pub d: &'a Design<R>,
+        pub nozzles: Nozzles,
+        pub noise: Noise,
+        pub count: &'a Count<R>,
+        pub first: u32,
+        pub n: usize,
+    }
+
+    /// Runs the AVX2 variant and returns `true`, or returns `false` when the CPU lacks AVX2.
+    pub(super) fn avx2<R: Real, const N: usize>(
+        a: &Args<'_, R>,
+        s: &mut Stream,
+        out: &mut ReleaseBlock<R, N>,
+    ) -> bool {
+        if !has_avx2::get() {
+            return false;
+        }
+        // SAFETY: the CPU has AVX2 (checked just above).
+        unsafe { block_avx2(a, s, out) };
+        true
+    }
+
+    /// Runs the AVX-512 variant and returns `true`, or returns `false` when the CPU lacks
+    /// AVX-512 F/VL/BW/DQ.
+    pub(super) fn avx512<R: Real, const N: usize>(
+        a: &Args<'_, R>,
+        s: &mut Stream,
+        out: &mut ReleaseBlock<R, N>,
+    ) -> bool {
+        if !has_avx512::get() {
+            return false;
+        }
+        // SAFETY: the CPU has AVX-512 F, VL, BW and DQ (checked just above).
+        unsafe { block_avx512(a, s, out) };
+        true
+    }
+
+    #[target_feature(enable = "avx2")]
+    fn block_avx2<R: Real, const N: usize>(
+        a: &Args<'_, R>,
+        s: &mut Stream,
+        out: &mut ReleaseBlock<R, N>,
+    ) {
+        release_block(
+            a.kin, a.d, a.nozzles, a.noise, s, a.count, a.first, a.n, out,
+        )
+    }
+
+    #[target_feature(enable = "avx2,avx512f,avx512vl,avx512bw,avx512dq")]
+    fn block_avx512<R: Real, const N: usize>(
+        a: &Args<'_, R>,
+        s: &mut Stream,
+        out: &mut ReleaseBlock<R, N>,
+    ) {
+        release_block(
+            a.kin, a.d, a.nozzles, a.noise, s, a.count, a.first, a.n, out,
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -252,5 +585,381 @@ mod tests {
             assert!(o.iter().all(|&c| c >= 0.0));
         }
         assert!(mean.iter().all(|m| m.abs() < 0.02), "{mean:?}");
+    }
+
+    /// Bit patterns of a real, every NaN as one pattern: Rust leaves a NaN result's sign and
+    /// payload unspecified (the compiler may commute `a + b`, and x86 returns the first NaN
+    /// operand), so "the same bits" means the same bits for every non-NaN value and NaN
+    /// exactly where the scalar path has NaN.
+    trait Bits: Real {
+        fn bits(self) -> u64;
+    }
+    impl Bits for f32 {
+        fn bits(self) -> u64 {
+            if self.is_nan() {
+                u64::MAX
+            } else {
+                self.to_bits() as u64
+            }
+        }
+    }
+    impl Bits for f64 {
+        fn bits(self) -> u64 {
+            if self.is_nan() {
+                u64::MAX
+            } else {
+                self.to_bits()
+            }
+        }
+    }
+    impl Bits for crate::fixed::Fx {
+        fn bits(self) -> u64 {
+            self.to_bits() as u64
+        }
+    }
+
+    fn release_bits<R: Bits>(r: &Release<R>) -> (u32, u8, u64, [u64; 3], [u64; 3]) {
+        (
+            r.index,
+            r.nozzle,
+            r.time.bits(),
+            r.pos.map(R::bits),
+            r.vel.map(R::bits),
+        )
+    }
+
+    /// One release setting: what `release_block` takes besides the stream and the block.
+    struct Setup<R> {
+        kin: Kinematics<R>,
+        d: Design<R>,
+        nozzles: Nozzles,
+        noise: Noise,
+        count: Count<R>,
+    }
+
+    /// The scalar sequence: parcels `first .. first + len` from `s`.
+    fn scalar<R: Real>(u: &Setup<R>, s: &mut Stream, first: u32, len: usize) -> Vec<Release<R>> {
+        (0..len as u32)
+            .map(|k| {
+                let j = first + k;
+                let xi = noise_direction(s, u.noise);
+                release(&u.kin, &u.d, u.nozzles, j, u.count.time(j), xi)
+            })
+            .collect()
+    }
+
+    /// Which entry point fills a block: the generic body, or an ISA variant.
+    #[derive(Clone, Copy, Debug)]
+    enum Via {
+        Plain,
+        Isa(VectorIsa),
+    }
+    const VIAS: [Via; 5] = [
+        Via::Plain,
+        Via::Isa(VectorIsa::Baseline),
+        Via::Isa(VectorIsa::Avx2),
+        Via::Isa(VectorIsa::Avx512),
+        Via::Isa(VectorIsa::Auto),
+    ];
+
+    fn fill<R: Real, const N: usize>(
+        u: &Setup<R>,
+        via: Via,
+        s: &mut Stream,
+        first: u32,
+        n: usize,
+        out: &mut ReleaseBlock<R, N>,
+    ) {
+        match via {
+            Via::Plain => {
+                release_block(&u.kin, &u.d, u.nozzles, u.noise, s, &u.count, first, n, out)
+            }
+            Via::Isa(isa) => release_block_isa(
+                isa, &u.kin, &u.d, u.nozzles, u.noise, s, &u.count, first, n, out,
+            ),
+        }
+    }
+
+    /// Walks the whole schedule in blocks of `N` with requests `n` drawn from `pick` (0 and
+    /// more than `N` included), checking every entry and the stream after every block against
+    /// the scalar sequence, then one request past the end. Returns the entries checked.
+    fn walk<R: Bits, const N: usize>(
+        u: &Setup<R>,
+        seed: u64,
+        via: Via,
+        pick: &mut Stream,
+    ) -> usize {
+        let total = u.count.simulated;
+        let (mut a, mut b) = (crate::rng::stream(seed), crate::rng::stream(seed));
+        let mut out = ReleaseBlock::<R, N>::new();
+        let mut first = 0u32;
+        let mut checked = 0;
+        while first < total {
+            let n = (pick.next_u32() % (2 * N as u32 + 2)) as usize;
+            fill(u, via, &mut a, first, n, &mut out);
+            let want_len = n.min(N).min((total - first) as usize);
+            assert_eq!(
+                out.len, want_len,
+                "n = {n}, first = {first}, total = {total}"
+            );
+            let want = scalar(u, &mut b, first, want_len);
+            for (k, w) in want.iter().enumerate() {
+                let got = out.get(k).unwrap();
+                assert_eq!(
+                    release_bits(&got),
+                    release_bits(w),
+                    "{} N = {N}, {via:?}, parcel {}: {got:?} vs {w:?}",
+                    R::NAME,
+                    first as usize + k
+                );
+            }
+            assert!(out.get(out.len).is_none());
+            assert_eq!(out.iter().count(), out.len);
+            assert_eq!(a, b, "stream after the block");
+            first += out.len as u32;
+            checked += out.len;
+        }
+        // At and past the end: nothing released, stream untouched.
+        for start in [total, total.saturating_add(1), u32::MAX] {
+            fill(u, via, &mut a, start, N, &mut out);
+            assert_eq!(out.len, 0);
+            assert_eq!(a, b);
+        }
+        checked
+    }
+
+    /// A random design inside the seed bounds; `turning` false sets omega to exactly zero.
+    fn random_design<R: Real>(s: &mut Stream, turning: bool) -> Design<R> {
+        let b = crate::scenario::seed_bounds(2.5_f64);
+        let a: [f64; 13] = core::array::from_fn(|i| b[i].0 + (b[i].1 - b[i].0) * uniform::<f64>(s));
+        let mut d = Design::from_array(a);
+        if !turning {
+            d.omega = [0.0; 3];
+        }
+        d.cast()
+    }
+
+    /// Every combination of turning, `coordinated`, nozzles and noise over random seed designs,
+    /// for `f32`, `f64` and the fixed-point type, blocks of 1, 5, 16 and 64, every entry point;
+    /// the schedule ends inside a block (random budgets).
+    #[test]
+    fn block_equals_scalar_sequence() {
+        fn check<R: Bits>(designs: usize, seed: u64) -> usize {
+            let mut s = crate::rng::stream(seed);
+            let mut checked = 0;
+            for k in 0..designs {
+                let turning = k % 4 != 0;
+                let d: Design<R> = random_design(&mut s, turning);
+                let mut scen = Scenario::<f64>::seed().cast::<R>();
+                scen.parcel_budget = Some(1 + s.next_u32() % 300);
+                let Ok(count) = parcel_count(&d, &scen) else {
+                    continue;
+                };
+                for coordinated in [false, true] {
+                    for nozzles in [Nozzles::Centre, Nozzles::All] {
+                        for noise in [Noise::Isotropic, Noise::Octant] {
+                            let u = Setup {
+                                kin: Kinematics::new(&d, coordinated),
+                                d,
+                                nozzles,
+                                noise,
+                                count,
+                            };
+                            let via = VIAS[k % VIAS.len()];
+                            let ns = k as u64;
+                            checked += walk::<R, 16>(&u, ns, via, &mut s);
+                            checked += walk::<R, 64>(&u, ns, via, &mut s);
+                            if k % 3 == 0 {
+                                checked += walk::<R, 1>(&u, ns, via, &mut s);
+                                checked += walk::<R, 5>(&u, ns, via, &mut s);
+                            }
+                        }
+                    }
+                }
+            }
+            checked
+        }
+        let n32 = check::<f32>(200, 1);
+        let n64 = check::<f64>(120, 2);
+        let nfx = check::<crate::fixed::Fx>(25, 3);
+        std::println!("entries checked: f32 {n32}, f64 {n64}, fixed {nfx}");
+        assert!(
+            n32 > 300_000 && n64 > 150_000 && nfx > 20_000,
+            "{n32} {n64} {nfx}"
+        );
+    }
+
+    /// Every ISA variant on the seed's best design (16-lane and 64-lane blocks), the case the
+    /// evaluator runs most.
+    #[test]
+    fn isa_variants_agree() {
+        let d: Design<f32> = Design::from_array(BEST);
+        let mut scen = Scenario::<f32>::seed();
+        scen.parcel_budget = Some(3000);
+        let count = parcel_count(&d, &scen).unwrap();
+        assert!(count.simulated > 1000);
+        let mut pick = crate::rng::stream(4);
+        for via in VIAS {
+            let u = Setup {
+                kin: Kinematics::new(&d, scen.coordinated),
+                d,
+                nozzles: scen.nozzles,
+                noise: scen.noise,
+                count,
+            };
+            assert_eq!(
+                walk::<f32, 16>(&u, 7, via, &mut pick),
+                count.simulated as usize
+            );
+            assert_eq!(
+                walk::<f32, 64>(&u, 7, via, &mut pick),
+                count.simulated as usize
+            );
+        }
+    }
+
+    /// The seed's best design (13 variables in `Design::from_array` order).
+    const BEST: [f32; 13] = [
+        151.244_55,
+        -0.517_554_64,
+        -0.252_773_4,
+        -0.552_764_06,
+        99.888_52,
+        -28.581_596,
+        203.216_41,
+        0.144_940_73,
+        0.284_214_65,
+        0.174_057_17,
+        0.864_855_7,
+        27.961_061,
+        238.577_25,
+    ];
+
+    /// NaN, infinite and huge times, rates, amplitudes and speeds: the block equals the scalar
+    /// sequence there too (and nothing panics).
+    #[test]
+    fn hostile_blocks_equal_scalar() {
+        fn check<R: Bits>(values: &[f64]) -> usize {
+            let mut s = crate::rng::stream(5);
+            let mut checked = 0;
+            let base: Design<R> = Design::from_array(BEST.map(|x| x as f64)).cast();
+            for (k, &v) in values.iter().enumerate() {
+                let r = R::from_f64(v);
+                let mut designs = [base; 7];
+                designs[0].omega = [r, R::ZERO, R::ZERO];
+                designs[1].omega = [r, r, -r];
+                designs[2].amplitude = r;
+                designs[3].v_drop = r;
+                designs[4].r0 = [r, R::ZERO, r];
+                designs[5].v_plane = r;
+                designs[6].omega = [R::ZERO, R::ZERO, r];
+                for (m, d) in designs.iter().enumerate() {
+                    let counts = [
+                        Count {
+                            physical: 40,
+                            simulated: 40,
+                            t_i: r,
+                            interval: R::lit(0.01, 0.01),
+                        },
+                        Count {
+                            physical: 40,
+                            simulated: 37,
+                            t_i: d.t_i,
+                            interval: r,
+                        },
+                        Count {
+                            physical: 40,
+                            simulated: 20,
+                            t_i: R::ZERO,
+                            interval: R::lit(0.05, 0.05),
+                        },
+                    ];
+                    for count in counts {
+                        for coordinated in [false, true] {
+                            for nozzles in [Nozzles::Centre, Nozzles::All] {
+                                for noise in [Noise::Isotropic, Noise::Octant] {
+                                    let u = Setup {
+                                        kin: Kinematics::new(d, coordinated),
+                                        d: *d,
+                                        nozzles,
+                                        noise,
+                                        count,
+                                    };
+                                    let via = VIAS[(k + m) % VIAS.len()];
+                                    checked += walk::<R, 16>(&u, 9, via, &mut s);
+                                    checked += walk::<R, 8>(&u, 9, via, &mut s);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            checked
+        }
+        let floats = [
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            1e30,
+            -3e7,
+            9000.0,
+            1e-30,
+            0.0,
+            -0.0,
+            f64::MAX,
+            1e300,
+        ];
+        assert!(check::<f32>(&floats) > 50_000);
+        assert!(check::<f64>(&floats) > 50_000);
+        assert!(check::<crate::fixed::Fx>(&[f64::NAN, 1e30, -3e7, 2.1e9, 9000.0, 1e-12]) > 20_000);
+    }
+
+    /// `n = 0` and a zero schedule release nothing and leave the stream alone.
+    #[test]
+    fn empty_requests_release_nothing() {
+        let d: Design<f32> = Design::from_array(BEST);
+        let kin = Kinematics::new(&d, false);
+        let count = Count {
+            physical: 0,
+            simulated: 0,
+            t_i: 0.0,
+            interval: 0.0,
+        };
+        let mut out = ReleaseBlock::<f32, 16>::new();
+        out.len = 3;
+        let mut s = crate::rng::stream(1);
+        let s0 = s.clone();
+        release_block(
+            &kin,
+            &d,
+            Nozzles::All,
+            Noise::Octant,
+            &mut s,
+            &count,
+            0,
+            16,
+            &mut out,
+        );
+        assert_eq!((out.len, &s), (0, &s0));
+        let count = Count {
+            physical: 9,
+            simulated: 9,
+            t_i: 0.0,
+            interval: 0.1,
+        };
+        release_block_isa(
+            VectorIsa::Auto,
+            &kin,
+            &d,
+            Nozzles::All,
+            Noise::Octant,
+            &mut s,
+            &count,
+            2,
+            0,
+            &mut out,
+        );
+        assert_eq!((out.len, &s), (0, &s0));
+        assert!(out.get(0).is_none());
     }
 }

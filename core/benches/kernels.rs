@@ -4,7 +4,8 @@
 //! parcel-steps, so criterion prints parcel-steps per second; ns per parcel-step is its
 //! inverse); full evaluations of seed designs (throughput in parcels; the step count per parcel
 //! is printed once up front so ns per parcel-step of a full evaluation can be derived); the hit
-//! test against the 1000-target seed field (throughput in landed parcels).
+//! test against the 1000-target seed field (throughput in landed parcels); releasing the
+//! parcels of the seed's best design, scalar against blocks (throughput in parcels).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use cropdust_core::drag::DragModel;
@@ -131,5 +132,102 @@ fn bench_hit(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_drag, bench_step, bench_evaluate, bench_hit);
+/// Releasing every parcel of the seed's best design (issue 4): the scalar sequence
+/// (`noise_direction` + `release` per parcel, as the evaluator releases today) against
+/// `release_block_isa` in blocks of 16 and 64 (the widest ISA variant of this CPU). Throughput
+/// in parcels, so ns per parcel = 1e9 / elements per second.
+fn bench_release(c: &mut Criterion) {
+    use cropdust_core::aircraft::Kinematics;
+    use cropdust_core::eval::VectorIsa;
+    use cropdust_core::release::{
+        ReleaseBlock, noise_direction, parcel_count, release, release_block_isa,
+    };
+    let d = Design::from_array(BEST_SEED.map(|x| x as f32));
+    let scen = Scenario::<f32>::seed();
+    let count = parcel_count(&d, &scen).unwrap();
+    let kin = Kinematics::new(&d, scen.coordinated);
+    let total = count.simulated;
+    println!(
+        "release: best seed design, {total} parcels, {:?} noise, {:?} nozzles, coordinated {}, ISA {}",
+        scen.noise,
+        scen.nozzles,
+        scen.coordinated,
+        VectorIsa::Auto.effective().name()
+    );
+    let mut g = c.benchmark_group("release (best seed design)");
+    g.throughput(Throughput::Elements(total as u64));
+    g.bench_function("scalar noise_direction + release", |b| {
+        b.iter(|| {
+            let mut s = stream(scen.noise_seed);
+            let mut acc = 0.0_f32;
+            for j in 0..total {
+                let xi = noise_direction(&mut s, scen.noise);
+                let r = release(&kin, black_box(&d), scen.nozzles, j, count.time(j), xi);
+                acc += r.vel[2];
+            }
+            acc
+        })
+    });
+    fn blocks<const N: usize>(
+        kin: &Kinematics<f32>,
+        d: &Design<f32>,
+        scen: &Scenario<f32>,
+        count: &cropdust_core::release::Count<f32>,
+    ) -> f32 {
+        let mut s = stream(scen.noise_seed);
+        let mut out = ReleaseBlock::<f32, N>::new();
+        let mut acc = 0.0_f32;
+        let mut first = 0;
+        while first < count.simulated {
+            release_block_isa(
+                VectorIsa::Auto,
+                kin,
+                d,
+                scen.nozzles,
+                scen.noise,
+                &mut s,
+                count,
+                first,
+                N,
+                &mut out,
+            );
+            acc += out.vel[2][0];
+            first += out.len as u32;
+        }
+        acc
+    }
+    g.bench_function("release_block_isa N = 16", |b| {
+        b.iter(|| blocks::<16>(&kin, black_box(&d), &scen, &count))
+    });
+    g.bench_function("release_block_isa N = 64", |b| {
+        b.iter(|| blocks::<64>(&kin, black_box(&d), &scen, &count))
+    });
+    g.finish();
+}
+
+/// The best design of the seed optimisation (issue 4), in `Design::from_array` order.
+const BEST_SEED: [f64; 13] = [
+    151.2445526123047,
+    -0.5175546407699585,
+    -0.2527734041213989,
+    -0.5527640581130981,
+    99.88851928710938,
+    -28.58159637451172,
+    203.21641540527344,
+    0.14494073390960693,
+    0.28421464562416077,
+    0.17405717074871063,
+    0.8648556470870972,
+    27.961061477661133,
+    238.57725524902344,
+];
+
+criterion_group!(
+    benches,
+    bench_drag,
+    bench_step,
+    bench_evaluate,
+    bench_hit,
+    bench_release
+);
 criterion_main!(benches);

@@ -233,9 +233,9 @@ impl<R: Real> Kinematics<R> {
         // The scalar path's tests: `rotate_sc` rotates unless `rate <= 0` (so also for a NaN
         // rate); `centre_at` integrates when `coordinated && rate > 0`; `vc` rotates with
         // `coordinated` (the identity when not turning).
-        let turning = !(self.rate <= R::ZERO);
+        let still = self.rate <= R::ZERO;
         let integral = self.coordinated && self.rate > R::ZERO;
-        match (turning, self.coordinated, integral) {
+        match (!still, self.coordinated, integral) {
             (false, _, _) => self.release_lanes::<N, false, false, false>(body, t, n0, pos, vel),
             (true, false, _) => self.release_lanes::<N, true, false, false>(body, t, n0, pos, vel),
             (true, true, false) => {

@@ -254,7 +254,8 @@ impl<R: Real, const N: usize> Default for ReleaseBlock<R, N> {
 /// The random words are drawn first (a short scalar loop, the stream is sequential); then every
 /// lane is computed, the lanes at `out.len` and beyond from zero draws, so the loops have the
 /// fixed trip count `N` and no branch per lane (the design's branches are taken once per block).
-#[allow(clippy::too_many_arguments)]
+// Index loops over the lanes on purpose: several arrays per lane, fixed trip count `N`.
+#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
 #[inline(always)]
 pub fn release_block<R: Real, const N: usize>(
     kin: &Kinematics<R>,
@@ -340,7 +341,7 @@ pub fn release_block<R: Real, const N: usize>(
         let unit = norm > R::ZERO;
         for c in 0..3 {
             let dir = if unit { raw[c] / norm } else { n0[c][k] };
-            out.vel[c][k] = out.vel[c][k] + v_drop * dir;
+            out.vel[c][k] += v_drop * dir;
         }
     }
 }
@@ -793,7 +794,7 @@ mod tests {
     /// evaluator runs most.
     #[test]
     fn isa_variants_agree() {
-        let d: Design<f32> = Design::from_array(BEST);
+        let d: Design<f32> = Design::from_array(BEST.map(|x| x as f32));
         let mut scen = Scenario::<f32>::seed();
         scen.parcel_budget = Some(3000);
         let count = parcel_count(&d, &scen).unwrap();
@@ -819,20 +820,20 @@ mod tests {
     }
 
     /// The seed's best design (13 variables in `Design::from_array` order).
-    const BEST: [f32; 13] = [
-        151.244_55,
-        -0.517_554_64,
-        -0.252_773_4,
-        -0.552_764_06,
-        99.888_52,
-        -28.581_596,
-        203.216_41,
-        0.144_940_73,
-        0.284_214_65,
-        0.174_057_17,
-        0.864_855_7,
-        27.961_061,
-        238.577_25,
+    const BEST: [f64; 13] = [
+        151.2445526123047,
+        -0.5175546407699585,
+        -0.2527734041213989,
+        -0.5527640581130981,
+        99.88851928710938,
+        -28.58159637451172,
+        203.21641540527344,
+        0.14494073390960693,
+        0.28421464562416077,
+        0.17405717074871063,
+        0.8648556470870972,
+        27.961061477661133,
+        238.57725524902344,
     ];
 
     /// NaN, infinite and huge times, rates, amplitudes and speeds: the block equals the scalar
@@ -842,7 +843,7 @@ mod tests {
         fn check<R: Bits>(values: &[f64]) -> usize {
             let mut s = crate::rng::stream(5);
             let mut checked = 0;
-            let base: Design<R> = Design::from_array(BEST.map(|x| x as f64)).cast();
+            let base: Design<R> = Design::from_array(BEST.map(|x| x as f32 as f64)).cast();
             for (k, &v) in values.iter().enumerate() {
                 let r = R::from_f64(v);
                 let mut designs = [base; 7];
@@ -917,7 +918,7 @@ mod tests {
     /// `n = 0` and a zero schedule release nothing and leave the stream alone.
     #[test]
     fn empty_requests_release_nothing() {
-        let d: Design<f32> = Design::from_array(BEST);
+        let d: Design<f32> = Design::from_array(BEST.map(|x| x as f32));
         let kin = Kinematics::new(&d, false);
         let count = Count {
             physical: 0,

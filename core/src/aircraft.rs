@@ -213,7 +213,8 @@ impl<R: Real> Kinematics<R> {
     /// `k` of `n0`, `pos` and `vel` gets, bit for bit, `release_state(i, t[k])` for the body
     /// point `i` whose offset [`body_point`]`(i)` is `(body[0][k], body[1][k], body[2][k])`
     /// (test `release_states_equal_release_state`; also for NaN, infinite or huge `t` and
-    /// `omega`).
+    /// `omega`, where a NaN result is NaN exactly where the scalar one is, its sign and payload
+    /// unspecified as in Rust).
     ///
     /// Written for vectorisation when inlined into a vector-ISA function: the design's
     /// branches (turning or not, `coordinated`, the exact centre integral) are picked once,

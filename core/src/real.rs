@@ -129,7 +129,7 @@ pub trait Real:
     fn floor_i32(self) -> i32;
 
     /// [`Real::sqrt`] in a form the compiler can vectorise when it is inlined into a loop over
-    /// lanes: the same value, bit for bit, for every input (NaN payloads included). `f32` on
+    /// lanes: the same value, bit for bit, for every input (NaN for NaN). `f32` on
     /// x86-64 computes it with the `sqrtss` semantics that `libm::sqrtf` itself uses there (see
     /// [`sqrt_lane_f32`]); every other type and target calls [`Real::sqrt`].
     #[inline(always)]

@@ -249,7 +249,10 @@ impl<R: Real, const N: usize> Default for ReleaseBlock<R, N> {
 /// they leave (it advances by exactly `out.len` parcels' draws: 2 each for
 /// [`Noise::Isotropic`], 3 for [`Noise::Octant`]). This holds for every `R` and every input,
 /// NaN, infinite or huge times and rates included (tests `block_equals_scalar_sequence`,
-/// `hostile_blocks_equal_scalar`); nothing panics.
+/// `hostile_blocks_equal_scalar`); nothing panics. "Bit for bit" counts every NaN as one value:
+/// a result is NaN exactly where the scalar path's is, but the NaN's sign and payload, which
+/// Rust leaves unspecified (the compiler may commute `a + b`; x86 returns the first NaN
+/// operand), can differ; comparisons, and the core's NaN-guarded bit functions, do not see it.
 ///
 /// The random words are drawn first (a short scalar loop, the stream is sequential); then every
 /// lane is computed, the lanes at `out.len` and beyond from zero draws, so the loops have the

@@ -107,7 +107,13 @@ impl<R: Real> Kinematics<R> {
         if self.rate <= R::ZERO {
             return v;
         }
-        self.rotate_formula(s, c, v)
+        let kv = cross(self.axis, v);
+        let kd = dot(self.axis, v) * (R::ONE - c);
+        [
+            v[0] * c + kv[0] * s + self.axis[0] * kd,
+            v[1] * c + kv[1] * s + self.axis[1] * kd,
+            v[2] * c + kv[2] * s + self.axis[2] * kd,
+        ]
     }
 
     /// [`Kinematics::rotate_formula`] when `ROT`, else `v` (for the lane loops).
@@ -116,7 +122,8 @@ impl<R: Real> Kinematics<R> {
         if ROT { self.rotate_formula(s, c, v) } else { v }
     }
 
-    /// Rodrigues' formula `v c + (k x v) s + k (k . v)(1 - c)` with `k` the axis.
+    /// Rodrigues' formula `v c + (k x v) s + k (k . v)(1 - c)` with `k` the axis: the body of
+    /// [`Kinematics::rotate_sc`] (kept separate so that the scalar path compiles as before).
     #[inline(always)]
     fn rotate_formula(&self, s: R, c: R, v: [R; 3]) -> [R; 3] {
         let kv = cross(self.axis, v);

@@ -169,6 +169,7 @@ fn bench_release(c: &mut Criterion) {
         })
     });
     fn blocks<const N: usize>(
+        isa: VectorIsa,
         kin: &Kinematics<f32>,
         d: &Design<f32>,
         scen: &Scenario<f32>,
@@ -180,7 +181,7 @@ fn bench_release(c: &mut Criterion) {
         let mut first = 0;
         while first < count.simulated {
             release_block_isa(
-                VectorIsa::Auto,
+                isa,
                 kin,
                 d,
                 scen.nozzles,
@@ -196,12 +197,20 @@ fn bench_release(c: &mut Criterion) {
         }
         acc
     }
+    let auto = VectorIsa::Auto;
     g.bench_function("release_block_isa N = 16", |b| {
-        b.iter(|| blocks::<16>(&kin, black_box(&d), &scen, &count))
+        b.iter(|| blocks::<16>(auto, &kin, black_box(&d), &scen, &count))
     });
     g.bench_function("release_block_isa N = 64", |b| {
-        b.iter(|| blocks::<64>(&kin, black_box(&d), &scen, &count))
+        b.iter(|| blocks::<64>(auto, &kin, black_box(&d), &scen, &count))
     });
+    // The narrower variants, for CPUs without AVX-512 (capped by what this CPU has).
+    for isa in [VectorIsa::Avx2, VectorIsa::Baseline] {
+        let name = format!("release_block_isa N = 16, {}", isa.effective().name());
+        g.bench_function(name, |b| {
+            b.iter(|| blocks::<16>(isa, &kin, black_box(&d), &scen, &count))
+        });
+    }
     g.finish();
 }
 

@@ -25,7 +25,7 @@ use crate::error::Error;
 use crate::integrate::{self, Accel, Dynamics, Lane, Stepper, attempt, event, land};
 use crate::real::Real;
 use crate::release::noise_direction;
-use crate::release::{Count, Release, parcel_count, release};
+use crate::release::{Count, Release, ReleaseBlock, parcel_count, release, release_block_isa};
 use crate::rng::{Stream, stream};
 use crate::scenario::{Design, Horizon, Scenario, Scheme};
 use crate::targets::TargetField;
@@ -169,15 +169,18 @@ struct Lanes<R, const B: usize> {
     /// Whether the lane finished in the last sweep (set by `retire`).
     done: [bool; B],
     meta: [Meta<R>; B],
-    /// The lanes that finished in the last sweep, in retirement order.
-    out: Retired<R, B>,
+    /// The lanes that finished in the last sweep, in retirement order (when
+    /// [`Lanes::BATCHED`]).
+    out: Retired<R, RETIRE_AHEAD>,
+    /// The last sweep's landings, before interpolation (hosts).
+    landings: Landings<R, LAND_AHEAD>,
     /// Per chunk (indexed by its first lane): sweeps left in the always-sampling pass (see
     /// `sweep_with`).
     hot: [u8; B],
 }
 
-/// The parcels that finished in one sweep (at most `B`), with what scoring them needs: the
-/// state at both ends of the last attempt and, for those that landed, the landing point.
+/// The parcels that finished in one sweep (at most `B`), in retirement order, with what scoring
+/// them needs: where each is scored and its flight time.
 #[derive(Clone, Debug)]
 struct Retired<R, const B: usize> {
     /// Entries in use.
@@ -186,24 +189,11 @@ struct Retired<R, const B: usize> {
     /// Abandoned at the step limit.
     over: [bool; B],
     meta: [Meta<R>; B],
+    /// The landing point for `ev == LAND`, else the last position (x, y), m.
     x: [R; B],
     y: [R; B],
-    z: [R; B],
-    vx: [R; B],
-    vy: [R; B],
-    vz: [R; B],
-    tau: [R; B],
-    dt: [R; B],
-    px: [R; B],
-    py: [R; B],
-    pz: [R; B],
-    pvx: [R; B],
-    pvy: [R; B],
-    pvz: [R; B],
-    /// Landing point and the fraction of the last step at which it lands (for `ev == LAND`).
-    lx: [R; B],
-    ly: [R; B],
-    th: [R; B],
+    /// Flight time, s.
+    time: [R; B],
 }
 
 impl<R: Real, const B: usize> Retired<R, B> {
@@ -216,57 +206,94 @@ impl<R: Real, const B: usize> Retired<R, B> {
             meta: [Meta::default(); B],
             x: z,
             y: z,
+            time: z,
+        }
+    }
+}
+
+/// The landings of one sweep (host path): both ends of each landing step, and the entry of
+/// [`Retired`] each result goes to. Capacity `N` = [`LAND_AHEAD`]: 0 on the firmware, which
+/// lands each parcel at once and so spends no memory on this.
+#[derive(Clone, Debug)]
+struct Landings<R, const N: usize> {
+    n: usize,
+    slot: [usize; N],
+    x: [R; N],
+    y: [R; N],
+    z: [R; N],
+    vx: [R; N],
+    vy: [R; N],
+    vz: [R; N],
+    px: [R; N],
+    py: [R; N],
+    pz: [R; N],
+    pvx: [R; N],
+    pvy: [R; N],
+    pvz: [R; N],
+    tau: [R; N],
+    dt: [R; N],
+}
+
+impl<R: Real, const N: usize> Landings<R, N> {
+    fn new() -> Self {
+        let z = [R::ZERO; N];
+        Landings {
+            n: 0,
+            slot: [0; N],
+            x: z,
+            y: z,
             z,
             vx: z,
             vy: z,
             vz: z,
-            tau: z,
-            dt: z,
             px: z,
             py: z,
             pz: z,
             pvx: z,
             pvy: z,
             pvz: z,
-            lx: z,
-            ly: z,
-            th: z,
+            tau: z,
+            dt: z,
         }
     }
 
-    /// Interpolates the landing of every entry that landed. On hosts the entries are landed
-    /// in chunks of `CH` by the branch-free iteration ([`integrate::land_branch_free`]'s
-    /// parts), one loop over the chunk per Newton iteration, which vectorises (entries that did
-    /// not land are computed too and ignored); elsewhere (Cortex-M) only the landed ones, one
-    /// by one, by [`land`], which stops early. The same bits either way.
+    /// Interpolates every landing, in chunks of `CH` by the branch-free iteration
+    /// ([`integrate::land_branch_free`]'s parts): one loop over the chunk per Newton iteration,
+    /// which vectorises (a chunk's unused entries are computed too, and ignored). The rest, one
+    /// by one by [`land`]. The results go to `out`: the same bits as [`land`] on each.
     #[inline(always)]
-    fn land_all<const CH: usize>(&mut self) {
-        let n = self.n.min(B);
+    fn land_into<const CH: usize, const B: usize>(&self, out: &mut Retired<R, B>) {
+        let n = self.n.min(N);
         let mut k0 = 0;
-        while VECTOR_LOOPS && k0 < n && k0 + CH <= B {
-            self.land_chunk::<CH>(k0);
+        while k0 < n && k0 + CH <= N {
+            self.land_chunk::<CH, B>(k0, n, out);
             k0 += CH;
         }
         for k in k0..n {
-            if self.ev[k] != event::LAND {
-                continue;
-            }
             let r0 = [self.px[k], self.py[k], self.pz[k]];
             let v0 = [self.pvx[k], self.pvy[k], self.pvz[k]];
             let r1 = [self.x[k], self.y[k], self.z[k]];
             let v1 = [self.vx[k], self.vy[k], self.vz[k]];
-            (self.lx[k], self.ly[k], self.th[k]) = land(r0, v0, r1, v1, self.dt[k]);
+            let (x, y, th) = land(r0, v0, r1, v1, self.dt[k]);
+            out.put_landing(self.slot[k], x, y, self.tau[k] + th * self.dt[k]);
         }
     }
 
-    /// Lands entries `k0..k0 + CH` (the caller checks `k0 + CH <= B`).
+    /// Lands entries `k0..k0 + CH` (the caller checks `k0 + CH <= N`); those below `n` go to
+    /// `out`.
     #[inline(always)]
-    fn land_chunk<const CH: usize>(&mut self, k0: usize) {
-        let g = |a: &[R; B]| -> [R; CH] { window(a, k0) };
+    fn land_chunk<const CH: usize, const B: usize>(
+        &self,
+        k0: usize,
+        n: usize,
+        out: &mut Retired<R, B>,
+    ) {
+        let g = |a: &[R; N]| -> [R; CH] { window(a, k0) };
         let (px, py, pz) = (g(&self.px), g(&self.py), g(&self.pz));
         let (pvx, pvy, pvz) = (g(&self.pvx), g(&self.pvy), g(&self.pvz));
         let (x, y, z) = (g(&self.x), g(&self.y), g(&self.z));
         let (vx, vy, vz, dt) = (g(&self.vx), g(&self.vy), g(&self.vz), g(&self.dt));
+        let tau = g(&self.tau);
         let (mut m0, mut m1) = ([R::ZERO; CH], [R::ZERO; CH]);
         for j in 0..CH {
             (m0[j], m1[j]) = (dt[j] * pvz[j], dt[j] * vz[j]);
@@ -291,8 +318,9 @@ impl<R: Real, const B: usize> Retired<R, B> {
                 (t[j], lo[j], hi[j], done[j]) = (s.t, s.lo, s.hi, s.done);
             }
         }
+        let (mut lx, mut ly, mut ft) = ([R::ZERO; CH], [R::ZERO; CH], [R::ZERO; CH]);
         for j in 0..CH {
-            let (lx, ly) = integrate::land_xy(
+            (lx[j], ly[j]) = integrate::land_xy(
                 t[j],
                 [px[j], py[j], pz[j]],
                 [pvx[j], pvy[j], pvz[j]],
@@ -300,7 +328,23 @@ impl<R: Real, const B: usize> Retired<R, B> {
                 [vx[j], vy[j], vz[j]],
                 dt[j],
             );
-            (self.lx[k0 + j], self.ly[k0 + j], self.th[k0 + j]) = (lx, ly, t[j]);
+            ft[j] = tau[j] + t[j] * dt[j];
+        }
+        for j in 0..CH.min(n.saturating_sub(k0)) {
+            if let Some(&slot) = self.slot.get(k0 + j) {
+                out.put_landing(slot, lx[j], ly[j], ft[j]);
+            }
+        }
+    }
+}
+
+impl<R: Real, const B: usize> Retired<R, B> {
+    #[inline(always)]
+    fn put_landing(&mut self, k: usize, x: R, y: R, time: R) {
+        if let (Some(px), Some(py), Some(pt)) =
+            (self.x.get_mut(k), self.y.get_mut(k), self.time.get_mut(k))
+        {
+            (*px, *py, *pt) = (x, y, time);
         }
     }
 }
@@ -317,6 +361,17 @@ fn window<R: Real, const B: usize, const CH: usize>(a: &[R; B], i0: usize) -> [R
     }
     out
 }
+
+/// Landings interpolated together on hosts (0 elsewhere: each at once, no memory spent).
+const LAND_AHEAD: usize = if VECTOR_LOOPS { 64 } else { 0 };
+
+/// Lanes a host sweep can retire into its buffer ([`Retired`]); 0 elsewhere, where the
+/// evaluation retires and scores each finished lane at once, and no memory is spent on it.
+const RETIRE_AHEAD: usize = if VECTOR_LOOPS { 64 } else { 0 };
+
+/// Parcels released ahead in one block on hosts (1 elsewhere, where the block is not used: no
+/// memory for it on the firmware's stack).
+const RELEASE_AHEAD: usize = if VECTOR_LOOPS { 64 } else { 1 };
 
 /// Whether the batch loop is written for vector units (chunks of lanes, branch-free landing):
 /// where the loops vectorise. Elsewhere (Cortex-M) lanes are stepped and landed one by one,
@@ -480,6 +535,7 @@ impl<R: Real, const B: usize> Lanes<R, B> {
             done: [false; B],
             meta: [Meta::default(); B],
             out: Retired::new(),
+            landings: Landings::new(),
             hot: [0; B],
         }
     }
@@ -560,7 +616,62 @@ impl<R: Real, const B: usize> Lanes<R, B> {
             self.prime(fresh, n, &u);
             self.sweep_scheme::<_, CH>(n, st, &u)
         }
-        self.retire::<CH>(n, max_steps)
+        if Self::BATCHED {
+            self.retire::<CH>(n, max_steps)
+        } else {
+            self.count(n, max_steps);
+            n
+        }
+    }
+
+    /// Whether a sweep retires its finished lanes itself (into `self.out`, landings
+    /// interpolated together): on hosts, when the buffer holds every lane. Otherwise the
+    /// evaluation retires them one by one after the sweep ([`Lanes::scored`]). The same records,
+    /// in the same order, either way.
+    const BATCHED: bool = VECTOR_LOOPS && B <= RETIRE_AHEAD;
+
+    /// Counts the sweep's attempt of lanes `0..n` and flags (`done`) those that finished: an
+    /// event, or `max_steps` attempts. Returns whether any did.
+    #[inline(always)]
+    fn count(&mut self, n: usize, max_steps: u32) -> bool {
+        let n = n.min(B);
+        let mut any = false;
+        let (steps, done, ev) = (&mut self.steps[..n], &mut self.done[..n], &self.ev[..n]);
+        for ((s, d), &e) in steps.iter_mut().zip(done.iter_mut()).zip(ev) {
+            // Retired at `max_steps` <= u32::MAX: never wraps.
+            *s = s.wrapping_add(1);
+            *d = e != event::NONE || *s >= max_steps;
+            any |= *d;
+        }
+        any
+    }
+
+    /// Lane `i` as it is scored: metadata, event, whether it hit the step limit, the point
+    /// (x, y) it is scored at (the interpolated landing for `LAND`, else its position) and its
+    /// flight time.
+    #[inline(always)]
+    fn scored(&self, i: usize, max_steps: u32) -> (Meta<R>, u8, bool, R, R, R) {
+        let (Some(&m), Some(&e), Some(&steps)) =
+            (self.meta.get(i), self.ev.get(i), self.steps.get(i))
+        else {
+            return (
+                Meta::default(),
+                event::NONE,
+                true,
+                R::ZERO,
+                R::ZERO,
+                R::ZERO,
+            );
+        };
+        let over = steps >= max_steps;
+        let l = self.load(i);
+        if e != event::LAND {
+            return (m, e, over, l.r[0], l.r[1], l.tau);
+        }
+        let r0 = [self.px[i], self.py[i], self.pz[i]];
+        let v0 = [self.pvx[i], self.pvy[i], self.pvz[i]];
+        let (x, y, th) = land(r0, v0, l.r, l.v, l.dt);
+        (m, e, over, x, y, l.tau + th * l.dt)
     }
 
     /// The first-stage acceleration of the new lanes `fresh..n`, [`Stepper::start`]'s value, in
@@ -595,23 +706,17 @@ impl<R: Real, const B: usize> Lanes<R, B> {
 
     /// Counts the sweep's attempt of lanes `0..n` and moves the lanes that finished (an event,
     /// or `max_steps` attempts) to `self.out`, in lane order, each freed lane taking the last
-    /// active one (swap-remove: the moved lane is examined next). Then lands them. Returns the
-    /// lanes left.
+    /// active one (swap-remove: the moved lane is examined next), with where each is scored:
+    /// the landings interpolated together on hosts ([`Landings`]), one by one elsewhere.
+    /// Returns the lanes left.
     #[inline(always)]
     fn retire<const CH: usize>(&mut self, n: usize, max_steps: u32) -> usize {
         let n = n.min(B);
-        let mut any = false;
-        let (steps, done, ev) = (&mut self.steps[..n], &mut self.done[..n], &self.ev[..n]);
-        for ((s, d), &e) in steps.iter_mut().zip(done.iter_mut()).zip(ev) {
-            // Retired at `max_steps` <= u32::MAX: never wraps.
-            *s = s.wrapping_add(1);
-            *d = e != event::NONE || *s >= max_steps;
-            any |= *d;
-        }
         self.out.n = 0;
-        if !any {
+        if !self.count(n, max_steps) {
             return n;
         }
+        self.landings.n = 0;
         let mut active = n;
         let mut i = 0;
         // `active <= B` always holds; saying so lets the compiler drop the bounds checks, so
@@ -627,27 +732,51 @@ impl<R: Real, const B: usize> Lanes<R, B> {
                 self.move_lane(active, i);
             }
         }
-        self.out.land_all::<CH>();
+        self.landings.land_into::<CH, RETIRE_AHEAD>(&mut self.out);
         active
     }
 
-    /// Appends lane `i` to `self.out`.
+    /// Appends lane `i` to `self.out`; a landing goes to `self.landings` (hosts) or, when that
+    /// is full (the firmware: it has no room), is interpolated at once.
     #[inline(always)]
     fn retire_lane(&mut self, i: usize, max_steps: u32) {
         let o = &mut self.out;
         let k = o.n;
-        if k >= B || i >= B {
-            return; // unreachable: at most B lanes retire per sweep
+        if k >= RETIRE_AHEAD || i >= B {
+            return; // unreachable: at most B <= RETIRE_AHEAD lanes retire per sweep
         }
         o.n += 1;
-        o.ev[k] = self.ev[i];
+        let e = self.ev[i];
+        o.ev[k] = e;
         o.over[k] = self.steps[i] >= max_steps;
         o.meta[k] = self.meta[i];
-        (o.x[k], o.y[k], o.z[k]) = (self.x[i], self.y[i], self.z[i]);
-        (o.vx[k], o.vy[k], o.vz[k]) = (self.vx[i], self.vy[i], self.vz[i]);
-        (o.tau[k], o.dt[k]) = (self.tau[i], self.dt[i]);
-        (o.px[k], o.py[k], o.pz[k]) = (self.px[i], self.py[i], self.pz[i]);
-        (o.pvx[k], o.pvy[k], o.pvz[k]) = (self.pvx[i], self.pvy[i], self.pvz[i]);
+        let (r1, v1) = (
+            [self.x[i], self.y[i], self.z[i]],
+            [self.vx[i], self.vy[i], self.vz[i]],
+        );
+        let (r0, v0) = (
+            [self.px[i], self.py[i], self.pz[i]],
+            [self.pvx[i], self.pvy[i], self.pvz[i]],
+        );
+        let (tau, dt) = (self.tau[i], self.dt[i]);
+        (o.x[k], o.y[k], o.time[k]) = (r1[0], r1[1], tau);
+        if e != event::LAND {
+            return;
+        }
+        let l = &mut self.landings;
+        let j = l.n;
+        if j >= LAND_AHEAD {
+            let (x, y, th) = land(r0, v0, r1, v1, dt);
+            (o.x[k], o.y[k], o.time[k]) = (x, y, tau + th * dt);
+            return;
+        }
+        l.n += 1;
+        l.slot[j] = k;
+        (l.x[j], l.y[j], l.z[j]) = (r1[0], r1[1], r1[2]);
+        (l.vx[j], l.vy[j], l.vz[j]) = (v1[0], v1[1], v1[2]);
+        (l.px[j], l.py[j], l.pz[j]) = (r0[0], r0[1], r0[2]);
+        (l.pvx[j], l.pvy[j], l.pvz[j]) = (v0[0], v0[1], v0[2]);
+        (l.tau[j], l.dt[j]) = (tau, dt);
     }
 
     #[inline(always)]
@@ -898,7 +1027,11 @@ struct Run<R> {
     kin: Kinematics<R>,
     count: Count<R>,
     noise: Stream,
+    /// The next parcel to release.
     next: u32,
+    /// Parcels released ahead ([`release_block_isa`], hosts), `block.get(cursor)` the next.
+    block: ReleaseBlock<R, RELEASE_AHEAD>,
+    cursor: usize,
 }
 
 impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C, G> {
@@ -982,10 +1115,49 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
             count: parcel_count(design, s)?,
             noise: stream(s.noise_seed),
             next: 0,
+            block: ReleaseBlock::new(),
+            cursor: 0,
         })
     }
 
+    /// The next parcel of the schedule. On hosts the parcels are released 64 at a time by
+    /// [`release_block_isa`] (vectorised: 6x faster per parcel than one at a time, the same
+    /// bits and the same draws from the noise stream, in the same order); elsewhere one by one
+    /// ([`Self::next_release_scalar`]). Call only while `run.next < run.count.simulated`.
+    #[inline]
     fn next_release(&self, run: &mut Run<R>, design: &Design<R>) -> Release<R> {
+        if !VECTOR_LOOPS {
+            return self.next_release_scalar(run, design);
+        }
+        if run.cursor >= run.block.len {
+            let s = &self.scenario;
+            release_block_isa(
+                self.isa,
+                &run.kin,
+                design,
+                s.nozzles,
+                s.noise,
+                &mut run.noise,
+                &run.count,
+                run.next,
+                RELEASE_AHEAD,
+                &mut run.block,
+            );
+            run.cursor = 0;
+        }
+        match run.block.get(run.cursor) {
+            Some(rel) => {
+                run.cursor += 1;
+                run.next += 1;
+                rel
+            }
+            // Unreachable while `run.next < simulated` (the block then holds at least one).
+            None => self.next_release_scalar(run, design),
+        }
+    }
+
+    /// The next parcel, released on its own.
+    fn next_release_scalar(&self, run: &mut Run<R>, design: &Design<R>) -> Release<R> {
         let j = run.next;
         run.next += 1;
         let xi = noise_direction(&mut run.noise, self.scenario.noise);
@@ -1078,33 +1250,33 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
                 self.isa,
                 s.max_steps_per_parcel,
             );
-            let done = self.lanes.out.n.min(B);
-            for k in 0..done {
-                let o = &self.lanes.out;
-                let (Some(m), Some(&e), Some(&over)) = (o.meta.get(k), o.ev.get(k), o.over.get(k))
-                else {
-                    break; // unreachable: k < n <= B
-                };
-                let rel = Release {
-                    index: m.index,
-                    nozzle: m.nozzle,
-                    time: m.time,
-                    pos: m.pos,
-                    vel: m.vel,
-                };
-                let (r, tau) = ([o.x[k], o.y[k], o.z[k]], o.tau[k]);
-                if e == event::LAND {
-                    let (at, ft) = ([o.lx[k], o.ly[k], R::ZERO], tau + o.th[k] * o.dt[k]);
-                    self.finish(&mut out, sink, &rel, at, ft, Fate::Landed);
-                } else {
-                    let fate = if over && e == event::NONE {
-                        Fate::StepLimited
-                    } else if matches!(s.horizon, Horizon::Truncate) {
-                        Fate::Truncated
-                    } else {
-                        Fate::Lost
+            if Lanes::<R, B>::BATCHED {
+                let done = self.lanes.out.n.min(RETIRE_AHEAD);
+                for k in 0..done {
+                    let o = &self.lanes.out;
+                    let (Some(&m), Some(&e), Some(&over)) =
+                        (o.meta.get(k), o.ev.get(k), o.over.get(k))
+                    else {
+                        break; // unreachable: k < n <= RETIRE_AHEAD
                     };
-                    self.finish(&mut out, sink, &rel, r, tau, fate);
+                    let (x, y, t) = (o.x[k], o.y[k], o.time[k]);
+                    self.score(&mut out, sink, m, e, over, [x, y, R::ZERO], t);
+                }
+            } else {
+                // Retire the finished lanes one by one (swap-remove: the moved lane is examined
+                // next), in the order the batched sweep retires them.
+                let mut i = 0;
+                while i < active && active <= B {
+                    if !self.lanes.done[i] {
+                        i += 1;
+                        continue;
+                    }
+                    let (m, e, over, x, y, t) = self.lanes.scored(i, s.max_steps_per_parcel);
+                    self.score(&mut out, sink, m, e, over, [x, y, R::ZERO], t);
+                    active -= 1;
+                    if i != active {
+                        self.lanes.move_lane(active, i);
+                    }
                 }
             }
         }
@@ -1118,6 +1290,38 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
         };
         out.pi = s.w1 * out.pi1 + s.w2 * out.pi2;
         Ok(out)
+    }
+
+    /// Scores a retired parcel: its fate from its event, then [`Self::finish`].
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn score<S: ParcelSink<R>>(
+        &mut self,
+        out: &mut Outcome<R>,
+        sink: &mut S,
+        m: Meta<R>,
+        e: u8,
+        over: bool,
+        at: [R; 3],
+        flight_time: R,
+    ) {
+        let rel = Release {
+            index: m.index,
+            nozzle: m.nozzle,
+            time: m.time,
+            pos: m.pos,
+            vel: m.vel,
+        };
+        let fate = if e == event::LAND {
+            Fate::Landed
+        } else if over && e == event::NONE {
+            Fate::StepLimited
+        } else if matches!(self.scenario.horizon, Horizon::Truncate) {
+            Fate::Truncated
+        } else {
+            Fate::Lost
+        };
+        self.finish(out, sink, &rel, at, flight_time, fate);
     }
 
     fn finish<S: ParcelSink<R>>(
@@ -1169,9 +1373,9 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
         if parcel >= run.count.simulated {
             return Ok(None);
         }
-        let mut rel = self.next_release(&mut run, design);
+        let mut rel = self.next_release_scalar(&mut run, design);
         while rel.index < parcel {
-            rel = self.next_release(&mut run, design);
+            rel = self.next_release_scalar(&mut run, design);
         }
         let tmax = self.horizon(rel.time);
         let mut rec = ParcelRecord {
@@ -1418,6 +1622,7 @@ mod tests {
     /// A parcel's result does not depend on the batch size or its lane: same bits.
     #[test]
     fn batch_size_does_not_change_any_bit() {
+        assert!(Lanes::<f32, 64>::BATCHED);
         let scen = Scenario::<f32>::seed();
         let mut s = stream(4);
         for _ in 0..3 {
@@ -1425,10 +1630,15 @@ mod tests {
             let (o1, r1) = records::<f32, 1>(&scen, &d);
             let (o7, r7) = records::<f32, 7>(&scen, &d);
             let (o64, r64) = records::<f32, 64>(&scen, &d);
+            // More lanes than a host sweep retires itself: the one-by-one path.
+            assert!(!Lanes::<f32, 96>::BATCHED);
+            let (o96, r96) = records::<f32, 96>(&scen, &d);
             assert_eq!(o1, o7);
             assert_eq!(o1, o64);
+            assert_eq!(o1, o96);
             assert_eq!(r1, r7);
             assert_eq!(r1, r64);
+            assert_eq!(r1, r96);
         }
     }
 

@@ -873,7 +873,16 @@ mod tests {
         fn check<R: Real>(seed: u64, n: usize) {
             use crate::rng::{stream, uniform};
             let mut s = stream(seed);
-            let specials = [0.0, -0.0, 1e-30, -1e-30, 1.0, f64::NAN, f64::INFINITY, -f64::INFINITY];
+            let specials = [
+                0.0,
+                -0.0,
+                1e-30,
+                -1e-30,
+                1.0,
+                f64::NAN,
+                f64::INFINITY,
+                -f64::INFINITY,
+            ];
             for k in 0..n {
                 let mut u = |a: f64, b: f64| R::from_f64(a + (b - a) * uniform::<f64>(&mut s));
                 let mut r0 = [u(-300.0, 300.0), u(-300.0, 300.0), u(-0.5, 30.0)];

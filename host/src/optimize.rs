@@ -194,7 +194,8 @@ pub fn pool(threads: usize) -> Result<rayon::ThreadPool, CliError> {
 pub fn work_estimate(gene: &[f32; NVARS]) -> f64 {
     let d = Design::from_array(*gene);
     let r = d.radius as f64;
-    let n = d.zeta as f64 * (d.t_f as f64 - d.t_i as f64) / (4.0 / 3.0 * std::f64::consts::PI * r * r * r);
+    let n = d.zeta as f64 * (d.t_f as f64 - d.t_i as f64)
+        / (4.0 / 3.0 * std::f64::consts::PI * r * r * r);
     // NaN (a hostile gene) sorts as no work; the evaluation itself reports the error.
     64.0 + if n > 0.0 { n.min(1e12) } else { 0.0 }
 }

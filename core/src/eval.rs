@@ -1622,7 +1622,7 @@ mod tests {
     /// A parcel's result does not depend on the batch size or its lane: same bits.
     #[test]
     fn batch_size_does_not_change_any_bit() {
-        assert!(Lanes::<f32, 64>::BATCHED);
+        const { assert!(Lanes::<f32, 64>::BATCHED) };
         let scen = Scenario::<f32>::seed();
         let mut s = stream(4);
         for _ in 0..3 {
@@ -1631,7 +1631,7 @@ mod tests {
             let (o7, r7) = records::<f32, 7>(&scen, &d);
             let (o64, r64) = records::<f32, 64>(&scen, &d);
             // More lanes than a host sweep retires itself: the one-by-one path.
-            assert!(!Lanes::<f32, 96>::BATCHED);
+            const { assert!(!Lanes::<f32, 96>::BATCHED) };
             let (o96, r96) = records::<f32, 96>(&scen, &d);
             assert_eq!(o1, o7);
             assert_eq!(o1, o64);

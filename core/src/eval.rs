@@ -1,10 +1,14 @@
 //! Evaluating one design on one scenario: release, flight, landing, scoring (MODEL.md 1-4).
 //!
 //! Parcels flow through a fixed buffer of `B` lanes laid out as a structure of arrays. Each sweep
-//! makes one step attempt for every active lane (the loop vectorises on the host), then a scalar
-//! pass retires the lanes that landed or reached their horizon (hit test, record to the sink) and
-//! refills them with the next parcels of the release schedule. Memory does not grow with the
-//! number of parcels `N`; a parcel's trajectory does not depend on `B` or on its lane.
+//! makes one step attempt for every active lane (the loop vectorises on the host), then the lanes
+//! that landed or reached their horizon are retired (landing interpolated, hit test, record to
+//! the sink) and refilled with the next parcels of the release schedule. On hosts the per-parcel
+//! work is batched as well, in loops that vectorise: parcels are released 64 at a time, and a
+//! sweep computes the first-stage accelerations of its new lanes and the landings of its retired
+//! ones together. On Cortex-M each parcel is released and landed on its own (no buffer memory,
+//! branches that skip work). Memory does not grow with the number of parcels `N`; a parcel's
+//! result does not depend on `B`, on its lane or on the path (tested bit for bit).
 //!
 //! ```
 //! use cropdust_core::{Design, Scenario};
@@ -385,7 +389,9 @@ const VECTOR_LOOPS: bool = cfg!(any(
 /// Sweeps a chunk stays in the always-sampling pass after a lane was near the drag crisis.
 const HOT_SWEEPS: u8 = 8;
 
-/// Lanes stepped together by one pass of the vectorised loop (SSE2 and AVX2: 8; AVX-512: 16).
+/// Lanes stepped together by one pass of the vectorised loop: 8 with SSE2 (and lane by lane on
+/// Cortex-M), 16 with AVX2, 32 with AVX-512: two vectors per loop iteration, which x86-64 builds
+/// interleave (`-force-vector-interleave=2`, `.cargo/config.toml`).
 const CHUNK: usize = 8;
 
 /// A local copy of `CH` lanes (structure of arrays).
@@ -562,9 +568,11 @@ impl<R: Real, const B: usize> Lanes<R, B> {
         self.tmax[i] = l.tmax;
     }
 
-    /// One sweep of lanes `0..n`: one attempt each (the vectorised loop, one per scheme so that
-    /// the loop body has no switch), then the lanes that finished move to `self.out` (landings
-    /// interpolated) and the others close up. Returns the lanes still active, `0..` that.
+    /// One sweep of the first `lanes.end` lanes, of which `lanes` are new (their first-stage
+    /// accelerations are computed first): one attempt each (the vectorised loop, one per scheme
+    /// so that the loop body has no switch), then the step counters and `done` flags. When
+    /// [`Lanes::BATCHED`] the finished lanes also move to `self.out` (landings interpolated) and
+    /// the others close up. Returns the number of lanes still active, lanes `0..` that.
     /// On x86-64 the sweep is compiled three times (SSE2, AVX2, AVX-512) and the widest one the
     /// CPU has and `isa` allows is run (see [`VectorIsa`]).
     #[inline(never)]

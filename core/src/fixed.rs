@@ -203,7 +203,7 @@ impl Real for Fx {
 
     /// `fixed`'s `saturating_from_num` of `x32`, except that NaN gives `MAX` (non-finite, like
     /// [`Real::from_f64`]) where `fixed` panics; the GA writes its "no finite cost" mean as
-    /// `lit(NaN)`. By [`from_f32_bits`] (integer work on the IEEE bits, no panic path).
+    /// `lit(NaN)`. By `from_f32_bits` (integer work on the IEEE bits, no panic path).
     #[inline(always)]
     fn lit(x32: f32, _x64: f64) -> Self {
         Fx::from_bits(from_f32_bits(x32.to_bits()))

@@ -213,6 +213,16 @@ impl<R: Real, const B: usize> Retired<R, B> {
             time: z,
         }
     }
+
+    /// Entry `k`'s scoring point (x, y) and flight time.
+    #[inline(always)]
+    fn put_scored(&mut self, k: usize, x: R, y: R, time: R) {
+        if let (Some(px), Some(py), Some(pt)) =
+            (self.x.get_mut(k), self.y.get_mut(k), self.time.get_mut(k))
+        {
+            (*px, *py, *pt) = (x, y, time);
+        }
+    }
 }
 
 /// The landings of one sweep (host path): both ends of each landing step, and the entry of
@@ -279,7 +289,7 @@ impl<R: Real, const N: usize> Landings<R, N> {
             let r1 = [self.x[k], self.y[k], self.z[k]];
             let v1 = [self.vx[k], self.vy[k], self.vz[k]];
             let (x, y, th) = land(r0, v0, r1, v1, self.dt[k]);
-            out.put_landing(self.slot[k], x, y, self.tau[k] + th * self.dt[k]);
+            out.put_scored(self.slot[k], x, y, self.tau[k] + th * self.dt[k]);
         }
     }
 
@@ -336,19 +346,8 @@ impl<R: Real, const N: usize> Landings<R, N> {
         }
         for j in 0..CH.min(n.saturating_sub(k0)) {
             if let Some(&slot) = self.slot.get(k0 + j) {
-                out.put_landing(slot, lx[j], ly[j], ft[j]);
+                out.put_scored(slot, lx[j], ly[j], ft[j]);
             }
-        }
-    }
-}
-
-impl<R: Real, const B: usize> Retired<R, B> {
-    #[inline(always)]
-    fn put_landing(&mut self, k: usize, x: R, y: R, time: R) {
-        if let (Some(px), Some(py), Some(pt)) =
-            (self.x.get_mut(k), self.y.get_mut(k), self.time.get_mut(k))
-        {
-            (*px, *py, *pt) = (x, y, time);
         }
     }
 }
@@ -634,7 +633,7 @@ impl<R: Real, const B: usize> Lanes<R, B> {
 
     /// Whether a sweep retires its finished lanes itself (into `self.out`, landings
     /// interpolated together): on hosts, when the buffer holds every lane. Otherwise the
-    /// evaluation retires them one by one after the sweep ([`Lanes::scored`]). The same records,
+    /// evaluation retires them one by one after the sweep ([`Lanes::scored_at`]). The same records,
     /// in the same order, either way.
     const BATCHED: bool = VECTOR_LOOPS && B <= RETIRE_AHEAD;
 
@@ -654,32 +653,21 @@ impl<R: Real, const B: usize> Lanes<R, B> {
         any
     }
 
-    /// Lane `i` as it is scored: metadata, event, whether it hit the step limit, the point
-    /// (x, y) it is scored at (the interpolated landing for `LAND`, else its position) and its
-    /// flight time.
+    /// Where lane `i` is scored, (x, y), and its flight time: the interpolated landing for a
+    /// `LAND` event, else its position and time.
     #[inline(always)]
-    fn scored(&self, i: usize, max_steps: u32) -> (Meta<R>, u8, bool, R, R, R) {
-        let (Some(&m), Some(&e), Some(&steps)) =
-            (self.meta.get(i), self.ev.get(i), self.steps.get(i))
-        else {
-            return (
-                Meta::default(),
-                event::NONE,
-                true,
-                R::ZERO,
-                R::ZERO,
-                R::ZERO,
-            );
-        };
-        let over = steps >= max_steps;
+    fn scored_at(&self, i: usize) -> (R, R, R) {
+        if i >= B {
+            return (R::ZERO, R::ZERO, R::ZERO); // unreachable: callers pass a lane
+        }
         let l = self.load(i);
-        if e != event::LAND {
-            return (m, e, over, l.r[0], l.r[1], l.tau);
+        if self.ev[i] != event::LAND {
+            return (l.r[0], l.r[1], l.tau);
         }
         let r0 = [self.px[i], self.py[i], self.pz[i]];
         let v0 = [self.pvx[i], self.pvy[i], self.pvz[i]];
         let (x, y, th) = land(r0, v0, l.r, l.v, l.dt);
-        (m, e, over, x, y, l.tau + th * l.dt)
+        (x, y, l.tau + th * l.dt)
     }
 
     /// The first-stage acceleration of the new lanes `fresh..n`, [`Stepper::start`]'s value, in
@@ -748,43 +736,30 @@ impl<R: Real, const B: usize> Lanes<R, B> {
     /// is full (the firmware: it has no room), is interpolated at once.
     #[inline(always)]
     fn retire_lane(&mut self, i: usize, max_steps: u32) {
-        let o = &mut self.out;
-        let k = o.n;
+        let k = self.out.n;
         if k >= RETIRE_AHEAD || i >= B {
             return; // unreachable: at most B <= RETIRE_AHEAD lanes retire per sweep
         }
-        o.n += 1;
         let e = self.ev[i];
+        let o = &mut self.out;
+        o.n += 1;
         o.ev[k] = e;
         o.over[k] = self.steps[i] >= max_steps;
         o.meta[k] = self.meta[i];
-        let (r1, v1) = (
-            [self.x[i], self.y[i], self.z[i]],
-            [self.vx[i], self.vy[i], self.vz[i]],
-        );
-        let (r0, v0) = (
-            [self.px[i], self.py[i], self.pz[i]],
-            [self.pvx[i], self.pvy[i], self.pvz[i]],
-        );
-        let (tau, dt) = (self.tau[i], self.dt[i]);
-        (o.x[k], o.y[k], o.time[k]) = (r1[0], r1[1], tau);
-        if e != event::LAND {
+        let j = self.landings.n;
+        if e != event::LAND || j >= LAND_AHEAD {
+            let (x, y, t) = self.scored_at(i);
+            self.out.put_scored(k, x, y, t);
             return;
         }
         let l = &mut self.landings;
-        let j = l.n;
-        if j >= LAND_AHEAD {
-            let (x, y, th) = land(r0, v0, r1, v1, dt);
-            (o.x[k], o.y[k], o.time[k]) = (x, y, tau + th * dt);
-            return;
-        }
         l.n += 1;
         l.slot[j] = k;
-        (l.x[j], l.y[j], l.z[j]) = (r1[0], r1[1], r1[2]);
-        (l.vx[j], l.vy[j], l.vz[j]) = (v1[0], v1[1], v1[2]);
-        (l.px[j], l.py[j], l.pz[j]) = (r0[0], r0[1], r0[2]);
-        (l.pvx[j], l.pvy[j], l.pvz[j]) = (v0[0], v0[1], v0[2]);
-        (l.tau[j], l.dt[j]) = (tau, dt);
+        (l.x[j], l.y[j], l.z[j]) = (self.x[i], self.y[i], self.z[i]);
+        (l.vx[j], l.vy[j], l.vz[j]) = (self.vx[i], self.vy[i], self.vz[i]);
+        (l.px[j], l.py[j], l.pz[j]) = (self.px[i], self.py[i], self.pz[i]);
+        (l.pvx[j], l.pvy[j], l.pvz[j]) = (self.pvx[i], self.pvy[i], self.pvz[i]);
+        (l.tau[j], l.dt[j]) = (self.tau[i], self.dt[i]);
     }
 
     #[inline(always)]
@@ -1249,8 +1224,8 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
                 break;
             }
             out.steps += active as u64;
-            // One attempt for every active lane; the lanes that finished are in `lanes.out`,
-            // the others in `0..active`.
+            // One attempt for every active lane. When batched, the lanes that finished are in
+            // `lanes.out` and the others in `0..active`; otherwise they are flagged `done`.
             active = self.lanes.sweep(
                 fresh..active,
                 &run.stepper,
@@ -1279,7 +1254,10 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
                         i += 1;
                         continue;
                     }
-                    let (m, e, over, x, y, t) = self.lanes.scored(i, s.max_steps_per_parcel);
+                    let l = &self.lanes;
+                    let (m, e) = (l.meta[i], l.ev[i]);
+                    let over = l.steps[i] >= s.max_steps_per_parcel;
+                    let (x, y, t) = l.scored_at(i);
                     self.score(&mut out, sink, m, e, over, [x, y, R::ZERO], t);
                     active -= 1;
                     if i != active {

@@ -266,9 +266,8 @@ impl<R: Real, const C: usize, const G: usize> TargetField<R, C, G> {
             *s = acc;
             acc += cnt;
         }
-        // Scatter; `cursor` reuses the hit words' space is not possible, so walk cells again:
-        // place each target at start[c] + (number already placed in c), tracked by bumping
-        // start and restoring afterwards.
+        // Scatter: place each target at start[c] + (number already placed in c), tracked by
+        // bumping start; the shift below restores the starts afterwards.
         let (sx, sy) = (self.sx.as_flattened_mut(), self.sy.as_flattened_mut());
         let order = self.order.as_flattened_mut();
         for (i, (&x, &y)) in xs.iter().zip(ys).take(n).enumerate() {

@@ -3,8 +3,8 @@
 //!
 //! Each generation's pending genes are evaluated in parallel on a local rayon pool, largest
 //! first ([`evaluate_all`]), and collected in order, so the run is bit-identical for every
-//! `--threads`. Writes `history.csv`,
-//! `best.json`, `convergence.svg` and the top view of the best design into `--out`.
+//! `--threads`. Writes `history.csv`, `best.json`, `convergence.svg` and the top view of the best
+//! design into `--out`.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -12,6 +12,7 @@ use std::time::{Duration, Instant};
 
 use cropdust_core::eval::VectorIsa;
 use cropdust_core::ga::{Ga, Record, Settings};
+use cropdust_core::release::parcel_count;
 use cropdust_core::scenario::{VAR_UNITS, seed_bounds};
 use cropdust_core::{Design, NVARS, NoSink, Outcome, Scenario, SeedEvaluator, VAR_NAMES};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -188,16 +189,18 @@ pub fn pool(threads: usize) -> Result<rayon::ThreadPool, CliError> {
         .map_err(|e| CliError::input(format!("--threads {threads}: {e}")))
 }
 
-/// A rough work estimate for `gene`, used only to order a generation's evaluations: the physical
-/// parcel count `zeta (T_f - T_i) / (4/3 pi R^3)` (MODEL.md 3) plus a fixed overhead. It never
+/// A rough work estimate for `gene`, used only to order a generation's evaluations: its physical
+/// parcel count (the core's [`parcel_count`], MODEL.md 3) plus a fixed overhead. It never
 /// changes a result, only which thread evaluates what, and when.
 pub fn work_estimate(gene: &[f32; NVARS]) -> f64 {
-    let d = Design::from_array(*gene);
-    let r = d.radius as f64;
-    let n = d.zeta as f64 * (d.t_f as f64 - d.t_i as f64)
-        / (4.0 / 3.0 * std::f64::consts::PI * r * r * r);
-    // NaN (a hostile gene) sorts as no work; the evaluation itself reports the error.
-    64.0 + if n > 0.0 { n.min(1e12) } else { 0.0 }
+    // Counting only: a budget that never binds gives every design its physical count. A gene
+    // the count refuses (NaN, say) sorts as no work; its evaluation reports the error.
+    let counting = Scenario {
+        parcel_budget: Some(u32::MAX),
+        ..Scenario::<f32>::seed()
+    };
+    let n = parcel_count(&Design::from_array(*gene), &counting).map_or(0, |c| c.physical);
+    64.0 + (n as f64).min(1e12)
 }
 
 /// Evaluates `genes` on `pool`; results come back in input order, so they are identical for any
@@ -230,9 +233,8 @@ where
         let mut state = None;
         loop {
             let k = next.fetch_add(1, Ordering::Relaxed);
-            let Some((i, gene)) = order.get(k).and_then(|&i| Some((i, genes.get(i)?))) else {
-                break;
-            };
+            let Some(&i) = order.get(k) else { break };
+            let Some(gene) = genes.get(i) else { break };
             let e = state.get_or_insert_with(init);
             let r = cost(e, gene);
             if let Some(slot) = slots.get(i) {

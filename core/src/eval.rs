@@ -135,16 +135,6 @@ impl<R: Real> Outcome<R> {
     }
 }
 
-/// Per-lane bookkeeping the kernel does not touch.
-#[derive(Clone, Copy, Debug, Default)]
-struct Meta<R> {
-    index: u32,
-    nozzle: u8,
-    time: R,
-    pos: [R; 3],
-    vel: [R; 3],
-}
-
 /// Structure-of-arrays lane buffer.
 #[derive(Clone, Debug)]
 struct Lanes<R, const B: usize> {
@@ -172,7 +162,8 @@ struct Lanes<R, const B: usize> {
     steps: [u32; B],
     /// Whether the lane finished in the last sweep (set by `retire`).
     done: [bool; B],
-    meta: [Meta<R>; B],
+    /// Each lane's parcel as released (the kernel does not touch it).
+    meta: [Release<R>; B],
     /// The lanes that finished in the last sweep, in retirement order (when
     /// [`Lanes::BATCHED`]).
     out: Retired<R, RETIRE_AHEAD>,
@@ -192,7 +183,7 @@ struct Retired<R, const B: usize> {
     ev: [u8; B],
     /// Abandoned at the step limit.
     over: [bool; B],
-    meta: [Meta<R>; B],
+    meta: [Release<R>; B],
     /// The landing point for `ev == LAND`, else the last position (x, y), m.
     x: [R; B],
     y: [R; B],
@@ -207,7 +198,7 @@ impl<R: Real, const B: usize> Retired<R, B> {
             n: 0,
             ev: [0; B],
             over: [false; B],
-            meta: [Meta::default(); B],
+            meta: [Release::default(); B],
             x: z,
             y: z,
             time: z,
@@ -288,8 +279,8 @@ impl<R: Real, const N: usize> Landings<R, N> {
             let v0 = [self.pvx[k], self.pvy[k], self.pvz[k]];
             let r1 = [self.x[k], self.y[k], self.z[k]];
             let v1 = [self.vx[k], self.vy[k], self.vz[k]];
-            let (x, y, th) = land(r0, v0, r1, v1, self.dt[k]);
-            out.put_scored(self.slot[k], x, y, self.tau[k] + th * self.dt[k]);
+            let (x, y, t) = landing(r0, v0, r1, v1, self.tau[k], self.dt[k]);
+            out.put_scored(self.slot[k], x, y, t);
         }
     }
 
@@ -352,6 +343,14 @@ impl<R: Real, const N: usize> Landings<R, N> {
     }
 }
 
+/// The landing point (x, y) and flight time of a parcel whose step from `(r0, v0)` to
+/// `(r1, v1)`, of length `dt` and starting at flight time `tau`, crossed the ground ([`land`]).
+#[inline(always)]
+fn landing<R: Real>(r0: [R; 3], v0: [R; 3], r1: [R; 3], v1: [R; 3], tau: R, dt: R) -> (R, R, R) {
+    let (x, y, th) = land(r0, v0, r1, v1, dt);
+    (x, y, tau + th * dt)
+}
+
 /// `a[i0..i0 + CH]` as an array (zeros if out of range; callers check `i0 + CH <= B`). A slice
 /// copy, which is inlined into the vector variants: `core::array::from_fn` over an index
 /// closure was compiled out of line, as a scalar loop with bounds checks, and took 11 % of an
@@ -365,8 +364,8 @@ fn window<R: Real, const B: usize, const CH: usize>(a: &[R; B], i0: usize) -> [R
     out
 }
 
-/// Landings interpolated together on hosts (0 elsewhere: each at once, no memory spent).
-const LAND_AHEAD: usize = if VECTOR_LOOPS { 64 } else { 0 };
+/// Landings interpolated together: those of the lanes a sweep retires into its buffer.
+const LAND_AHEAD: usize = RETIRE_AHEAD;
 
 /// Lanes a host sweep can retire into its buffer ([`Retired`]); 0 elsewhere, where the
 /// evaluation retires and scores each finished lane at once, and no memory is spent on it.
@@ -538,7 +537,7 @@ impl<R: Real, const B: usize> Lanes<R, B> {
             ev: [0; B],
             steps: [0; B],
             done: [false; B],
-            meta: [Meta::default(); B],
+            meta: [Release::default(); B],
             out: Retired::new(),
             landings: Landings::new(),
             hot: [0; B],
@@ -666,8 +665,7 @@ impl<R: Real, const B: usize> Lanes<R, B> {
         }
         let r0 = [self.px[i], self.py[i], self.pz[i]];
         let v0 = [self.pvx[i], self.pvy[i], self.pvz[i]];
-        let (x, y, th) = land(r0, v0, l.r, l.v, l.dt);
-        (x, y, l.tau + th * l.dt)
+        landing(r0, v0, l.r, l.v, l.tau, l.dt)
     }
 
     /// The first-stage acceleration of the new lanes `fresh..n`, [`Stepper::start`]'s value, in
@@ -732,8 +730,9 @@ impl<R: Real, const B: usize> Lanes<R, B> {
         active
     }
 
-    /// Appends lane `i` to `self.out`; a landing goes to `self.landings` (hosts) or, when that
-    /// is full (the firmware: it has no room), is interpolated at once.
+    /// Appends lane `i` to `self.out`; a landing goes to `self.landings`, to be interpolated with
+    /// the sweep's others (were that buffer full, which `LAND_AHEAD = RETIRE_AHEAD` rules out,
+    /// it would be interpolated at once).
     #[inline(always)]
     fn retire_lane(&mut self, i: usize, max_steps: u32) {
         let k = self.out.n;
@@ -1210,13 +1209,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
                 }
                 let lane = run.stepper.start_unprimed(rel.pos, rel.vel, tmax);
                 self.lanes.store(active, &lane);
-                self.lanes.meta[active] = Meta {
-                    index: rel.index,
-                    nozzle: rel.nozzle,
-                    time: rel.time,
-                    pos: rel.pos,
-                    vel: rel.vel,
-                };
+                self.lanes.meta[active] = rel;
                 self.lanes.steps[active] = 0;
                 active += 1;
             }
@@ -1285,19 +1278,12 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
         &mut self,
         out: &mut Outcome<R>,
         sink: &mut S,
-        m: Meta<R>,
+        rel: Release<R>,
         e: u8,
         over: bool,
         at: [R; 3],
         flight_time: R,
     ) {
-        let rel = Release {
-            index: m.index,
-            nozzle: m.nozzle,
-            time: m.time,
-            pos: m.pos,
-            vel: m.vel,
-        };
         let fate = if e == event::LAND {
             Fate::Landed
         } else if over && e == event::NONE {

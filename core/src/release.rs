@@ -125,8 +125,8 @@ pub fn noise_direction<R: Real>(s: &mut Stream, noise: Noise) -> [R; 3] {
     }
 }
 
-/// One parcel's initial state.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// One parcel's initial state (`Default`: all zero).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Release<R> {
     /// Computational index.

@@ -23,6 +23,7 @@ pub mod error;
 pub mod eval;
 pub mod fixed;
 pub mod integrate;
+pub mod isa;
 pub mod real;
 pub mod release;
 pub mod rng;

@@ -2,7 +2,7 @@
 
 use crate::aircraft::{Kinematics, NOZZLE_TIPS, body_point};
 use crate::error::Error;
-use crate::eval::VectorIsa;
+use crate::isa::VectorIsa;
 use crate::real::{Real, k};
 use crate::rng::{Stream, uniform};
 use crate::scenario::{Design, Noise, Nozzles, Scenario};

@@ -1,0 +1,487 @@
+//! The [`Evaluator`]: one design on one scenario, parcel by parcel through the lane buffer
+//! (release, flight, landing, scoring; MODEL.md 1-4), and [`Evaluator::trace`], one parcel's
+//! path.
+
+use super::lanes::Lanes;
+use super::outcome::{Fate, Outcome, ParcelRecord, ParcelSink};
+use super::{RELEASE_AHEAD, RETIRE_AHEAD, VECTOR_LOOPS};
+use crate::aircraft::Kinematics;
+use crate::drag::DragModel;
+use crate::error::Error;
+use crate::integrate::{Dynamics, Stepper, attempt, event, land};
+use crate::isa::VectorIsa;
+use crate::real::Real;
+use crate::release::noise_direction;
+use crate::release::{Count, Release, ReleaseBlock, parcel_count, release, release_block_isa};
+use crate::rng::{Stream, stream};
+use crate::scenario::{Design, Horizon, Scenario, Scheme};
+use crate::targets::TargetField;
+use crate::wind::WindModel;
+
+/// Everything one evaluation needs, with fixed capacities: `B` lanes, `32 * C` targets, `G`
+/// grid cells. Build once per scenario ([`Evaluator::new`]), evaluate many designs. `Clone` it
+/// for each thread.
+#[derive(Clone, Debug)]
+pub struct Evaluator<R, const B: usize, const C: usize, const G: usize> {
+    scenario: Scenario<R>,
+    field: TargetField<R, C, G>,
+    lanes: Lanes<R, B>,
+    isa: VectorIsa,
+}
+
+/// The host's evaluator for the seed's sizes: 64 lanes, 1024 targets, 4096 grid cells
+/// (about 40 KB).
+pub type SeedEvaluator<R> = Evaluator<R, 64, 32, 4096>;
+
+/// Refuses a fixed-step scheme whose step is beyond the explicit stability limit for this
+/// design's parcels (tiny droplets relax to the air speed in milliseconds): `dt * lambda` must
+/// stay below 2 (Euler) or 2.78 (RK4), where `lambda` bounds the drag's rate `|d a / d v|`
+/// over every relative speed the parcels can reach (release speed, terminal speed, wind). The
+/// adaptive scheme needs no check: its step adapts. The bound is conservative.
+fn check_stability<R: Real>(s: &Scenario<R>, d: &Design<R>, dy: &Dynamics<R>) -> Result<(), Error> {
+    let (dt, limit) = match s.scheme {
+        Scheme::Euler { dt } => (dt, R::lit(2.0, 2.0)),
+        Scheme::Rk4 { dt } => (dt, R::lit(2.78, 2.78)),
+        Scheme::Dp54 { .. } => return Ok(()),
+    };
+    let w = s.wind.constant;
+    let mut wind = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+    if let Some(l) = s.wind.log_law {
+        // The profile at 10 km: far above any parcel of the seed's kind.
+        wind += l.u_star / R::lit(0.41, 0.41) * (R::lit(1.0e4, 1.0e4) / l.z0).max(R::ONE).ln();
+    }
+    let om = d.omega;
+    let spin = (om[0] * om[0] + om[1] * om[1] + om[2] * om[2]).sqrt();
+    let release = d.v_plane + spin * R::lit(21.0, 21.0) + d.v_drop;
+    // Terminal speed: f(s^2) s = g, by bisection (f grows with s).
+    let (mut lo, mut hi) = (R::ZERO, R::lit(1.0e5, 1.0e5));
+    for _ in 0..60 {
+        let mid = (lo + hi) * R::lit(0.5, 0.5);
+        if dy.drag.factor(mid * mid) * mid < dy.g {
+            lo = mid
+        } else {
+            hi = mid
+        }
+    }
+    let smax = release.max(hi) + wind;
+    // f is non-decreasing in s except for its drop at the crisis: its largest value up to smax is
+    // at smax or just below the crisis.
+    let s2 = smax * smax;
+    let f = dy
+        .drag
+        .factor(s2)
+        .max(dy.drag.factor(dy.drag.crisis_s2().min(s2)));
+    // d(f(s) u)/du <= (1 + 2 p) f with p <= 0.71375 (the steepest regime).
+    let lambda = R::lit(2.43, 2.43) * f;
+    if dt * lambda > limit || !(dt * lambda).is_finite() {
+        return Err(Error::OutOfRange(
+            "scheme.dt (above the explicit stability limit for this parcel radius)",
+        ));
+    }
+    Ok(())
+}
+
+/// What one design needs during its evaluation.
+struct Run<R> {
+    dynamics: Dynamics<R>,
+    stepper: Stepper<R>,
+    kin: Kinematics<R>,
+    count: Count<R>,
+    noise: Stream,
+    /// The next parcel to release.
+    next: u32,
+    /// Parcels released ahead ([`release_block_isa`], hosts), `block.get(cursor)` the next.
+    block: ReleaseBlock<R, RELEASE_AHEAD>,
+    cursor: usize,
+}
+
+impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C, G> {
+    /// An evaluator for `scenario`, its targets laid out by `scenario.targets`.
+    pub fn new(scenario: &Scenario<R>) -> Result<Self, Error> {
+        scenario.validate()?;
+        Self::check_lanes()?;
+        Ok(Evaluator {
+            scenario: *scenario,
+            field: TargetField::disk(&scenario.targets)?,
+            lanes: Lanes::new(),
+            isa: VectorIsa::Auto,
+        })
+    }
+
+    /// An evaluator for `scenario` with explicit target points (x, y) instead of the disk.
+    pub fn with_targets(scenario: &Scenario<R>, points: &[[R; 2]]) -> Result<Self, Error> {
+        scenario.validate()?;
+        Self::check_lanes()?;
+        Ok(Evaluator {
+            scenario: *scenario,
+            field: TargetField::from_points(points)?,
+            lanes: Lanes::new(),
+            isa: VectorIsa::Auto,
+        })
+    }
+
+    fn check_lanes() -> Result<(), Error> {
+        if B == 0 {
+            return Err(Error::Capacity {
+                what: "lanes",
+                needed: 1,
+                capacity: 0,
+            });
+        }
+        Ok(())
+    }
+
+    /// Limits the vector instructions the batch loop may use (default [`VectorIsa::Auto`]: the
+    /// widest the CPU has). Every choice gives the same bits; this exists to measure and to
+    /// test that.
+    pub fn set_vector_isa(&mut self, isa: VectorIsa) {
+        self.isa = isa;
+    }
+
+    /// The vector instructions the batch loop runs with: the setting, capped by what this CPU
+    /// has (always [`VectorIsa::Baseline`] off x86-64).
+    pub fn vector_isa(&self) -> VectorIsa {
+        self.isa.effective()
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario<R> {
+        &self.scenario
+    }
+
+    /// The target field (its hit flags are those of the last evaluation).
+    pub fn field(&self) -> &TargetField<R, C, G> {
+        &self.field
+    }
+
+    /// Original indices of the targets hit in the last evaluation.
+    pub fn targets_hit(&self) -> impl Iterator<Item = u32> + '_ {
+        self.field.hit_targets()
+    }
+
+    fn prepare(&self, design: &Design<R>) -> Result<Run<R>, Error> {
+        design.validate()?;
+        let s = &self.scenario;
+        let p = &s.physics;
+        let dynamics = Dynamics {
+            g: p.g,
+            drag: DragModel::new(design.radius, p.rho_p, p.rho_a, p.mu_f),
+            wind: WindModel::new(&s.wind),
+        };
+        check_stability(s, design, &dynamics)?;
+        Ok(Run {
+            dynamics,
+            stepper: Stepper::new(s.scheme),
+            kin: Kinematics::new(design, s.coordinated),
+            count: parcel_count(design, s)?,
+            noise: stream(s.noise_seed),
+            next: 0,
+            block: ReleaseBlock::new(),
+            cursor: 0,
+        })
+    }
+
+    /// The next parcel of the schedule. On hosts the parcels are released 64 at a time by
+    /// [`release_block_isa`] (vectorised: 6x faster per parcel than one at a time, the same
+    /// bits and the same draws from the noise stream, in the same order); elsewhere one by one
+    /// ([`Self::next_release_scalar`]). Call only while `run.next < run.count.simulated`.
+    #[inline]
+    fn next_release(&self, run: &mut Run<R>, design: &Design<R>) -> Release<R> {
+        if !VECTOR_LOOPS {
+            return self.next_release_scalar(run, design);
+        }
+        if run.cursor >= run.block.len {
+            let s = &self.scenario;
+            release_block_isa(
+                self.isa,
+                &run.kin,
+                design,
+                s.nozzles,
+                s.noise,
+                &mut run.noise,
+                &run.count,
+                run.next,
+                RELEASE_AHEAD,
+                &mut run.block,
+            );
+            run.cursor = 0;
+        }
+        match run.block.get(run.cursor) {
+            Some(rel) => {
+                run.cursor += 1;
+                run.next += 1;
+                rel
+            }
+            // Unreachable while `run.next < simulated` (the block then holds at least one).
+            None => self.next_release_scalar(run, design),
+        }
+    }
+
+    /// The next parcel, released on its own.
+    fn next_release_scalar(&self, run: &mut Run<R>, design: &Design<R>) -> Release<R> {
+        let j = run.next;
+        run.next += 1;
+        let xi = noise_direction(&mut run.noise, self.scenario.noise);
+        release(
+            &run.kin,
+            design,
+            self.scenario.nozzles,
+            j,
+            run.count.time(j),
+            xi,
+        )
+    }
+
+    fn horizon(&self, t_release: R) -> R {
+        match self.scenario.horizon {
+            Horizon::Follow { max_flight_time } => max_flight_time,
+            Horizon::Truncate => self.scenario.t_total - t_release,
+        }
+    }
+
+    /// Evaluates `design`: every parcel is released, flown and scored; each record goes to
+    /// `sink`. Errors: an invalid design ([`Design::validate`]) or more parcels than
+    /// [`crate::release::MAX_PARCELS`] without a budget.
+    pub fn evaluate<S: ParcelSink<R>>(
+        &mut self,
+        design: &Design<R>,
+        sink: &mut S,
+    ) -> Result<Outcome<R>, Error> {
+        let mut run = self.prepare(design)?;
+        let s = self.scenario;
+        let h = s.beta * design.radius + s.target_radius;
+        self.field.index(h);
+        let mut out = Outcome {
+            n_physical: run.count.physical,
+            simulated: run.count.simulated,
+            landed: 0,
+            lost: 0,
+            truncated: 0,
+            step_limited: 0,
+            targets_total: self.field.len() as u32,
+            targets_hit: 0,
+            parcels_hit: 0,
+            pi1: R::ZERO,
+            pi2: R::ZERO,
+            pi: R::ZERO,
+            steps: 0,
+        };
+        let total = run.count.simulated;
+        let mut active = 0usize;
+        loop {
+            // Lanes `fresh..active` are new this sweep: the sweep computes their first-stage
+            // accelerations.
+            let fresh = active;
+            // Fill free lanes; parcels released on or below the ground, or with no time left,
+            // are scored at once.
+            while active < B && run.next < total {
+                let rel = self.next_release(&mut run, design);
+                let tmax = self.horizon(rel.time);
+                if rel.pos[2] <= R::ZERO || tmax <= R::ZERO {
+                    let fate = if rel.pos[2] <= R::ZERO {
+                        Fate::Landed
+                    } else {
+                        Fate::Truncated
+                    };
+                    self.finish(&mut out, sink, &rel, rel.pos, R::ZERO, fate);
+                    continue;
+                }
+                let lane = run.stepper.start_unprimed(rel.pos, rel.vel, tmax);
+                self.lanes.store(active, &lane);
+                self.lanes.meta[active] = rel;
+                self.lanes.steps[active] = 0;
+                active += 1;
+            }
+            if active == 0 {
+                break;
+            }
+            out.steps += active as u64;
+            // One attempt for every active lane. When batched, the lanes that finished are in
+            // `lanes.out` and the others in `0..active`; otherwise they are flagged `done`.
+            active = self.lanes.sweep(
+                fresh..active,
+                &run.stepper,
+                &run.dynamics,
+                self.isa,
+                s.max_steps_per_parcel,
+            );
+            if Lanes::<R, B>::BATCHED {
+                let done = self.lanes.out.n.min(RETIRE_AHEAD);
+                for k in 0..done {
+                    let o = &self.lanes.out;
+                    let (Some(&m), Some(&e), Some(&over)) =
+                        (o.meta.get(k), o.ev.get(k), o.over.get(k))
+                    else {
+                        break; // unreachable: k < n <= RETIRE_AHEAD
+                    };
+                    let (x, y, t) = (o.x[k], o.y[k], o.time[k]);
+                    self.score(&mut out, sink, m, e, over, [x, y, R::ZERO], t);
+                }
+            } else {
+                // Retire the finished lanes one by one (swap-remove: the moved lane is examined
+                // next), in the order the batched sweep retires them.
+                let mut i = 0;
+                while i < active && active <= B {
+                    if !self.lanes.done[i] {
+                        i += 1;
+                        continue;
+                    }
+                    let l = &self.lanes;
+                    let (m, e) = (l.meta[i], l.ev[i]);
+                    let over = l.steps[i] >= s.max_steps_per_parcel;
+                    let (x, y, t) = l.scored_at(i);
+                    self.score(&mut out, sink, m, e, over, [x, y, R::ZERO], t);
+                    active -= 1;
+                    if i != active {
+                        self.lanes.move_lane(active, i);
+                    }
+                }
+            }
+        }
+        out.targets_hit = self.field.hit_count();
+        let t_tot = R::from_u32(out.targets_total);
+        out.pi1 = R::ONE - R::from_u32(out.targets_hit) / t_tot;
+        out.pi2 = if total == 0 {
+            R::ONE
+        } else {
+            R::ONE - R::from_u32(out.parcels_hit) / R::from_u32(total)
+        };
+        out.pi = s.w1 * out.pi1 + s.w2 * out.pi2;
+        Ok(out)
+    }
+
+    /// Scores a retired parcel: its fate from its event, then [`Self::finish`].
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn score<S: ParcelSink<R>>(
+        &mut self,
+        out: &mut Outcome<R>,
+        sink: &mut S,
+        rel: Release<R>,
+        e: u8,
+        over: bool,
+        at: [R; 3],
+        flight_time: R,
+    ) {
+        let fate = if e == event::LAND {
+            Fate::Landed
+        } else if over && e == event::NONE {
+            Fate::StepLimited
+        } else if matches!(self.scenario.horizon, Horizon::Truncate) {
+            Fate::Truncated
+        } else {
+            Fate::Lost
+        };
+        self.finish(out, sink, &rel, at, flight_time, fate);
+    }
+
+    fn finish<S: ParcelSink<R>>(
+        &mut self,
+        out: &mut Outcome<R>,
+        sink: &mut S,
+        rel: &Release<R>,
+        at: [R; 3],
+        flight_time: R,
+        fate: Fate,
+    ) {
+        // A state that turned non-finite (never seen within the scenario's limits; guarded all
+        // the same) is reported as abandoned and hits nothing.
+        let finite = at[0].is_finite() && at[1].is_finite() && flight_time.is_finite();
+        let fate = if finite { fate } else { Fate::StepLimited };
+        let scored = matches!(fate, Fate::Landed | Fate::Truncated);
+        let hit = scored && self.field.hit(at[0], at[1]);
+        match fate {
+            Fate::Landed => out.landed += 1,
+            Fate::Lost => out.lost += 1,
+            Fate::Truncated => out.truncated += 1,
+            Fate::StepLimited => out.step_limited += 1,
+        }
+        out.parcels_hit += hit as u32;
+        sink.record(&ParcelRecord {
+            index: rel.index,
+            nozzle: rel.nozzle,
+            release_time: rel.time,
+            release_pos: rel.pos,
+            release_vel: rel.vel,
+            landing: [at[0], at[1]],
+            flight_time,
+            fate,
+            hit,
+        });
+    }
+
+    /// Follows computational parcel `parcel` of `design` alone and calls `f(flight_time,
+    /// position)` at release and after every accepted step, ending with the landing point (or the
+    /// last position). Returns the parcel's record (not hit-tested: `hit` is `false`), or `None`
+    /// when the design releases fewer parcels.
+    pub fn trace<F: FnMut(R, [R; 3])>(
+        &self,
+        design: &Design<R>,
+        parcel: u32,
+        mut f: F,
+    ) -> Result<Option<ParcelRecord<R>>, Error> {
+        let mut run = self.prepare(design)?;
+        if parcel >= run.count.simulated {
+            return Ok(None);
+        }
+        let mut rel = self.next_release_scalar(&mut run, design);
+        while rel.index < parcel {
+            rel = self.next_release_scalar(&mut run, design);
+        }
+        let tmax = self.horizon(rel.time);
+        let mut rec = ParcelRecord {
+            index: rel.index,
+            nozzle: rel.nozzle,
+            release_time: rel.time,
+            release_pos: rel.pos,
+            release_vel: rel.vel,
+            landing: [rel.pos[0], rel.pos[1]],
+            flight_time: R::ZERO,
+            fate: Fate::Landed,
+            hit: false,
+        };
+        f(R::ZERO, rel.pos);
+        if rel.pos[2] <= R::ZERO || tmax <= R::ZERO {
+            rec.fate = if rel.pos[2] <= R::ZERO {
+                Fate::Landed
+            } else {
+                Fate::Truncated
+            };
+            return Ok(Some(rec));
+        }
+        let mut lane = run.stepper.start(&run.dynamics, rel.pos, rel.vel, tmax);
+        let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
+        for _ in 0..self.scenario.max_steps_per_parcel {
+            let tau0 = lane.tau;
+            match attempt(&run.stepper, &run.dynamics, &mut lane, &mut prev) {
+                event::LAND => {
+                    let (x, y, th) = land(prev.0, prev.1, lane.r, lane.v, lane.dt);
+                    rec.landing = [x, y];
+                    rec.flight_time = lane.tau + th * lane.dt;
+                    f(rec.flight_time, [x, y, R::ZERO]);
+                    return Ok(Some(rec));
+                }
+                event::HORIZON => {
+                    f(lane.tau, lane.r);
+                    rec.landing = [lane.r[0], lane.r[1]];
+                    rec.flight_time = lane.tau;
+                    rec.fate = if matches!(self.scenario.horizon, Horizon::Truncate) {
+                        Fate::Truncated
+                    } else {
+                        Fate::Lost
+                    };
+                    return Ok(Some(rec));
+                }
+                _ => {
+                    if lane.tau > tau0 {
+                        f(lane.tau, lane.r);
+                    }
+                }
+            }
+        }
+        rec.landing = [lane.r[0], lane.r[1]];
+        rec.flight_time = lane.tau;
+        rec.fate = Fate::StepLimited;
+        Ok(Some(rec))
+    }
+}

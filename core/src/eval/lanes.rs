@@ -1,0 +1,367 @@
+//! The structure-of-arrays lane buffer ([`Lanes`]) and its sweep's body: the first-stage
+//! accelerations of new lanes, one attempt for every active lane (chunk by chunk, the rare lanes
+//! near the drag crisis redone), then the finished lanes counted and retired.
+
+use super::kernel::{Chunk, Dp54Step, FixedStep, LaneStep};
+use super::landings::{Landings, Retired, landing};
+use super::{LAND_AHEAD, RETIRE_AHEAD, VECTOR_LOOPS};
+use crate::integrate::{self, Accel, Dynamics, Lane, Stepper, event};
+use crate::real::Real;
+use crate::release::Release;
+use crate::scenario::Scheme;
+
+/// Sweeps a chunk stays in the always-sampling pass after a lane was near the drag crisis.
+const HOT_SWEEPS: u8 = 8;
+
+/// Structure-of-arrays lane buffer.
+#[derive(Clone, Debug)]
+pub(super) struct Lanes<R, const B: usize> {
+    pub(super) x: [R; B],
+    pub(super) y: [R; B],
+    pub(super) z: [R; B],
+    pub(super) vx: [R; B],
+    pub(super) vy: [R; B],
+    pub(super) vz: [R; B],
+    pub(super) ax: [R; B],
+    pub(super) ay: [R; B],
+    pub(super) az: [R; B],
+    pub(super) tau: [R; B],
+    pub(super) dt: [R; B],
+    pub(super) tmax: [R; B],
+    /// Start of the last attempt (for landing interpolation).
+    pub(super) px: [R; B],
+    pub(super) py: [R; B],
+    pub(super) pz: [R; B],
+    pub(super) pvx: [R; B],
+    pub(super) pvy: [R; B],
+    pub(super) pvz: [R; B],
+    pub(super) ev: [u8; B],
+    /// Step attempts so far.
+    pub(super) steps: [u32; B],
+    /// Whether the lane finished in the last sweep (set by `retire`).
+    pub(super) done: [bool; B],
+    /// Each lane's parcel as released (the kernel does not touch it).
+    pub(super) meta: [Release<R>; B],
+    /// The lanes that finished in the last sweep, in retirement order (when
+    /// [`Lanes::BATCHED`]).
+    pub(super) out: Retired<R, RETIRE_AHEAD>,
+    /// The last sweep's landings, before interpolation (hosts).
+    pub(super) landings: Landings<R, LAND_AHEAD>,
+    /// Per chunk (indexed by its first lane): sweeps left in the always-sampling pass (see
+    /// `sweep_with`).
+    pub(super) hot: [u8; B],
+}
+
+impl<R: Real, const B: usize> Lanes<R, B> {
+    pub(super) fn new() -> Self {
+        let z = [R::ZERO; B];
+        Lanes {
+            x: z,
+            y: z,
+            z,
+            vx: z,
+            vy: z,
+            vz: z,
+            ax: z,
+            ay: z,
+            az: z,
+            tau: z,
+            dt: z,
+            tmax: z,
+            px: z,
+            py: z,
+            pz: z,
+            pvx: z,
+            pvy: z,
+            pvz: z,
+            ev: [0; B],
+            steps: [0; B],
+            done: [false; B],
+            meta: [Release::default(); B],
+            out: Retired::new(),
+            landings: Landings::new(),
+            hot: [0; B],
+        }
+    }
+
+    #[inline(always)]
+    fn load(&self, i: usize) -> Lane<R> {
+        Lane {
+            r: [self.x[i], self.y[i], self.z[i]],
+            v: [self.vx[i], self.vy[i], self.vz[i]],
+            a: [self.ax[i], self.ay[i], self.az[i]],
+            tau: self.tau[i],
+            dt: self.dt[i],
+            tmax: self.tmax[i],
+        }
+    }
+
+    #[inline(always)]
+    pub(super) fn store(&mut self, i: usize, l: &Lane<R>) {
+        (self.x[i], self.y[i], self.z[i]) = (l.r[0], l.r[1], l.r[2]);
+        (self.vx[i], self.vy[i], self.vz[i]) = (l.v[0], l.v[1], l.v[2]);
+        (self.ax[i], self.ay[i], self.az[i]) = (l.a[0], l.a[1], l.a[2]);
+        self.tau[i] = l.tau;
+        self.dt[i] = l.dt;
+        self.tmax[i] = l.tmax;
+    }
+
+    /// The sweep's body, inlined into each instruction-set variant of [`Lanes::sweep`].
+    #[inline(always)]
+    pub(super) fn sweep_body<const CH: usize>(
+        &mut self,
+        fresh: usize,
+        n: usize,
+        st: &Stepper<R>,
+        d: &Dynamics<R>,
+        max_steps: u32,
+    ) -> usize {
+        if d.wind.profile {
+            self.prime(fresh, n, d);
+            self.sweep_scheme::<_, CH>(n, st, d)
+        } else {
+            let u = integrate::UniformWind(d);
+            self.prime(fresh, n, &u);
+            self.sweep_scheme::<_, CH>(n, st, &u)
+        }
+        if Self::BATCHED {
+            self.retire::<CH>(n, max_steps)
+        } else {
+            self.count(n, max_steps);
+            n
+        }
+    }
+
+    /// Whether a sweep retires its finished lanes itself (into `self.out`, landings
+    /// interpolated together): on hosts, when the buffer holds every lane. Otherwise the
+    /// evaluation retires them one by one after the sweep ([`Lanes::scored_at`]). The same records,
+    /// in the same order, either way.
+    pub(super) const BATCHED: bool = VECTOR_LOOPS && B <= RETIRE_AHEAD;
+
+    /// Counts the sweep's attempt of lanes `0..n` and flags (`done`) those that finished: an
+    /// event, or `max_steps` attempts. Returns whether any did.
+    #[inline(always)]
+    fn count(&mut self, n: usize, max_steps: u32) -> bool {
+        let n = n.min(B);
+        let mut any = false;
+        let (steps, done, ev) = (&mut self.steps[..n], &mut self.done[..n], &self.ev[..n]);
+        for ((s, d), &e) in steps.iter_mut().zip(done.iter_mut()).zip(ev) {
+            // Retired at `max_steps` <= u32::MAX: never wraps.
+            *s = s.wrapping_add(1);
+            *d = e != event::NONE || *s >= max_steps;
+            any |= *d;
+        }
+        any
+    }
+
+    /// Where lane `i` is scored, (x, y), and its flight time: the interpolated landing for a
+    /// `LAND` event, else its position and time.
+    #[inline(always)]
+    pub(super) fn scored_at(&self, i: usize) -> (R, R, R) {
+        if i >= B {
+            return (R::ZERO, R::ZERO, R::ZERO); // unreachable: callers pass a lane
+        }
+        let l = self.load(i);
+        if self.ev[i] != event::LAND {
+            return (l.r[0], l.r[1], l.tau);
+        }
+        let r0 = [self.px[i], self.py[i], self.pz[i]];
+        let v0 = [self.pvx[i], self.pvy[i], self.pvz[i]];
+        landing(r0, v0, l.r, l.v, l.tau, l.dt)
+    }
+
+    /// The first-stage acceleration of the new lanes `fresh..n`, [`Stepper::start`]'s value, in
+    /// one loop (it vectorises; one lane at a time it took 13 % of an evaluation of the best
+    /// seed design). [`integrate::UniformWind`] gives the same bits as [`Dynamics`] when the
+    /// wind has no profile.
+    #[inline(always)]
+    fn prime<D: Accel<R>>(&mut self, fresh: usize, n: usize, d: &D) {
+        let n = n.min(B);
+        let (Some(z), Some(vx), Some(vy), Some(vz)) = (
+            self.z.get(fresh..n),
+            self.vx.get(fresh..n),
+            self.vy.get(fresh..n),
+            self.vz.get(fresh..n),
+        ) else {
+            return;
+        };
+        let (Some(ax), Some(ay), Some(az)) = (
+            self.ax.get_mut(fresh..n),
+            self.ay.get_mut(fresh..n),
+            self.az.get_mut(fresh..n),
+        ) else {
+            return;
+        };
+        for i in 0..z.len().min(vx.len()).min(vy.len()).min(vz.len()) {
+            let a = d.accel(z[i], [vx[i], vy[i], vz[i]]);
+            if let (Some(x), Some(y), Some(w)) = (ax.get_mut(i), ay.get_mut(i), az.get_mut(i)) {
+                (*x, *y, *w) = (a[0], a[1], a[2]);
+            }
+        }
+    }
+
+    /// Counts the sweep's attempt of lanes `0..n` and moves the lanes that finished (an event,
+    /// or `max_steps` attempts) to `self.out`, in lane order, each freed lane taking the last
+    /// active one (swap-remove: the moved lane is examined next), with where each is scored:
+    /// the landings interpolated together on hosts ([`Landings`]), one by one elsewhere.
+    /// Returns the lanes left.
+    #[inline(always)]
+    fn retire<const CH: usize>(&mut self, n: usize, max_steps: u32) -> usize {
+        let n = n.min(B);
+        self.out.n = 0;
+        if !self.count(n, max_steps) {
+            return n;
+        }
+        self.landings.n = 0;
+        let mut active = n;
+        let mut i = 0;
+        // `active <= B` always holds; saying so lets the compiler drop the bounds checks, so
+        // that the firmware links no panic path (firmware-sim/panics-*.txt).
+        while i < active && active <= B {
+            if !self.done[i] {
+                i += 1;
+                continue;
+            }
+            self.retire_lane(i, max_steps);
+            active -= 1;
+            if i != active {
+                self.move_lane(active, i);
+            }
+        }
+        self.landings.land_into::<CH, RETIRE_AHEAD>(&mut self.out);
+        active
+    }
+
+    /// Appends lane `i` to `self.out`; a landing goes to `self.landings`, to be interpolated with
+    /// the sweep's others (were that buffer full, which `LAND_AHEAD = RETIRE_AHEAD` rules out,
+    /// it would be interpolated at once).
+    #[inline(always)]
+    fn retire_lane(&mut self, i: usize, max_steps: u32) {
+        let k = self.out.n;
+        if k >= RETIRE_AHEAD || i >= B {
+            return; // unreachable: at most B <= RETIRE_AHEAD lanes retire per sweep
+        }
+        let e = self.ev[i];
+        let o = &mut self.out;
+        o.n += 1;
+        o.ev[k] = e;
+        o.over[k] = self.steps[i] >= max_steps;
+        o.meta[k] = self.meta[i];
+        let j = self.landings.n;
+        if e != event::LAND || j >= LAND_AHEAD {
+            let (x, y, t) = self.scored_at(i);
+            self.out.put_scored(k, x, y, t);
+            return;
+        }
+        let l = &mut self.landings;
+        l.n += 1;
+        l.slot[j] = k;
+        (l.x[j], l.y[j], l.z[j]) = (self.x[i], self.y[i], self.z[i]);
+        (l.vx[j], l.vy[j], l.vz[j]) = (self.vx[i], self.vy[i], self.vz[i]);
+        (l.px[j], l.py[j], l.pz[j]) = (self.px[i], self.py[i], self.pz[i]);
+        (l.pvx[j], l.pvy[j], l.pvz[j]) = (self.pvx[i], self.pvy[i], self.pvz[i]);
+        (l.tau[j], l.dt[j]) = (self.tau[i], self.dt[i]);
+    }
+
+    #[inline(always)]
+    fn sweep_scheme<D: Accel<R>, const CH: usize>(&mut self, n: usize, st: &Stepper<R>, d: &D) {
+        match st.scheme {
+            Scheme::Euler { dt } => self.sweep_with::<_, CH>(n, &FixedStep::<_, _, false>(d, dt)),
+            Scheme::Rk4 { dt } => self.sweep_with::<_, CH>(n, &FixedStep::<_, _, true>(d, dt)),
+            Scheme::Dp54 {
+                atol_pos,
+                atol_vel,
+                dt_max,
+                ..
+            } => {
+                let step = Dp54Step {
+                    d,
+                    inv_atol_pos: R::ONE / atol_pos,
+                    inv_atol_vel: R::ONE / atol_vel,
+                    dt_max,
+                    dt_min: st.dt_min,
+                };
+                self.sweep_with::<_, CH>(n, &step)
+            }
+        }
+    }
+
+    /// Steps lanes `0..n` in chunks of `CH` lanes copied to local arrays: a loop with a
+    /// constant trip count over non-aliasing locals, which the compiler vectorises without
+    /// run-time checks. A chunk may run past `n` into idle lanes (their results are ignored);
+    /// lanes past the last full chunk of the buffer are stepped one by one.
+    #[inline(always)]
+    fn sweep_with<F: LaneStep<R>, const CH: usize>(&mut self, n: usize, f: &F) {
+        let n = n.min(B);
+        let mut i0 = 0;
+        // Chunks pay off only where the loop vectorises; elsewhere (Cortex-M) lanes are stepped
+        // one by one. The results are the same bits either way.
+        while VECTOR_LOOPS && i0 < n && i0 + CH <= B {
+            let mut c = Chunk::<R, CH>::load(self, i0);
+            let mut redo = [false; CH];
+            // A chunk that had a lane near the drag crisis in its last sweep is likely to have
+            // one again (parcels approach it over several steps): it takes the pass that always
+            // samples. The others take the pass without sampling; where a lane needed the
+            // sampling, that lane is redone on the scalar path, or the whole chunk by the
+            // sampling pass when several did. Same bits every way (`attempt_sampled` and
+            // `attempt` equal the sampling-free pass wherever no crossing is possible).
+            let hot = self.hot.get(i0).copied().unwrap_or(0) > 0;
+            let needed = if hot {
+                0
+            } else {
+                c.sweep::<F, false>(f, &mut redo);
+                redo.iter().filter(|&&x| x).count()
+            };
+            if hot || needed > 1 {
+                if !hot {
+                    // Back to the old state (still in `self`).
+                    c = Chunk::<R, CH>::load(self, i0);
+                }
+                c.sweep::<F, true>(f, &mut redo);
+            } else if needed == 1 {
+                // The old state is still in `self`.
+                for (j, _) in redo.iter().enumerate().filter(|(_, x)| **x) {
+                    let mut l = self.load(i0 + j);
+                    let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
+                    let e = f.attempt(&mut l, &mut prev);
+                    c.put(j, &l, &prev, e);
+                }
+            }
+            if let Some(h) = self.hot.get_mut(i0) {
+                // `redo` holds the flags of the last pass over the chunk. A chunk stays hot for
+                // HOT_SWEEPS sweeps after its last lane near the crisis: such lanes come and go
+                // from sweep to sweep, and a cold pass that must be redone costs two passes.
+                *h = if redo.iter().any(|&x| x) {
+                    HOT_SWEEPS
+                } else {
+                    h.saturating_sub(1)
+                };
+            }
+            c.store(self, i0);
+            i0 += CH;
+        }
+        for i in i0..n {
+            let mut l = self.load(i);
+            let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
+            let e = f.attempt(&mut l, &mut prev);
+            self.store(i, &l);
+            (self.px[i], self.py[i], self.pz[i]) = (prev.0[0], prev.0[1], prev.0[2]);
+            (self.pvx[i], self.pvy[i], self.pvz[i]) = (prev.1[0], prev.1[1], prev.1[2]);
+            self.ev[i] = e;
+        }
+    }
+
+    /// Moves lane `from` to lane `to`: its state, last attempt, event, counters and metadata.
+    #[inline(always)]
+    pub(super) fn move_lane(&mut self, from: usize, to: usize) {
+        let l = self.load(from);
+        self.store(to, &l);
+        (self.px[to], self.py[to], self.pz[to]) = (self.px[from], self.py[from], self.pz[from]);
+        (self.pvx[to], self.pvy[to], self.pvz[to]) =
+            (self.pvx[from], self.pvy[from], self.pvz[from]);
+        self.ev[to] = self.ev[from];
+        self.steps[to] = self.steps[from];
+        self.done[to] = self.done[from];
+        self.meta[to] = self.meta[from];
+    }
+}

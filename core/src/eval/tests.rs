@@ -1,0 +1,346 @@
+//! The evaluator's tests: outcomes consistent, results independent of batch size, lane and
+//! vector path (bit for bit), determinism, `f32` against `f64`, fates, stability, bad input.
+
+use super::lanes::Lanes;
+use super::*;
+use crate::error::Error;
+use crate::real::Real;
+use crate::rng::Stream;
+use crate::rng::{stream, uniform};
+use crate::scenario::{Design, Horizon, Scenario, Scheme};
+
+/// A random design inside the seed bounds, with a large radius so that N stays small.
+fn random_design(s: &mut Stream) -> Design<f64> {
+    let b = crate::scenario::seed_bounds(2.5);
+    let mut a: [f64; 13] = core::array::from_fn(|i| b[i].0 + (b[i].1 - b[i].0) * uniform::<f64>(s));
+    a[7] = 0.15 + 0.05 * uniform::<f64>(s);
+    a[11] = 10.0 + 10.0 * uniform::<f64>(s);
+    Design::from_array(a)
+}
+
+fn records<R: Real, const B: usize>(
+    scen: &Scenario<R>,
+    d: &Design<R>,
+) -> (Outcome<R>, std::vec::Vec<ParcelRecord<R>>) {
+    let mut ev = Evaluator::<R, B, 32, 4096>::new(scen).unwrap();
+    let mut v = std::vec::Vec::new();
+    let out = ev
+        .evaluate(d, &mut |r: &ParcelRecord<R>| v.push(*r))
+        .unwrap();
+    v.sort_by_key(|r| r.index);
+    (out, v)
+}
+
+#[test]
+fn outcome_is_consistent_and_in_range() {
+    let scen = Scenario::<f64>::seed();
+    let mut s = stream(21);
+    for _ in 0..6 {
+        let d = random_design(&mut s);
+        let (o, recs) = records::<f64, 64>(&scen, &d);
+        assert_eq!(
+            o.landed + o.lost + o.truncated + o.step_limited,
+            o.simulated
+        );
+        assert_eq!(recs.len() as u32, o.simulated);
+        assert_eq!(recs.iter().filter(|r| r.hit).count() as u32, o.parcels_hit);
+        assert!((0.0..=2.0).contains(&o.pi), "{}", o.pi);
+        assert!(o.targets_hit <= o.targets_total);
+        for (k, r) in recs.iter().enumerate() {
+            assert_eq!(r.index as usize, k);
+            assert!(r.flight_time.is_finite() && r.landing.iter().all(|c| c.is_finite()));
+        }
+    }
+}
+
+/// A parcel's result does not depend on the batch size or its lane: same bits.
+#[test]
+fn batch_size_does_not_change_any_bit() {
+    const { assert!(Lanes::<f32, 64>::BATCHED) };
+    let scen = Scenario::<f32>::seed();
+    let mut s = stream(4);
+    for _ in 0..3 {
+        let d: Design<f32> = random_design(&mut s).cast();
+        let (o1, r1) = records::<f32, 1>(&scen, &d);
+        let (o7, r7) = records::<f32, 7>(&scen, &d);
+        let (o64, r64) = records::<f32, 64>(&scen, &d);
+        // More lanes than a host sweep retires itself: the one-by-one path.
+        const { assert!(!Lanes::<f32, 96>::BATCHED) };
+        let (o96, r96) = records::<f32, 96>(&scen, &d);
+        assert_eq!(o1, o7);
+        assert_eq!(o1, o64);
+        assert_eq!(o1, o96);
+        assert_eq!(r1, r7);
+        assert_eq!(r1, r64);
+        assert_eq!(r1, r96);
+    }
+}
+
+fn records_isa<R: Real, const B: usize>(
+    scen: &Scenario<R>,
+    d: &Design<R>,
+    isa: VectorIsa,
+) -> (Outcome<R>, std::vec::Vec<ParcelRecord<R>>) {
+    let mut ev = Evaluator::<R, B, 32, 4096>::new(scen).unwrap();
+    ev.set_vector_isa(isa);
+    let mut v = std::vec::Vec::new();
+    let out = ev
+        .evaluate(d, &mut |r: &ParcelRecord<R>| v.push(*r))
+        .unwrap();
+    v.sort_by_key(|r| r.index);
+    (out, v)
+}
+
+/// Every instruction-set variant of the batch loop (those this CPU has) gives the same
+/// bits as the baseline, for every scheme, with and without a wind profile, in f32 and
+/// f64, with lane buffers that are and are not multiples of the chunk sizes.
+#[test]
+fn vector_paths_agree() {
+    fn check<R: Real>(seed: u64) {
+        let mut s = stream(seed);
+        // Small parcels too: their crisis speed is near the release speeds, so parcels cross
+        // it and chunks take the always-sampling pass as well as the skipping one.
+        for (k, (scheme, radius)) in [
+            (Scheme::default_adaptive(), 0.17),
+            (Scheme::default_adaptive(), 0.05),
+            (Scheme::default_adaptive(), 0.06),
+            (Scheme::Rk4 { dt: 0.02 }, 0.15),
+            (Scheme::Euler { dt: 0.005 }, 0.15),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let mut scen = Scenario::<f64>::seed();
+            scen.scheme = scheme;
+            scen.parcel_budget = Some(300);
+            if k != 3 {
+                scen.wind.constant = [2.0, -1.0, 0.0];
+                scen.wind.log_law = Some(crate::scenario::LogLaw {
+                    u_star: 0.4,
+                    z0: 0.05,
+                    direction: 0.9,
+                });
+            }
+            let scen: Scenario<R> = scen.cast();
+            let mut d: Design<R> = random_design(&mut s).cast();
+            d.radius = R::from_f64(radius);
+            let (o, r) = records_isa::<R, 64>(&scen, &d, VectorIsa::Baseline);
+            let (o24, r24) = records_isa::<R, 24>(&scen, &d, VectorIsa::Baseline);
+            assert_eq!((o, &r), (o24, &r24));
+            // 4 lanes: fewer than a chunk, stepped one by one on the scalar path.
+            let (o4, r4) = records_isa::<R, 4>(&scen, &d, VectorIsa::Baseline);
+            assert_eq!((o, &r), (o4, &r4));
+            for isa in [VectorIsa::Avx2, VectorIsa::Avx512, VectorIsa::Auto] {
+                assert_eq!(
+                    records_isa::<R, 64>(&scen, &d, isa),
+                    (o, r.clone()),
+                    "{isa:?}"
+                );
+                assert_eq!(
+                    records_isa::<R, 24>(&scen, &d, isa),
+                    (o, r.clone()),
+                    "{isa:?}"
+                );
+            }
+        }
+    }
+    check::<f32>(11);
+    check::<f64>(12);
+}
+
+#[test]
+fn deterministic_across_calls() {
+    let scen = Scenario::<f32>::seed();
+    let mut ev = SeedEvaluator::<f32>::new(&scen).unwrap();
+    let d: Design<f32> = random_design(&mut stream(9)).cast();
+    let a = ev.evaluate(&d, &mut NoSink).unwrap();
+    let b = ev.evaluate(&d, &mut NoSink).unwrap();
+    assert_eq!(a, b);
+}
+
+/// f32 against f64 with the default scheme, parcel by parcel (same noise): landing within
+/// 1 cm, flight time within 1 ms, on designs across the bounds.
+#[test]
+fn f32_tracks_f64() {
+    let s64 = Scenario::<f64>::seed();
+    let s32 = Scenario::<f32>::seed();
+    let mut s = stream(33);
+    let mut worst = (0.0_f64, 0.0_f64);
+    for _ in 0..6 {
+        let d = random_design(&mut s);
+        let (o64, r64) = records::<f64, 64>(&s64, &d);
+        let (o32, r32) = records::<f32, 64>(&s32, &d.cast());
+        assert_eq!(o64.simulated, o32.simulated);
+        for (a, b) in r64.iter().zip(&r32) {
+            let dx = a.landing[0] - b.landing[0] as f64;
+            let dy = a.landing[1] - b.landing[1] as f64;
+            worst.0 = worst.0.max((dx * dx + dy * dy).sqrt());
+            worst.1 = worst.1.max((a.flight_time - b.flight_time as f64).abs());
+        }
+        assert!(
+            (o64.pi - o32.pi as f64).abs() < 0.02,
+            "{} vs {}",
+            o64.pi,
+            o32.pi
+        );
+    }
+    assert!(worst.0 < 0.01 && worst.1 < 1e-3, "{worst:?}");
+}
+
+#[test]
+fn nothing_released_scores_two_or_less() {
+    let scen = Scenario::<f64>::seed();
+    let mut ev = SeedEvaluator::<f64>::new(&scen).unwrap();
+    let mut d = Design::seed_midpoint(2.5);
+    d.t_f = d.t_i; // empty window
+    let o = ev.evaluate(&d, &mut NoSink).unwrap();
+    assert_eq!(
+        (o.simulated, o.targets_hit, o.pi1, o.pi2, o.pi),
+        (0, 0, 1.0, 1.0, 2.0)
+    );
+}
+
+#[test]
+fn truncate_scores_airborne_parcels() {
+    let mut scen = Scenario::<f64>::seed();
+    scen.horizon = Horizon::Truncate;
+    let mut d = Design::seed_midpoint(2.5);
+    d.radius = 0.2;
+    d.r0[2] = 250.0;
+    d.v_drop = 100.0;
+    d.omega = [0.0; 3];
+    let (o, recs) = records::<f64, 64>(&scen, &d);
+    assert!(o.truncated > 0);
+    for r in &recs {
+        assert!(r.release_time + r.flight_time <= 2.5 + 1e-9);
+    }
+}
+
+#[test]
+fn drift_is_lost() {
+    let mut scen = Scenario::<f64>::seed();
+    scen.horizon = Horizon::Follow {
+        max_flight_time: 0.5,
+    };
+    let mut d = Design::seed_midpoint(2.5);
+    d.radius = 0.2;
+    let (o, recs) = records::<f64, 64>(&scen, &d);
+    assert_eq!(o.lost, o.simulated);
+    assert!(recs.iter().all(|r| r.fate == Fate::Lost && !r.hit));
+    assert_eq!(o.parcels_hit, 0);
+}
+
+#[test]
+fn released_underground_lands_at_once() {
+    let scen = Scenario::<f64>::seed();
+    let mut d = Design::seed_midpoint(2.5);
+    d.radius = 0.2;
+    d.r0[2] = -10.0;
+    let (o, recs) = records::<f64, 64>(&scen, &d);
+    assert_eq!(o.landed, o.simulated);
+    assert!(recs.iter().all(|r| r.flight_time == 0.0));
+}
+
+#[test]
+fn budget_weights_parcels() {
+    let mut scen = Scenario::<f32>::seed();
+    scen.parcel_budget = Some(100);
+    let mut ev = SeedEvaluator::<f32>::new(&scen).unwrap();
+    let d = Design::seed_midpoint(2.5);
+    let o = ev.evaluate(&d, &mut NoSink).unwrap();
+    assert_eq!(o.simulated, 100);
+    assert!(o.weighted() && o.n_physical > 100);
+}
+
+#[test]
+fn step_limit_is_reported() {
+    let mut scen = Scenario::<f64>::seed();
+    scen.max_steps_per_parcel = 2;
+    scen.scheme = Scheme::Rk4 { dt: 1e-3 };
+    let mut d = Design::seed_midpoint(2.5);
+    d.radius = 0.2;
+    let (o, _) = records::<f64, 64>(&scen, &d);
+    assert_eq!(o.step_limited, o.simulated);
+}
+
+#[test]
+fn trace_matches_evaluate() {
+    let scen = Scenario::<f32>::seed();
+    let ev = SeedEvaluator::<f32>::new(&scen).unwrap();
+    let d: Design<f32> = random_design(&mut stream(2)).cast();
+    let (_, recs) = records::<f32, 64>(&scen, &d);
+    let mut points = 0;
+    let last = ev.trace(&d, 5, |_, _| points += 1).unwrap().unwrap();
+    assert!(points >= 2);
+    assert_eq!(last.landing, recs[5].landing);
+    assert_eq!(last.flight_time, recs[5].flight_time);
+    assert!(ev.trace(&d, u32::MAX, |_, _| {}).unwrap().is_none());
+}
+
+/// Tiny droplets relax in milliseconds: a fixed step beyond the explicit stability limit is
+/// refused with a clear error, while the adaptive scheme adapts and lands every parcel.
+#[test]
+fn unstable_steps_are_refused_or_adapted() {
+    let mut scen = Scenario::<f32>::seed();
+    scen.parcel_budget = Some(50);
+    let mut d = Design::seed_midpoint(2.5);
+    d.radius = 1e-4;
+    d.zeta = 1e-3;
+    d.r0[2] = 3.0;
+    d.v_drop = 5.0;
+    d.v_plane = 5.0;
+    d.omega = [0.0; 3];
+    for scheme in [Scheme::Euler { dt: 0.5 }, Scheme::Rk4 { dt: 0.5 }] {
+        scen.scheme = scheme;
+        let mut ev = SeedEvaluator::<f32>::new(&scen).unwrap();
+        assert!(
+            matches!(ev.evaluate(&d, &mut NoSink), Err(Error::OutOfRange(m)) if m.starts_with("scheme.dt")),
+            "{scheme:?}"
+        );
+    }
+    scen.scheme = Scheme::Euler { dt: 1e-3 };
+    let mut ev = SeedEvaluator::<f32>::new(&scen).unwrap();
+    assert_eq!(ev.evaluate(&d, &mut NoSink).unwrap().landed, 50);
+    scen.scheme = Scheme::default_adaptive();
+    let mut ev = SeedEvaluator::<f32>::new(&scen).unwrap();
+    let mut finite = true;
+    let o = ev
+        .evaluate(&d, &mut |r: &ParcelRecord<f32>| {
+            finite &= r.landing.iter().all(|c| c.is_finite()) && r.flight_time.is_finite()
+        })
+        .unwrap();
+    assert_eq!(o.landed, 50);
+    assert!(finite);
+}
+
+#[test]
+fn bad_input_is_an_error() {
+    let scen = Scenario::<f32>::seed();
+    let mut ev = SeedEvaluator::<f32>::new(&scen).unwrap();
+    let mut d = Design::seed_midpoint(2.5);
+    d.radius = f32::NAN;
+    assert_eq!(ev.evaluate(&d, &mut NoSink), Err(Error::NonFinite("R")));
+    let mut d = Design::seed_midpoint(2.5);
+    d.radius = 1e-4; // 4e8 parcels with no budget
+    assert!(matches!(
+        ev.evaluate(&d, &mut NoSink),
+        Err(Error::Capacity {
+            what: "parcels",
+            ..
+        })
+    ));
+    let mut bad = scen;
+    bad.targets.count = 0;
+    assert_eq!(
+        SeedEvaluator::<f32>::new(&bad).unwrap_err(),
+        Error::EmptyField
+    );
+    bad.targets.count = 5000;
+    assert!(matches!(
+        SeedEvaluator::<f32>::new(&bad),
+        Err(Error::Capacity {
+            what: "targets",
+            ..
+        })
+    ));
+}

@@ -1,0 +1,108 @@
+//! Which vector instructions the batch loops may use ([`VectorIsa`]) and the CPU detection
+//! behind it: shared by the evaluator's sweep ([`crate::eval`]) and the release block
+//! ([`crate::release`]), which pick their compiled variant the same way.
+
+/// The vector instruction sets the batch loop is compiled for (x86-64 hosts).
+///
+/// The step kernels are IEEE-754 `+ - * /`, compares and selects, with no fused multiply-add
+/// and no approximate reciprocals, so every variant computes the same bits as the baseline
+/// (test `vector_paths_agree`, every scheme, both precisions): only the number of lanes per instruction
+/// changes. The variant is picked at run time, after CPU detection (`cpufeatures`), so one
+/// binary runs everywhere. Off x86-64 (Cortex-M, aarch64) only the baseline exists.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum VectorIsa {
+    /// The widest variant the CPU supports.
+    #[default]
+    Auto,
+    /// The target's baseline (SSE2 on x86-64): 4 `f32` lanes per instruction.
+    Baseline,
+    /// AVX2: 8 `f32` lanes per instruction.
+    Avx2,
+    /// AVX-512 (F, VL, BW, DQ): 16 `f32` lanes per instruction, 16-lane chunks.
+    Avx512,
+}
+
+impl VectorIsa {
+    /// Every setting, in order of width (`Auto` first).
+    pub const ALL: [VectorIsa; 4] = [
+        VectorIsa::Auto,
+        VectorIsa::Baseline,
+        VectorIsa::Avx2,
+        VectorIsa::Avx512,
+    ];
+
+    /// The variant that runs for this setting on this CPU.
+    pub fn effective(self) -> VectorIsa {
+        #[cfg(target_arch = "x86_64")]
+        {
+            let (avx2, avx512) = (has_avx2(), has_avx512());
+            match self {
+                VectorIsa::Auto | VectorIsa::Avx512 if avx512 => VectorIsa::Avx512,
+                VectorIsa::Auto | VectorIsa::Avx512 | VectorIsa::Avx2 if avx2 => VectorIsa::Avx2,
+                _ => VectorIsa::Baseline,
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            VectorIsa::Baseline
+        }
+    }
+
+    /// A short name: `auto`, `baseline`, `avx2`, `avx512`.
+    pub fn name(self) -> &'static str {
+        match self {
+            VectorIsa::Auto => "auto",
+            VectorIsa::Baseline => "baseline",
+            VectorIsa::Avx2 => "avx2",
+            VectorIsa::Avx512 => "avx512",
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+cpufeatures::new!(avx2_detected, "avx2");
+#[cfg(target_arch = "x86_64")]
+cpufeatures::new!(
+    avx512_detected,
+    "avx512f",
+    "avx512vl",
+    "avx512bw",
+    "avx512dq"
+);
+
+/// Whether the CPU has AVX2 (CPUID and the OS's XSAVE state; detected once, then cached). The
+/// evaluator's AVX2 sweep is called only when this holds.
+#[cfg(target_arch = "x86_64")]
+pub(crate) fn has_avx2() -> bool {
+    avx2_detected::get()
+}
+
+/// Whether the CPU has AVX-512 F, VL, BW and DQ (detected once, then cached). The evaluator's
+/// AVX-512 sweep is called only when this holds.
+#[cfg(target_arch = "x86_64")]
+pub(crate) fn has_avx512() -> bool {
+    avx512_detected::get()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn effective_isa_is_capped_by_the_cpu() {
+        let auto = VectorIsa::Auto.effective();
+        assert_ne!(auto, VectorIsa::Auto);
+        assert_eq!(VectorIsa::Baseline.effective(), VectorIsa::Baseline);
+        // A narrower request is honoured; a wider one is capped at what Auto found.
+        let rank = |i: VectorIsa| {
+            [VectorIsa::Baseline, VectorIsa::Avx2, VectorIsa::Avx512]
+                .iter()
+                .position(|&x| x == i)
+                .unwrap()
+        };
+        for isa in [VectorIsa::Avx2, VectorIsa::Avx512] {
+            assert!(rank(isa.effective()) <= rank(auto).min(rank(isa)));
+        }
+    }
+}

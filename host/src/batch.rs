@@ -170,16 +170,28 @@ pub fn progress(n: u64, what: &str) -> ProgressBar {
     pb
 }
 
-/// Evaluates designs in parallel, results in input order.
+/// Evaluates designs in parallel, results in input order, with a progress bar named `what`.
 pub fn evaluate_all<R: Real>(
     h: &HostScenario,
     designs: &[Design<f64>],
     threads: Option<usize>,
     what: &str,
 ) -> Result<Vec<Outcome<R>>, CliError> {
-    let ev = evaluator::<R>(h)?;
     let pb = progress(designs.len() as u64, what);
-    let res: Result<Vec<Outcome<R>>, CliError> = pool(threads)?.install(|| {
+    let res = evaluate_all_with(h, designs, threads, &pb);
+    pb.finish_and_clear();
+    res
+}
+
+/// [`evaluate_all`] advancing the progress bar `pb` (the Python bindings pass a hidden one).
+pub fn evaluate_all_with<R: Real>(
+    h: &HostScenario,
+    designs: &[Design<f64>],
+    threads: Option<usize>,
+    pb: &ProgressBar,
+) -> Result<Vec<Outcome<R>>, CliError> {
+    let ev = evaluator::<R>(h)?;
+    pool(threads)?.install(|| {
         designs
             .par_iter()
             .map_init(
@@ -191,9 +203,7 @@ pub fn evaluate_all<R: Real>(
                 },
             )
             .collect()
-    });
-    pb.finish_and_clear();
-    res
+    })
 }
 
 fn write_out(out: Option<&Path>, text: &str) -> Result<(), CliError> {

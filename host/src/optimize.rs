@@ -344,10 +344,9 @@ pub fn progress_message(r: &HostRecord, elapsed: Duration) -> String {
     )
 }
 
-/// Writes `history.csv`: generation, evaluations, best, mean, the best gene, the interval.
-pub fn write_history(path: &Path, records: &[HostRecord]) -> Result<(), CliError> {
-    let err = |e: &dyn std::fmt::Display| CliError::input(format!("{}: {e}", path.display()));
-    let mut w = csv::Writer::from_path(path).map_err(|e| err(&e))?;
+/// The columns of `history.csv`, in order: generation, evaluations, best, mean, `best_<name>`
+/// for each variable, then `lower_<name>`, `upper_<name>` for each variable.
+pub fn history_header() -> Vec<String> {
     let mut header: Vec<String> = vec![
         "generation".into(),
         "evaluations".into(),
@@ -359,7 +358,15 @@ pub fn write_history(path: &Path, records: &[HostRecord]) -> Result<(), CliError
         header.push(format!("lower_{n}"));
         header.push(format!("upper_{n}"));
     }
-    w.write_record(&header).map_err(|e| err(&e))?;
+    header
+}
+
+/// Writes `history.csv`: generation, evaluations, best, mean, the best gene, the interval
+/// ([`history_header`]).
+pub fn write_history(path: &Path, records: &[HostRecord]) -> Result<(), CliError> {
+    let err = |e: &dyn std::fmt::Display| CliError::input(format!("{}: {e}", path.display()));
+    let mut w = csv::Writer::from_path(path).map_err(|e| err(&e))?;
+    w.write_record(history_header()).map_err(|e| err(&e))?;
     for r in records {
         let mut row: Vec<String> = vec![
             r.generation.to_string(),

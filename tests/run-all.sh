@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Every test of cropdust, with the set-up a fresh machine needs (the README's test command).
-# Installs: rustfmt/clippy components, the two ARM targets, QEMU (Debian's qemu-system-arm).
+# Installs: rustfmt/clippy components, the two ARM targets, QEMU (Debian's qemu-system-arm),
+# the Python package's virtual environment (python/run-tests.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -37,6 +38,9 @@ bash firmware-sim/run.sh
 
 step "host workspace tests (unit, cross-crate, end-to-end, firmware vs host)"
 cargo test --workspace
+
+step "Python package: built into a virtual environment, pytest against the CLI (python/run-tests.sh; installs maturin, pytest, numpy when missing)"
+bash python/run-tests.sh
 
 step "fuzzing: libFuzzer, each target ${FUZZ_SECONDS:-60} s from the seed corpus (tests/fuzz/run.sh; installs cargo-fuzz)"
 bash tests/fuzz/run.sh "${FUZZ_SECONDS:-60}"

@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Builds the Python package (python/) into a virtual environment and runs its pytest suite
+# (python/tests) against the `cropdust` binary. The step of tests/run-all.sh; arguments go to
+# pytest. Installs python3-venv (Debian) if venv cannot be made, and maturin, pytest, numpy
+# into the environment when missing (the package index).
+#
+# Fast on a second run: the extension and the binary are release builds in the workspace's
+# target/ (the python crate is a workspace member: one Cargo.lock, shared dependencies), and the
+# environment (target/python-venv, or $CROPDUST_VENV) is kept.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+venv=${CROPDUST_VENV:-target/python-venv}
+
+if [ ! -x "$venv/bin/python" ]; then
+  if ! python3 -m venv "$venv"; then
+    rm -rf "$venv"
+    if [ "$(id -u)" = 0 ]; then sudo=; else sudo=sudo; fi
+    $sudo apt-get update -q && DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q python3-venv
+    python3 -m venv "$venv"
+  fi
+fi
+missing=()
+for pkg in maturin pytest numpy; do
+  "$venv/bin/python" -m pip show -q "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "installing into $venv: ${missing[*]}"
+  "$venv/bin/python" -m pip install -q "${missing[@]}"
+fi
+
+cargo build --release -q -p cropdust-host --bin cropdust
+# `maturin develop` builds the extension (release profile) and installs it into the venv.
+VIRTUAL_ENV="$PWD/$venv" "$venv/bin/maturin" develop --release -m python/Cargo.toml
+
+rc=0
+CROPDUST_BIN="$PWD/target/release/cropdust" "$venv/bin/python" -m pytest -q python/tests "$@" || rc=$?
+case $rc in
+  0) ;;
+  5) echo "python/run-tests.sh: pytest collected no tests" >&2; exit 1 ;;
+  *) echo "python/run-tests.sh: pytest failed (exit code $rc)" >&2; exit "$rc" ;;
+esac

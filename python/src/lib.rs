@@ -262,7 +262,7 @@ impl Scenario {
     }
 
     fn __repr__(&self) -> String {
-        format!("Scenario.load({:?})", self.h.source)
+        format!("<cropdust.Scenario from {:?}>", self.h.source)
     }
 }
 
@@ -449,9 +449,20 @@ fn py_json<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, P
     })
 }
 
-/// An outcome as the dict of `cropdust simulate --json`'s `outcome` object.
-fn outcome_dict<'py, R: Real>(py: Python<'py>, o: &Outcome<R>) -> PyResult<Bound<'py, PyAny>> {
-    py_json(py, &simulate::outcome_json(o))
+/// An outcome as the dict of `cropdust simulate --json`'s `outcome` object, keys in the order
+/// of [`OUTCOME_FIELDS`].
+fn outcome_dict<'py, R: Real>(py: Python<'py>, o: &Outcome<R>) -> PyResult<Bound<'py, PyDict>> {
+    let j = simulate::outcome_json(o);
+    let d = PyDict::new(py);
+    for name in OUTCOME_FIELDS {
+        let v = j.get(name).ok_or_else(|| {
+            PyRuntimeError::new_err(format!(
+                "outcome field {name} is not in the outcome's JSON (a bug in the bindings)"
+            ))
+        })?;
+        d.set_item(name, py_json(py, v)?)?;
+    }
+    Ok(d)
 }
 
 fn column<'py, T: numpy::Element, X>(
@@ -556,7 +567,7 @@ fn evaluate<'py>(
     design: Option<&Bound<'py, PyAny>>,
     precision: &str,
     variables: Option<&Bound<'py, PyDict>>,
-) -> PyResult<Bound<'py, PyAny>> {
+) -> PyResult<Bound<'py, PyDict>> {
     let s = scenario.get();
     let d = read_design(s, design, variables, "design")?;
     match self::precision(precision)? {

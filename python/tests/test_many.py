@@ -52,7 +52,9 @@ def test_equals_batch_for_any_thread_count(tmp_path, cli, budget_file, precision
             if name == "weighted":
                 assert a.tolist() == [t == "true" for t in texts]
             elif a.dtype == np.float64:
-                assert a.tolist() == [float(t) for t in texts], name
+                # batch prints the costs in the evaluation's precision
+                real = float if precision == "f64" else (lambda t: float(np.float32(t)))
+                assert a.tolist() == [real(t) for t in texts], name
             else:
                 assert a.tolist() == [int(t) for t in texts], name
     single = [cropdust.evaluate(s, as_dict(r), precision=precision)["pi"] for r in x[:5]]

@@ -28,9 +28,9 @@ def cli_args(settings):
     for k, v in settings.items():
         if k == "bounds":
             for name, (lo, hi) in v.items():
-                args += ["--bound", f"{name}={lo!r}:{hi!r}"]
+                args.append(f"--bound={name}={lo!r}:{hi!r}")
         else:
-            args += ["--" + k.replace("_", "-"), v]
+            args.append(f"--{k.replace('_', '-')}={v}")
     return args
 
 

@@ -91,7 +91,7 @@ BAD_FILES = [
 def test_errors_are_the_cli_line(tmp_path, cli, text):
     p = tmp_path / "bad.toml"
     p.write_text(text)
-    expected = cli.error("scenario", "show", p, cwd=tmp_path)
+    expected = cli.error("simulate", "--json", "--scenario", p, cwd=tmp_path)
     with pytest.raises(cropdust.Error) as e:
         cropdust.Scenario.from_file(p)
     assert str(e.value) == expected

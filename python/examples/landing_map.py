@@ -2,7 +2,7 @@ import cropdust
 import matplotlib.pyplot as plt
 
 s = cropdust.Scenario()                          # the built-in seed scenario
-design = dict(R=0.1, A=0.3, zeta=0.4)            # other variables: s.default_design()
+design = cropdust.optimize(s, generations=30, parcel_budget=500)["best"]   # a short GA run
 land, t = cropdust.landings(s, design), s.targets()
 hit = land["hit"]
 plt.scatter(t["x_m"], t["y_m"], s=6, c="lightgray", label="targets")

@@ -8,8 +8,8 @@ use cropdust_core::aircraft::Kinematics;
 use cropdust_core::{Design, Fate, ParcelRecord, Real};
 
 use crate::cli_error::CliError;
+use crate::evaluation::{HostEvaluator, sample_indices, targets_and_hits, trace_path};
 use crate::plot::Animation;
-use crate::simulate::{HostEvaluator, sample_indices, targets_and_hits, trace_path};
 
 /// The time each target is first hit: the earliest landing time (release + flight) of a scored
 /// parcel within `reach` of it. Brute force over (hitting parcel, target) pairs.

@@ -12,8 +12,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
 use crate::cli_error::CliError;
+use crate::evaluation::{OUTCOME_FIELDS, evaluate, evaluator, outcome_json, outcome_values};
 use crate::io::{self, DesignArgs, HostScenario, ScenarioArgs};
-use crate::simulate::{OUTCOME_FIELDS, evaluate, evaluator, outcome_json, outcome_values};
 
 /// Arguments of `cropdust batch`.
 #[derive(clap::Args, Debug)]

@@ -544,7 +544,7 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
     let settings = a.ga.settings(a.generations, a.seed);
     let mut ga = HostGa::new_named(&bounds, &VAR_NAMES, &settings).map_err(ga_error)?;
     check_designs(&bounds)?;
-    let mut proto = crate::simulate::evaluator::<f32>(&host)?;
+    let mut proto = crate::evaluation::evaluator::<f32>(&host)?;
     proto.set_vector_isa(a.batch_loop);
     let pool = pool(a.cost.threads)?;
     if let Some(dir) = &a.out {
@@ -654,7 +654,7 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
             "parcel_budget": scenario.parcel_budget,
             "design": design_json(&best),
             "cost": best_cost,
-            "outcome": crate::simulate::outcome_json(&outcome),
+            "outcome": crate::evaluation::outcome_json(&outcome),
             "ga": settings_json(&settings, &bounds),
             "wall_s": wall.as_secs_f64(),
             "evaluations_per_s": rate,

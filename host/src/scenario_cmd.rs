@@ -4,8 +4,8 @@
 use std::path::PathBuf;
 
 use crate::cli_error::CliError;
+use crate::evaluation::evaluator;
 use crate::io::{self, ScenarioArgs};
-use crate::simulate::evaluator;
 
 /// Arguments of `cropdust scenario`.
 #[derive(clap::Args, Debug)]

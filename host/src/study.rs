@@ -85,7 +85,7 @@ fn run_ga(a: &GaStudyArgs) -> Result<(), CliError> {
     let scenario = host.scenario.cast::<f32>();
     let bounds = a.ga.bounds(scenario.t_total)?;
     check_designs(&bounds)?;
-    let proto = crate::simulate::evaluator::<f32>(&host)?;
+    let proto = crate::evaluation::evaluator::<f32>(&host)?;
     let pool = pool(a.cost.threads)?;
     let per_run = a.ga.settings(a.generations, a.first_seed).evaluations();
     let total = per_run.saturating_mul(3).saturating_mul(a.seeds as u64);

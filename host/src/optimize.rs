@@ -189,18 +189,14 @@ pub fn pool(threads: usize) -> Result<rayon::ThreadPool, CliError> {
         .map_err(|e| CliError::input(format!("--threads {threads}: {e}")))
 }
 
-/// A rough work estimate for `gene`, used only to order a generation's evaluations: its physical
-/// parcel count (the core's [`parcel_count`], MODEL.md 3) plus a fixed overhead. It never
-/// changes a result, only which thread evaluates what, and when.
-pub fn work_estimate(gene: &[f32; NVARS]) -> f64 {
-    // Counting only: a budget that never binds gives every design its physical count. A gene
-    // the count refuses (NaN, say) sorts as no work; its evaluation reports the error.
-    let counting = Scenario {
-        parcel_budget: Some(u32::MAX),
-        ..Scenario::<f32>::seed()
-    };
-    let n = parcel_count(&Design::from_array(*gene), &counting).map_or(0, |c| c.physical);
-    64.0 + (n as f64).min(1e12)
+/// A rough work estimate for `gene` on `scenario` (the scenario that runs), used only to order a
+/// generation's evaluations: the computational parcels it simulates (the core's
+/// [`parcel_count`], MODEL.md 3: the physical count, capped by the scenario's parcel budget)
+/// plus a fixed overhead. It never changes a result, only which thread evaluates what, and when.
+pub fn work_estimate(scenario: &Scenario<f32>, gene: &[f32; NVARS]) -> f64 {
+    // A gene the count refuses (NaN, say) sorts as no work; its evaluation reports the error.
+    let n = parcel_count(&Design::from_array(*gene), scenario).map_or(0, |c| c.simulated);
+    64.0 + n as f64
 }
 
 /// Evaluates `genes` on `pool`; results come back in input order, so they are identical for any
@@ -214,6 +210,7 @@ pub fn work_estimate(gene: &[f32; NVARS]) -> f64 {
 /// input order is returned.
 pub fn evaluate_all<E, T, I, F>(
     pool: &rayon::ThreadPool,
+    scenario: &Scenario<f32>,
     genes: &[[f32; NVARS]],
     init: &I,
     cost: &F,
@@ -223,7 +220,7 @@ where
     I: Fn() -> E + Sync,
     F: Fn(&mut E, &[f32; NVARS]) -> Result<T, CliError> + Sync,
 {
-    let work: Vec<f64> = genes.iter().map(work_estimate).collect();
+    let work: Vec<f64> = genes.iter().map(|g| work_estimate(scenario, g)).collect();
     let mut order: Vec<usize> = (0..genes.len()).collect();
     order.sort_by(|&a, &b| work[b].total_cmp(&work[a]).then(a.cmp(&b)));
     let next = AtomicUsize::new(0);
@@ -269,6 +266,7 @@ impl Costed for f32 {
 pub fn drive<E, T, I, F>(
     ga: &mut HostGa,
     pool: &rayon::ThreadPool,
+    scenario: &Scenario<f32>,
     init: &I,
     cost: &F,
     mut on_generation: impl FnMut(&HostRecord, &[[f32; NVARS]], &[T]) -> Result<(), CliError>,
@@ -281,7 +279,7 @@ where
     let mut records = Vec::with_capacity(ga.settings().generations as usize);
     while !ga.is_done() {
         let genes = ga.pending().to_vec();
-        let results = evaluate_all(pool, &genes, init, cost)?;
+        let results = evaluate_all(pool, scenario, &genes, init, cost)?;
         let costs: Vec<f32> = results.iter().map(Costed::cost).collect();
         let r = ga.tell(&costs).map_err(ga_error)?;
         on_generation(&r, &genes, &results)?;
@@ -577,30 +575,37 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
     let pb = progress(settings.generations as u64, a.quiet);
     let t0 = Instant::now();
     let init = || proto.clone();
-    let records = drive(&mut ga, &pool, &init, &evaluate_gene, |r, genes, res| {
-        pb.set_position(r.generation as u64);
-        pb.set_message(progress_message(r, t0.elapsed()));
-        if let Some((p, w)) = &mut log {
-            for (i, e) in res.iter().enumerate() {
-                let o = &e.outcome;
-                w.write_record(
-                    [
-                        r.generation.to_string(),
-                        i.to_string(),
-                        o.n_physical.to_string(),
-                        o.simulated.to_string(),
-                        o.steps.to_string(),
-                        o.pi.to_string(),
-                        e.micros.to_string(),
-                    ]
-                    .into_iter()
-                    .chain(genes[i].iter().map(|g| g.to_string())),
-                )
-                .map_err(|e| CliError::input(format!("--eval-log {}: {e}", p.display())))?;
+    let records = drive(
+        &mut ga,
+        &pool,
+        &scenario,
+        &init,
+        &evaluate_gene,
+        |r, genes, res| {
+            pb.set_position(r.generation as u64);
+            pb.set_message(progress_message(r, t0.elapsed()));
+            if let Some((p, w)) = &mut log {
+                for (i, e) in res.iter().enumerate() {
+                    let o = &e.outcome;
+                    w.write_record(
+                        [
+                            r.generation.to_string(),
+                            i.to_string(),
+                            o.n_physical.to_string(),
+                            o.simulated.to_string(),
+                            o.steps.to_string(),
+                            o.pi.to_string(),
+                            e.micros.to_string(),
+                        ]
+                        .into_iter()
+                        .chain(genes[i].iter().map(|g| g.to_string())),
+                    )
+                    .map_err(|e| CliError::input(format!("--eval-log {}: {e}", p.display())))?;
+                }
             }
-        }
-        Ok(())
-    })?;
+            Ok(())
+        },
+    )?;
     let wall = t0.elapsed();
     pb.finish_and_clear();
     if let Some((p, w)) = &mut log {
@@ -703,7 +708,30 @@ mod tests {
         let b = seed_bounds::<f32>(2.5);
         let mut ga = HostGa::new_named(&b, &VAR_NAMES, settings).unwrap();
         let pool = pool(threads).unwrap();
-        drive(&mut ga, &pool, &|| 0u64, &stand_in, |_, _, _| Ok(())).unwrap()
+        let seed = Scenario::<f32>::seed();
+        drive(&mut ga, &pool, &seed, &|| 0u64, &stand_in, |_, _, _| Ok(())).unwrap()
+    }
+
+    /// The estimate counts what the running scenario simulates: under a parcel budget every
+    /// design above it costs the budget, whatever its physical count (the seed scenario has no
+    /// budget, so counting on it ranks these two designs 100x apart).
+    #[test]
+    fn work_estimate_uses_the_running_scenario() {
+        let mut big = Design::seed_midpoint(2.5_f32);
+        big.radius = 0.05;
+        let mut small = big;
+        small.radius = 0.5;
+        let seed = Scenario::<f32>::seed();
+        let count = |d: &Design<f32>| parcel_count(d, &seed).unwrap().physical;
+        assert!(count(&big) > 100 * count(&small) && count(&small) > 300);
+        let budget = Scenario {
+            parcel_budget: Some(300),
+            ..seed
+        };
+        for d in [&big, &small] {
+            assert_eq!(work_estimate(&seed, &d.to_array()), 64.0 + count(d) as f64);
+            assert_eq!(work_estimate(&budget, &d.to_array()), 64.0 + 300.0);
+        }
     }
 
     #[test]

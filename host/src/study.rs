@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use cropdust_core::ga::Settings;
-use cropdust_core::{NVARS, Real, VAR_NAMES};
+use cropdust_core::{NVARS, Real, Scenario, VAR_NAMES};
 use rand_core::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro128PlusPlus;
 
@@ -112,6 +112,7 @@ fn run_ga(a: &GaStudyArgs) -> Result<(), CliError> {
         a.first_seed,
         &bounds,
         &pool,
+        &scenario,
         &init,
         &cost,
         |n| pb.inc(n),
@@ -168,9 +169,12 @@ pub struct GaStudy {
 }
 
 /// Best of `n` uniform genes in `bounds` from `Xoshiro128PlusPlus::seed_from_u64(seed)`
-/// (drawn in sequence, evaluated in parallel in order).
+/// (drawn in sequence, evaluated in parallel in order; `scenario` is the one evaluated, for
+/// [`crate::optimize::work_estimate`]).
+#[allow(clippy::too_many_arguments)]
 pub fn random_search<E, I, F>(
     pool: &rayon::ThreadPool,
+    scenario: &Scenario<f32>,
     bounds: &[(f32, f32); NVARS],
     n: u64,
     seed: u64,
@@ -198,7 +202,7 @@ where
                 g
             })
             .collect();
-        for c in evaluate_all(pool, &genes, init, cost)? {
+        for c in evaluate_all(pool, scenario, &genes, init, cost)? {
             // NaN never wins; the first of equal costs is kept.
             if c < best || (best.is_nan() && !c.is_nan()) {
                 best = c;
@@ -220,6 +224,7 @@ pub fn study_ga<E, I, F>(
     first_seed: u64,
     bounds: &[(f32, f32); NVARS],
     pool: &rayon::ThreadPool,
+    scenario: &Scenario<f32>,
     init: &I,
     cost: &F,
     mut done: impl FnMut(u64),
@@ -247,7 +252,7 @@ where
             s.readapt_every = readapt;
             let mut g = HostGa::new_named(bounds, &VAR_NAMES, &s).map_err(ga_error)?;
             let mut prev = 0;
-            let recs: Vec<HostRecord> = drive(&mut g, pool, init, cost, |r, _, _| {
+            let recs: Vec<HostRecord> = drive(&mut g, pool, scenario, init, cost, |r, _, _| {
                 done(r.evaluations - prev);
                 prev = r.evaluations;
                 Ok(())
@@ -264,7 +269,16 @@ where
                 }
             }
         }
-        best[2] = random_search(pool, bounds, evaluations, seed, init, cost, &mut done)?;
+        best[2] = random_search(
+            pool,
+            scenario,
+            bounds,
+            evaluations,
+            seed,
+            init,
+            cost,
+            &mut done,
+        )?;
         out.push(SeedResult {
             seed,
             best,
@@ -421,8 +435,12 @@ mod tests {
         };
         let b = seed_bounds::<f32>(2.5);
         let p = pool(2).unwrap();
+        let seed = Scenario::<f32>::seed();
         let mut count = 0u64;
-        let st = study_ga(&ga, 60, 4, 1, &b, &p, &|| (), &stand_in, |n| count += n).unwrap();
+        let st = study_ga(&ga, 60, 4, 1, &b, &p, &seed, &|| (), &stand_in, |n| {
+            count += n
+        })
+        .unwrap();
         assert_eq!(st.evaluations, 50 + 59 * 40);
         assert_eq!(count, 3 * 4 * st.evaluations);
         for r in &st.seeds {
@@ -430,6 +448,6 @@ mod tests {
         }
         let text = report(&st);
         assert!(text.contains("random search") && text.contains("median"));
-        assert!(study_ga(&ga, 60, 0, 1, &b, &p, &|| (), &stand_in, |_| {}).is_err());
+        assert!(study_ga(&ga, 60, 0, 1, &b, &p, &seed, &|| (), &stand_in, |_| {}).is_err());
     }
 }

@@ -1,4 +1,4 @@
-//! The evaluator's batch loop takes several paths to the same bits (issue 4's speed work): the
+//! The evaluator's batch loop takes several paths to the same bits: the
 //! chunked, vectorised sweep (SSE2, AVX2 or AVX-512, picked at run time), which skips the
 //! drag-crisis sampling where no crossing is possible and redoes the rare lanes that need it,
 //! or takes an always-sampling pass in chunks that were near the crisis; and the lane-by-lane

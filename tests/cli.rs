@@ -1,4 +1,4 @@
-//! End-to-end tests of the `cropdust` binary: every subcommand of issue 3, good and bad input.
+//! End-to-end tests of the `cropdust` binary: every subcommand, good and bad input.
 //!
 //! Small designs (`R = 0.2`, `zeta = 10`: a few hundred parcels) keep the debug build quick.
 

@@ -1,4 +1,4 @@
-//! The integrator convergence study (MODEL.md 1, issue 2): step size (or tolerance) against
+//! The integrator convergence study (MODEL.md 1): step size (or tolerance) against
 //! error, for each scheme, on designs drawn across the seed bounds, against an f64 solution
 //! integrated to convergence. Prints the table (`cargo test -p cropdust-tests --test
 //! convergence -- --nocapture`) and checks that the default scheme meets the accuracy bar

@@ -1,4 +1,4 @@
-//! The cross-check of issue 3: the f32 core, the f64 core and the independent f64 reference on
+//! The cross-check (MODEL.md 1's accuracy bar): the f32 core, the f64 core and the independent f64 reference on
 //! seeded designs drawn from the bounds, parcel by parcel.
 //!
 //! The 50-design check compares every parcel (about 650 000; the workspace's test profile is
@@ -46,7 +46,7 @@ fn scenario_file(dir: &tempfile::TempDir, name: &str, text: &str) -> String {
 const TIGHT: &str =
     "[scheme]\nkind = \"dp54\"\natol_pos = 1e-9\natol_vel = 1e-9\ndt_init = 0.001\ndt_max = 0.05\n";
 
-/// Issue 3's bar on 50 seeded designs, every parcel, both precisions of the core, default
+/// MODEL.md 1's accuracy bar on 50 seeded designs, every parcel, both precisions of the core, default
 /// scheme.
 #[test]
 fn fifty_designs_within_the_bar() {
@@ -67,7 +67,7 @@ fn fifty_designs_within_the_bar() {
     assert!(o.status.success(), "{out}{err}");
 }
 
-/// The fixed-point core (issue 6) against the reference under the same bar, on 50 designs with
+/// The fixed-point core against the reference under the same bar, on 50 designs with
 /// a 64-parcel budget (fixed point is slow on the host).
 #[test]
 fn fixed_point_core_within_the_bar() {

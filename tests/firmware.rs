@@ -1,4 +1,4 @@
-//! The release-timing firmware under QEMU against the host core (issue 5).
+//! The release-timing firmware under QEMU against the host core (MODEL.md 11).
 //!
 //! Builds `firmware-sim/` for the Cortex-M4F (`mps2-an386`) and the Cortex-M0
 //! (`lm3s6965evb -cpu cortex-m0`), in both real types (f32, the M4F's default, and the core's
@@ -7,7 +7,7 @@
 //! computes in the same type for the same built-in pass (`cropdust_core::timing::Pass::builtin`). A missing QEMU or rustup target fails the test
 //! with a message saying how to install it (`firmware-sim/run.sh` installs both).
 //!
-//! The stress build (cargo feature `stress`, issue 7) runs seeded random and malformed passes
+//! The stress build (cargo feature `stress`) runs seeded random and malformed passes
 //! through the same decision on each board; the `*_stress_matches_host` tests run the same
 //! cases (the same source, `firmware-sim/src/stress_cases.rs`) through the host core in the same
 //! real type and require the identical tally: counts per outcome and error variant and the

@@ -1,4 +1,4 @@
-//! Accuracy of the fixed-point type `cropdust_core::fixed::Fx` (issue 6): the core's evaluator
+//! Accuracy of the fixed-point type `cropdust_core::fixed::Fx`: the core's evaluator
 //! in `Fx` against the same evaluator in `f64`, on random designs of the seed ranges, with the
 //! same inputs (designs rounded to `Fx` first) and a parcel budget.
 //!

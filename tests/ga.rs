@@ -1,4 +1,4 @@
-//! The core's GA driving the core's evaluator (issue 4): the ask/tell loop evaluated in
+//! The core's GA driving the core's evaluator: the ask/tell loop evaluated in
 //! parallel gives the sequential run, the best never gets worse, and the recorded best cost is
 //! what a fresh evaluator computes for the best design.
 

@@ -17,7 +17,7 @@ pub fn random_designs(n: usize, seed: u64) -> Vec<Design<f64>> {
         .collect()
 }
 
-/// The fixed-point type against `f64` on one set of designs (issue 6): per-parcel landing and
+/// The fixed-point type against `f64` on one set of designs: per-parcel landing and
 /// flight-time differences and per-design score differences.
 #[derive(Clone, Debug, Default)]
 pub struct FixedVsF64 {

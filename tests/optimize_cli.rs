@@ -1,4 +1,4 @@
-//! End-to-end tests of `cropdust optimize` and `cropdust study ga` (issue 4): the output files,
+//! End-to-end tests of `cropdust optimize` and `cropdust study ga`: the output files,
 //! bit-identical results for any `--threads`, and one-line errors with exit code 2.
 
 use std::path::{Path, PathBuf};

@@ -1,4 +1,4 @@
-//! Hostile input for the core (issue 7): designs and scenarios over the whole design space and
+//! Hostile input for the core: designs and scenarios over the whole design space and
 //! past it — NaN, infinities, huge and negative values, zero and negative radius or rate,
 //! inverted windows, altitudes below ground, zero targets, capacities exceeded. The core must
 //! return its typed error or a finite outcome with Pi in [0, 2]; it never panics (a panic fails

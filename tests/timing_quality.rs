@@ -1,5 +1,5 @@
-//! Issue 5's quality goal on the host: the on-board decision's window (budget
-//! `ONBOARD_BUDGET`, GA `ONBOARD_SEARCH`, exactly what the firmware computes), evaluated with
+//! The on-board release timing's quality goal (MODEL.md 11), on the host: the on-board
+//! decision's window (budget `ONBOARD_BUDGET`, GA `ONBOARD_SEARCH`, exactly what the firmware computes), evaluated with
 //! every parcel, scores within 0.02 of the best window the host finds with a large budget
 //! (`REFERENCE_BUDGET` parcels, GA `REFERENCE_SEARCH`), also evaluated with every parcel.
 //! `cropdust release-timing --quality` prints the same figures.

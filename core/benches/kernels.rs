@@ -132,7 +132,7 @@ fn bench_hit(c: &mut Criterion) {
     g.finish();
 }
 
-/// Releasing every parcel of the seed's best design (issue 4): the scalar sequence
+/// Releasing every parcel of the seed's best design: the scalar sequence
 /// (`noise_direction` + `release` per parcel, as the evaluator releases today) against
 /// `release_block_isa` in blocks of 16 and 64 (the widest ISA variant of this CPU). Throughput
 /// in parcels, so ns per parcel = 1e9 / elements per second.
@@ -214,7 +214,7 @@ fn bench_release(c: &mut Criterion) {
     g.finish();
 }
 
-/// The best design of the seed optimisation (issue 4), in `Design::from_array` order.
+/// The best design of the seed optimisation, in `Design::from_array` order.
 const BEST_SEED: [f64; 13] = [
     151.2445526123047,
     -0.5175546407699585,

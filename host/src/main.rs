@@ -34,7 +34,7 @@ enum Command {
     Optimize(optimize::OptimizeArgs),
     /// Reports that measure the framework (GA quality, integrator convergence, ...).
     Study(study::StudyArgs),
-    /// Choose the release window for an aircraft state (issue 5; the firmware's decision).
+    /// Choose the release window for an aircraft state (MODEL.md 11; the firmware's decision).
     ReleaseTiming(release_timing::ReleaseTimingArgs),
 }
 

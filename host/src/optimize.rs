@@ -675,7 +675,7 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The top and side views of `best` (helper A's `simulate::plot_design`: targets hit and missed,
+/// The top and side views of `best` (`simulate::plot_design`: targets hit and missed,
 /// landing points, the aircraft's track, sample trajectories).
 fn write_top_view(
     path: &Path,

@@ -263,7 +263,7 @@ pub struct RefOutcome {
 }
 
 /// Width of the band around a hit boundary inside which a hit may legitimately differ between
-/// the core and the reference (issue 3: 0.01 m).
+/// the core and the reference (MODEL.md 1's accuracy bar: 0.01 m).
 pub const BOUNDARY_BAND: f64 = 0.01;
 
 /// Integration tolerances of the reference.

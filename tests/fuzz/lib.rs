@@ -1,4 +1,4 @@
-//! Fuzz targets of cropdust (issue 7): bytes in, a panic on any broken invariant.
+//! Fuzz targets of cropdust: bytes in, a panic on any broken invariant.
 //!
 //! * [`scenario`]: the bytes are a scenario TOML file (optionally followed by a line
 //!   [`CSV_MARKER`] and the contents of the `targets.csv` it may name), read by the CLI's own

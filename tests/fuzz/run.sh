@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Bounded coverage-guided fuzzing of cropdust (issue 7): libFuzzer through cargo-fuzz, on the
+# Bounded coverage-guided fuzzing of cropdust: libFuzzer through cargo-fuzz, on the
 # stable toolchain, for each target (scenario, design, evaluate; tests/fuzz/lib.rs).
 #
 #   bash tests/fuzz/run.sh [SECONDS_PER_TARGET] [TARGET...]     (default: 60 s, every target)

@@ -17,8 +17,8 @@ use std::hint::black_box;
 
 fn bench_drag(c: &mut Criterion) {
     println!(
-        "batch loop: {} (eval::VectorIsa::Auto on this CPU)",
-        cropdust_core::eval::VectorIsa::Auto.effective().name()
+        "batch loop: {} (VectorIsa::Auto on this CPU)",
+        cropdust_core::isa::batch_loop_note(cropdust_core::isa::VectorIsa::Auto)
     );
     let d = DragModel::new(0.1_f32, 1000.0, 1.225, 1.8e-5);
     let s2: Vec<f32> = (0..1024).map(|i| (i as f32 * 0.37).powi(2)).collect();

@@ -60,6 +60,36 @@ impl VectorIsa {
     }
 }
 
+/// Whether this build's batch loops emit two vectors per loop iteration: built with the
+/// `-force-vector-interleave=2` flag of the repository root's `.cargo/config.toml` (detected by
+/// `core/build.rs`). Without it (cargo run from another directory, or `RUSTFLAGS` set) the x86-64
+/// batch loop gives the same bits, about 1.4x slower (measured in `.cargo/config.toml`).
+pub const VECTOR_INTERLEAVE: bool = cfg!(cropdust_vector_interleave);
+
+/// [`batch_loop_note`]'s words for a build without the interleave flag.
+macro_rules! not_interleaved {
+    () => {
+        ", NOT interleaved (built without the root .cargo/config.toml flag: slower, same results)"
+    };
+}
+
+/// How the batch loop of this build runs on this CPU for the setting `isa`, for a program's
+/// report: the variant's name and, on x86-64, whether the build interleaves two vectors per
+/// iteration ([`VECTOR_INTERLEAVE`]), e.g. `"avx512, interleaved"`.
+pub fn batch_loop_note(isa: VectorIsa) -> &'static str {
+    if !cfg!(target_arch = "x86_64") {
+        return "baseline";
+    }
+    match (isa.effective(), VECTOR_INTERLEAVE) {
+        (VectorIsa::Avx512, true) => "avx512, interleaved",
+        (VectorIsa::Avx2, true) => "avx2, interleaved",
+        (_, true) => "baseline, interleaved",
+        (VectorIsa::Avx512, false) => concat!("avx512", not_interleaved!()),
+        (VectorIsa::Avx2, false) => concat!("avx2", not_interleaved!()),
+        (_, false) => concat!("baseline", not_interleaved!()),
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 cpufeatures::new!(avx2_detected, "avx2");
 #[cfg(target_arch = "x86_64")]
@@ -103,6 +133,22 @@ mod tests {
         };
         for isa in [VectorIsa::Avx2, VectorIsa::Avx512] {
             assert!(rank(isa.effective()) <= rank(auto).min(rank(isa)));
+        }
+    }
+
+    #[test]
+    fn batch_loop_note_names_the_variant_and_the_build() {
+        for isa in VectorIsa::ALL {
+            let note = batch_loop_note(isa);
+            assert!(note.starts_with(isa.effective().name()), "{note}");
+            if cfg!(target_arch = "x86_64") {
+                assert_eq!(note.contains(", interleaved"), VECTOR_INTERLEAVE, "{note}");
+                assert_eq!(
+                    note.contains("NOT interleaved"),
+                    !VECTOR_INTERLEAVE,
+                    "{note}"
+                );
+            }
         }
     }
 }

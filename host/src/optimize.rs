@@ -10,8 +10,8 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use cropdust_core::eval::VectorIsa;
 use cropdust_core::ga::{Ga, Record, Settings};
+use cropdust_core::isa::{VectorIsa, batch_loop_note};
 use cropdust_core::release::parcel_count;
 use cropdust_core::scenario::{VAR_UNITS, seed_bounds};
 use cropdust_core::{Design, NVARS, NoSink, Outcome, Scenario, SeedEvaluator, VAR_NAMES};
@@ -572,6 +572,9 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
         )
         .map_err(|e| CliError::input(format!("--eval-log {}: {e}", p.display())))?;
     }
+    if !a.quiet {
+        eprintln!("batch loop: {}", batch_loop_note(a.batch_loop));
+    }
     let pb = progress(settings.generations as u64, a.quiet);
     let t0 = Instant::now();
     let init = || proto.clone();
@@ -628,13 +631,13 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
     let evals = ga.evaluations();
     let rate = evals as f64 / wall.as_secs_f64().max(1e-9);
     println!(
-        "best design after {} generations, {} evaluations in {:.2} s ({:.0} evaluations/s, {} threads, {} batch loop):",
+        "best design after {} generations, {} evaluations in {:.2} s ({:.0} evaluations/s, {} threads, batch loop {}):",
         settings.generations,
         evals,
         wall.as_secs_f64(),
         rate,
         pool.current_num_threads(),
-        proto.vector_isa().name()
+        batch_loop_note(a.batch_loop)
     );
     print!("{}", design_table(&best, &bounds));
     println!(

@@ -48,6 +48,11 @@ pub(super) struct Chunk<R, const CH: usize> {
 }
 
 impl<R: Real, const CH: usize> Chunk<R, CH> {
+    // `load`, `lane`, `put` and `store` spell out every field, as `Lanes::load`/`store` and the
+    // landing buffers do (a repetition kept on purpose): the hot loop needs each array copied by
+    // name into non-aliasing locals, fixed-size copies that inline into every vector variant
+    // (see `window` for what a generic copy cost). A change here is checked with the kernels
+    // bench and the records digest.
     /// Lanes `i0..i0 + CH` of `l` (the caller checks `i0 + CH <= B`).
     #[inline(always)]
     pub(super) fn load<const B: usize>(l: &Lanes<R, B>, i0: usize) -> Self {

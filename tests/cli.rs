@@ -2,40 +2,13 @@
 //!
 //! Small designs (`R = 0.2`, `zeta = 10`: a few hundred parcels) keep the debug build quick.
 
+mod cli_support;
+
 use std::path::Path;
-use std::process::{Command, Output};
+
+use cli_support::{bad, cropdust, ok};
 
 const SMALL: [&str; 4] = ["--set", "R=0.2", "--set", "zeta=10"];
-
-fn cropdust(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cropdust"))
-        .args(args)
-        .output()
-        .expect("run cropdust")
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = cropdust(args);
-    assert!(
-        o.status.success(),
-        "cropdust {args:?} failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8(o.stdout).expect("utf-8 output")
-}
-
-/// Runs a command that must fail with exit code 2 and one line on stderr containing every
-/// `needle`.
-fn bad(args: &[&str], needles: &[&str]) {
-    let o = cropdust(args);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "cropdust {args:?}: stderr {err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
-    assert!(err.starts_with("cropdust: error: "), "{err}");
-    for n in needles {
-        assert!(err.contains(n), "{args:?}: {err:?} lacks {n:?}");
-    }
-}
 
 fn json(args: &[&str]) -> serde_json::Value {
     serde_json::from_str(&ok(args)).expect("JSON output")

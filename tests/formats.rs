@@ -1,24 +1,9 @@
 //! The file formats of host/FORMATS.md through the binary: every scenario key round-trips,
 //! unknown keys anywhere are refused with the key and file named.
 
-use std::process::{Command, Output};
+mod cli_support;
 
-fn cropdust(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cropdust"))
-        .args(args)
-        .output()
-        .expect("run cropdust")
-}
-
-fn stdout_ok(args: &[&str]) -> String {
-    let o = cropdust(args);
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8(o.stdout).unwrap()
-}
+use cli_support::{cropdust, ok};
 
 const FULL: &str = r#"
 T = 3.0
@@ -70,7 +55,7 @@ fn every_key_round_trips_through_show() {
     let dir = tempfile::tempdir().unwrap();
     let f = dir.path().join("full.toml");
     std::fs::write(&f, FULL).unwrap();
-    let shown = stdout_ok(&["scenario", "show", f.to_str().unwrap()]);
+    let shown = ok(&["scenario", "show", f.to_str().unwrap()]);
     for key in [
         "T = 3.0",
         "beta = 10.0",
@@ -92,12 +77,12 @@ fn every_key_round_trips_through_show() {
     }
     let g = dir.path().join("again.toml");
     std::fs::write(&g, &shown).unwrap();
-    let again = stdout_ok(&["scenario", "show", g.to_str().unwrap()]);
+    let again = ok(&["scenario", "show", g.to_str().unwrap()]);
     let body = |t: &str| t.lines().skip(1).collect::<Vec<_>>().join("\n");
     assert_eq!(body(&again), body(&shown));
     // Same results from both files.
     let sim = |p: &std::path::Path| {
-        stdout_ok(&[
+        ok(&[
             "simulate",
             "--json",
             "--scenario",

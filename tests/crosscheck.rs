@@ -1,4 +1,4 @@
-//! The cross-check of issue 3: the f32 core, the f64 core and the independent f64 reference on
+//! The cross-check of MODEL.md 1's accuracy bar: the f32 core, the f64 core and the independent f64 reference on
 //! seeded designs drawn from the bounds, parcel by parcel.
 //!
 //! The 50-design check compares every parcel (about 650 000; the workspace's test profile is
@@ -14,8 +14,10 @@ fn cropdust(args: &[&str]) -> Output {
         .expect("run cropdust")
 }
 
-/// The figures of one "<prec> core vs reference" block: (max landing m, max flight time s, PASS).
-fn block(out: &str, prec: &str) -> (f64, f64, bool) {
+/// The figures of one "<prec> core vs reference" block: (max landing m, max flight time s, PASS),
+/// after checking that the block paired every one of `designs` designs and some parcels (a
+/// check that compared nothing must not pass silently).
+fn block(out: &str, prec: &str, designs: u32) -> (f64, f64, bool) {
     let start = out
         .find(&format!("{prec} core vs reference"))
         .unwrap_or_else(|| panic!("no {prec} block in {out}"));
@@ -24,6 +26,16 @@ fn block(out: &str, prec: &str) -> (f64, f64, bool) {
         let i = b.find(key).unwrap_or_else(|| panic!("no {key:?} in {b}")) + key.len();
         b[i..].split_whitespace().next().unwrap().parse().unwrap()
     };
+    let paired = format!("{prec} core vs reference: {designs} of {designs} designs paired, ");
+    assert!(b.starts_with(&paired), "not every design paired: {b}");
+    let parcels: u64 = b[paired.len()..]
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(parcels > 0, "no parcels paired: {b}");
+    assert!(b.contains("parcels paired (0 unpaired)"), "{b}");
     let end = b
         .find("PASS")
         .into_iter()
@@ -46,7 +58,7 @@ fn scenario_file(dir: &tempfile::TempDir, name: &str, text: &str) -> String {
 const TIGHT: &str =
     "[scheme]\nkind = \"dp54\"\natol_pos = 1e-9\natol_vel = 1e-9\ndt_init = 0.001\ndt_max = 0.05\n";
 
-/// Issue 3's bar on 50 seeded designs, every parcel, both precisions of the core, default
+/// MODEL.md 1's accuracy bar on 50 seeded designs, every parcel, both precisions of the core, default
 /// scheme.
 #[test]
 fn fifty_designs_within_the_bar() {
@@ -54,8 +66,8 @@ fn fifty_designs_within_the_bar() {
     let out = String::from_utf8_lossy(&o.stdout);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(out.contains("crosscheck: 50 designs"), "{out}{err}");
-    let (l32, t32, p32) = block(&out, "f32");
-    let (l64, t64, p64) = block(&out, "f64");
+    let (l32, t32, p32) = block(&out, "f32", 50);
+    let (l64, t64, p64) = block(&out, "f64", 50);
     assert!(
         p64,
         "f64 core outside the bar: landing {l64} m, flight time {t64} s\n{out}"
@@ -67,14 +79,14 @@ fn fifty_designs_within_the_bar() {
     assert!(o.status.success(), "{out}{err}");
 }
 
-/// The fixed-point core (issue 6) against the reference under the same bar, on 50 designs with
+/// The fixed-point core against the reference under the same bar, on 50 designs with
 /// a 64-parcel budget (fixed point is slow on the host).
 #[test]
 fn fixed_point_core_within_the_bar() {
     let o = cropdust(&["crosscheck", "-k", "50", "--budget", "64", "--fixed"]);
     let out = String::from_utf8_lossy(&o.stdout);
     let err = String::from_utf8_lossy(&o.stderr);
-    let (l, t, pass) = block(&out, "fixed");
+    let (l, t, pass) = block(&out, "fixed", 50);
     assert!(
         pass,
         "fixed-point core outside the bar: landing {l} m, flight time {t} s\n{out}"
@@ -112,7 +124,7 @@ fn reference_agrees_with_converged_f64_core() {
             &s,
         ]);
         let out = String::from_utf8_lossy(&o.stdout);
-        let (l, t, pass) = block(&out, "f64");
+        let (l, t, pass) = block(&out, "f64", 8);
         assert!(
             pass && l < 1e-5 && t < 1e-7,
             "{s}: landing {l} m, time {t} s\n{out}"
@@ -132,7 +144,7 @@ fn coarse_euler_fails_the_check() {
     let o = cropdust(&["crosscheck", "-k", "3", "--budget", "10", "--scenario", &s]);
     let out = String::from_utf8_lossy(&o.stdout);
     assert_eq!(o.status.code(), Some(1), "{out}");
-    let (l, _, pass) = block(&out, "f64");
+    let (l, _, pass) = block(&out, "f64", 3);
     assert!(!pass && l > 0.01, "{out}");
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("outside tolerance"), "{err}");

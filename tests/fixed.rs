@@ -1,16 +1,29 @@
-//! Accuracy of the fixed-point type `cropdust_core::fixed::Fx` (issue 6): the core's evaluator
+//! Accuracy of the fixed-point type `cropdust_core::fixed::Fx`: the core's evaluator
 //! in `Fx` against the same evaluator in `f64`, on random designs of the seed ranges, with the
 //! same inputs (designs rounded to `Fx` first) and a parcel budget.
 //!
 //! Prints the landing-error distribution, the flight-time error and the `T_h`, `P_h`, `Pi`
 //! differences (`cargo test -p cropdust-tests --test fixed -- --nocapture`) and asserts the
-//! tolerance it meets (measured on 40 designs x 64 parcels): median landing error below 0.1 mm
-//! and flight-time error below 10 us; all but at most 2 parcels within MODEL.md's bar (1 cm,
-//! 1 ms; the measured exceptions are one long drift at 1.1 cm and one parcel whose trajectory
-//! takes another branch); the same fate for every parcel; `T_h` within 3 targets, `P_h` within
-//! 2 parcels and `Pi` within 0.01 per design (measured: identical T_h and P_h, Pi within 3e-10).
+//! tolerances it meets (measured on 40 designs x 64 parcels; each bar is the measured figure with
+//! the margin stated beside it): median landing and flight-time errors; all but at most 2 parcels
+//! within MODEL.md's bar (1 cm, 1 ms; the measured exceptions are one long drift at 1.1 cm, held
+//! to 2 cm, and one parcel whose trajectory takes another branch, which must come within 1 cm
+//! when its design is re-run with a tighter step tolerance); the same fate for every parcel;
+//! `T_h` and `P_h` within one and `Pi` within 1e-8 of what those differences explain (measured:
+//! identical T_h and P_h, Pi within 3e-10).
 
-use cropdust_tests::{fixed_vs_f64, median_max, random_designs, real_vs_f64};
+use cropdust_core::fixed::Fx;
+use cropdust_core::{Scenario, Scheme};
+use cropdust_tests::{fixed_vs_f64, median_max, random_designs, real_vs_f64, real_vs_f64_in};
+
+/// Median landing error bar, m: 10x the measured median (MEASURED_L).
+const MEDIAN_LANDING: f64 = 1e-4;
+/// Median flight-time error bar, s: 10x the measured median (MEASURED_T).
+const MEDIAN_TIME: f64 = 1e-5;
+/// Landing error allowed to the long drifts, m (1.1 cm measured, margin 1.8x).
+const DRIFT_CAP: f64 = 0.02;
+/// Pi rounding allowed beyond the count differences (3e-10 measured, margin 30x).
+const PI_ROUNDING: f64 = 1e-8;
 
 #[test]
 fn fixed_point_evaluator_against_f64() {
@@ -63,16 +76,54 @@ fn fixed_point_evaluator_against_f64() {
     // (2e-7) or dt_max = 0.05 s the fixed-point run lands within 2 mm of f64, and f64 lands on the
     // same branch under 1e-5 relative changes of the drag: an integrator event miss that depends
     // on the step sequence, not on the number type. FIXED_DEBUG=1 prints every parcel beyond 1 cm.
+    //
+    // So the bar is: medians MEDIAN_MARGIN x above the measured ones; every parcel within
+    // DRIFT_CAP (the long drift, 1.1 cm measured, with 1.8x margin) except at most one branch
+    // miss, and that one is checked to be an integrator event miss: re-run with the tighter
+    // tolerance, its design's parcels are all within 1 cm.
     assert!(
-        lmed <= 1e-4 && tmed <= 1e-5,
-        "median errors {lmed} m, {tmed} s"
+        lmed <= MEDIAN_LANDING && tmed <= MEDIAN_TIME,
+        "median errors {lmed} m, {tmed} s (bars {MEDIAN_LANDING} m, {MEDIAN_TIME} s)"
     );
+    let over_cap = r.landing.iter().filter(|e| **e > DRIFT_CAP).count();
     assert!(
-        over_cm <= 2 && over_ms <= 1,
-        "{over_cm} parcels beyond 1 cm, {over_ms} beyond 1 ms"
+        over_cm <= 2 && over_ms <= 1 && over_cap <= 1,
+        "{over_cm} parcels beyond 1 cm, {over_ms} beyond 1 ms, {over_cap} beyond {DRIFT_CAP} m"
     );
-    assert!(
-        th_max <= 3 && ph_max <= 2 && pmax <= 0.01,
-        "{th_max} {ph_max} {pmax}"
-    );
+    let tight: Scenario<Fx> = Scenario::<f64> {
+        scheme: Scheme::Dp54 {
+            atol_pos: 2e-7,
+            atol_vel: 2e-7,
+            dt_init: 0.02,
+            dt_max: 0.5,
+        },
+        ..Scenario::seed()
+    }
+    .cast();
+    let mut branch_misses = 0;
+    for d in &designs {
+        let one = fixed_vs_f64(std::slice::from_ref(d), budget);
+        if one.landing.iter().all(|e| *e <= DRIFT_CAP) {
+            continue;
+        }
+        branch_misses += 1;
+        let again = real_vs_f64_in(tight, std::slice::from_ref(d), budget);
+        let (_, worst) = median_max(&again.landing);
+        println!("  branch miss re-run at 2e-7 per step: worst landing error {worst:.3e} m");
+        assert!(
+            worst <= 0.01 && again.fate_differs == 0,
+            "a parcel beyond {DRIFT_CAP} m that a tighter step does not bring within 1 cm: {worst} m"
+        );
+    }
+    assert_eq!(branch_misses, over_cap);
+    // Scores: T_h and P_h measured identical in every design, Pi within 3e-10; allowed: one
+    // target or parcel of difference (a parcel at a hit boundary), and Pi within 1e-8 (30x the
+    // measured figure) of what those differences explain.
+    for (k, ((&dth, &dph), &dpi)) in r.targets_hit.iter().zip(&r.parcels_hit).zip(&r.pi).enumerate() {
+        let explained = dth as f64 / 1000.0 + dph as f64 / budget as f64;
+        assert!(
+            dth <= 1 && dph <= 1 && dpi <= explained + PI_ROUNDING,
+            "design {k}: dT_h {dth}, dP_h {dph}, dPi {dpi}"
+        );
+    }
 }

@@ -52,12 +52,21 @@ pub fn fixed_vs_f64(designs: &[Design<f64>], budget: u32) -> FixedVsF64 {
 /// the fixed-point ones with): the scenario is `Scenario::<Fx>::seed()` with the budget, the
 /// designs are rounded to `Fx`, and `f64` gets the same inputs.
 pub fn real_vs_f64<Fx: cropdust_core::Real>(designs: &[Design<f64>], budget: u32) -> FixedVsF64 {
-    use cropdust_core::{Fate, ParcelRecord, Scenario, SeedEvaluator};
-    let sf = Scenario::<Fx> {
+    real_vs_f64_in(cropdust_core::Scenario::<Fx>::seed(), designs, budget)
+}
+
+/// [`real_vs_f64`] on the scenario `sf` (its budget replaced by `budget`) instead of the seed's.
+pub fn real_vs_f64_in<Fx: cropdust_core::Real>(
+    sf: cropdust_core::Scenario<Fx>,
+    designs: &[Design<f64>],
+    budget: u32,
+) -> FixedVsF64 {
+    use cropdust_core::{Fate, ParcelRecord, SeedEvaluator};
+    let sf = cropdust_core::Scenario::<Fx> {
         parcel_budget: Some(budget),
-        ..Scenario::seed()
+        ..sf
     };
-    let s64: Scenario<f64> = sf.cast();
+    let s64: cropdust_core::Scenario<f64> = sf.cast();
     let mut evf = SeedEvaluator::<Fx>::new(&sf).expect("seed scenario in fixed point");
     let mut ev64 = SeedEvaluator::<f64>::new(&s64).expect("seed scenario in f64");
     let mut out = FixedVsF64::default();

@@ -1,11 +1,15 @@
-//! Hostile input for the core (issue 7): designs and scenarios over the whole design space and
+//! Hostile input for the core: designs and scenarios over the whole design space and
 //! past it — NaN, infinities, huge and negative values, zero and negative radius or rate,
-//! inverted windows, altitudes below ground, zero targets, capacities exceeded. The core must
-//! return its typed error or a finite outcome with Pi in [0, 2]; it never panics (a panic fails
-//! the property). Every `Error` variant is reached by some case here.
+//! inverted windows, altitudes below ground, zero targets, capacities exceeded. The core never
+//! panics (a panic fails the property), and which inputs succeed is checked, not assumed: an
+//! oracle written here from the design rules (`Design::validate`'s order, MODEL.md 3's parcel
+//! count) says for every case whether it must succeed (a finite outcome with Pi in [0, 2]) or
+//! which typed error, naming which setting, it must get. Every `Error` variant is reached by
+//! some case here.
 
+use cropdust_core::release::MAX_PARCELS;
 use cropdust_core::scenario::{Horizon, NVARS, Noise, Nozzles, Scheme, seed_bounds};
-use cropdust_core::{Design, Error, Evaluator, ParcelRecord, Scenario};
+use cropdust_core::{Design, Error, Evaluator, ParcelRecord, Scenario, VAR_NAMES};
 use proptest::prelude::*;
 
 /// A value for variable `i`: mostly inside the seed bounds, sometimes far outside, sometimes
@@ -78,9 +82,85 @@ fn scenario() -> impl Strategy<Value = Scenario<f64>> {
         )
 }
 
+/// What the evaluator must do with design `d` (values as the evaluated type holds them).
+#[derive(Debug, PartialEq)]
+enum Expect {
+    /// Succeed.
+    Ok,
+    /// Fail with exactly this error.
+    Err(Error),
+    /// A fixed-step scheme: succeed, or refuse the step as above the stability limit (an
+    /// estimate the oracle does not restate); otherwise as the boxed expectation.
+    StableOr(Box<Expect>),
+    /// The parcel count is within rounding of the representable limit: either.
+    Either(Box<Expect>, Error),
+}
+
+/// The oracle: validation in `Design::validate`'s documented order (every value finite, in
+/// `VAR_NAMES` order; `R > 0`; `A`, `zeta`, `v_drop`, `v_plane`, `T_i` not negative), then the
+/// stability check of fixed-step schemes, then MODEL.md 3's `N = floor(zeta (T_f - T_i) / V)`,
+/// which must be below 1.8e19 (a budget bounds the work, not the count).
+fn expect(s: &Scenario<f64>, d: &[f64; NVARS]) -> Expect {
+    if let Some(i) = d.iter().position(|x| !x.is_finite()) {
+        return Expect::Err(Error::NonFinite(VAR_NAMES[i]));
+    }
+    let v = Design::<f64>::from_array(*d);
+    if v.radius <= 0.0 {
+        return Expect::Err(Error::NotPositive("R"));
+    }
+    for (x, name) in [
+        (v.amplitude, "A"),
+        (v.zeta, "zeta"),
+        (v.v_drop, "v_drop"),
+        (v.v_plane, "v_plane"),
+        (v.t_i, "T_i"),
+    ] {
+        if x < 0.0 {
+            return Expect::Err(Error::Negative(name));
+        }
+    }
+    let window = v.t_f - v.t_i;
+    let n = v.zeta * window / (4.0 / 3.0 * std::f64::consts::PI * v.radius.powi(3));
+    let too_many = Error::Capacity {
+        what: "parcels",
+        needed: u32::MAX,
+        capacity: MAX_PARCELS,
+    };
+    let count = if window <= 0.0 {
+        Expect::Ok
+    } else if !(n < 1.0e18) && n <= 1.0e20 {
+        // Within rounding of the limit (the evaluated type rounds differently): either.
+        Expect::Either(Box::new(Expect::Ok), too_many)
+    } else if n.is_nan() || n > 1.0e20 {
+        Expect::Err(too_many)
+    } else {
+        Expect::Ok
+    };
+    match s.scheme {
+        Scheme::Euler { .. } | Scheme::Rk4 { .. } => Expect::StableOr(Box::new(count)),
+        Scheme::Dp54 { .. } => count,
+    }
+}
+
+/// Whether `got` is what `want` allows (`Some(e)`: failed with `e`).
+fn allowed(want: &Expect, got: Option<Error>) -> bool {
+    match want {
+        Expect::Ok => got.is_none(),
+        Expect::Err(e) => got == Some(*e),
+        Expect::StableOr(rest) => {
+            matches!(got, Some(Error::OutOfRange(m)) if m.starts_with("scheme.dt"))
+                || allowed(rest, got)
+        }
+        Expect::Either(a, e) => got == Some(*e) || allowed(a, got),
+    }
+}
+
 fn check<R: cropdust_core::Real>(s: &Scenario<f64>, d: &[f64; NVARS]) -> Result<(), TestCaseError> {
     let s: Scenario<R> = s.cast();
     let d: Design<R> = Design::<f64>::from_array(*d).cast();
+    // The oracle sees the values the evaluated type holds (f32 rounds 1e300 to infinity and
+    // f64::MIN_POSITIVE to zero).
+    let want = expect(&s.cast(), &d.cast::<f64>().to_array());
     let mut ev = Evaluator::<R, 16, 32, 1024>::new(&s).expect("the seed field is valid");
     let mut all_finite = true;
     let mut n = 0u32;
@@ -93,6 +173,13 @@ fn check<R: cropdust_core::Real>(s: &Scenario<f64>, d: &[f64; NVARS]) -> Result<
             all_finite &= r.landing.iter().all(|c| c.is_finite()) && r.flight_time.is_finite();
         }
     });
+    prop_assert!(
+        allowed(&want, res.err()),
+        "expected {:?}, got {:?} for {:?}",
+        want,
+        res.map(|o| o.pi.to_f64()),
+        d.cast::<f64>().to_array()
+    );
     match res {
         Ok(o) => {
             let pi = o.pi.to_f64();
@@ -105,10 +192,7 @@ fn check<R: cropdust_core::Real>(s: &Scenario<f64>, d: &[f64; NVARS]) -> Result<
             prop_assert_eq!(n, o.simulated);
             prop_assert!(all_finite, "a scored parcel has a non-finite landing");
         }
-        Err(e) => {
-            // Typed, and it names what is wrong.
-            prop_assert!(!e.to_string().is_empty());
-        }
+        Err(_) => {}
     }
     Ok(())
 }
@@ -175,4 +259,37 @@ fn every_error_variant_is_reached() {
         cropdust_core::ga::check_bounds(&b, &cropdust_core::VAR_NAMES),
         Err(Error::InvertedBounds("omega_z"))
     );
+}
+
+/// Inside the seed bounds every design must succeed, in both precisions and under every
+/// scheme the scenarios here use (an evaluator that refused them would fail here and in the
+/// property above).
+#[test]
+fn designs_in_the_bounds_succeed() {
+    let mut s = Scenario::<f64>::seed();
+    s.parcel_budget = Some(32);
+    for scheme in [
+        Scheme::default_adaptive(),
+        Scheme::Rk4 { dt: 0.01 },
+        Scheme::Euler { dt: 0.002 },
+    ] {
+        s.scheme = scheme;
+        for d in cropdust_tests::random_designs(12, 77) {
+            assert_eq!(expect(&s, &d.to_array()), expect_ok_for(&s));
+            let mut ev = Evaluator::<f64, 16, 32, 1024>::new(&s).unwrap();
+            let o = ev.evaluate(&d, &mut cropdust_core::NoSink);
+            assert!(o.is_ok(), "{scheme:?} {:?}: {o:?}", d.to_array());
+            let mut ev = Evaluator::<f32, 16, 32, 1024>::new(&s.cast()).unwrap();
+            let o = ev.evaluate(&d.cast(), &mut cropdust_core::NoSink);
+            assert!(o.is_ok(), "f32 {scheme:?} {:?}: {o:?}", d.to_array());
+        }
+    }
+}
+
+/// What the oracle says of a valid design under `s`'s scheme.
+fn expect_ok_for(s: &Scenario<f64>) -> Expect {
+    match s.scheme {
+        Scheme::Dp54 { .. } => Expect::Ok,
+        _ => Expect::StableOr(Box::new(Expect::Ok)),
+    }
 }

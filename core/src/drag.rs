@@ -201,4 +201,63 @@ mod tests {
             }
         }
     }
+
+    /// `Cd` straight from MODEL.md 1's table (written out here, not taken from the code above).
+    fn model_cd(re: f64) -> f64 {
+        if re <= 1.0 {
+            24.0 / re
+        } else if re <= 400.0 {
+            24.0 / re.powf(0.646)
+        } else if re <= 3.0e5 {
+            0.5
+        } else if re <= 2.0e6 {
+            0.000366 * re.powf(0.4275)
+        } else {
+            0.18
+        }
+    }
+
+    /// The law and the kernel against MODEL.md's table at Re on both sides of every regime
+    /// boundary (1, 400, 3e5, 2e6), from 0.5x to 2x the boundary: a boundary moved by a few per
+    /// cent (e.g. 2e6 -> 2.2e6, where the two branches differ by 2.5 %) or a wrong exponent or
+    /// coefficient in any regime fails here.
+    #[test]
+    fn law_and_kernel_against_the_model_table_around_every_boundary() {
+        const BOUNDS: [f64; 4] = [1.0, 400.0, 3.0e5, 2.0e6];
+        const SIDES: [f64; 12] = [
+            0.5, 0.8, 0.9, 0.95, 0.99, 0.9999, 1.0001, 1.01, 1.05, 1.1, 1.25, 2.0,
+        ];
+        let (rho_p, rho_a, mu) = (1000.0, 1.225, 1.8e-5);
+        let mut checked = 0;
+        for &b in &BOUNDS {
+            for &side in &SIDES {
+                let re = b * side;
+                let want = model_cd(re);
+                let law = chow_cd(re);
+                assert!((law / want - 1.0).abs() < 1e-12, "law Re {re}: {law} vs {want}");
+                let law32 = chow_cd(re as f32) as f64;
+                assert!((law32 / want - 1.0).abs() < 2e-6, "f32 law Re {re}");
+                // The kernel: f = kd Cd(Re) |u| with |u| = Re / c_R, for several radii.
+                for &radius in &[1e-4_f64, 2e-3, 0.05, 0.2] {
+                    let kd = 3.0 * rho_a / (8.0 * rho_p * radius);
+                    let c_r = 2.0 * radius * rho_a / mu;
+                    let u = re / c_r;
+                    let want_f = kd * want * u;
+                    let m64 = DragModel::new(radius, rho_p, rho_a, mu);
+                    let got = m64.factor(u * u);
+                    assert!((got / want_f - 1.0).abs() < 1e-9, "f64 kernel R {radius} Re {re}");
+                    let m32 = DragModel::new(radius as f32, 1000.0, 1.225, 1.8e-5);
+                    let got32 = m32.factor((u * u) as f32) as f64;
+                    assert!((got32 / want_f - 1.0).abs() < 2e-6, "f32 kernel R {radius} Re {re}");
+                    checked += 1;
+                }
+            }
+        }
+        assert_eq!(checked, BOUNDS.len() * SIDES.len() * 4);
+        // At the boundaries themselves the lower regime applies (`Re <= bound`); only the
+        // crisis at 3e5 makes that visible.
+        assert_eq!(chow_cd(3.0e5_f64), model_cd(3.0e5));
+        assert!((chow_cd(2.0e6_f64) / model_cd(2.0e6) - 1.0).abs() < 1e-12);
+        assert_eq!(chow_cd(1.0_f64), 24.0);
+    }
 }

@@ -449,8 +449,8 @@ mod tests {
                 );
                 brute_hits += f.hit_brute(x, y) as u32;
             }
-            // Marked targets: exactly those within h of some query (checked by recount).
-            assert!(f.hit_count() as usize <= f.len());
+            // The recount: marked targets are those within h of some query
+            // (`marked_set_equals_brute_force_bit_for_bit` compares them bit by bit).
             if brute_hits == 0 {
                 assert_eq!(f.hit_count(), 0);
             }
@@ -510,5 +510,71 @@ mod tests {
             );
             assert_eq!(f.hit(x, y), f.hit_brute(x, y));
         }
+    }
+
+    /// The marked set against brute force, every target's bit compared: random fields of up to
+    /// 1024 targets (32 bitset words, runs crossing word boundaries everywhere), cumulative over
+    /// many queries and for single queries, the brute force computed here from the points.
+    #[test]
+    fn marked_set_equals_brute_force_bit_for_bit() {
+        fn near(f: &TargetField<f64, 32, 512>, h: f64, x: f64, y: f64, i: usize) -> bool {
+            let p = f.point(i).unwrap();
+            let (dx, dy) = (p[0] - x, p[1] - y);
+            dx * dx + dy * dy <= h * h
+        }
+        fn marked(f: &TargetField<f64, 32, 512>) -> std::vec::Vec<bool> {
+            let mut m = std::vec![false; f.len()];
+            for t in f.hit_targets() {
+                assert!(!m[t as usize], "target {t} listed twice");
+                m[t as usize] = true;
+            }
+            m
+        }
+        let mut s = stream(29);
+        let mut words_crossed = 0;
+        for trial in 0..30 {
+            // Large fields: 600..=1024 targets, dense enough that one query's run spans words.
+            let n = 600 + (uniform::<f64>(&mut s) * 425.0) as u32;
+            let d = DiskTargets {
+                count: n,
+                centre: [uniform::<f64>(&mut s) * 100.0, 30.0],
+                radius: 20.0 + uniform::<f64>(&mut s) * 100.0,
+                seed: 100 + trial,
+            };
+            let mut f = TargetField::<f64, 32, 512>::disk(&d).unwrap();
+            assert_eq!(f.len(), n as usize);
+            let h = 1.0 + uniform::<f64>(&mut s) * 15.0;
+            f.index(h);
+            let mut want = std::vec![false; f.len()];
+            for q in 0..60 {
+                let x = d.centre[0] + (uniform::<f64>(&mut s) - 0.5) * 2.2 * d.radius;
+                let y = d.centre[1] + (uniform::<f64>(&mut s) - 0.5) * 2.2 * d.radius;
+                // One query alone: exactly its near targets.
+                let before = marked(&f);
+                let mut alone = f.clone();
+                alone.clear_hits();
+                let any = alone.hit(x, y);
+                let this: std::vec::Vec<bool> = (0..f.len()).map(|i| near(&f, h, x, y, i)).collect();
+                assert_eq!(marked(&alone), this, "trial {trial} query {q} alone");
+                assert_eq!(any, this.iter().any(|&b| b));
+                // Sorted positions of this query's hits spanning more than one bitset word.
+                let pos: std::vec::Vec<usize> = (0..alone.len())
+                    .filter(|&j| alone.hits[j / 32] & (1 << (j % 32)) != 0)
+                    .collect();
+                if let (Some(a), Some(b)) = (pos.first(), pos.last()) {
+                    words_crossed += (b / 32 != a / 32) as u32;
+                }
+                // Cumulative: the earlier marks stay, the new ones are added.
+                assert_eq!(f.hit(x, y), any);
+                for (w, t) in want.iter_mut().zip(&this) {
+                    *w |= *t;
+                }
+                let now = marked(&f);
+                assert_eq!(now, want, "trial {trial} after query {q}");
+                assert!(before.iter().zip(&now).all(|(b, n)| !b || *n));
+            }
+            assert_eq!(f.hit_count() as usize, want.iter().filter(|&&b| b).count());
+        }
+        assert!(words_crossed > 100, "only {words_crossed} queries crossed a word");
     }
 }

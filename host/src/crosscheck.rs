@@ -1,8 +1,11 @@
 //! `cropdust crosscheck`: K designs drawn from the bounds (seeded), each run by the f32 core, the
 //! f64 core and the independent f64 reference ([`crate::reference`]); parcels are paired by
-//! index and compared one by one against issue 3's bar (landing 0.01 m, flight time 1 ms; a hit
-//! may differ only for a parcel within 0.01 m of a hit boundary, a target only when such a
-//! parcel lies within 0.01 m of its boundary). Exit code 1 outside the bar.
+//! index and compared one by one against MODEL.md 1's accuracy bar (landing 0.01 m, flight time
+//! 1 ms; a hit may differ only for a parcel within 0.01 m of a hit boundary, a target only when
+//! such a parcel lies within 0.01 m of its boundary). The pairing is checked (release time,
+//! position, velocity, nozzle, index), `T_h`, `P_h` and `Pi` must differ only by what the allowed
+//! hit differences explain, and every design must be paired: a design whose parcel counts differ
+//! between the runs fails. Exit code 1 outside the bar.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -18,10 +21,22 @@ use crate::reference::{self, BOUNDARY_BAND, RefFate, RefOutcome, RefTolerance};
 use crate::simulate::{HostEvaluator, evaluate_records, evaluator};
 use cropdust_core::fixed::Fx;
 
-/// Landing-point tolerance, m (issue 3, MODEL.md 1).
+/// Landing-point tolerance, m (MODEL.md 1's accuracy bar).
 pub const TOL_LANDING: f64 = 0.01;
 /// Flight-time tolerance, s.
 pub const TOL_TIME: f64 = 1e-3;
+/// Release-time tolerance of the pairing, s: a parcel released this much earlier or later starts
+/// at most 1 mm away at the seed's fastest release (about 700 m/s: aircraft, spin and drop
+/// velocity together), a tenth of the landing bar. Measured: TODO_RT.
+pub const TOL_RELEASE_TIME: f64 = 1.5e-6;
+/// Release-velocity tolerance of the pairing, m/s: over the longest flights of the seed ranges
+/// (about 10 s, drag only damping the difference) 1e-4 m/s moves a landing by at most 1 mm, a
+/// tenth of the bar. Measured: TODO_RV.
+pub const TOL_RELEASE_VEL: f64 = 1e-4;
+/// Allowed rounding of `Pi` beyond what the `T_h` and `P_h` differences explain, relative to
+/// `w1 + w2`: `Pi` is three roundings of values below `w1 + w2`, 3.6e-7 relative in `f32`.
+/// Measured: TODO_PI.
+pub const TOL_PI: f64 = 1e-6;
 /// Diagnostic threshold of a slow drag-crisis crossing, `|d ln Re/dt|` in 1/s.
 pub const SLOW_CROSSING: f64 = 0.05;
 /// Cap on the landing error of an `f32` parcel exempted from the bar for grazing the drag
@@ -87,11 +102,26 @@ pub fn draw_designs(bounds: &[(f64, f64); NVARS], seed: u64, k: u32) -> Vec<Desi
 /// reference flight times, release velocity.
 pub type WorstParcel = ([f64; 2], [f64; 2], f64, f64, [f64; 3]);
 
+/// What a comparison needs besides the two runs: the target points, the hit distance
+/// `beta R + R_t` and the weights of `Pi`.
+#[derive(Clone, Copy, Debug)]
+pub struct Context<'a> {
+    /// Target points (x, y), m, in the field's order.
+    pub targets: &'a [[f64; 2]],
+    /// Hit distance `beta R + R_t`, m.
+    pub reach: f64,
+    /// `(w1, w2)`.
+    pub weights: [f64; 2],
+}
+
 /// One core run compared with the reference.
 #[derive(Clone, Debug, Default)]
 pub struct Comparison {
     /// Parcels paired.
     pub paired: u32,
+    /// Parcels without a partner: a count difference between the two runs, or a record paired
+    /// with a reference parcel of another index (a failure).
+    pub unpaired: u32,
     /// Landing-point distances, m (one per paired parcel).
     pub landing: Vec<f64>,
     /// Flight-time differences, s.
@@ -112,6 +142,12 @@ pub struct Comparison {
     pub d_ph: i64,
     /// Pi(core) - Pi(reference).
     pub d_pi: f64,
+    /// The core's `T_h`, `P_h` that disagree with its own hit list and parcel records (0, 1 or
+    /// 2; a failure).
+    pub count_mismatch: u32,
+    /// `|d_pi|` beyond what `d_th` and `d_ph` explain (`w1 d_th / T_tot + w2 d_ph / P_tot`),
+    /// relative to `w1 + w2`: rounding only (see [`TOL_PI`]).
+    pub pi_unexplained: f64,
     /// Index of the parcel with the largest landing difference.
     pub worst_parcel: u32,
     /// Largest release-time difference, s (the pairing check: same index, same parcel).
@@ -127,7 +163,9 @@ pub struct Comparison {
     /// Slowest drag-crisis crossing (`|d ln Re/dt|`, 1/s) among the parcels outside the bar.
     pub over_bar_slowest_crisis: f64,
     /// Parcels outside the bar but exempted: `f32`, grazing the drag crisis (see
-    /// [`GRAZING_CAP`]); not in `landing`/`time`/`over_bar`.
+    /// [`GRAZING_CAP`]); not in `landing`/`time`/`over_bar`. Their hit flags are still compared:
+    /// a difference is allowed only when the parcel's own landing error (or the 0.01 m band)
+    /// reaches a hit boundary, and likewise for the targets near its landing.
     pub grazing_exempt: u32,
     /// Largest landing error of an exempted parcel, m.
     pub grazing_max_landing: f64,
@@ -144,16 +182,36 @@ impl Comparison {
     fn max_time(&self) -> f64 {
         self.time.iter().copied().fold(0.0, f64::max)
     }
-    /// Within issue 3's bar.
+    /// Within MODEL.md 1's accuracy bar, with a sound pairing and scores that differ only by
+    /// the allowed hit differences.
     pub fn passes(&self) -> bool {
-        self.max_landing() <= TOL_LANDING
-            && self.max_time() <= TOL_TIME
-            && self.fate_mismatch == 0
-            && self.nozzle_mismatch == 0
-            && self.release_pos <= TOL_LANDING
-            && self.hit_diff_bad == 0
-            && self.target_diff_bad == 0
-            && self.grazing_max_landing <= GRAZING_CAP
+        self.failures().is_empty()
+    }
+
+    /// The checks this comparison fails, by name (empty when it passes).
+    pub fn failures(&self) -> Vec<&'static str> {
+        let checks = [
+            (self.unpaired == 0, "unpaired parcels"),
+            (self.max_landing() <= TOL_LANDING, "landing point"),
+            (self.max_time() <= TOL_TIME, "flight time"),
+            (self.fate_mismatch == 0, "fate"),
+            (self.nozzle_mismatch == 0, "nozzle"),
+            (self.release_time <= TOL_RELEASE_TIME, "release time"),
+            (self.release_pos <= TOL_LANDING, "release position"),
+            (self.release_vel <= TOL_RELEASE_VEL, "release velocity"),
+            (self.hit_diff_bad == 0, "hit flags"),
+            (self.target_diff_bad == 0, "targets hit"),
+            (self.d_th.unsigned_abs() <= self.target_diff_allowed as u64, "T_h"),
+            (self.d_ph.unsigned_abs() <= self.hit_diff_allowed as u64, "P_h"),
+            (self.count_mismatch == 0, "scores vs records"),
+            (self.pi_unexplained <= TOL_PI, "Pi"),
+            (self.grazing_max_landing <= GRAZING_CAP, "grazing cap"),
+        ];
+        checks
+            .iter()
+            .filter(|(ok, _)| !ok)
+            .map(|&(_, name)| name)
+            .collect()
     }
 }
 
@@ -172,15 +230,22 @@ pub fn compare<R: Real>(
     recs: &[ParcelRecord<R>],
     hit_targets: &[u32],
     r: &RefOutcome,
+    cx: &Context,
 ) -> Comparison {
     // Only the narrow types (f32, fixed point) get the grazing exemption (see GRAZING_CAP).
     let exempt_grazing = R::MANTISSA_DIGITS < f64::MANTISSA_DIGITS;
     let mut c = Comparison {
         over_bar_slowest_crisis: f64::INFINITY,
+        unpaired: recs.len().abs_diff(r.parcels.len()) as u32,
         ..Comparison::default()
     };
+    // Exempted parcels: reference landing and landing error (for the target comparison).
+    let mut grazing: Vec<([f64; 2], f64)> = Vec::new();
     for (p, q) in recs.iter().zip(&r.parcels) {
-        debug_assert_eq!(p.index, q.index);
+        if p.index != q.index {
+            c.unpaired += 1;
+            continue;
+        }
         c.paired += 1;
         let dist = |a: [R; 3], b: [f64; 3]| {
             (0..3)
@@ -214,19 +279,23 @@ pub fn compare<R: Real>(
         }
         let dt = (p.flight_time.to_f64() - q.flight_time).abs();
         let over = dl > TOL_LANDING || dt > TOL_TIME;
+        // The band a hit flag may differ in: 0.01 m, or an exempted parcel's own landing error.
+        let mut band = BOUNDARY_BAND;
         if over && exempt_grazing && q.crisis_rate < SLOW_CROSSING {
             c.grazing_exempt += 1;
             c.grazing_max_landing = c.grazing_max_landing.max(dl);
-            continue;
+            band = band.max(dl);
+            grazing.push((q.landing, dl));
+        } else {
+            if over {
+                c.over_bar_slowest_crisis = c.over_bar_slowest_crisis.min(q.crisis_rate);
+            }
+            c.over_bar += over as u32;
+            c.landing.push(dl);
+            c.time.push(dt);
         }
-        if over {
-            c.over_bar_slowest_crisis = c.over_bar_slowest_crisis.min(q.crisis_rate);
-        }
-        c.over_bar += over as u32;
-        c.landing.push(dl);
-        c.time.push(dt);
         if p.hit != q.hit {
-            if q.boundary_margin <= BOUNDARY_BAND {
+            if q.boundary_margin <= band {
                 c.hit_diff_allowed += 1;
             } else {
                 c.hit_diff_bad += 1;
@@ -239,9 +308,16 @@ pub fn compare<R: Real>(
             *h = true;
         }
     }
+    let near_grazing = |j: usize| {
+        cx.targets.get(j).is_some_and(|t| {
+            grazing.iter().any(|&(l, dl)| {
+                ((l[0] - t[0]).hypot(l[1] - t[1]) - cx.reach).abs() <= dl + BOUNDARY_BAND
+            })
+        })
+    };
     for (j, &h) in core_hit.iter().enumerate() {
         if h != r.target_hit[j] {
-            if r.target_near_boundary[j] {
+            if r.target_near_boundary[j] || near_grazing(j) {
                 c.target_diff_allowed += 1;
             } else {
                 c.target_diff_bad += 1;
@@ -251,6 +327,19 @@ pub fn compare<R: Real>(
     c.d_th = out.targets_hit as i64 - r.targets_hit as i64;
     c.d_ph = out.parcels_hit as i64 - r.parcels_hit as i64;
     c.d_pi = out.pi.to_f64() - r.pi;
+    c.count_mismatch = (out.targets_hit as usize != hit_targets.len()) as u32
+        + (out.parcels_hit as usize != recs.iter().filter(|p| p.hit).count()) as u32;
+    // Pi = w1 (1 - T_h / T_tot) + w2 (1 - P_h / P_tot) (MODEL.md 4): the count differences
+    // explain this much of d_pi; the rest is rounding.
+    let [w1, w2] = cx.weights;
+    let t_tot = r.target_hit.len().max(1) as f64;
+    let explained = -w1 * c.d_th as f64 / t_tot
+        - if r.simulated == 0 {
+            0.0
+        } else {
+            w2 * c.d_ph as f64 / r.simulated as f64
+        };
+    c.pi_unexplained = (c.d_pi - explained).abs() / (w1 + w2).max(f64::MIN_POSITIVE);
     c
 }
 
@@ -263,7 +352,7 @@ pub struct DesignCheck {
     pub simulated: [u32; 3],
     /// Physical parcels of the reference.
     pub n_physical: u64,
-    /// f32 core vs reference; `None` when the parcel counts differ (not paired).
+    /// f32 core vs reference; `None` when the parcel counts differ (not paired: a failure).
     pub f32: Option<Comparison>,
     /// f64 core vs reference; `None` when the parcel counts differ.
     pub f64: Option<Comparison>,
@@ -302,15 +391,22 @@ pub fn check_design(
     let r = reference::run(sc, targets, d, RefTolerance::default())
         .map_err(|e| CliError::input(e.to_string()))?;
     let n = r.simulated;
+    let cx = Context {
+        targets,
+        reach: sc.beta * d.radius + sc.target_radius,
+        weights: [sc.w1, sc.w2],
+    };
     let ref_steps =
         r.parcels.iter().map(|p| p.steps as f64).sum::<f64>() / (r.parcels.len().max(1) as f64);
     Ok(DesignCheck {
         design: *d,
         simulated: [o32.simulated, o64.simulated, n],
         n_physical: r.n_physical,
-        f32: (o32.simulated == n).then(|| compare(&o32, &r32, &h32, &r)),
-        f64: (o64.simulated == n).then(|| compare(&o64, &r64, &h64, &r)),
-        fixed: fx.and_then(|(o, rs, hs)| (o.simulated == n).then(|| compare(&o, &rs, &hs, &r))),
+        f32: (o32.simulated == n).then(|| compare(&o32, &r32, &h32, &r, &cx)),
+        f64: (o64.simulated == n).then(|| compare(&o64, &r64, &h64, &r, &cx)),
+        fixed: fx.and_then(|(o, rs, hs)| {
+            (o.simulated == n).then(|| compare(&o, &rs, &hs, &r, &cx))
+        }),
         ref_steps,
         slow_crossings: r
             .parcels
@@ -335,6 +431,15 @@ fn median(v: &mut [f64]) -> f64 {
 
 fn max(v: &[f64]) -> f64 {
     v.iter().copied().fold(0.0, f64::max)
+}
+
+/// One line of the printed table: `label` max and median of `v` in `unit`, and the bar.
+fn stat_line(label: &str, unit: &str, v: &mut [f64], bar: f64) -> String {
+    format!(
+        "  {label:<15}max {:.3e} {unit}   median {:.3e} {unit}   (bar {bar} {unit})",
+        max(v),
+        median(v)
+    )
 }
 
 /// Runs the check on every design, in parallel, results in design order.
@@ -371,6 +476,29 @@ pub fn check_all(
     res
 }
 
+/// A column of the per-precision part of the CSV: its name and how a comparison fills it.
+type Column = (&'static str, fn(&Comparison) -> String);
+
+/// The per-precision CSV columns (each written once per precision, prefixed `f32_`, `f64_`):
+/// one table gives both the header and the rows.
+const COMPARISON_COLUMNS: [Column; 15] = [
+    ("max_landing_m", |m| format!("{:e}", max(&m.landing))),
+    ("median_landing_m", |m| format!("{:e}", median(&mut m.landing.clone()))),
+    ("max_time_s", |m| format!("{:e}", max(&m.time))),
+    ("median_time_s", |m| format!("{:e}", median(&mut m.time.clone()))),
+    ("fate_mismatch", |m| m.fate_mismatch.to_string()),
+    ("hit_diff_allowed", |m| m.hit_diff_allowed.to_string()),
+    ("hit_diff_bad", |m| m.hit_diff_bad.to_string()),
+    ("target_diff_allowed", |m| m.target_diff_allowed.to_string()),
+    ("target_diff_bad", |m| m.target_diff_bad.to_string()),
+    ("d_th", |m| m.d_th.to_string()),
+    ("d_ph", |m| m.d_ph.to_string()),
+    ("d_pi", |m| format!("{:e}", m.d_pi)),
+    ("paired", |m| m.paired.to_string()),
+    ("grazing_exempt", |m| m.grazing_exempt.to_string()),
+    ("pass", |m| m.passes().to_string()),
+];
+
 fn write_csv(p: &std::path::Path, checks: &[DesignCheck]) -> Result<(), CliError> {
     let fail = |e: csv::Error| CliError::input(format!("{}: cannot write: {e}", p.display()));
     let mut w = csv::Writer::from_path(p).map_err(fail)?;
@@ -387,22 +515,7 @@ fn write_csv(p: &std::path::Path, checks: &[DesignCheck]) -> Result<(), CliError
         .map(String::from),
     );
     for prec in ["f32", "f64"] {
-        for f in [
-            "max_landing_m",
-            "median_landing_m",
-            "max_time_s",
-            "median_time_s",
-            "fate_mismatch",
-            "hit_diff_allowed",
-            "hit_diff_bad",
-            "target_diff_allowed",
-            "target_diff_bad",
-            "d_th",
-            "d_ph",
-            "d_pi",
-        ] {
-            header.push(format!("{prec}_{f}"));
-        }
+        header.extend(COMPARISON_COLUMNS.iter().map(|(f, _)| format!("{prec}_{f}")));
     }
     w.write_record(&header).map_err(fail)?;
     for (k, c) in checks.iter().enumerate() {
@@ -412,27 +525,10 @@ fn write_csv(p: &std::path::Path, checks: &[DesignCheck]) -> Result<(), CliError
         row.extend(c.simulated.iter().map(|x| x.to_string()));
         row.push(format!("{:.1}", c.ref_steps));
         for cmp in [&c.f32, &c.f64] {
-            match cmp {
-                Some(m) => {
-                    let mut l = m.landing.clone();
-                    let mut t = m.time.clone();
-                    row.extend([
-                        format!("{:e}", max(&l)),
-                        format!("{:e}", median(&mut l)),
-                        format!("{:e}", max(&t)),
-                        format!("{:e}", median(&mut t)),
-                        m.fate_mismatch.to_string(),
-                        m.hit_diff_allowed.to_string(),
-                        m.hit_diff_bad.to_string(),
-                        m.target_diff_allowed.to_string(),
-                        m.target_diff_bad.to_string(),
-                        m.d_th.to_string(),
-                        m.d_ph.to_string(),
-                        format!("{:e}", m.d_pi),
-                    ]);
-                }
-                None => row.extend(std::iter::repeat_n(String::from("unpaired"), 12)),
-            }
+            row.extend(COMPARISON_COLUMNS.iter().map(|(_, value)| match cmp {
+                Some(m) => value(m),
+                None => String::from("unpaired"),
+            }));
         }
         w.write_record(&row).map_err(fail)?;
     }
@@ -483,22 +579,15 @@ pub fn run(a: CrosscheckArgs) -> Result<(), CliError> {
         "reference: f64, classical RK4 with step doubling (per-step tolerance {:e} m, {:e} m/s), landing by Newton on z = 0, brute-force hits",
         tol.pos, tol.vel
     );
-    let unpaired: Vec<usize> = checks
-        .iter()
-        .enumerate()
-        .filter(|(_, c)| c.f32.is_none() || c.f64.is_none())
-        .map(|(k, _)| k)
-        .collect();
-    for &k in &unpaired {
-        let c = &checks[k];
-        println!(
-            "design {k}: parcel counts differ (f32 {}, f64 {}, reference {}): floor(zeta (T_f - T_i) / V) at an integer boundary; the differing precision is not paired",
-            c.simulated[0], c.simulated[1], c.simulated[2]
-        );
-    }
     let mut ok = true;
     let mut report = |name: &str, pick: &dyn Fn(&DesignCheck) -> Option<&Comparison>| {
         let cs: Vec<&Comparison> = checks.iter().filter_map(pick).collect();
+        for (k, c) in checks.iter().enumerate().filter(|(_, c)| pick(c).is_none()) {
+            println!(
+                "  design {k}: {name} not paired: parcel counts differ (f32 {}, f64 {}, reference {}; the floor of N at an integer boundary): a failure",
+                c.simulated[0], c.simulated[1], c.simulated[2]
+            );
+        }
         let mut land: Vec<f64> = cs.iter().flat_map(|c| c.landing.iter().copied()).collect();
         let mut time: Vec<f64> = cs.iter().flat_map(|c| c.time.iter().copied()).collect();
         let mut dth: Vec<f64> = cs.iter().map(|c| c.d_th.abs() as f64).collect();
@@ -509,13 +598,17 @@ pub fn run(a: CrosscheckArgs) -> Result<(), CliError> {
         let fates = sum(&|c| c.fate_mismatch);
         let (ha, hb) = (sum(&|c| c.hit_diff_allowed), sum(&|c| c.hit_diff_bad));
         let (ta, tb) = (sum(&|c| c.target_diff_allowed), sum(&|c| c.target_diff_bad));
-        let pass = cs.iter().all(|c| c.passes());
+        // Every design paired, at least one parcel compared, every comparison passing.
+        let all_paired = cs.len() == checks.len();
+        let pass = all_paired && paired > 0 && cs.iter().all(|c| c.passes());
         ok &= pass;
         let over = sum(&|c| c.over_bar);
         let designs_over = cs.iter().filter(|c| c.over_bar > 0).count();
         println!(
-            "{name} core vs reference: {} designs, {paired} parcels paired; {over} parcels in {designs_over} designs outside the bar",
-            cs.len()
+            "{name} core vs reference: {} of {} designs paired, {paired} parcels paired ({} unpaired); {over} parcels in {designs_over} designs outside the bar",
+            cs.len(),
+            checks.len(),
+            sum(&|c| c.unpaired)
         );
         let grazing = sum(&|c| c.grazing_exempt);
         if grazing > 0 {
@@ -534,16 +627,8 @@ pub fn run(a: CrosscheckArgs) -> Result<(), CliError> {
                 "  (diagnostic: slowest drag-crisis crossing among them |d ln Re/dt| = {slow:.3e} /s; parcels crossing Re = 3e5 slower than {SLOW_CROSSING} /s in all designs: {all})"
             );
         }
-        println!(
-            "  landing point  max {:.3e} m   median {:.3e} m   (bar {TOL_LANDING} m)",
-            max(&land),
-            median(&mut land)
-        );
-        println!(
-            "  flight time    max {:.3e} s   median {:.3e} s   (bar {TOL_TIME} s)",
-            max(&time),
-            median(&mut time)
-        );
+        println!("{}", stat_line("landing point", "m", &mut land, TOL_LANDING));
+        println!("{}", stat_line("flight time", "s", &mut time, TOL_TIME));
         println!(
             "  |dT_h| max {} median {}   |dP_h| max {} median {}   |dPi| max {:.3e} median {:.3e}",
             max(&dth),
@@ -555,15 +640,24 @@ pub fn run(a: CrosscheckArgs) -> Result<(), CliError> {
         );
         let fold = |f: &dyn Fn(&Comparison) -> f64| cs.iter().map(|c| f(c)).fold(0.0, f64::max);
         println!(
-            "  pairing        release time max {:.3e} s, position {:.3e} m, velocity {:.3e} m/s; nozzle mismatches {}",
+            "  pairing        release time max {:.3e} s (bar {TOL_RELEASE_TIME:e}), position {:.3e} m (bar {TOL_LANDING}), velocity {:.3e} m/s (bar {TOL_RELEASE_VEL:e}); nozzle mismatches {}",
             fold(&|c| c.release_time),
             fold(&|c| c.release_pos),
             fold(&|c| c.release_vel),
             sum(&|c| c.nozzle_mismatch)
         );
         println!(
-            "  fate mismatches {fates}; hit flags differing {ha} within {BOUNDARY_BAND} m of a boundary, {hb} outside; targets differing {ta} near a boundary, {tb} not"
+            "  fate mismatches {fates}; hit flags differing {ha} within {BOUNDARY_BAND} m of a boundary (or an exempted parcel's error), {hb} outside; targets differing {ta} near a boundary, {tb} not"
         );
+        println!(
+            "  Pi beyond what dT_h, dP_h explain: max {:.3e} of w1 + w2 (bar {TOL_PI:e})",
+            fold(&|c| c.pi_unexplained)
+        );
+        for (k, c) in checks.iter().enumerate() {
+            if let Some(m) = pick(c).filter(|m| !m.passes()) {
+                println!("  design {k} fails: {}", m.failures().join(", "));
+            }
+        }
         if let Some((k, c)) = checks
             .iter()
             .enumerate()
@@ -626,20 +720,6 @@ mod tests {
         }
     }
 
-    fn core_rec(index: u32, landing: [f32; 2], t: f32, hit: bool) -> ParcelRecord<f32> {
-        ParcelRecord {
-            index,
-            nozzle: 1,
-            release_time: 0.5,
-            release_pos: [0.0, 0.0, 100.0],
-            release_vel: [0.0, 100.0, -100.0],
-            landing,
-            flight_time: t,
-            fate: Fate::Landed,
-            hit,
-        }
-    }
-
     fn ref_parcel(
         index: u32,
         landing: [f64; 2],
@@ -663,11 +743,38 @@ mod tests {
         }
     }
 
-    fn outcome(th: u32, ph: u32, pi: f32) -> Outcome<f32> {
+    /// The core's record of a parcel: the reference parcel `q` (pairing fields and fate)
+    /// landing at `landing` after `t` with hit flag `hit`.
+    fn core_rec(
+        q: &reference::RefParcel,
+        landing: [f32; 2],
+        t: f32,
+        hit: bool,
+    ) -> ParcelRecord<f32> {
+        ParcelRecord {
+            index: q.index,
+            nozzle: q.nozzle,
+            release_time: q.release_time as f32,
+            release_pos: q.release_pos.map(|x| x as f32),
+            release_vel: q.release_vel.map(|x| x as f32),
+            landing,
+            flight_time: t,
+            fate: Fate::Landed,
+            hit,
+        }
+    }
+
+    /// Pi of the seed weights for `th` of 2 targets and `ph` of `np` parcels.
+    fn pi_of(th: u32, ph: u32, np: usize) -> f64 {
+        (1.0 - th as f64 / 2.0) + (1.0 - ph as f64 / np as f64)
+    }
+
+    fn outcome(recs: &[ParcelRecord<f32>], th: u32) -> Outcome<f32> {
+        let ph = recs.iter().filter(|r| r.hit).count() as u32;
         Outcome {
-            n_physical: 2,
-            simulated: 2,
-            landed: 2,
+            n_physical: recs.len() as u64,
+            simulated: recs.len() as u32,
+            landed: recs.len() as u32,
             lost: 0,
             truncated: 0,
             step_limited: 0,
@@ -676,7 +783,7 @@ mod tests {
             parcels_hit: ph,
             pi1: 0.0,
             pi2: 0.0,
-            pi,
+            pi: pi_of(th, ph, recs.len()) as f32,
             steps: 20,
         }
     }
@@ -686,25 +793,31 @@ mod tests {
         hit: Vec<bool>,
         near: Vec<bool>,
     ) -> RefOutcome {
+        let th = hit.iter().filter(|h| **h).count() as u32;
+        let ph = parcels.iter().filter(|p| p.hit).count() as u32;
         RefOutcome {
-            n_physical: 2,
+            n_physical: parcels.len() as u64,
             simulated: parcels.len() as u32,
-            targets_hit: hit.iter().filter(|h| **h).count() as u32,
-            parcels_hit: parcels.iter().filter(|p| p.hit).count() as u32,
-            pi: 1.0,
+            targets_hit: th,
+            parcels_hit: ph,
+            pi: pi_of(th, ph, parcels.len()),
             parcels,
             target_hit: hit,
             target_near_boundary: near,
         }
     }
 
-    #[test]
-    fn comparison_applies_the_bar() {
-        // Agreement within the bar, one hit flag differing at the boundary: pass.
-        let recs = [
-            core_rec(0, [1.0, 2.0], 3.0, true),
-            core_rec(1, [5.0, 5.0], 3.0, false),
-        ];
+    /// Two targets 10 m apart, reach 2 m, seed weights.
+    const TARGETS: [[f64; 2]; 2] = [[1.0, 2.0], [5.0, 5.0]];
+    const CX: Context<'static> = Context {
+        targets: &TARGETS,
+        reach: 2.0,
+        weights: [1.0, 1.0],
+    };
+
+    /// A reference run and the core's records that agree with it within the bar (one hit flag
+    /// and one target differing at a boundary, allowed).
+    fn agreeing() -> (Vec<ParcelRecord<f32>>, RefOutcome) {
         let r = ref_outcome(
             vec![
                 ref_parcel(0, [1.0, 2.005], 3.0005, true, 0.5),
@@ -713,33 +826,120 @@ mod tests {
             vec![true, true],
             vec![false, true],
         );
-        let c = compare(&outcome(1, 1, 1.0), &recs, &[0], &r);
+        let recs = vec![
+            core_rec(&r.parcels[0], [1.0, 2.0], 3.0, true),
+            core_rec(&r.parcels[1], [5.0, 5.0], 3.0, false),
+        ];
+        (recs, r)
+    }
+
+    fn cmp(recs: &[ParcelRecord<f32>], r: &RefOutcome) -> Comparison {
+        compare(&outcome(recs, 1), recs, &[0], r, &CX)
+    }
+
+    #[test]
+    fn comparison_applies_the_bar() {
+        let (recs, r) = agreeing();
+        let c = cmp(&recs, &r);
         assert!(c.passes(), "{c:?}");
         assert_eq!((c.hit_diff_allowed, c.target_diff_allowed), (1, 1));
-        assert_eq!((c.d_th, c.d_ph), (-1, -1));
+        assert_eq!((c.d_th, c.d_ph, c.paired, c.unpaired), (-1, -1, 2, 0));
+        assert!(c.pi_unexplained <= TOL_PI, "{}", c.pi_unexplained);
         // The same hit difference far from a boundary fails.
         let mut r2 = r.clone();
         r2.parcels[1].boundary_margin = 0.5;
         r2.target_near_boundary[1] = false;
-        let c = compare(&outcome(1, 1, 1.0), &recs, &[0], &r2);
-        assert!(!c.passes());
+        let c = cmp(&recs, &r2);
+        assert_eq!(c.failures(), ["hit flags", "targets hit", "T_h", "P_h"]);
         assert_eq!((c.hit_diff_bad, c.target_diff_bad), (1, 1));
         // Landing 2 cm away, or flight time 2 ms off: fail.
         let mut r3 = r.clone();
         r3.parcels[0].landing = [1.0, 2.02];
-        assert!(!compare(&outcome(1, 1, 1.0), &recs, &[0], &r3).passes());
+        assert_eq!(cmp(&recs, &r3).failures(), ["landing point"]);
         let mut r4 = r.clone();
         r4.parcels[0].flight_time = 3.002;
-        assert!(!compare(&outcome(1, 1, 1.0), &recs, &[0], &r4).passes());
+        assert_eq!(cmp(&recs, &r4).failures(), ["flight time"]);
         // A different fate or nozzle: fail.
         let mut r5 = r.clone();
         r5.parcels[0].fate = RefFate::Lost;
-        let c = compare(&outcome(1, 1, 1.0), &recs, &[0], &r5);
+        let c = cmp(&recs, &r5);
         assert_eq!(c.fate_mismatch, 1);
-        assert!(!c.passes());
+        assert!(c.failures().contains(&"fate"), "{:?}", c.failures());
         let mut r6 = r;
         r6.parcels[1].nozzle = 0;
-        assert!(!compare(&outcome(1, 1, 1.0), &recs, &[0], &r6).passes());
+        assert_eq!(cmp(&recs, &r6).failures(), ["nozzle"]);
+    }
+
+    /// The pairing: release time, position and velocity beyond their bars, a record paired
+    /// with another index, a count difference: each fails, by name.
+    #[test]
+    fn comparison_checks_the_pairing() {
+        let (recs, r) = agreeing();
+        let mut a = recs.clone();
+        a[1].release_time += 1e-5;
+        assert_eq!(cmp(&a, &r).failures(), ["release time"]);
+        let mut a = recs.clone();
+        a[0].release_vel[1] += 1e-3;
+        assert_eq!(cmp(&a, &r).failures(), ["release velocity"]);
+        let mut a = recs.clone();
+        a[0].release_pos[2] += 0.02;
+        assert_eq!(cmp(&a, &r).failures(), ["release position"]);
+        let mut a = recs.clone();
+        a[1].index = 7;
+        let c = cmp(&a, &r);
+        assert_eq!((c.paired, c.unpaired), (1, 1));
+        assert!(c.failures().contains(&"unpaired parcels"));
+        // One record missing: unpaired (and the counts no longer explain the scores).
+        let c = compare(&outcome(&recs[..1], 1), &recs[..1], &[0], &r, &CX);
+        assert_eq!(c.unpaired, 1);
+        assert!(!c.passes());
+    }
+
+    /// Pi must differ from the reference's only by what the count differences explain:
+    /// a core Pi from a wrong formula (here `1 - T_h / (T_tot + 1)`) fails.
+    #[test]
+    fn comparison_checks_pi() {
+        let (recs, r) = agreeing();
+        let mut o = outcome(&recs, 1);
+        o.pi = ((1.0 - 1.0 / 3.0) + (1.0 - 0.5)) as f32;
+        let c = compare(&o, &recs, &[0], &r, &CX);
+        assert_eq!(c.failures(), ["Pi"]);
+        // P_h counted from the wrong set (every landed parcel): P_h and Pi fail.
+        let mut o = outcome(&recs, 1);
+        o.parcels_hit = 2;
+        o.pi = pi_of(1, 2, 2) as f32;
+        assert_eq!(
+            compare(&o, &recs, &[0], &r, &CX).failures(),
+            ["scores vs records"]
+        );
+    }
+
+    /// An f32 parcel exempted for grazing the drag crisis keeps its hit comparison: a hit flag
+    /// may differ only when its landing error reaches a hit boundary.
+    #[test]
+    fn exempted_parcels_keep_their_hit_comparison() {
+        let (mut recs, mut r) = agreeing();
+        // Parcel 0 grazes the crisis and lands 5 cm off (exempt, under the cap).
+        r.parcels[0].crisis_rate = 0.01;
+        r.parcels[0].landing = [1.0, 2.05];
+        // Its hit flag differs and its margin (0.03 m) is within its error: allowed.
+        recs[0].hit = false;
+        r.parcels[0].boundary_margin = 0.03;
+        let c = compare(&outcome(&recs, 1), &recs, &[0], &r, &CX);
+        assert_eq!(c.grazing_exempt, 1);
+        assert_eq!(c.hit_diff_allowed, 2, "{c:?}");
+        assert!(c.failures().is_empty(), "{:?}", c.failures());
+        // A target whose boundary passes within the parcel's error of its landing may differ
+        // too (reach 3 cm: target 0 is 5 cm from the reference landing).
+        let near = Context { reach: 0.03, ..CX };
+        let c = compare(&outcome(&recs, 0), &recs, &[], &r, &near);
+        assert_eq!((c.target_diff_allowed, c.target_diff_bad), (2, 0), "{c:?}");
+        assert!(c.failures().is_empty(), "{:?}", c.failures());
+        // The same difference 0.5 m from any boundary is not explained by a 5 cm error.
+        r.parcels[0].boundary_margin = 0.5;
+        let c = compare(&outcome(&recs, 1), &recs, &[0], &r, &CX);
+        assert_eq!(c.hit_diff_bad, 1);
+        assert!(c.failures().contains(&"hit flags"));
     }
 
     #[test]

@@ -8,7 +8,8 @@
 # (scoring), in that order unless modules are named. Each mutant is tested by the core's own
 # tests only (`cargo test -p cropdust-core --lib --tests`: unit tests and core/tests/*, no
 # doc tests, no host crosscheck), so a mutant the host's crosscheck would catch but the core's
-# tests miss counts as missed: that is the point. Results go to mutants.out/<module>/ (missed.txt,
+# tests miss counts as missed: that is the point. Results go to
+# target/mutants/<module>/mutants.out/ (missed.txt,
 # caught.txt, timeout.txt, unviable.txt) and one summary line per module is printed:
 #   <module>: tried N, caught C, missed M, timed out T, unviable U
 #
@@ -36,16 +37,16 @@ while [ $# -gt 0 ]; do
 done
 [ ${#modules[@]} -gt 0 ] || modules=(drag targets ga release eval timing)
 
-# The module's source files, and for eval/timing only their scoring functions (the rest of
-# those modules is the integrator and the planner's search, covered by other tests).
+# The module's source files (`--file`), and for eval and timing only their scoring functions
+# (`--re` on the mutant's name, "... in Type::function"): the rest of those modules is the
+# integrator and the planner's search, covered by other tests. The folder forms (eval/, timing/)
+# are for when those modules are split into folders.
 filters() {
   case "$1" in
-    drag | targets | ga | release) echo "--file core/src/$1.rs" ;;
-    eval)
-      # eval.rs or eval/ (the module may be a folder): the scoring of a retired parcel and Pi.
-      echo "--file core/src/eval.rs --file core/src/eval/*.rs --re fn\\s+(evaluate|score|finish|pi)\\b --re Outcome"
-      ;;
-    timing) echo "--file core/src/timing.rs --file core/src/timing/*.rs --re fn\\s+(pi|score\\w*)\\b" ;;
+    drag | targets | ga | release) f=(--file "core/src/$1.rs") ;;
+    eval) f=(--file core/src/eval.rs --file 'core/src/eval/*.rs'
+      --re 'Evaluator<.*>::(evaluate|score|finish)$') ;;
+    timing) f=(--file core/src/timing.rs --file 'core/src/timing/*.rs' --re '::(pi|score[a-z_]*)$') ;;
     *)
       echo "unknown module $1 (drag, targets, ga, release, eval, timing)" >&2
       exit 2
@@ -56,15 +57,20 @@ filters() {
 export CARGO_PROFILE_TEST_OPT_LEVEL="${CARGO_PROFILE_TEST_OPT_LEVEL:-1}"
 export CARGO_PROFILE_TEST_DEBUG="${CARGO_PROFILE_TEST_DEBUG:-0}"
 for m in "${modules[@]}"; do
-  f=$(filters "$m")
-  out="mutants.out/$m"
+  filters "$m"
+  out="target/mutants/$m"
   mkdir -p "$out"
-  # shellcheck disable=SC2086 # the filters are words
-  cargo mutants --package cropdust-core $f \
+  cargo mutants --package cropdust-core "${f[@]}" \
     --timeout "${MUTANTS_TIMEOUT:-300}" --jobs "${MUTANTS_JOBS:-1}" \
-    --output "$out" --no-shuffle \
+    --output "$out" \
     --cargo-test-arg=--lib --cargo-test-arg=--tests \
-    "${extra[@]}" || true # exit code 2 means some mutants were missed: reported below
+    ${extra[@]+"${extra[@]}"} && rc=0 || rc=$?
+  # 2: some mutants missed, 3: some timed out (both reported below); anything else is a failure.
+  case $rc in 0 | 2 | 3) ;; *)
+    echo "cargo mutants failed on $m (exit code $rc); see $out" >&2
+    exit 1
+    ;;
+  esac
   d="$out/mutants.out"
   count() { [ -f "$d/$1.txt" ] && wc -l <"$d/$1.txt" | tr -d ' ' || echo 0; }
   c=$(count caught) ms=$(count missed) t=$(count timeout) u=$(count unviable)

@@ -119,7 +119,13 @@ fn fixed_point_evaluator_against_f64() {
     // Scores: T_h and P_h measured identical in every design, Pi within 3e-10; allowed: one
     // target or parcel of difference (a parcel at a hit boundary), and Pi within 1e-8 (30x the
     // measured figure) of what those differences explain.
-    for (k, ((&dth, &dph), &dpi)) in r.targets_hit.iter().zip(&r.parcels_hit).zip(&r.pi).enumerate() {
+    for (k, ((&dth, &dph), &dpi)) in r
+        .targets_hit
+        .iter()
+        .zip(&r.parcels_hit)
+        .zip(&r.pi)
+        .enumerate()
+    {
         let explained = dth as f64 / 1000.0 + dph as f64 / budget as f64;
         assert!(
             dth <= 1 && dph <= 1 && dpi <= explained + PI_ROUNDING,

@@ -234,7 +234,10 @@ mod tests {
                 let re = b * side;
                 let want = model_cd(re);
                 let law = chow_cd(re);
-                assert!((law / want - 1.0).abs() < 1e-12, "law Re {re}: {law} vs {want}");
+                assert!(
+                    (law / want - 1.0).abs() < 1e-12,
+                    "law Re {re}: {law} vs {want}"
+                );
                 let law32 = chow_cd(re as f32) as f64;
                 assert!((law32 / want - 1.0).abs() < 2e-6, "f32 law Re {re}");
                 // The kernel: f = kd Cd(Re) |u| with |u| = Re / c_R, for several radii.
@@ -245,10 +248,16 @@ mod tests {
                     let want_f = kd * want * u;
                     let m64 = DragModel::new(radius, rho_p, rho_a, mu);
                     let got = m64.factor(u * u);
-                    assert!((got / want_f - 1.0).abs() < 1e-9, "f64 kernel R {radius} Re {re}");
+                    assert!(
+                        (got / want_f - 1.0).abs() < 1e-9,
+                        "f64 kernel R {radius} Re {re}"
+                    );
                     let m32 = DragModel::new(radius as f32, 1000.0, 1.225, 1.8e-5);
                     let got32 = m32.factor((u * u) as f32) as f64;
-                    assert!((got32 / want_f - 1.0).abs() < 2e-6, "f32 kernel R {radius} Re {re}");
+                    assert!(
+                        (got32 / want_f - 1.0).abs() < 2e-6,
+                        "f32 kernel R {radius} Re {re}"
+                    );
                     checked += 1;
                 }
             }

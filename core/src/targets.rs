@@ -554,7 +554,8 @@ mod tests {
                 let mut alone = f.clone();
                 alone.clear_hits();
                 let any = alone.hit(x, y);
-                let this: std::vec::Vec<bool> = (0..f.len()).map(|i| near(&f, h, x, y, i)).collect();
+                let this: std::vec::Vec<bool> =
+                    (0..f.len()).map(|i| near(&f, h, x, y, i)).collect();
                 assert_eq!(marked(&alone), this, "trial {trial} query {q} alone");
                 assert_eq!(any, this.iter().any(|&b| b));
                 // Sorted positions of this query's hits spanning more than one bitset word.
@@ -575,6 +576,9 @@ mod tests {
             }
             assert_eq!(f.hit_count() as usize, want.iter().filter(|&&b| b).count());
         }
-        assert!(words_crossed > 100, "only {words_crossed} queries crossed a word");
+        assert!(
+            words_crossed > 100,
+            "only {words_crossed} queries crossed a word"
+        );
     }
 }

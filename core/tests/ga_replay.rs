@@ -157,10 +157,17 @@ fn replay_matches(st: Settings, bounds: [(f64, f64); NV]) -> Replay {
         let rec = ga.tell(&new).unwrap();
         let drawn_from = r.interval;
         r.rank();
-        assert_eq!(rec.best_cost.to_bits(), r.costs[0].to_bits(), "generation {g}");
+        assert_eq!(
+            rec.best_cost.to_bits(),
+            r.costs[0].to_bits(),
+            "generation {g}"
+        );
         assert_eq!(rec.best, r.genes[0], "generation {g}");
         let mean = r.costs.iter().sum::<f64>() / r.costs.len() as f64;
-        assert!((rec.mean_cost - mean).abs() <= 1e-12 * mean.abs(), "generation {g}");
+        assert!(
+            (rec.mean_cost - mean).abs() <= 1e-12 * mean.abs(),
+            "generation {g}"
+        );
         assert_eq!(rec.interval, drawn_from, "generation {g}: interval");
         let (parents, pcosts) = ga.parents();
         assert_eq!(parents, &r.genes[..st.parents]);

@@ -39,7 +39,11 @@ fn designs(n: usize, seed: u64) -> Vec<Design<f64>> {
 }
 
 /// What the test recomputes for one design: `(T_h, P_h, P_tot)`.
-fn recount(ev: &SeedEvaluator<f64>, d: &Design<f64>, recs: &[ParcelRecord<f64>]) -> (u32, u32, u32) {
+fn recount(
+    ev: &SeedEvaluator<f64>,
+    d: &Design<f64>,
+    recs: &[ParcelRecord<f64>],
+) -> (u32, u32, u32) {
     let s = ev.scenario();
     let h = s.beta * d.radius + s.target_radius;
     let field = ev.field();
@@ -85,9 +89,21 @@ fn check_designs(horizon: Horizon<f64>, n: usize, seed: u64) -> (u32, u32) {
             1.0 - ph as f64 / p_tot as f64
         };
         let pi = W1 * term1 + W2 * term2;
-        assert!((o.pi1 - term1).abs() <= 1e-15, "design {k}: pi1 {} vs {term1}", o.pi1);
-        assert!((o.pi2 - term2).abs() <= 1e-15, "design {k}: pi2 {} vs {term2}", o.pi2);
-        assert!((o.pi - pi).abs() <= 1e-14, "design {k}: Pi {} vs {pi}", o.pi);
+        assert!(
+            (o.pi1 - term1).abs() <= 1e-15,
+            "design {k}: pi1 {} vs {term1}",
+            o.pi1
+        );
+        assert!(
+            (o.pi2 - term2).abs() <= 1e-15,
+            "design {k}: pi2 {} vs {term2}",
+            o.pi2
+        );
+        assert!(
+            (o.pi - pi).abs() <= 1e-14,
+            "design {k}: Pi {} vs {pi}",
+            o.pi
+        );
         assert!((0.0..=W1 + W2).contains(&o.pi));
         partial += (th > 0 && th < o.targets_total && ph > 0 && ph < p_tot) as u32;
         empty += (p_tot == 0) as u32;
@@ -106,7 +122,10 @@ fn pi_equals_the_model_formula_recomputed_from_the_records() {
         60,
         19,
     );
-    assert!(partial >= 10, "only {partial} designs hit part of the field");
+    assert!(
+        partial >= 10,
+        "only {partial} designs hit part of the field"
+    );
 }
 
 /// The script's horizon (scored at the ground projection at `T`), including parcels still in

@@ -201,8 +201,14 @@ impl Comparison {
             (self.release_vel <= TOL_RELEASE_VEL, "release velocity"),
             (self.hit_diff_bad == 0, "hit flags"),
             (self.target_diff_bad == 0, "targets hit"),
-            (self.d_th.unsigned_abs() <= self.target_diff_allowed as u64, "T_h"),
-            (self.d_ph.unsigned_abs() <= self.hit_diff_allowed as u64, "P_h"),
+            (
+                self.d_th.unsigned_abs() <= self.target_diff_allowed as u64,
+                "T_h",
+            ),
+            (
+                self.d_ph.unsigned_abs() <= self.hit_diff_allowed as u64,
+                "P_h",
+            ),
             (self.count_mismatch == 0, "scores vs records"),
             (self.pi_unexplained <= TOL_PI, "Pi"),
             (self.grazing_max_landing <= GRAZING_CAP, "grazing cap"),
@@ -404,9 +410,8 @@ pub fn check_design(
         n_physical: r.n_physical,
         f32: (o32.simulated == n).then(|| compare(&o32, &r32, &h32, &r, &cx)),
         f64: (o64.simulated == n).then(|| compare(&o64, &r64, &h64, &r, &cx)),
-        fixed: fx.and_then(|(o, rs, hs)| {
-            (o.simulated == n).then(|| compare(&o, &rs, &hs, &r, &cx))
-        }),
+        fixed: fx
+            .and_then(|(o, rs, hs)| (o.simulated == n).then(|| compare(&o, &rs, &hs, &r, &cx))),
         ref_steps,
         slow_crossings: r
             .parcels
@@ -483,9 +488,13 @@ type Column = (&'static str, fn(&Comparison) -> String);
 /// one table gives both the header and the rows.
 const COMPARISON_COLUMNS: [Column; 15] = [
     ("max_landing_m", |m| format!("{:e}", max(&m.landing))),
-    ("median_landing_m", |m| format!("{:e}", median(&mut m.landing.clone()))),
+    ("median_landing_m", |m| {
+        format!("{:e}", median(&mut m.landing.clone()))
+    }),
     ("max_time_s", |m| format!("{:e}", max(&m.time))),
-    ("median_time_s", |m| format!("{:e}", median(&mut m.time.clone()))),
+    ("median_time_s", |m| {
+        format!("{:e}", median(&mut m.time.clone()))
+    }),
     ("fate_mismatch", |m| m.fate_mismatch.to_string()),
     ("hit_diff_allowed", |m| m.hit_diff_allowed.to_string()),
     ("hit_diff_bad", |m| m.hit_diff_bad.to_string()),
@@ -515,7 +524,11 @@ fn write_csv(p: &std::path::Path, checks: &[DesignCheck]) -> Result<(), CliError
         .map(String::from),
     );
     for prec in ["f32", "f64"] {
-        header.extend(COMPARISON_COLUMNS.iter().map(|(f, _)| format!("{prec}_{f}")));
+        header.extend(
+            COMPARISON_COLUMNS
+                .iter()
+                .map(|(f, _)| format!("{prec}_{f}")),
+        );
     }
     w.write_record(&header).map_err(fail)?;
     for (k, c) in checks.iter().enumerate() {
@@ -627,7 +640,10 @@ pub fn run(a: CrosscheckArgs) -> Result<(), CliError> {
                 "  (diagnostic: slowest drag-crisis crossing among them |d ln Re/dt| = {slow:.3e} /s; parcels crossing Re = 3e5 slower than {SLOW_CROSSING} /s in all designs: {all})"
             );
         }
-        println!("{}", stat_line("landing point", "m", &mut land, TOL_LANDING));
+        println!(
+            "{}",
+            stat_line("landing point", "m", &mut land, TOL_LANDING)
+        );
         println!("{}", stat_line("flight time", "s", &mut time, TOL_TIME));
         println!(
             "  |dT_h| max {} median {}   |dP_h| max {} median {}   |dPi| max {:.3e} median {:.3e}",

@@ -120,7 +120,9 @@ fn expect(s: &Scenario<f64>, d: &[f64; NVARS]) -> Expect {
         }
     }
     let window = v.t_f - v.t_i;
-    let n = v.zeta * window / (4.0 / 3.0 * std::f64::consts::PI * v.radius.powi(3));
+    // Divided by R one factor at a time, as documented for `parcel_count` (R^3 of a tiny
+    // radius would underflow to zero and give 0/0 for zeta = 0).
+    let n = v.zeta * window / (4.0 / 3.0 * std::f64::consts::PI * v.radius) / v.radius / v.radius;
     let too_many = Error::Capacity {
         what: "parcels",
         needed: u32::MAX,

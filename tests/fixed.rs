@@ -4,8 +4,8 @@
 //!
 //! Prints the landing-error distribution, the flight-time error and the `T_h`, `P_h`, `Pi`
 //! differences (`cargo test -p cropdust-tests --test fixed -- --nocapture`) and asserts the
-//! tolerances it meets (measured on 40 designs x 64 parcels; each bar is the measured figure with
-//! the margin stated beside it): median landing and flight-time errors; all but at most 2 parcels
+//! tolerances it meets (measured on 40 designs x 64 parcels; the margins are stated beside the
+//! bars): median landing error below 0.1 mm and flight-time error below 10 us; all but at most 2 parcels
 //! within MODEL.md's bar (1 cm, 1 ms; the measured exceptions are one long drift at 1.1 cm, held
 //! to 2 cm, and one parcel whose trajectory takes another branch, which must come within 1 cm
 //! when its design is re-run with a tighter step tolerance); the same fate for every parcel;
@@ -16,9 +16,9 @@ use cropdust_core::fixed::Fx;
 use cropdust_core::{Scenario, Scheme};
 use cropdust_tests::{fixed_vs_f64, median_max, random_designs, real_vs_f64, real_vs_f64_in};
 
-/// Median landing error bar, m: 10x the measured median (MEASURED_L).
+/// Median landing error bar, m (the test prints the measured median beside it).
 const MEDIAN_LANDING: f64 = 1e-4;
-/// Median flight-time error bar, s: 10x the measured median (MEASURED_T).
+/// Median flight-time error bar, s (the test prints the measured median beside it).
 const MEDIAN_TIME: f64 = 1e-5;
 /// Landing error allowed to the long drifts, m (1.1 cm measured, margin 1.8x).
 const DRIFT_CAP: f64 = 0.02;
@@ -77,7 +77,7 @@ fn fixed_point_evaluator_against_f64() {
     // same branch under 1e-5 relative changes of the drag: an integrator event miss that depends
     // on the step sequence, not on the number type. FIXED_DEBUG=1 prints every parcel beyond 1 cm.
     //
-    // So the bar is: medians MEDIAN_MARGIN x above the measured ones; every parcel within
+    // So the bar is: the medians below MEDIAN_LANDING and MEDIAN_TIME; every parcel within
     // DRIFT_CAP (the long drift, 1.1 cm measured, with 1.8x margin) except at most one branch
     // miss, and that one is checked to be an integrator event miss: re-run with the tighter
     // tolerance, its design's parcels are all within 1 cm.

@@ -130,7 +130,7 @@ fn expect(s: &Scenario<f64>, d: &[f64; NVARS]) -> Expect {
     };
     let count = if window <= 0.0 {
         Expect::Ok
-    } else if !(n < 1.0e18) && n <= 1.0e20 {
+    } else if (1.0e18..=1.0e20).contains(&n) {
         // Within rounding of the limit (the evaluated type rounds differently): either.
         Expect::Either(Box::new(Expect::Ok), too_many)
     } else if n.is_nan() || n > 1.0e20 {
@@ -182,19 +182,16 @@ fn check<R: cropdust_core::Real>(s: &Scenario<f64>, d: &[f64; NVARS]) -> Result<
         res.map(|o| o.pi.to_f64()),
         d.cast::<f64>().to_array()
     );
-    match res {
-        Ok(o) => {
-            let pi = o.pi.to_f64();
-            prop_assert!((0.0..=2.0).contains(&pi), "Pi = {pi}");
-            prop_assert!(o.pi1.is_finite() && o.pi2.is_finite());
-            prop_assert_eq!(
-                o.landed + o.lost + o.truncated + o.step_limited,
-                o.simulated
-            );
-            prop_assert_eq!(n, o.simulated);
-            prop_assert!(all_finite, "a scored parcel has a non-finite landing");
-        }
-        Err(_) => {}
+    if let Ok(o) = res {
+        let pi = o.pi.to_f64();
+        prop_assert!((0.0..=2.0).contains(&pi), "Pi = {pi}");
+        prop_assert!(o.pi1.is_finite() && o.pi2.is_finite());
+        prop_assert_eq!(
+            o.landed + o.lost + o.truncated + o.step_limited,
+            o.simulated
+        );
+        prop_assert_eq!(n, o.simulated);
+        prop_assert!(all_finite, "a scored parcel has a non-finite landing");
     }
     Ok(())
 }

@@ -1086,7 +1086,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
         let p = &s.physics;
         let dynamics = Dynamics {
             g: p.g,
-            drag: DragModel::new(design.radius, p.rho_p, p.rho_a, p.mu_f),
+            drag: DragModel::for_physics(p, design.radius),
             wind: WindModel::new(&s.wind),
         };
         check_stability(s, design, &dynamics)?;

@@ -4,6 +4,7 @@
 //! Both are plain data, generic over the [`Real`] type, with `f64`-free defaults for the seed
 //! (`Scenario::seed()`), and validated before use (`Scenario::validate`, `Design::validate`).
 
+pub use crate::drag::DragLaw;
 use crate::error::{Error, finite, non_negative, positive};
 use crate::real::{Real, k};
 
@@ -141,6 +142,9 @@ pub struct Physics<R> {
     pub rho_p: R,
     /// Air viscosity, Pa s (1.8e-5).
     pub mu_f: R,
+    /// The drag law: Chow's (MODEL.md 1, the default) or the standard sphere curve for spray
+    /// droplets (MODEL.md 12).
+    pub drag: DragLaw,
 }
 
 impl<R: Real> Default for Physics<R> {
@@ -150,6 +154,7 @@ impl<R: Real> Default for Physics<R> {
             rho_a: k!(1.225),
             rho_p: k!(1000.0),
             mu_f: k!(1.8e-5),
+            drag: DragLaw::Chow,
         }
     }
 }
@@ -416,6 +421,7 @@ impl<R: Real> Scenario<R> {
                 rho_a: c(self.physics.rho_a),
                 rho_p: c(self.physics.rho_p),
                 mu_f: c(self.physics.mu_f),
+                drag: self.physics.drag,
             },
             wind: Wind {
                 constant: self.wind.constant.map(c),

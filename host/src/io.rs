@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use cropdust_core::scenario::LogLaw;
+use cropdust_core::scenario::{DragLaw, LogLaw};
 use cropdust_core::{Design, Horizon, NVARS, Noise, Nozzles, Scenario, Scheme, VAR_NAMES};
 use serde::Deserialize;
 
@@ -115,6 +115,15 @@ struct PhysicsFile {
     rho_a: Option<f64>,
     rho_p: Option<f64>,
     mu_f: Option<f64>,
+    drag: Option<DragName>,
+}
+
+/// `physics.drag` (MODEL.md 1 and 12).
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "lowercase")]
+enum DragName {
+    Chow,
+    Sphere,
 }
 
 #[derive(Deserialize)]
@@ -304,6 +313,12 @@ pub fn parse_scenario(text: &str, p: &Path) -> Result<HostScenario, CliError> {
         set(&mut s.physics.rho_a, ph.rho_a);
         set(&mut s.physics.rho_p, ph.rho_p);
         set(&mut s.physics.mu_f, ph.mu_f);
+        if let Some(d) = ph.drag {
+            s.physics.drag = match d {
+                DragName::Chow => DragLaw::Chow,
+                DragName::Sphere => DragLaw::Sphere,
+            };
+        }
     }
     if let Some(w) = f.wind {
         set(&mut s.wind.constant[0], w.x);
@@ -578,6 +593,8 @@ pub fn scenario_toml(h: &HostScenario) -> String {
         f(p.rho_p),
         f(p.mu_f)
     ));
+    o.push_str("# Drag law: \"chow\" (MODEL.md 1, the seed's) or \"sphere\" (the standard sphere curve for\n# spray droplets, MODEL.md 12; neither models drops above ~1.5 mm flattening).\n");
+    o.push_str(&format!("drag = \"{}\"\n", p.drag.name()));
     let w = &s.wind;
     o.push_str("\n[wind]\n# Constant wind vector, m/s.\n");
     o.push_str(&format!(
@@ -882,6 +899,7 @@ mod tests {
     fn every_field_round_trips() {
         let mut s = Scenario::<f64>::seed();
         s.physics.g = 9.7;
+        s.physics.drag = DragLaw::Sphere;
         s.wind.constant = [1.5, -2.0, 0.25];
         s.wind.log_law = Some(LogLaw {
             u_star: 0.3,
@@ -959,6 +977,8 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("scheme.dt is not a setting"), "{e}");
+        let e = parse("[physics]\ndrag = \"stokes\"\n").unwrap_err().to_string();
+        assert!(e.contains("stokes") && e.contains("sphere"), "{e}");
         let e = parse("noise = \"gaussian\"\n").unwrap_err().to_string();
         assert!(e.contains("gaussian") && e.contains("isotropic"), "{e}");
         let e = parse("[targets]\nkind = \"points\"\npoints = []\n")

@@ -6,6 +6,7 @@ pub mod animate;
 pub mod batch;
 pub mod cli_error;
 pub mod crosscheck;
+pub mod drag_study;
 pub mod io;
 pub mod optimize;
 pub mod plot;

@@ -4,11 +4,12 @@
 //! (CORE-API.md: `Xoshiro128PlusPlus::seed_from_u64`, `unit_from_bits(next_u32())`), so that the
 //! same parcels (same index, same release time, same noise) can be compared one by one. Everything
 //! else is its own code: aircraft kinematics (closed-form Rodrigues rotation and its exact
-//! integral), Chow's drag, the wind, a classical RK4 with step doubling (Richardson error estimate,
-//! local extrapolation, tight tolerance), landing located by Newton iterations on re-integrated
+//! integral), the drag laws (Chow's, MODEL.md 1, and the standard sphere curve, MODEL.md 12),
+//! the wind, a classical RK4 with step doubling (Richardson error estimate, local extrapolation,
+//! tight tolerance), landing located by Newton iterations on re-integrated
 //! sub-steps, and a brute-force hit test over every (parcel, target) pair.
 
-use cropdust_core::scenario::DiskTargets;
+use cropdust_core::scenario::{DiskTargets, DragLaw};
 use cropdust_core::{Design, Horizon, Noise, Nozzles, Real, Scenario};
 use rand_core::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro128PlusPlus;
@@ -180,6 +181,19 @@ pub fn chow_cd(re: f64) -> f64 {
     }
 }
 
+/// The standard sphere curve (MODEL.md 12) for `Re > 0`: Schiller-Naumann up to Re 1000, 0.44 to
+/// the crisis, Chow's branches above it.
+pub fn sphere_cd(re: f64) -> f64 {
+    if re <= 1000.0 {
+        24.0 / re * (1.0 + 0.15 * re.powf(0.687))
+    } else if re <= CRISIS {
+        0.44
+    } else {
+        chow_cd(re)
+    }
+}
+
+
 /// The uniform `[0, 1)` number of the shared stream rule.
 fn uniform(s: &mut Xoshiro128PlusPlus) -> f64 {
     f64::unit_from_bits(s.next_u32())
@@ -311,7 +325,8 @@ struct Parcel<'a> {
     k_drag: f64,
     /// `2 R rho_a / mu_f`: Re per unit relative speed.
     re_per_speed: f64,
-    /// `Cd |u|` in the Stokes branch (Re <= 1): `24 mu_f / (2 R rho_a)`.
+    /// `Cd |u|` in the Stokes limit (Chow's Re <= 1 branch; the sphere law's `24 / Re` part):
+    /// `24 mu_f / (2 R rho_a)`.
     stokes_cd_speed: f64,
 }
 
@@ -342,10 +357,14 @@ impl<'a> Parcel<'a> {
         let u = sub(self.wind(y[2]), v);
         let s = norm(u);
         let re = self.re_per_speed * s;
-        let cd_s = if re <= 1.0 {
-            self.stokes_cd_speed
-        } else {
-            chow_cd(re) * s
+        let cd_s = match self.sc.physics.drag {
+            DragLaw::Chow if re <= 1.0 => self.stokes_cd_speed,
+            DragLaw::Chow => chow_cd(re) * s,
+            // 24 / Re (1 + 0.15 Re^0.687) s, finite as s -> 0: 24 s / Re is the Stokes term.
+            DragLaw::Sphere if re <= 1000.0 => {
+                self.stokes_cd_speed * (1.0 + 0.15 * re.powf(0.687))
+            }
+            DragLaw::Sphere => sphere_cd(re) * s,
         };
         let f = self.k_drag * cd_s;
         [
@@ -512,6 +531,25 @@ impl<'a> Parcel<'a> {
         }
         y
     }
+}
+
+/// A drop of radius `radius` released at rest `height` metres above the ground, in the scenario's
+/// physics and wind (`cropdust study drag` uses still air): its fall time and its speed on
+/// landing, or `None` when it is still airborne after `tau_max` seconds. Integrated to the
+/// reference's tolerance, landing by Newton on z = 0.
+pub fn fall_from_rest(
+    sc: &Scenario<f64>,
+    radius: f64,
+    height: f64,
+    tau_max: f64,
+) -> Option<(f64, f64)> {
+    let p = Parcel::new(sc, radius);
+    let (y, t, landed, _, _) = p.fly_diag(
+        [0.0, 0.0, height, 0.0, 0.0, 0.0],
+        tau_max,
+        RefTolerance::default(),
+    );
+    landed.then(|| (t, norm([y[3], y[4], y[5]])))
 }
 
 /// The parcel count `N = floor(zeta (T_f - T_i) / V)` (0 when `T_f <= T_i`).
@@ -745,6 +783,34 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn sphere_law_and_its_terminal_velocity() {
+        // MODEL.md 12's branches.
+        assert!((sphere_cd(10.0) - 2.4 * (1.0 + 0.15 * 10f64.powf(0.687))).abs() < 1e-12);
+        assert_eq!(sphere_cd(5e4), 0.44);
+        assert_eq!(sphere_cd(1e6), chow_cd(1e6));
+        let step = sphere_cd(1000.0 + 1e-9) / sphere_cd(1000.0) - 1.0;
+        assert!(step > 0.0 && step < 5e-3, "{step}");
+        // A 0.3 mm drop settles at 1.17 m/s (Gunn and Kinzer 1949; 0.953 with Chow's law), and
+        // the reference agrees with the core's kernel (independent code) to 1e-6.
+        let mut sc = seed();
+        sc.physics.drag = DragLaw::Sphere;
+        let r = 1.5e-4;
+        let (_, v) = fall_from_rest(&sc, r, 20.0, 100.0).unwrap();
+        assert!((v / 1.17 - 1.0).abs() < 0.01, "{v}");
+        let p = &sc.physics;
+        let core = cropdust_core::drag::DragModel::for_physics(p, r).terminal_speed(p.g);
+        assert!((v / core - 1.0).abs() < 1e-6, "{v} vs {core}");
+        let (_, chow) = fall_from_rest(&seed(), r, 20.0, 100.0).unwrap();
+        assert!((chow - 0.953).abs() < 1e-3, "{chow}");
+        // Stokes limit: both laws give Stokes' terminal velocity for a 5 um droplet.
+        let tiny = 5e-6;
+        let vt = 2.0 * tiny * tiny * p.rho_p * p.g / (9.0 * p.mu_f);
+        let sl = Parcel::new(&sc, tiny);
+        let (y, _, _, _) = sl.fly([0.0, 0.0, 10.0, 0.0, 0.0, 0.0], 1.0, RefTolerance::default());
+        assert!(((-y[5]) / vt - 1.0).abs() < 5e-3, "{} {vt}", -y[5]);
     }
 
     #[test]

@@ -2,7 +2,8 @@
 //!
 //! `study ga` compares, at equal numbers of evaluations and over several GA seeds, the best cost
 //! Pi found by the seed GA (MODEL.md 6), the same GA without re-adaptation, and random search
-//! (uniform in the bounds). Figures are measured on every run; nothing is stored.
+//! (uniform in the bounds). Figures are measured on every run; nothing is stored. `study drag`
+//! (module [`crate::drag_study`]) compares the drag laws on water drops.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -33,6 +34,9 @@ pub struct StudyArgs {
 pub enum StudyCommand {
     /// GA quality: seed GA vs GA without re-adaptation vs random search, equal evaluations.
     Ga(GaStudyArgs),
+    /// Drag laws on water drops: terminal velocity and fall time against diameter for Chow's
+    /// law and the standard sphere curve (MODEL.md 1, 12), with measured terminal velocities.
+    Drag(crate::drag_study::DragStudyArgs),
 }
 
 /// Arguments of `cropdust study ga`.
@@ -70,6 +74,7 @@ pub struct GaStudyArgs {
 pub fn run(a: StudyArgs) -> Result<(), CliError> {
     match a.which {
         StudyCommand::Ga(g) => run_ga(&g),
+        StudyCommand::Drag(d) => crate::drag_study::run(&d),
     }
 }
 

@@ -433,7 +433,7 @@ mod law_tests {
     /// `e / (1 + n)` with `n = d ln(Cd Re) / d ln Re` between 0.2 and 0.7 here, so at most about
     /// 4 %, plus the data's scatter of about 1 %. At 0.1 mm (Re 1.7) the bound is 9 %: there the
     /// standard curve itself (and the Stokes-Oseen theory) gives 0.25 m/s against the measured
-    /// 0.27; the law sits 7.7 % below the data point, a known departure of the smallest measured
+    /// 0.27; the law sits 8.2 % below the data point, a known departure of the smallest measured
     /// drops from the standard curve. Above 1.5 mm drops flatten and fall slower than a rigid
     /// sphere, which neither law models (2.0 mm: the sphere law is 6-7 % fast), so the table
     /// stops at 1.4 mm.

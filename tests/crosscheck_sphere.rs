@@ -41,11 +41,17 @@ fn sphere_scenario_round_trips_through_scenario_show() {
     let f = sphere_file(&dir);
     let o = cropdust(&["scenario", "show", "--scenario", &f]);
     let text = String::from_utf8_lossy(&o.stdout).to_string();
-    assert!(o.status.success() && text.contains("drag = \"sphere\""), "{text}");
+    assert!(
+        o.status.success() && text.contains("drag = \"sphere\""),
+        "{text}"
+    );
     let back = dir.path().join("back.toml");
     std::fs::write(&back, &text).unwrap();
     let o2 = cropdust(&["scenario", "show", "--scenario", back.to_str().unwrap()]);
-    assert_eq!(String::from_utf8_lossy(&o2.stdout), text.replace(&f, back.to_str().unwrap()));
+    assert_eq!(
+        String::from_utf8_lossy(&o2.stdout),
+        text.replace(&f, back.to_str().unwrap())
+    );
     let seed = cropdust(&["scenario", "show"]);
     assert!(String::from_utf8_lossy(&seed.stdout).contains("drag = \"chow\""));
     let bad = dir.path().join("bad.toml");
@@ -53,7 +59,10 @@ fn sphere_scenario_round_trips_through_scenario_show() {
     let o = cropdust(&["scenario", "show", "--scenario", bad.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("newton") && err.trim().lines().count() == 1, "{err}");
+    assert!(
+        err.contains("newton") && err.trim().lines().count() == 1,
+        "{err}"
+    );
 }
 
 #[test]
@@ -75,10 +84,31 @@ fn sphere_droplets_within_the_bar() {
     for radius in ["5e-5", "1e-4", "2e-4"] {
         let r = format!("R={radius}");
         let o = cropdust(&[
-            "crosscheck", "--scenario", &f, "--budget", "100", "--set", &r, "--set",
-            "v_plane=10", "--set", "omega_x=0", "--set", "omega_y=0", "--set", "omega_z=0.05",
-            "--set", "r_z=10", "--set", "zeta=1e-6", "--set", "T_i=0.1", "--set", "T_f=0.6",
-            "--set", "v_drop=15",
+            "crosscheck",
+            "--scenario",
+            &f,
+            "--budget",
+            "100",
+            "--set",
+            &r,
+            "--set",
+            "v_plane=10",
+            "--set",
+            "omega_x=0",
+            "--set",
+            "omega_y=0",
+            "--set",
+            "omega_z=0.05",
+            "--set",
+            "r_z=10",
+            "--set",
+            "zeta=1e-6",
+            "--set",
+            "T_i=0.1",
+            "--set",
+            "T_f=0.6",
+            "--set",
+            "v_drop=15",
         ]);
         let (ok, report) = passes(&o);
         assert!(ok, "R = {radius}: {report}");

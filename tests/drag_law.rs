@@ -9,7 +9,8 @@ use cropdust_tests::random_designs;
 fn records<R: Real>(s: &Scenario<R>, d: &Design<R>) -> Vec<ParcelRecord<R>> {
     let mut ev = SeedEvaluator::<R>::new(s).unwrap();
     let mut v = Vec::new();
-    ev.evaluate(d, &mut |r: &ParcelRecord<R>| v.push(*r)).unwrap();
+    ev.evaluate(d, &mut |r: &ParcelRecord<R>| v.push(*r))
+        .unwrap();
     v.sort_by_key(|r| r.index);
     v
 }
@@ -57,7 +58,8 @@ fn sphere_droplets_land_sooner() {
             assert!(s.flight_time < c.flight_time, "R {r}: {s:?} vs {c:?}");
             ratio.push(s.flight_time / c.flight_time);
             assert!((s32.flight_time as f64 - s.flight_time).abs() < 1e-3);
-            let dx = (s32.landing[0] as f64 - s.landing[0]).hypot(s32.landing[1] as f64 - s.landing[1]);
+            let dx =
+                (s32.landing[0] as f64 - s.landing[0]).hypot(s32.landing[1] as f64 - s.landing[1]);
             assert!(dx < 0.01, "R {r}: f32 vs f64 landing {dx} m");
         }
         let mean = ratio.iter().sum::<f64>() / ratio.len() as f64;
@@ -85,7 +87,11 @@ fn sphere_law_moves_seed_parcels_and_keeps_chow_for_the_default() {
         assert_eq!(c, c_default);
         let s = records(&with_law::<f32>(DragLaw::Sphere), &d.cast());
         assert_eq!(c.len(), s.len());
-        moved += c.iter().zip(&s).filter(|(a, b)| a.landing != b.landing).count();
+        moved += c
+            .iter()
+            .zip(&s)
+            .filter(|(a, b)| a.landing != b.landing)
+            .count();
     }
     assert!(moved > 0);
 }

@@ -339,7 +339,11 @@ mod law_tests {
         assert_eq!(DragLaw::Sphere.cd(3.0e5_f64), 0.44);
         let after = DragLaw::Sphere.cd(3.0e5 * (1.0 + 1e-12));
         assert!((after - 0.080).abs() < 5e-4, "{after}");
-        for (law, r) in [(DragLaw::Chow, 0.01), (DragLaw::Sphere, 0.01), (DragLaw::Sphere, 1e-4)] {
+        for (law, r) in [
+            (DragLaw::Chow, 0.01),
+            (DragLaw::Sphere, 0.01),
+            (DragLaw::Sphere, 1e-4),
+        ] {
             let m = DragModel::with_law(law, r, 1000.0, 1.225, 1.8e-5);
             let c_r = 2.0 * r * 1.225 / 1.8e-5;
             let s = 3.0e5 / c_r;
@@ -353,7 +357,10 @@ mod law_tests {
         assert_eq!(sphere_cd_re(0.0_f64), 24.0);
         for re in [1e-9, 1e-6, 1e-3] {
             let rel = sphere_cd_re(re) / 24.0 - 1.0;
-            assert!(rel > 0.0 && rel < 0.15 * re.powf(0.687) * 1.000001, "{re}: {rel}");
+            assert!(
+                rel > 0.0 && rel < 0.15 * re.powf(0.687) * 1.000001,
+                "{re}: {rel}"
+            );
         }
         // The kernel gives Stokes drag a = 9 mu / (2 rho_p R^2) u at u = 0 and close to it.
         for r in [1e-5_f64, 1e-4, 1e-3] {
@@ -376,7 +383,10 @@ mod law_tests {
         for r in [1e-4_f32, 0.05, 0.2] {
             let m = DragModel::new(r, 1000.0, 1.225, 1.8e-5);
             assert!(m.regimes.iter().all(|g| g.add.to_bits() == 0));
-            assert_eq!(m, DragModel::with_law(DragLaw::Chow, r, 1000.0, 1.225, 1.8e-5));
+            assert_eq!(
+                m,
+                DragModel::with_law(DragLaw::Chow, r, 1000.0, 1.225, 1.8e-5)
+            );
         }
     }
 
@@ -465,7 +475,10 @@ mod law_tests {
             let v = vt(DragLaw::Sphere, d);
             let tol = if d < 0.15 { 0.09 } else { 0.05 };
             let rel = v / measured - 1.0;
-            std::println!("D {d} mm: sphere {v:.3} m/s vs {measured} measured ({:+.1} %)", rel * 100.0);
+            std::println!(
+                "D {d} mm: sphere {v:.3} m/s vs {measured} measured ({:+.1} %)",
+                rel * 100.0
+            );
             assert!(rel.abs() < tol, "D {d} mm: {v} vs {measured}");
             // The f32 kernel gives the same speed to f32 precision.
             let m32 = DragModel::with_law(
@@ -494,7 +507,10 @@ mod law_tests {
             for r in [5e-6_f64, 1e-4, 1e-3, 0.1] {
                 let m = DragModel::with_law(law, r, 1000.0, 1.225, 1.8e-5);
                 let v = m.terminal_speed(9.81);
-                assert!((m.factor(v * v) * v / 9.81 - 1.0).abs() < 1e-9, "{law:?} R {r}");
+                assert!(
+                    (m.factor(v * v) * v / 9.81 - 1.0).abs() < 1e-9,
+                    "{law:?} R {r}"
+                );
             }
             let r = 5e-6;
             let stokes = 2.0 * r * r * 1000.0 * 9.81 / (9.0 * 1.8e-5);

@@ -217,14 +217,22 @@ pub fn report(rows: &[DragRow], height: f64, source: &str) -> String {
     let _ = writeln!(
         o,
         "{:>7} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8} {:>9} {:>9}",
-        "D mm", "Re chow", "Re sph", "measured", "v chow", "v sph", "dv sph", "fall chow", "fall sph"
+        "D mm",
+        "Re chow",
+        "Re sph",
+        "measured",
+        "v chow",
+        "v sph",
+        "dv sph",
+        "fall chow",
+        "fall sph"
     );
     let (mut worst_ref, mut sums) = (0.0_f64, [[0.0_f64; 2]; 2]);
     for r in rows {
         let meas = r.measured.map_or("".into(), |m| format!("{m:.2}"));
-        let dev = r
-            .measured
-            .map_or("".into(), |m| format!("{:+.1}%", (r.terminal[1] / m - 1.0) * 100.0));
+        let dev = r.measured.map_or("".into(), |m| {
+            format!("{:+.1}%", (r.terminal[1] / m - 1.0) * 100.0)
+        });
         let flat = if r.diameter_mm > FLATTENING_MM {
             "  flattens"
         } else {
@@ -300,7 +308,12 @@ fn write_csv(p: &std::path::Path, rows: &[DragRow]) -> Result<(), CliError> {
             r.terminal[1].to_string(),
             r.measured.map_or(String::new(), |m| m.to_string()),
         ];
-        rec.extend(r.fall.iter().chain(&r.fall_reference).map(|t| t.to_string()));
+        rec.extend(
+            r.fall
+                .iter()
+                .chain(&r.fall_reference)
+                .map(|t| t.to_string()),
+        );
         w.write_record(&rec).map_err(|e| fail(&e))?;
     }
     w.flush().map_err(|e| fail(&e))
@@ -330,12 +343,7 @@ impl Draw for DragPlot {
     {
         root.fill(&WHITE)?;
         let panels = root.split_evenly((1, 2));
-        let x1 = self
-            .rows
-            .iter()
-            .map(|r| r.diameter_mm)
-            .fold(0.0, f64::max)
-            * 1.02;
+        let x1 = self.rows.iter().map(|r| r.diameter_mm).fold(0.0, f64::max) * 1.02;
         let finite_max = |f: &dyn Fn(&DragRow) -> [f64; 2]| {
             self.rows
                 .iter()
@@ -378,10 +386,10 @@ impl Draw for DragPlot {
                 [(FLATTENING_MM, 0.0), (FLATTENING_MM, ymax * 1.05)],
                 RGBColor(150, 150, 150).stroke_width(1),
             )))?
-            .label(format!("drops flatten above ~{FLATTENING_MM} mm (not modelled)"))
-            .legend(|(x, y)| {
-                PathElement::new([(x - 8, y), (x + 8, y)], RGBColor(150, 150, 150))
-            });
+            .label(format!(
+                "drops flatten above ~{FLATTENING_MM} mm (not modelled)"
+            ))
+            .legend(|(x, y)| PathElement::new([(x - 8, y), (x + 8, y)], RGBColor(150, 150, 150)));
             for (k, law) in LAWS.iter().enumerate() {
                 let col = [CHOW, SPHERE][k];
                 c.draw_series(LineSeries::new(

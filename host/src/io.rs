@@ -977,7 +977,9 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("scheme.dt is not a setting"), "{e}");
-        let e = parse("[physics]\ndrag = \"stokes\"\n").unwrap_err().to_string();
+        let e = parse("[physics]\ndrag = \"stokes\"\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("stokes") && e.contains("sphere"), "{e}");
         let e = parse("noise = \"gaussian\"\n").unwrap_err().to_string();
         assert!(e.contains("gaussian") && e.contains("isotropic"), "{e}");

@@ -193,7 +193,6 @@ pub fn sphere_cd(re: f64) -> f64 {
     }
 }
 
-
 /// The uniform `[0, 1)` number of the shared stream rule.
 fn uniform(s: &mut Xoshiro128PlusPlus) -> f64 {
     f64::unit_from_bits(s.next_u32())
@@ -361,9 +360,7 @@ impl<'a> Parcel<'a> {
             DragLaw::Chow if re <= 1.0 => self.stokes_cd_speed,
             DragLaw::Chow => chow_cd(re) * s,
             // 24 / Re (1 + 0.15 Re^0.687) s, finite as s -> 0: 24 s / Re is the Stokes term.
-            DragLaw::Sphere if re <= 1000.0 => {
-                self.stokes_cd_speed * (1.0 + 0.15 * re.powf(0.687))
-            }
+            DragLaw::Sphere if re <= 1000.0 => self.stokes_cd_speed * (1.0 + 0.15 * re.powf(0.687)),
             DragLaw::Sphere => sphere_cd(re) * s,
         };
         let f = self.k_drag * cd_s;
@@ -809,7 +806,11 @@ mod tests {
         let tiny = 5e-6;
         let vt = 2.0 * tiny * tiny * p.rho_p * p.g / (9.0 * p.mu_f);
         let sl = Parcel::new(&sc, tiny);
-        let (y, _, _, _) = sl.fly([0.0, 0.0, 10.0, 0.0, 0.0, 0.0], 1.0, RefTolerance::default());
+        let (y, _, _, _) = sl.fly(
+            [0.0, 0.0, 10.0, 0.0, 0.0, 0.0],
+            1.0,
+            RefTolerance::default(),
+        );
         assert!(((-y[5]) / vt - 1.0).abs() < 5e-3, "{} {vt}", -y[5]);
     }
 

@@ -69,12 +69,11 @@ fn sphere_droplets_land_sooner() {
     }
 }
 
-/// The seed's parcels (5-20 cm, Re 1e4-1e6) feel 0.44 instead of 0.5 below the crisis under the
-/// sphere law, so their landing points move; the default scenario is Chow's, the same records as
-/// an explicit `drag = chow`.
+/// The default scenario is Chow's: the same records as an explicit `drag = "chow"`. The seed's
+/// parcels (5-20 cm) mostly fly above Re 3e5, where the two laws are the same branches; a 5 mm
+/// parcel flies at Re 1000-3e5 (0.44 against 0.5) throughout, so every landing point moves.
 #[test]
-fn sphere_law_moves_seed_parcels_and_keeps_chow_for_the_default() {
-    let mut moved = 0;
+fn sphere_law_moves_parcels_below_the_crisis_and_chow_is_the_default() {
     for d in random_designs(4, 77) {
         let c = records(&with_law::<f32>(DragLaw::Chow), &d.cast());
         let c_default = records(
@@ -85,13 +84,14 @@ fn sphere_law_moves_seed_parcels_and_keeps_chow_for_the_default() {
             &d.cast(),
         );
         assert_eq!(c, c_default);
-        let s = records(&with_law::<f32>(DragLaw::Sphere), &d.cast());
-        assert_eq!(c.len(), s.len());
-        moved += c
-            .iter()
-            .zip(&s)
-            .filter(|(a, b)| a.landing != b.landing)
-            .count();
     }
-    assert!(moved > 0);
+    let mut d = droplet(5e-3);
+    d.zeta = 1e-3;
+    let c = records(&with_law::<f32>(DragLaw::Chow), &d.cast());
+    let s = records(&with_law::<f32>(DragLaw::Sphere), &d.cast());
+    assert_eq!(c.len(), s.len());
+    assert!(!c.is_empty());
+    for (a, b) in c.iter().zip(&s) {
+        assert_ne!(a.landing, b.landing, "{a:?} vs {b:?}");
+    }
 }

@@ -26,9 +26,10 @@ use cropdust_core::eval::VectorIsa;
 use cropdust_core::{Design, Fate, NVARS, Outcome, ParcelRecord, Real, VAR_NAMES};
 use cropdust_host::batch;
 use cropdust_host::cli_error::CliError;
+use cropdust_host::evaluation::{self, HostEvaluator, OUTCOME_FIELDS};
 use cropdust_host::io::{self, HostScenario};
 use cropdust_host::optimize::{self as host_optimize, HostRecord};
-use cropdust_host::simulate::{self, HostEvaluator, LANDING_COLUMNS, OUTCOME_FIELDS};
+use cropdust_host::simulate::LANDING_COLUMNS;
 use numpy::{PyArray1, PyFixedUnicode, PyReadonlyArray2};
 use pyo3::exceptions::{PyException, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -118,7 +119,7 @@ impl Scenario {
     fn wrap(h: HostScenario) -> PyResult<Self> {
         // Build the production evaluator now, so that a scenario the core refuses is refused
         // where it is made, with the CLI's message.
-        let ev = simulate::evaluator::<f32>(&h).map_err(py_err)?;
+        let ev = evaluation::evaluator::<f32>(&h).map_err(py_err)?;
         Ok(Scenario {
             h,
             ev32: Mutex::new(Some(Box::new(ev))),
@@ -136,12 +137,12 @@ impl Scenario {
             Ok(mut slot) => {
                 let ev = match slot.take() {
                     Some(ev) => ev,
-                    None => Box::new(simulate::evaluator::<R>(&self.h)?),
+                    None => Box::new(evaluation::evaluator::<R>(&self.h)?),
                 };
                 let ev = slot.insert(ev);
                 f(ev)
             }
-            Err(_) => f(&mut simulate::evaluator::<R>(&self.h)?),
+            Err(_) => f(&mut evaluation::evaluator::<R>(&self.h)?),
         }
     }
 
@@ -267,7 +268,7 @@ impl Scenario {
 }
 
 fn target_points<R: Real>(ev: &HostEvaluator<R>) -> Vec<[f64; 2]> {
-    simulate::targets_and_hits(ev).0
+    evaluation::targets_and_hits(ev).0
 }
 
 /// A Python value of a design mapping as the JSON value the host's design reader takes.
@@ -452,7 +453,7 @@ fn py_json<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, P
 /// An outcome as the dict of `cropdust simulate --json`'s `outcome` object, keys in the order
 /// of [`OUTCOME_FIELDS`].
 fn outcome_dict<'py, R: Real>(py: Python<'py>, o: &Outcome<R>) -> PyResult<Bound<'py, PyDict>> {
-    let j = simulate::outcome_json(o);
+    let j = evaluation::outcome_json(o);
     let d = PyDict::new(py);
     for name in OUTCOME_FIELDS {
         let v = j.get(name).ok_or_else(|| {
@@ -514,7 +515,7 @@ const FATES: [Fate; 4] = [Fate::Landed, Fate::Lost, Fate::Truncated, Fate::StepL
 
 fn fate_text(f: Fate) -> PyFixedUnicode<FATE_LEN> {
     let mut a = [0u32; FATE_LEN];
-    for (c, ch) in a.iter_mut().zip(simulate::fate_name(f).chars()) {
+    for (c, ch) in a.iter_mut().zip(evaluation::fate_name(f).chars()) {
         *c = ch as u32;
     }
     PyFixedUnicode(a)
@@ -573,13 +574,13 @@ fn evaluate<'py>(
     match self::precision(precision)? {
         Precision::F32 => {
             let o = py
-                .detach(|| s.with_evaluator::<f32, _>(|ev| simulate::evaluate(ev, &d)))
+                .detach(|| s.with_evaluator::<f32, _>(|ev| evaluation::evaluate(ev, &d)))
                 .map_err(py_err)?;
             outcome_dict(py, &o)
         }
         Precision::F64 => {
             let o = py
-                .detach(|| s.with_evaluator::<f64, _>(|ev| simulate::evaluate(ev, &d)))
+                .detach(|| s.with_evaluator::<f64, _>(|ev| evaluation::evaluate(ev, &d)))
                 .map_err(py_err)?;
             outcome_dict(py, &o)
         }
@@ -603,13 +604,13 @@ fn landings<'py>(
     match self::precision(precision)? {
         Precision::F32 => {
             let (_, recs) = py
-                .detach(|| s.with_evaluator::<f32, _>(|ev| simulate::evaluate_records(ev, &d)))
+                .detach(|| s.with_evaluator::<f32, _>(|ev| evaluation::evaluate_records(ev, &d)))
                 .map_err(py_err)?;
             landing_columns(py, &recs)
         }
         Precision::F64 => {
             let (_, recs) = py
-                .detach(|| s.with_evaluator::<f64, _>(|ev| simulate::evaluate_records(ev, &d)))
+                .detach(|| s.with_evaluator::<f64, _>(|ev| evaluation::evaluate_records(ev, &d)))
                 .map_err(py_err)?;
             landing_columns(py, &recs)
         }
@@ -812,17 +813,19 @@ fn optimize<'py>(
     let mut ga = host_optimize::HostGa::new_named(&bounds, &VAR_NAMES, &settings)
         .map_err(|e| py_err(host_optimize::ga_error(e)))?;
     host_optimize::check_designs(&bounds).map_err(py_err)?;
-    let mut proto = simulate::evaluator::<f32>(&host).map_err(py_err)?;
+    let mut proto = evaluation::evaluator::<f32>(&host).map_err(py_err)?;
     proto.set_vector_isa(isa);
     let pool = host_optimize::pool(threads).map_err(py_err)?;
 
     let mut records: Vec<HostRecord> = Vec::new();
     let mut raised: Option<PyErr> = None;
+    let scenario32 = host.scenario.cast::<f32>();
     let run = py.detach(|| {
         let init = || proto.clone();
         host_optimize::drive(
             &mut ga,
             &pool,
+            &scenario32,
             &init,
             &host_optimize::evaluate_gene,
             |r, _, _| {
@@ -889,7 +892,7 @@ fn cropdust(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("VAR_NAMES", PyTuple::new(py, VAR_NAMES)?)?;
     m.add("OUTCOME_FIELDS", PyTuple::new(py, OUTCOME_FIELDS)?)?;
     m.add("LANDING_COLUMNS", PyTuple::new(py, LANDING_COLUMNS)?)?;
-    m.add("FATES", PyTuple::new(py, FATES.map(simulate::fate_name))?)?;
+    m.add("FATES", PyTuple::new(py, FATES.map(evaluation::fate_name))?)?;
     m.add_class::<Scenario>()?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(landings, m)?)?;

@@ -22,6 +22,7 @@ pub mod drag;
 pub mod error;
 pub mod eval;
 pub mod fixed;
+pub mod geodetic;
 pub mod integrate;
 pub mod real;
 pub mod release;

@@ -32,7 +32,7 @@ use crate::release::noise_direction;
 use crate::release::{Count, Release, ReleaseBlock, parcel_count, release, release_block_isa};
 use crate::rng::{Stream, stream};
 use crate::scenario::{Design, Horizon, Scenario, Scheme};
-use crate::targets::TargetField;
+use crate::targets::{TargetField, TargetIndex};
 use crate::wind::WindModel;
 
 /// How a parcel's flight ended.
@@ -940,12 +940,12 @@ impl<R: Real, D: Accel<R>> LaneStep<R> for Dp54Step<'_, R, D> {
 }
 
 /// Everything one evaluation needs, with fixed capacities: `B` lanes, `32 * C` targets, `G`
-/// grid cells. Build once per scenario ([`Evaluator::new`]), evaluate many designs. `Clone` it
-/// for each thread.
+/// grid cells, target indices of type `I` (`u16` by default; [`TargetIndex`]). Build once per
+/// scenario ([`Evaluator::new`]), evaluate many designs. `Clone` it for each thread.
 #[derive(Clone, Debug)]
-pub struct Evaluator<R, const B: usize, const C: usize, const G: usize> {
+pub struct Evaluator<R, const B: usize, const C: usize, const G: usize, I = u16> {
     scenario: Scenario<R>,
-    field: TargetField<R, C, G>,
+    field: TargetField<R, C, G, I>,
     lanes: Lanes<R, B>,
     isa: VectorIsa,
 }
@@ -1016,7 +1016,9 @@ struct Run<R> {
     cursor: usize,
 }
 
-impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C, G> {
+impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
+    Evaluator<R, B, C, G, I>
+{
     /// An evaluator for `scenario`, its targets laid out by `scenario.targets`.
     pub fn new(scenario: &Scenario<R>) -> Result<Self, Error> {
         scenario.validate()?;
@@ -1071,7 +1073,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize> Evaluator<R, B, C,
     }
 
     /// The target field (its hit flags are those of the last evaluation).
-    pub fn field(&self) -> &TargetField<R, C, G> {
+    pub fn field(&self) -> &TargetField<R, C, G, I> {
         &self.field
     }
 

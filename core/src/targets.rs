@@ -9,6 +9,13 @@
 //!
 //! Targets are stored sorted by cell (counting sort), so the candidates of one grid row are one
 //! contiguous run: a few runs per query.
+//!
+//! The sorted positions and cell starts are stored as `I` ([`TargetIndex`]: `u16`, the default,
+//! for fields of up to 65,535 targets, which keeps the seed's and the firmware's fields small;
+//! `u32` for larger ones). Large fields (the host's GeoJSON fields of 100,000 targets and more)
+//! take `C` and `G` in proportion: with `G` at least twice the capacity, a field spread over its
+//! bounding box gets cells of at most about `1.4 s` for a target spacing `s`, so a query still
+//! scans about `(2 h / s + 1.4)^2` candidates whatever the field's size.
 
 use crate::error::Error;
 use crate::real::{Real, k};
@@ -18,9 +25,52 @@ use crate::scenario::DiskTargets;
 /// Whether the hit scan is branch-free (hosts) or branches on hits (32-bit ARM). Same results.
 const BRANCH_FREE: bool = !cfg!(target_arch = "arm");
 
-/// A field of at most `32 * C` targets with a grid of at most `G` cells.
+/// The integer type of a field's sorted positions and cell starts: `u16` (fields of up to
+/// 65,535 targets) or `u32` (up to `u32::MAX`).
+pub trait TargetIndex: Copy + core::fmt::Debug + core::ops::AddAssign + 'static {
+    /// Zero.
+    const ZERO: Self;
+    /// One.
+    const ONE: Self;
+    /// The largest value, as a `usize` (the most targets a field with this index can hold).
+    const MAX: usize;
+    /// The value as a `usize`.
+    fn to_usize(self) -> usize;
+    /// `i` as this type (callers keep `i <= MAX`; larger values wrap).
+    fn from_usize(i: usize) -> Self;
+}
+
+impl TargetIndex for u16 {
+    const ZERO: Self = 0;
+    const ONE: Self = 1;
+    const MAX: usize = u16::MAX as usize;
+    #[inline(always)]
+    fn to_usize(self) -> usize {
+        self as usize
+    }
+    #[inline(always)]
+    fn from_usize(i: usize) -> Self {
+        i as u16
+    }
+}
+
+impl TargetIndex for u32 {
+    const ZERO: Self = 0;
+    const ONE: Self = 1;
+    const MAX: usize = u32::MAX as usize;
+    #[inline(always)]
+    fn to_usize(self) -> usize {
+        self as usize
+    }
+    #[inline(always)]
+    fn from_usize(i: usize) -> Self {
+        i as u32
+    }
+}
+
+/// A field of at most `32 * C` targets with a grid of at most `G` cells, indexed by `I`.
 #[derive(Clone, Debug)]
-pub struct TargetField<R, const C: usize, const G: usize> {
+pub struct TargetField<R, const C: usize, const G: usize, I = u16> {
     len: usize,
     /// Targets in their original order.
     x: [[R; 32]; C],
@@ -28,11 +78,11 @@ pub struct TargetField<R, const C: usize, const G: usize> {
     /// Sorted by cell: coordinates and original index.
     sx: [[R; 32]; C],
     sy: [[R; 32]; C],
-    order: [[u16; 32]; C],
+    order: [[I; 32]; C],
     /// Hit flags by sorted position.
     hits: [u32; C],
     /// Start of each cell's run in the sorted arrays (row-major cells).
-    cell_start: [u16; G],
+    cell_start: [I; G],
     nx: usize,
     ny: usize,
     x0: R,
@@ -43,12 +93,12 @@ pub struct TargetField<R, const C: usize, const G: usize> {
     bbox: [R; 4],
 }
 
-impl<R: Real, const C: usize, const G: usize> TargetField<R, C, G> {
+impl<R: Real, const C: usize, const G: usize, I: TargetIndex> TargetField<R, C, G, I> {
     /// Target capacity, `32 * C`.
     pub const CAPACITY: usize = 32 * C;
 
     fn check_capacity(n: usize) -> Result<(), Error> {
-        if G == 0 || C == 0 || Self::CAPACITY > u16::MAX as usize {
+        if G == 0 || C == 0 || Self::CAPACITY > I::MAX {
             return Err(Error::Capacity {
                 what: "targets",
                 needed: n as u32,
@@ -77,9 +127,9 @@ impl<R: Real, const C: usize, const G: usize> TargetField<R, C, G> {
         y: [[R::ZERO; 32]; C],
         sx: [[R::ZERO; 32]; C],
         sy: [[R::ZERO; 32]; C],
-        order: [[0; 32]; C],
+        order: [[I::ZERO; 32]; C],
         hits: [0; C],
-        cell_start: [0; G],
+        cell_start: [I::ZERO; G],
         nx: 0,
         ny: 0,
         x0: R::ZERO,
@@ -253,14 +303,14 @@ impl<R: Real, const C: usize, const G: usize> TargetField<R, C, G> {
         let Some(starts) = self.cell_start.get_mut(..ncell) else {
             return;
         };
-        starts.fill(0);
+        starts.fill(I::ZERO);
         // Count into cell_start[c] (as counts), then exclusive prefix sums.
         for (&x, &y) in xs.iter().zip(ys).take(n) {
             if let Some(s) = starts.get_mut(cell_of(x, y)) {
-                *s += 1;
+                *s += I::ONE;
             }
         }
-        let mut acc = 0u16;
+        let mut acc = I::ZERO;
         for s in starts.iter_mut() {
             let cnt = *s;
             *s = acc;
@@ -274,16 +324,16 @@ impl<R: Real, const C: usize, const G: usize> TargetField<R, C, G> {
             let Some(s) = starts.get_mut(cell_of(x, y)) else {
                 continue;
             };
-            let pos = *s as usize;
-            *s += 1;
+            let pos = s.to_usize();
+            *s += I::ONE;
             if let (Some(px), Some(py), Some(o)) =
                 (sx.get_mut(pos), sy.get_mut(pos), order.get_mut(pos))
             {
-                (*px, *py, *o) = (x, y, i as u16);
+                (*px, *py, *o) = (x, y, I::from_usize(i));
             }
         }
         // Each start now equals the next cell's start: shift back by one cell.
-        let mut prev = 0u16;
+        let mut prev = I::ZERO;
         for s in starts.iter_mut() {
             (*s, prev) = (prev, *s);
         }
@@ -292,7 +342,9 @@ impl<R: Real, const C: usize, const G: usize> TargetField<R, C, G> {
     #[inline]
     fn run_end(&self, c: usize) -> usize {
         if c + 1 < self.nx * self.ny {
-            self.cell_start.get(c + 1).map_or(self.len, |&s| s as usize)
+            self.cell_start
+                .get(c + 1)
+                .map_or(self.len, |&s| s.to_usize())
         } else {
             self.len
         }
@@ -321,7 +373,7 @@ impl<R: Real, const C: usize, const G: usize> TargetField<R, C, G> {
             let Some(&a) = self.cell_start.get(cy * self.nx + cx0) else {
                 continue;
             };
-            let a = a as usize;
+            let a = a.to_usize();
             let b = self.run_end(cy * self.nx + cx1).min(self.len);
             let (Some(rx), Some(ry)) = (sx.get(a..b), sy.get(a..b)) else {
                 continue; // a >= b: an empty run
@@ -396,7 +448,7 @@ impl<R: Real, const C: usize, const G: usize> TargetField<R, C, G> {
     pub fn hit_targets(&self) -> impl Iterator<Item = u32> + '_ {
         (0..self.len)
             .filter(|&j| self.hits[j / 32] & (1 << (j % 32)) != 0)
-            .map(|j| self.order.as_flattened()[j] as u32)
+            .map(|j| self.order.as_flattened()[j].to_usize() as u32)
     }
 
     /// Clears the hit flags (keeps the grid).

@@ -4,6 +4,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use cropdust_core::geodetic::Geodetic;
 use cropdust_core::scenario::LogLaw;
 use cropdust_core::{Design, Horizon, NVARS, Noise, Nozzles, Scenario, Scheme, VAR_NAMES};
 use serde::Deserialize;
@@ -42,6 +43,20 @@ pub struct HostScenario {
     pub scenario: Scenario<f64>,
     /// Explicit target points (x, y), m; `None`: the disk field of `scenario.targets`.
     pub points: Option<Vec<[f64; 2]>>,
+    /// The geodetic reference point (`[reference]`) and the GeoJSON file the points were read
+    /// from, when the scenario gives them.
+    pub geo: Option<GeoSource>,
+}
+
+/// A scenario's geodetic settings: the reference point of the local frame (MODEL.md 11; the
+/// model frame's origin) and, optionally, the GeoJSON target file read about it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GeoSource {
+    /// The reference point (`[reference] lat, lon, alt`).
+    pub reference: Geodetic,
+    /// The GeoJSON file (`targets.geojson`, as an absolute path) and the polygon grid spacing
+    /// (`targets.spacing`, m).
+    pub geojson: Option<(PathBuf, Option<f64>)>,
 }
 
 /// Loads a scenario: `None` gives the built-in `seed`; a path naming a built-in (`seed`,
@@ -67,6 +82,7 @@ pub fn load_host_scenario(name_or_file: Option<&Path>) -> Result<HostScenario, C
             source: "seed".into(),
             scenario: Scenario::seed(),
             points: None,
+            geo: None,
         });
     };
     if !p.exists()
@@ -76,6 +92,7 @@ pub fn load_host_scenario(name_or_file: Option<&Path>) -> Result<HostScenario, C
             source: p.display().to_string(),
             scenario: s,
             points: None,
+            geo: None,
         });
     }
     let text = read_text(p, "scenario file")?;
@@ -139,6 +156,15 @@ struct WindFile {
 enum TargetKind {
     Disk,
     Points,
+    Geojson,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ReferenceFile {
+    lat: f64,
+    lon: f64,
+    alt: Option<f64>,
 }
 
 #[derive(Deserialize, Default)]
@@ -151,6 +177,8 @@ struct TargetsFile {
     seed: Option<u64>,
     points: Option<Vec<[f64; 2]>>,
     file: Option<PathBuf>,
+    geojson: Option<PathBuf>,
+    spacing: Option<f64>,
 }
 
 #[derive(Deserialize, Clone, Copy)]
@@ -220,6 +248,7 @@ struct ScenarioFile {
     physics: Option<PhysicsFile>,
     wind: Option<WindFile>,
     targets: Option<TargetsFile>,
+    reference: Option<ReferenceFile>,
     horizon: Option<HorizonFile>,
     scheme: Option<SchemeFile>,
 }
@@ -389,13 +418,75 @@ pub fn parse_scenario(text: &str, p: &Path) -> Result<HostScenario, CliError> {
         };
     }
     let mut points = None;
+    let mut geo = match f.reference {
+        None => None,
+        Some(r) => Some(GeoSource {
+            reference: Geodetic::new(r.lat, r.lon, r.alt.unwrap_or(0.0))
+                .map_err(|e| bad(format!("reference: {e}")))?,
+            geojson: None,
+        }),
+    };
     if let Some(t) = f.targets {
-        let kind = t.kind.unwrap_or(if t.points.is_some() || t.file.is_some() {
+        let kind = t.kind.unwrap_or(if t.geojson.is_some() {
+            TargetKind::Geojson
+        } else if t.points.is_some() || t.file.is_some() {
             TargetKind::Points
         } else {
             TargetKind::Disk
         });
+        if !matches!(kind, TargetKind::Geojson) {
+            let name = if matches!(kind, TargetKind::Disk) {
+                "disk"
+            } else {
+                "points"
+            };
+            for (k, g) in [
+                ("geojson", t.geojson.is_some()),
+                ("spacing", t.spacing.is_some()),
+            ] {
+                if g {
+                    return Err(bad(format!(
+                        "targets.{k} is not a setting of targets kind \"{name}\""
+                    )));
+                }
+            }
+        }
         match kind {
+            TargetKind::Geojson => {
+                for (k, g) in [
+                    ("count", t.count.is_some()),
+                    ("centre", t.centre.is_some()),
+                    ("radius", t.radius.is_some()),
+                    ("seed", t.seed.is_some()),
+                    ("points", t.points.is_some()),
+                    ("file", t.file.is_some()),
+                ] {
+                    if g {
+                        return Err(bad(format!(
+                            "targets.{k} is not a setting of targets kind \"geojson\""
+                        )));
+                    }
+                }
+                let Some(file) = t.geojson else {
+                    return Err(bad("targets kind \"geojson\" needs targets.geojson".into()));
+                };
+                let Some(g) = geo.as_mut() else {
+                    return Err(bad(
+                        "targets.geojson needs a [reference] point (lat, lon, alt) for its local frame"
+                            .into(),
+                    ));
+                };
+                let file = if file.is_relative() {
+                    p.parent().unwrap_or(Path::new(".")).join(file)
+                } else {
+                    file
+                };
+                let file = std::path::absolute(&file).unwrap_or(file);
+                let read = crate::geofield::read_geojson(&file, &g.reference, t.spacing)?;
+                g.geojson = Some((file, t.spacing));
+                s.targets.count = u32::try_from(read.points.len()).unwrap_or(u32::MAX);
+                points = Some(read.points);
+            }
             TargetKind::Disk => {
                 if t.points.is_some() || t.file.is_some() {
                     return Err(bad(
@@ -468,6 +559,7 @@ pub fn parse_scenario(text: &str, p: &Path) -> Result<HostScenario, CliError> {
         source: src,
         scenario: s,
         points,
+        geo,
     })
 }
 
@@ -598,9 +690,31 @@ pub fn scenario_toml(h: &HostScenario) -> String {
         }
         None => o.push_str("# Optional log-law boundary layer, e.g.:\n# [wind.log_law]\n# u_star = 0.3\n# z0 = 0.02\n# direction = 0.0\n"),
     }
+    if let Some(g) = &h.geo {
+        let r = &g.reference;
+        o.push_str("\n[reference]\n# The local frame's origin (MODEL.md 11): WGS84 latitude and longitude, degrees,\n# altitude above the ellipsoid, m. Geodetic positions convert to x east, y north about it.\n");
+        o.push_str(&format!(
+            "lat = {}\nlon = {}\nalt = {}\n",
+            f(r.lat),
+            f(r.lon),
+            f(r.alt)
+        ));
+    }
     o.push_str("\n[targets]\n");
-    match &h.points {
-        None => {
+    let geojson = h.geo.as_ref().and_then(|g| g.geojson.as_ref());
+    match (&h.points, geojson) {
+        (Some(_), Some((file, spacing))) => {
+            o.push_str("# kind = \"geojson\": points, and polygons filled on a grid of `spacing` m, from a GeoJSON\n# file (longitude, latitude), about [reference].\n");
+            o.push_str("kind = \"geojson\"\n");
+            o.push_str(&format!(
+                "geojson = {}\n",
+                toml::Value::String(file.display().to_string())
+            ));
+            if let Some(sp) = spacing {
+                o.push_str(&format!("spacing = {}\n", f(*sp)));
+            }
+        }
+        (None, _) => {
             let t = &s.targets;
             o.push_str("# kind = \"disk\": `count` targets uniform in a disk, drawn from `seed`;\n# kind = \"points\": give `points = [[x, y], ...]` or `file = \"targets.csv\"` instead.\n");
             o.push_str(&format!(
@@ -612,7 +726,7 @@ pub fn scenario_toml(h: &HostScenario) -> String {
                 t.seed
             ));
         }
-        Some(pts) => {
+        (Some(pts), None) => {
             o.push_str("kind = \"points\"\npoints = [\n");
             for q in pts {
                 o.push_str(&format!("  [{}, {}],\n", f(q[0]), f(q[1])));
@@ -913,6 +1027,7 @@ mod tests {
             source: "t".into(),
             scenario: s,
             points: None,
+            geo: None,
         };
         let back = parse(&scenario_toml(&h)).unwrap();
         assert_eq!(back.scenario, s);
@@ -924,6 +1039,7 @@ mod tests {
                 ..s
             },
             source: "t".into(),
+            geo: None,
         };
         let back = parse(&scenario_toml(&h)).unwrap();
         assert_eq!(back.points, h.points);

@@ -6,6 +6,8 @@ pub mod animate;
 pub mod batch;
 pub mod cli_error;
 pub mod crosscheck;
+pub mod field;
+pub mod geofield;
 pub mod io;
 pub mod optimize;
 pub mod plot;

@@ -10,11 +10,12 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+use crate::field::HostEvaluator;
 use cropdust_core::eval::VectorIsa;
 use cropdust_core::ga::{Ga, Record, Settings};
 use cropdust_core::release::parcel_count;
 use cropdust_core::scenario::{VAR_UNITS, seed_bounds};
-use cropdust_core::{Design, NVARS, NoSink, Outcome, Scenario, SeedEvaluator, VAR_NAMES};
+use cropdust_core::{Design, NVARS, NoSink, Outcome, Scenario, VAR_NAMES};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -515,7 +516,7 @@ impl Costed for Evaluated {
 }
 
 /// Evaluates one gene with the core's evaluator.
-pub fn evaluate_gene(ev: &mut SeedEvaluator<f32>, g: &[f32; NVARS]) -> Result<Evaluated, CliError> {
+pub fn evaluate_gene(ev: &mut HostEvaluator<f32>, g: &[f32; NVARS]) -> Result<Evaluated, CliError> {
     let t = Instant::now();
     let outcome = ev
         .evaluate(&Design::from_array(*g), &mut NoSink)
@@ -674,7 +675,7 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
 /// landing points, the aircraft's track, sample trajectories).
 fn write_top_view(
     path: &Path,
-    proto: &SeedEvaluator<f32>,
+    proto: &HostEvaluator<f32>,
     best: &[f32; NVARS],
     source: &str,
 ) -> Result<(), CliError> {

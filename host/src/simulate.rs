@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use cropdust_core::aircraft::{Kinematics, NOZZLE_TIPS};
 use cropdust_core::scenario::VAR_UNITS;
-use cropdust_core::{Design, Fate, Outcome, ParcelRecord, Real, SeedEvaluator, VAR_NAMES};
+use cropdust_core::{Design, Fate, Outcome, ParcelRecord, Real, VAR_NAMES};
 
 use crate::cli_error::CliError;
 use crate::io::{self, DesignArgs, HostScenario, ScenarioArgs};
@@ -48,8 +48,8 @@ pub struct SimulateArgs {
     animate_parcels: u32,
 }
 
-/// The host's evaluator type (64 lanes, up to 1024 targets).
-pub type HostEvaluator<R> = SeedEvaluator<R>;
+/// The host's evaluator: of the smallest size class that holds the field (`field` module).
+pub use crate::field::HostEvaluator;
 
 /// An evaluator of the scenario in precision `R` (explicit target points if it has them).
 pub fn evaluator<R: Real>(h: &HostScenario) -> Result<HostEvaluator<R>, CliError> {

@@ -14,11 +14,11 @@ use rand_core::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro128PlusPlus;
 
 use crate::cli_error::CliError;
+use crate::field::HostEvaluator;
 use crate::optimize::{
     CostArgs, GaArgs, HostGa, HostRecord, check_designs, drive, evaluate_all, evaluate_gene,
     ga_error, pool, scenario,
 };
-use cropdust_core::SeedEvaluator;
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// Arguments of `cropdust study`.
@@ -104,7 +104,7 @@ fn run_ga(a: &GaStudyArgs) -> Result<(), CliError> {
     };
     let init = || proto.clone();
     let cost =
-        |ev: &mut SeedEvaluator<f32>, g: &[f32; NVARS]| evaluate_gene(ev, g).map(|e| e.outcome.pi);
+        |ev: &mut HostEvaluator<f32>, g: &[f32; NVARS]| evaluate_gene(ev, g).map(|e| e.outcome.pi);
     let st = study_ga(
         &a.ga,
         a.generations,

@@ -282,6 +282,7 @@ pub fn design(data: &[u8]) {
         source: "seed".into(),
         scenario: bounded(&Scenario::seed()),
         points: None,
+        geo: None,
     };
     for ext in ["json", "toml"] {
         let p = dir.join(format!("design.{ext}"));

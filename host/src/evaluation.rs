@@ -3,13 +3,13 @@
 //! points and hits, traced parcel paths. `simulate`, `animate`, `batch`, `crosscheck`, `optimize`
 //! and `study` build on this module; it builds on none of them.
 
-use cropdust_core::{Design, Fate, Outcome, ParcelRecord, Real, SeedEvaluator};
+use cropdust_core::{Design, Fate, Outcome, ParcelRecord, Real};
 
 use crate::cli_error::CliError;
 use crate::io::HostScenario;
 
-/// The host's evaluator type (64 lanes, up to 1024 targets).
-pub type HostEvaluator<R> = SeedEvaluator<R>;
+/// The host's evaluator: of the smallest size class that holds the field (`field` module).
+pub use crate::field::HostEvaluator;
 
 /// An evaluator of the scenario in precision `R` (explicit target points if it has them).
 pub fn evaluator<R: Real>(h: &HostScenario) -> Result<HostEvaluator<R>, CliError> {

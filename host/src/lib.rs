@@ -8,6 +8,8 @@ pub mod cli_error;
 pub mod crosscheck;
 pub mod drag_study;
 pub mod evaluation;
+pub mod field;
+pub mod geofield;
 pub mod io;
 pub mod optimize;
 pub mod plot;

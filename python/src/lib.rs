@@ -178,6 +178,7 @@ impl Scenario {
             source: name.to_string(),
             scenario: s,
             points: None,
+            geo: None,
         })
     }
 

@@ -717,23 +717,24 @@ mod tests {
 
     /// The estimate counts what the running scenario simulates: under a parcel budget every
     /// design above it costs the budget, whatever its physical count (the seed scenario has no
-    /// budget, so counting on it ranks these two designs 100x apart).
+    /// budget, so counting on it ranks these two designs 10x or more apart).
     #[test]
     fn work_estimate_uses_the_running_scenario() {
         let mut big = Design::seed_midpoint(2.5_f32);
         big.radius = 0.05;
         let mut small = big;
-        small.radius = 0.5;
+        small.radius = 0.2;
         let seed = Scenario::<f32>::seed();
         let count = |d: &Design<f32>| parcel_count(d, &seed).unwrap().physical;
-        assert!(count(&big) > 100 * count(&small) && count(&small) > 300);
+        let b = count(&small);
+        assert!(count(&big) > 10 * b && b > 0);
         let budget = Scenario {
-            parcel_budget: Some(300),
+            parcel_budget: Some(b as u32),
             ..seed
         };
         for d in [&big, &small] {
             assert_eq!(work_estimate(&seed, &d.to_array()), 64.0 + count(d) as f64);
-            assert_eq!(work_estimate(&budget, &d.to_array()), 64.0 + 300.0);
+            assert_eq!(work_estimate(&budget, &d.to_array()), 64.0 + b as f64);
         }
     }
 

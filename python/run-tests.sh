@@ -28,9 +28,10 @@ if [ ${#missing[@]} -gt 0 ]; then
   "$venv/bin/python" -m pip install -q "${missing[@]}"
 fi
 
+venv=$(cd "$venv" && pwd)
 cargo build --release -q -p cropdust-host --bin cropdust
 # `maturin develop` builds the extension (release profile) and installs it into the venv.
-VIRTUAL_ENV="$PWD/$venv" "$venv/bin/maturin" develop --release -m python/Cargo.toml
+VIRTUAL_ENV="$venv" "$venv/bin/maturin" develop --release -m python/Cargo.toml
 
 rc=0
 CROPDUST_BIN="$PWD/target/release/cropdust" "$venv/bin/python" -m pytest -q python/tests "$@" || rc=$?

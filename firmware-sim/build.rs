@@ -9,6 +9,7 @@ fn main() {
     let target = env::var("TARGET").unwrap_or_default();
     println!("cargo::rustc-check-cfg=cfg(board_m0)");
     println!("cargo::rustc-check-cfg=cfg(real_fixed)");
+    println!("cargo::rustc-check-cfg=cfg(board_netduino)");
     let m0 = target.starts_with("thumbv6m");
     if m0 {
         println!("cargo::rustc-cfg=board_m0");
@@ -19,20 +20,34 @@ fn main() {
     if feature("FIXED") || (m0 && !feature("F32")) {
         println!("cargo::rustc-cfg=real_fixed");
     }
-    let file = if m0 { "memory-lm3s.x" } else { "memory-mps2.x" };
+    let netduino = feature("NETDUINOPLUS2");
+    if netduino {
+        println!("cargo::rustc-cfg=board_netduino");
+    }
+    let file = if m0 {
+        "memory-lm3s.x"
+    } else if netduino {
+        "memory-stm32f405.x"
+    } else {
+        "memory-mps2.x"
+    };
     let out = PathBuf::from(env::var_os("OUT_DIR").expect("cargo sets OUT_DIR"));
     let mut text = fs::read_to_string(file).unwrap_or_else(|e| panic!("reading {file}: {e}"));
     if !m0 && feature("STRESS") {
         // The stress build (a test image: the case generator besides the planner) does not fit
         // the 128 KiB flash budget in fixed point; it gets 256 KiB of the board's 4 MiB.
-        let budget = "FLASH : ORIGIN = 0x00000000, LENGTH = 128K";
-        assert!(text.contains(budget), "{file}: no `{budget}`");
-        text = text.replace(budget, "FLASH : ORIGIN = 0x00000000, LENGTH = 256K");
+        let line = text
+            .lines()
+            .find(|l| l.trim_start().starts_with("FLASH") && l.ends_with("LENGTH = 128K"))
+            .unwrap_or_else(|| panic!("{file}: no FLASH region of 128K"))
+            .to_string();
+        text = text.replace(&line, &line.replace("LENGTH = 128K", "LENGTH = 256K"));
     }
     fs::write(out.join("memory.x"), text).expect("writing memory.x to OUT_DIR");
     println!("cargo:rustc-link-search={}", out.display());
     println!("cargo:rerun-if-changed=memory-mps2.x");
     println!("cargo:rerun-if-changed=memory-lm3s.x");
+    println!("cargo:rerun-if-changed=memory-stm32f405.x");
     println!("cargo:rerun-if-changed=build.rs");
     if env::var_os("CARGO_FEATURE_DEFMT").is_some() {
         // defmt's linker script (its interned strings section).

@@ -40,6 +40,8 @@ use defmt_semihosting as _; // the defmt global logger
 /// The board, for the report (`board_m0` is set by build.rs for `thumbv6m-*`).
 const BOARD: &str = if cfg!(board_m0) {
     "lm3s6965evb -cpu cortex-m0 (Cortex-M0, no FPU)"
+} else if cfg!(board_netduino) {
+    "netduinoplus2 (STM32F405RG, Cortex-M4F, f32 in hardware)"
 } else {
     "mps2-an386 (Cortex-M4F, f32 in hardware)"
 };

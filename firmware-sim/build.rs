@@ -44,13 +44,15 @@ fn main() {
         text = text.replace(&line, &line.replace("LENGTH = 128K", "LENGTH = 256K"));
     }
     fs::write(out.join("memory.x"), text).expect("writing memory.x to OUT_DIR");
+    // cortex-m-rt's feature `device` includes `device.x`: the board's one external interrupt
+    // (src/board.rs), RTIC's dispatcher when the application defines it.
+    fs::write(out.join("device.x"), "PROVIDE(IRQ0 = DefaultHandler);\n")
+        .expect("writing device.x to OUT_DIR");
     println!("cargo:rustc-link-search={}", out.display());
     println!("cargo:rerun-if-changed=memory-mps2.x");
     println!("cargo:rerun-if-changed=memory-lm3s.x");
     println!("cargo:rerun-if-changed=memory-stm32f405.x");
     println!("cargo:rerun-if-changed=build.rs");
-    if env::var_os("CARGO_FEATURE_DEFMT").is_some() {
-        // defmt's linker script (its interned strings section).
-        println!("cargo:rustc-link-arg=-Tdefmt.x");
-    }
+    // defmt's linker script (its interned strings section): all output is defmt.
+    println!("cargo:rustc-link-arg=-Tdefmt.x");
 }

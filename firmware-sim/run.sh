@@ -1,37 +1,46 @@
 #!/usr/bin/env bash
-# Builds and runs the release-timing firmware on both QEMU boards, prints its report and its
-# flash/RAM sizes, and checks them against the checked-in files:
-#   firmware-sim/expected-decision.txt  the decision lines (bit patterns), the same on both boards
-#   firmware-sim/m4f.size, m0.size      llvm-size figures; a growth of more than 10 % fails
-# and the same for the fixed-point build (cargo feature `fixed`, planner in cropdust_core::fixed::Fx):
-#   firmware-sim/expected-decision-fixed.txt, m4f-fixed.size, m0-fixed.size
-# and, per board, the stress build's tally (feature `stress`, issue 7) and the panic paths the
-# release ELF links (firmware-sim/panics.sh: symbol and call-site count):
-#   firmware-sim/expected-stress-<board>.txt, panics-<board>.txt
+# Builds and runs the release-timing firmware on every QEMU board, prints its decoded defmt log
+# and its flash/RAM sizes, and checks them against the checked-in files. Boards and builds:
+#   m4f           mps2-an386 (Cortex-M4F), f32                 thumbv7em-none-eabihf
+#   netduino      netduinoplus2 (STM32F405RG, Cortex-M4F), f32 thumbv7em-none-eabihf, feature netduinoplus2
+#   m0            lm3s6965evb -cpu cortex-m0, software f32     thumbv6m-none-eabi, feature f32
+#   m4f-fixed     mps2-an386, fixed point (feature fixed)
+#   m0-fixed      lm3s6965evb -cpu cortex-m0, fixed point (the M0's default)
+# The normal build is the 5 Hz RTIC application (src/flight.rs); for each build:
+#   firmware-sim/expected-decision.txt (f32) or expected-decision-fixed.txt: the published
+#       decision's lines (bit patterns), the same on every board of a real type
+#   firmware-sim/<board>.size: llvm-size figures, stack high-water mark and guest instructions
+#       (per decision, per tick, set-up); a growth of more than 10 % fails
+#   firmware-sim/panics-<board>.txt: the panic paths the release ELF links (panics.sh)
+#   the symbol check: no f64 soft-float routine in an f32 build, no float routine at all in a
+#       fixed-point build (allowlist below, each entry named and justified)
+#   firmware-sim/expected-stress-<board>.txt: the stress build's tally (feature `stress`)
+# and, on each board's default build, the stack-overflow test build (feature
+# `stack-overflow-selftest`): it must end in a HardFault and exit with failure, reporting nothing.
 #
-# Real type per board (issue 6), measured with this script (guest instructions per decision):
+# Real type per board, measured with this script (guest instructions per decision):
 #   M0:  f32 (software) 143.3 M, fixed point I32F32 84.6 M (-41 %)  -> default on the M0: fixed
 #   M4F: f32 (FPU) 6.57 M, fixed point I32F32 38.1 M (5.8x)        -> default on the M4F: f32
 # Fixed point raises the planner's static RAM from 26.8 to 43.2 KB (64-bit reals), within the
 # boards' 64 KB. On the M0 every f32 operation is a software routine, while fixed-point adds and
 # compares are a few integer instructions and a multiply is four 16 x 16-bit MULS products per
-# 32-bit partial product; on the M4F a hardware f32 operation is one instruction. The M0 ELF of
-# the fixed build contains no soft-float routine (llvm-nm: no __aeabi_f*, __aeabi_d*). Both
-# types give the same decision to 6 decimals (different bits; each is checked bit for bit
-# against the host core in the same type by tests/firmware.rs).
+# 32-bit partial product; on the M4F a hardware f32 operation is one instruction. Both types give
+# the same decision to 6 decimals (different bits; each is checked bit for bit against the host
+# core in the same type by tests/firmware.rs).
 #
-# Stress build (issue 7, src/stress.rs and src/stress_cases.rs): 1000 seeded random and
-# malformed passes (200 on the M0 in software f32) through the same decision; every result must
-# be a typed Error or finite with Pi in [0, w1 + w2] and 0 <= T_i <= T_f <= T, and the tally
-# (counts per outcome and Error variant, FNV digest of every result's bits) must match the
-# checked-in file; tests/firmware.rs checks the same tally against the host core. Measured with
-# this script: 1.08 G guest instructions on the M4F (f32), 3.7 G (fixed), 8.3 G on the M0
-# (fixed), 4.8 G for 200 on the M0 (f32); 8-20 s of QEMU each.
+# Stress build (src/stress.rs and src/stress_cases.rs): 1000 seeded random and malformed passes
+# (200 on the M0 in software f32) through the same decision; every result must be a typed Error
+# or finite with Pi in [0, w1 + w2] and 0 <= T_i <= T_f <= T, and the tally (counts per outcome
+# and Error variant, FNV digest of every result's bits) must match the checked-in file;
+# tests/firmware.rs checks the same tally against the host core. Measured with this script:
+# 1.08 G guest instructions on the M4F (f32), 3.7 G (fixed), 8.3 G on the M0 (fixed), 4.8 G for
+# 200 on the M0 (f32); 8-20 s of QEMU each.
 # Panic paths: firmware-sim/panics.sh lists the panic symbols each release ELF links with their
 # call-site counts (`--sites` names the source lines); a new one fails against panics-<board>.txt.
 #
 # Usage: firmware-sim/run.sh [--update]   (--update rewrites the checked-in files)
-# Installs what is missing: the two rustup targets, qemu-system-arm, llvm-size (needs root for apt).
+# Installs what is missing: the two rustup targets, qemu-system-arm and llvm (apt, needs root),
+# flip-link and defmt-print (cargo install).
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -54,32 +63,39 @@ need_apt() { # package
 command -v qemu-system-arm >/dev/null || { echo "run.sh: installing qemu-system-arm"; need_apt qemu-system-arm; }
 size_tool="$(command -v llvm-size || ls /usr/bin/llvm-size-* 2>/dev/null | head -1 || true)"
 if [[ -z "$size_tool" ]]; then echo "run.sh: installing llvm"; need_apt llvm; size_tool="$(command -v llvm-size)"; fi
+nm_tool="$(command -v llvm-nm || ls /usr/bin/llvm-nm-* 2>/dev/null | head -1)"
+export PATH="$HOME/.cargo/bin:$PATH"
+for tool in flip-link defmt-print; do
+  command -v "$tool" >/dev/null || { echo "run.sh: installing $tool"; cargo install --locked "$tool"; }
+done
 
 # ---- build, run, measure ------------------------------------------------------------------------
 cd "$here"   # .cargo/config.toml (target, runner) is read from the current directory
 # A global RUSTFLAGS would replace the config's link flags (-Tlink.x).
 unset RUSTFLAGS CARGO_ENCODED_RUSTFLAGS CARGO_BUILD_TARGET
 status=0
-# The QEMU command lines of .cargo/config.toml's runners (the stress runs call QEMU directly,
-# under their own timeout).
-qemu_args=(-icount shift=0 -semihosting-config enable=on,target=native -nographic -monitor none -serial none)
-m4f_machine="-machine mps2-an386 -cpu cortex-m4"
-m0_machine="-machine lm3s6965evb -cpu cortex-m0"
-declare -A name=([thumbv7em-none-eabihf]=m4f [thumbv6m-none-eabi]=m0)
-# target:features:suffix. The M0's default build is fixed point (build.rs), its f32 build needs
-# the feature `f32`; the M4F's default is f32. Each feature set has its own target directory (the
-# ones tests/firmware.rs uses), so that the builds do not evict each other.
-for variant in thumbv7em-none-eabihf:: thumbv6m-none-eabi:f32: thumbv7em-none-eabihf:fixed:-fixed thumbv6m-none-eabi::-fixed; do
-  IFS=: read -r target feat suffix <<<"$variant"
+# The soft-float routines (compiler-builtins names, ARM EABI and generic): f64 ones and f32 ones.
+f64_routines='^(__aeabi_(d[a-z0-9]+|i2d|ui2d|l2d|ul2d|f2d)|__[a-z]*df[a-z0-9]*)$'
+f32_routines='^(__aeabi_(f[a-z0-9]+|i2f|ui2f|l2f|ul2f|d2f)|__[a-z]*sf[a-z0-9]*|__[a-z]*hf[a-z0-9]*)$'
+# Allowlist: "<board> <symbol>", each with its reason. None is needed today.
+allowed_routines=()
+# board:target:features. The M0's default build is fixed point (build.rs), its f32 build needs
+# the feature `f32`; the M4F's default is f32. Each feature set has its own target directory,
+# target/<features joined by ->, the ones tests/firmware.rs uses, so that builds do not evict
+# each other.
+for variant in m4f:thumbv7em-none-eabihf: netduino:thumbv7em-none-eabihf:netduinoplus2 \
+  m0:thumbv6m-none-eabi:f32 m4f-fixed:thumbv7em-none-eabihf:fixed m0-fixed:thumbv6m-none-eabi:; do
+  IFS=: read -r board target feat <<<"$variant"
   feature=""; tdir="target"
   if [[ -n $feat ]]; then feature="--features=$feat"; tdir="target/$feat"; fi
-  board="${name[$target]}$suffix"
-  expected="expected-decision$suffix.txt"
+  fixed=0; [[ $board == *fixed ]] && fixed=1
+  expected="expected-decision$([[ $fixed == 1 ]] && echo -fixed).txt"
   echo "== firmware $board ($target${feature:+ $feature})"
   CARGO_TARGET_DIR="$tdir" cargo build --release --target "$target" --quiet $feature
   elf="$tdir/$target/release/cropdust-firmware"
   out="$(mktemp)"
   set +e
+  # The runner (qemu.sh) runs QEMU and decodes the defmt frames: `out` holds decoded lines.
   CARGO_TARGET_DIR="$tdir" cargo run --release --target "$target" --quiet $feature >"$out" 2>&1
   rc=$?
   set -e
@@ -88,31 +104,41 @@ for variant in thumbv7em-none-eabihf:: thumbv6m-none-eabi:f32: thumbv7em-none-ea
     echo "run.sh: FAIL: firmware $board exited with code $rc"; status=1
   fi
   grep -E '^(decision|pi):' "$out" >"$out.decision" || true
-  if [[ $update == 1 && $board == m4f* ]]; then cp "$out.decision" "$expected"; fi
+  if [[ $update == 1 && ( $board == m4f || $board == m4f-fixed ) ]]; then cp "$out.decision" "$expected"; fi
   if ! diff -u "$expected" "$out.decision"; then
     echo "run.sh: FAIL: $board decision differs from firmware-sim/$expected"; status=1
   fi
+  ticks="$(grep -cE '^tick [0-9]+: decision:' "$out" || true)"
+  want_ticks="$(sed -n 's/^guest instructions per tick: at most [0-9]* over \([0-9]*\) ticks.*/\1/p' "$out")"
+  if [[ -z $want_ticks || $ticks != "$want_ticks" ]]; then
+    echo "run.sh: FAIL: $board logged $ticks ticks' decisions, ${want_ticks:-?} ticks ran"; status=1
+  fi
 
   # Sizes: flash = .vector_table + .text + .rodata + .data (its load image); static RAM = .data
-  # + .bss + .uninit; the stack comes on top (its high-water mark is printed by the firmware).
+  # + .bss + .uninit; the stack comes on top (its high-water mark is logged by the firmware).
   read -r text data bss < <("$size_tool" -B "$elf" | awk 'NR==2 {print $1, $2, $3}')
   flash=$((text + data))
   ram=$((data + bss))
   stack="$(sed -n 's/^stack high-water: \([0-9]*\) bytes/\1/p' "$out")"
   insns="$(sed -n 's/^guest instructions per decision: \([0-9]*\).*/\1/p' "$out")"
   setup="$(sed -n 's/^guest instructions per decision: .*once: \([0-9]*\))/\1/p' "$out")"
-  echo "size $board: flash ${flash} B, static RAM ${ram} B, stack high-water ${stack:-?} B, RAM total $((ram + ${stack:-0})) B"
+  tick="$(sed -n 's/^guest instructions per tick: at most \([0-9]*\).*/\1/p' "$out")"
+  total=$((ram + ${stack:-0}))
+  echo "size $board: flash ${flash} B, static RAM ${ram} B, stack high-water ${stack:-?} B, RAM total $total B"
   new="flash $flash
 static_ram $ram
 stack_high_water ${stack:-0}
 decision_instructions ${insns:-0}
+tick_instructions ${tick:-0}
 setup_instructions ${setup:-0}"
   if [[ $update == 1 ]]; then
     echo "$new" >"$board.size"
   elif [[ -f "$board.size" ]]; then
     while read -r key old; do
       cur="$(awk -v k="$key" '$1 == k {print $2}' <<<"$new")"
-      if (( cur * 10 > old * 11 )); then
+      if [[ -z $cur ]]; then
+        echo "run.sh: FAIL: $board: no figure $key (firmware-sim/$board.size)"; status=1
+      elif (( cur * 10 > old * 11 )); then
         echo "run.sh: FAIL: $board $key grew from $old to $cur (> 10 %); rerun with --update if intended"
         status=1
       elif [[ "$cur" != "$old" ]]; then
@@ -122,15 +148,35 @@ setup_instructions ${setup:-0}"
   else
     echo "run.sh: FAIL: firmware-sim/$board.size missing (run with --update)"; status=1
   fi
-  if [[ $board == m4f ]]; then
-    verdict() { if (( $1 <= $2 )); then echo met; else echo MISSED; fi; }
-    echo "goals m4f: decision ${insns:-?} <= 8400000 instructions: $(verdict "${insns:-99999999}" 8400000);" \
-      "flash $flash <= 131072 B: $(verdict "$flash" 131072);" \
-      "RAM $((ram + ${stack:-0})) <= 65536 B: $(verdict "$((ram + ${stack:-0}))" 65536)"
+  verdict() { if (( $1 <= $2 )); then echo met; else echo MISSED; fi; }
+  echo "goals $board: flash $flash <= 131072 B: $(verdict "$flash" 131072);" \
+    "RAM $total <= 65536 B: $(verdict "$total" 65536) (moonshot 32768: $(verdict "$total" 32768))"
+  if [[ $board == m4f || $board == netduino ]]; then
+    echo "goals $board: per tick ${tick:-?} <= 3400000 instructions (20 ms at 168 MHz):" \
+      "$(verdict "${tick:-99999999}" 3400000) (moonshot 1700000: $(verdict "${tick:-99999999}" 1700000));" \
+      "decision from a cold start ${insns:-?} <= 3400000: $(verdict "${insns:-99999999}" 3400000)"
   fi
   rm -f "$out" "$out.decision"
 
-  # Panic paths (issue 7): the panic symbols the release ELF links and their call sites
+  # Soft-float routines the ELF defines: none of f64 in an f32 build (the M4F's FPU is single
+  # precision, so any f64 operation would be a software routine), none at all in a fixed-point
+  # build, except the allowlist's.
+  forbidden="$f64_routines"; what="f64 soft-float"
+  if [[ $fixed == 1 ]]; then forbidden="$f64_routines|$f32_routines"; what="soft-float"; fi
+  linked="$("$nm_tool" --defined-only "$elf" | awk '{print $NF}' | grep -E "$forbidden" | sort -u || true)"
+  bad=""
+  for sym in $linked; do
+    ok=0
+    for a in "${allowed_routines[@]}"; do [[ "$a" == "$board $sym" ]] && ok=1; done
+    [[ $ok == 0 ]] && bad+=" $sym"
+  done
+  if [[ -n $bad ]]; then
+    echo "run.sh: FAIL: $board links $what routines:$bad"; status=1
+  else
+    echo "symbols $board: no $what routine"
+  fi
+
+  # Panic paths: the panic symbols the release ELF links and their call sites
   # (firmware-sim/panics.sh), against firmware-sim/panics-<board>.txt. A new symbol or more call
   # sites fails; `panics.sh --sites <elf>` names each site's source line.
   plist="panics-$board.txt"
@@ -159,22 +205,39 @@ setup_instructions ${setup:-0}"
     done <"$plist"
   fi
 
-  # The stress build (feature `stress`, issue 7): random and malformed passes through the same
+  # The stack-overflow test build (each board's default build only): with flip-link the
+  # overflow runs off the bottom of RAM and faults; it must not report a decision.
+  if [[ $board == m4f || $board == netduino || $board == m0-fixed ]]; then
+    ofeat="stack-overflow-selftest${feat:+,$feat}"; odir="target/${ofeat//,/-}"
+    echo "== stack overflow $board ($target --features=$ofeat)"
+    oout="$(mktemp)"
+    set +e
+    CARGO_TARGET_DIR="$odir" cargo run --release --target "$target" --quiet --features="$ofeat" >"$oout" 2>&1
+    rc=$?
+    set -e
+    cat "$oout"
+    if [[ $rc == 0 ]] || ! grep -q '^hard fault: stack overflow' "$oout" || grep -qE 'decision:|returned from depth' "$oout"; then
+      echo "run.sh: FAIL: stack overflow $board: expected a HardFault and exit failure, no result (exit code $rc)"; status=1
+    else
+      echo "stack overflow $board: faulted (exit code $rc), no result"
+    fi
+    rm -f "$oout"
+  fi
+
+  # The stress build (feature `stress`): random and malformed passes through the same
   # decision; fails on a panic or a contract violation (the firmware exits non-zero) and on a
   # tally that differs from firmware-sim/expected-stress-<board>.txt (deterministic under
   # `-icount shift=0`; tests/firmware.rs checks the same tally against the host core).
   sfeat="stress${feat:+,$feat}"; sdir="target/${sfeat//,/-}"
   echo "== stress $board ($target --features=$sfeat)"
-  CARGO_TARGET_DIR="$sdir" cargo build --release --target "$target" --quiet --features="$sfeat"
   sout="$(mktemp)"
   start=$SECONDS
   set +e
-  timeout 120 qemu-system-arm "${qemu_args[@]}" $( [[ $target == thumbv6m* ]] && echo "$m0_machine" || echo "$m4f_machine" ) \
-    -kernel "$sdir/$target/release/cropdust-firmware" >"$sout" 2>&1
+  QEMU_TIMEOUT=120 CARGO_TARGET_DIR="$sdir" cargo run --release --target "$target" --quiet --features="$sfeat" >"$sout" 2>&1
   rc=$?
   set -e
   grep -v '^Timer with period zero' "$sout" || true
-  echo "stress $board: QEMU wall time $((SECONDS - start)) s"
+  echo "stress $board: build and QEMU wall time $((SECONDS - start)) s"
   if [[ $rc != 0 ]]; then
     echo "run.sh: FAIL: stress $board exited with code $rc (a panic, a violation or the timeout)"; status=1
   fi

@@ -1,13 +1,17 @@
-//! The release-timing firmware under QEMU against the host core (issue 5).
+//! The release-timing firmware under QEMU against the host core.
 //!
-//! Builds `firmware-sim/` for the Cortex-M4F (`mps2-an386`) and the Cortex-M0
-//! (`lm3s6965evb -cpu cortex-m0`), in both real types (f32, the M4F's default, and the core's
-//! fixed point `cropdust_core::fixed::Fx`, the M0's default), runs it under QEMU with a timeout,
-//! and checks that the decision and its cost it prints are bit-identical to what the host core
-//! computes in the same type for the same built-in pass (`cropdust_core::timing::Pass::builtin`). A missing QEMU or rustup target fails the test
-//! with a message saying how to install it (`firmware-sim/run.sh` installs both).
+//! Builds `firmware-sim/` for the Cortex-M4F (`mps2-an386`, and `netduinoplus2` with the feature
+//! of that name) and the Cortex-M0 (`lm3s6965evb -cpu cortex-m0`), in both real types (f32, the
+//! M4F's default, and the core's fixed point `cropdust_core::fixed::Fx`, the M0's default), runs
+//! it under QEMU with a timeout (the runner `firmware-sim/qemu.sh`, which decodes the firmware's
+//! defmt frames with `defmt-print`, so the tests read decoded lines), and checks that the
+//! decision and its cost logged by every tick of the 5 Hz task, and the published one at the end,
+//! are bit-identical to what the host core computes in the same type for the same built-in pass
+//! (`cropdust_core::timing::Pass::builtin`). A missing QEMU, rustup target, flip-link or
+//! defmt-print fails the test with a message saying how to install it (`firmware-sim/run.sh`
+//! installs them).
 //!
-//! The stress build (cargo feature `stress`, issue 7) runs seeded random and malformed passes
+//! The stress build (cargo feature `stress`) runs seeded random and malformed passes
 //! through the same decision on each board; the `*_stress_matches_host` tests run the same
 //! cases (the same source, `firmware-sim/src/stress_cases.rs`) through the host core in the same
 //! real type and require the identical tally: counts per outcome and error variant and the
@@ -46,6 +50,17 @@ fn require_tools(target: &str) {
         "rust target {target} is not installed: run `rustup target add {target}` \
          (or firmware-sim/run.sh, which installs it)"
     );
+    for tool in ["flip-link", "defmt-print"] {
+        let found = Command::new(tool).arg("--version").output().is_ok()
+            || std::env::var_os("HOME")
+                .map(|h| Path::new(&h).join(".cargo/bin").join(tool).exists())
+                .unwrap_or(false);
+        assert!(
+            found,
+            "{tool} is not installed: run `cargo install {tool}` (or firmware-sim/run.sh, which \
+             installs it)"
+        );
+    }
 }
 
 /// Builds and runs the firmware for `target` with the cargo feature `feature` (`""` for none)
@@ -121,8 +136,40 @@ fn hex_of(output: &str, prefix: &str, name: &str, digits: usize) -> String {
     hex.to_string()
 }
 
-/// The f32 build (`feature`: `""` on the M4F, where f32 is the default, `"f32"` on the M0)
-/// against the host core in f32.
+/// Each tick's logged lines (`tick <n>: decision: ...`, `tick <n>: pi: ...`) without their
+/// `tick <n>: ` prefix, in tick order: one text per tick, read like the final report.
+fn ticks(output: &str) -> Vec<String> {
+    let mut per_tick: Vec<String> = Vec::new();
+    for line in output.lines() {
+        let Some(rest) = line.strip_prefix("tick ") else {
+            continue;
+        };
+        let Some((n, body)) = rest.split_once(": ") else {
+            continue;
+        };
+        let n: usize = n.parse().unwrap_or_else(|e| panic!("bad tick number in `{line}`: {e}"));
+        assert!(n >= 1 && n <= per_tick.len() + 1, "tick {n} out of order:\n{output}");
+        if n > per_tick.len() {
+            per_tick.push(String::new());
+        }
+        per_tick[n - 1].push_str(body);
+        per_tick[n - 1].push('\n');
+    }
+    assert!(!per_tick.is_empty(), "no tick lines in the firmware output:\n{output}");
+    per_tick
+}
+
+/// The final report and every tick's lines of `out`, each with a `decision:` and a `pi:` line.
+fn reports(out: &str) -> Vec<String> {
+    let mut all = vec![out.to_string()];
+    all.extend(ticks(out));
+    all
+}
+
+/// The f32 build (`feature`: `""` on the M4F, where f32 is the default, `"f32"` on the M0,
+/// `"netduinoplus2"` on that board) against the host core in f32: every tick's decision and the
+/// published one. Today every tick plans the built-in pass from the same planner state (the
+/// firmware's `decision::flight_state`), so each equals the host's one decision.
 fn check_against_host(target: &str, feature: &str) {
     let out = run_firmware_with(target, feature);
     assert!(out.contains("real: f32"), "{out}");
@@ -130,26 +177,34 @@ fn check_against_host(target: &str, feature: &str) {
     let mut planner = Box::new(Onboard::EMPTY);
     planner.init(&pass).expect("built-in pass is valid");
     let d = onboard_decision(&mut planner, &pass).expect("host decision");
-    let got = (
-        bits(&out, "decision:", "T_i"),
-        bits(&out, "decision:", "T_f"),
-        bits(&out, "pi:", "pi"),
-    );
     let want = (d.t_i.to_bits(), d.t_f.to_bits(), d.pi.to_bits());
-    assert_eq!(
-        got, want,
-        "{target}: firmware decision (T_i, T_f, Pi) bits differ from the host's \
-         ({} {} {}):\n{out}",
-        d.t_i, d.t_f, d.pi
-    );
+    for report in reports(&out) {
+        let got = (
+            bits(&report, "decision:", "T_i"),
+            bits(&report, "decision:", "T_f"),
+            bits(&report, "pi:", "pi"),
+        );
+        assert_eq!(
+            got, want,
+            "{target}: firmware decision (T_i, T_f, Pi) bits differ from the host's \
+             ({} {} {}):\n{out}",
+            d.t_i, d.t_f, d.pi
+        );
+    }
     // The firmware measured itself: the report lines are there and plausible.
     assert!(out.contains("guest instructions per decision: "), "{out}");
+    assert!(out.contains("guest instructions per tick: "), "{out}");
     assert!(out.contains("stack high-water: "), "{out}");
 }
 
 #[test]
 fn m4f_decision_is_bit_identical_to_host() {
     check_against_host("thumbv7em-none-eabihf", "");
+}
+
+#[test]
+fn netduinoplus2_decision_is_bit_identical_to_host() {
+    check_against_host("thumbv7em-none-eabihf", "netduinoplus2");
 }
 
 #[test]
@@ -168,17 +223,19 @@ fn check_fixed_against_host(target: &str, feature: &str) {
     let mut planner = Box::new(OnboardFx::EMPTY);
     planner.init(&pass).expect("built-in pass is valid");
     let d = onboard_decision_fx(&mut planner, &pass).expect("host decision");
-    let got = (
-        bits64(&out, "decision:", "T_i"),
-        bits64(&out, "decision:", "T_f"),
-        bits64(&out, "pi:", "pi"),
-    );
     let want = (d.t_i.to_bits(), d.t_f.to_bits(), d.pi.to_bits());
-    assert_eq!(
-        got, want,
-        "{target}: fixed-point firmware decision bits differ from the host's ({:?}):\n{out}",
-        d
-    );
+    for report in reports(&out) {
+        let got = (
+            bits64(&report, "decision:", "T_i"),
+            bits64(&report, "decision:", "T_f"),
+            bits64(&report, "pi:", "pi"),
+        );
+        assert_eq!(
+            got, want,
+            "{target}: fixed-point firmware decision bits differ from the host's ({:?}):\n{out}",
+            d
+        );
+    }
     assert!(out.contains("guest instructions per decision: "), "{out}");
 }
 

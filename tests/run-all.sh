@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Every test of cropdust, with the set-up a fresh machine needs (the README's test command).
-# Installs: rustfmt/clippy components, the two ARM targets, QEMU (Debian's qemu-system-arm).
+# Installs: rustfmt/clippy components, the two ARM targets, QEMU (Debian's qemu-system-arm), and
+# the firmware's linker and log decoder (flip-link, defmt-print: cargo install).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -16,6 +17,12 @@ if ! command -v qemu-system-arm >/dev/null 2>&1; then
     sudo apt-get update -q && sudo DEBIAN_FRONTEND=noninteractive apt-get install -y -q qemu-system-arm
   fi
 fi
+# The firmware links with flip-link (a stack overflow faults instead of overwriting statics) and
+# logs through defmt, decoded on the host by defmt-print (firmware-sim/qemu.sh).
+export PATH="$HOME/.cargo/bin:$PATH"
+for tool in flip-link defmt-print; do
+  command -v "$tool" >/dev/null 2>&1 || cargo install --locked "$tool"
+done
 
 step "format and lints"
 cargo fmt --all --check
@@ -29,10 +36,12 @@ step "firmware: format and lints (its own workspace)"
 (cd firmware-sim && cargo fmt --check \
   && cargo clippy --release -- -D warnings \
   && cargo clippy --release --target thumbv6m-none-eabi -- -D warnings \
+  && cargo clippy --release --features netduinoplus2 -- -D warnings \
+  && cargo clippy --release --features stack-overflow-selftest -- -D warnings \
   && cargo clippy --release --features stress -- -D warnings \
   && cargo clippy --release --features stress,f32 --target thumbv6m-none-eabi -- -D warnings)
 
-step "firmware under QEMU: M4F and M0, f32 and fixed point (decisions, sizes, instruction counts, stress mode, panic paths)"
+step "firmware under QEMU: mps2-an386 and netduinoplus2 (M4F), M0, f32 and fixed point (5 Hz task's decisions, sizes, instruction counts, soft-float symbols, stack overflow, stress mode, panic paths)"
 bash firmware-sim/run.sh
 
 step "host workspace tests (unit, cross-crate, end-to-end, firmware vs host)"

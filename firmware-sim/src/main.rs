@@ -1,107 +1,42 @@
-//! cropdust on-board release-timing firmware (issue 5), run under QEMU.
+//! cropdust on-board release-timing firmware, run under QEMU.
 //!
-//! The firmware runs the core's release-timing decision for a built-in pass and reports, through
-//! semihosting:
-//! * the decision and its cost `Pi`, in decimal and as IEEE-754 bit patterns (so a host test can
-//!   check that they are bit-identical to the host core's);
-//! * the guest instructions the decision took: SysTick counts core-clock ticks, and with QEMU's
-//!   `-icount shift=0` one guest instruction is exactly 1 ns of virtual time, so ticks are
-//!   converted to instructions with a calibration loop of known length run at start-up (the
-//!   DWT cycle counter reads 0 under QEMU, so these are instructions, not cycles);
-//! * the stack high-water mark (cortex-m-rt `paint-stack`: the stack is painted at reset and
-//!   the deepest word that lost its paint is found at exit).
+//! The normal build is a real-time application (RTIC 2, src/flight.rs): a 5 Hz task that each
+//! tick runs the planner work for the current state and publishes the commands. Everything it
+//! reports goes through defmt (`defmt-semihosting`: frames on the host's stdout; decode them with
+//! `defmt-print -e <elf>`, as run.sh and firmware-sim/qemu.sh do):
+//! * per tick and at the end: the decision and its cost `Pi`, in decimal and as IEEE-754 bit
+//!   patterns (so a host test can check that they are bit-identical to the host core's);
+//! * the guest instructions per tick and per decision (src/clock.rs: SysTick under
+//!   `-icount shift=0`), and the deadline margin on a 168 MHz flight controller;
+//! * the stack high-water mark (cortex-m-rt `paint-stack`: the stack is painted at reset and the
+//!   deepest word that lost its paint is found at exit).
+//!
+//! Other builds (cargo features): `stress` (src/stress.rs: random and malformed passes instead
+//! of the application), `panic-selftest` (panics at start-up) and `stack-overflow-selftest`
+//! (recurses until the stack overflows: with flip-link as the linker the stack sits below the
+//! statics, so the overflow faults at the bottom of RAM instead of overwriting them).
 //!
 //! Static memory only: no allocator. Success exits QEMU with code 0; a panic or a hard fault
-//! prints its reason and exits with failure.
+//! logs its reason and exits with failure.
 #![no_std]
 #![no_main]
 
 use core::panic::PanicInfo;
-use core::sync::atomic::{AtomicU32, Ordering};
 
-use cortex_m::peripheral::{SCB, SYST, syst::SystClkSource};
-use cortex_m_rt::{ExceptionFrame, entry, exception};
 use cortex_m_semihosting::debug;
+use defmt_semihosting as _; // the defmt global logger
 
-mod host;
-use host::hprintln;
-
-// The stress build uses the planner and decision, not the built-in pass's report.
+mod board;
+mod clock;
+// The stress build uses the planner and decision, not the application's reports.
 #[cfg_attr(feature = "stress", allow(dead_code))]
 mod decision;
+#[cfg(not(feature = "stress"))]
+mod flight;
 #[cfg(feature = "stress")]
 mod stress;
 #[cfg(feature = "stress")]
 mod stress_cases;
-
-#[cfg(feature = "defmt")]
-use defmt_semihosting as _; // the defmt global logger
-
-/// The board, for the report (`board_m0` is set by build.rs for `thumbv6m-*`).
-const BOARD: &str = if cfg!(board_m0) {
-    "lm3s6965evb -cpu cortex-m0 (Cortex-M0, no FPU)"
-} else if cfg!(board_netduino) {
-    "netduinoplus2 (STM32F405RG, Cortex-M4F, f32 in hardware)"
-} else {
-    "mps2-an386 (Cortex-M4F, f32 in hardware)"
-};
-
-/// SysTick reload: the full 24-bit range; wraps are counted by the SysTick handler.
-const RELOAD: u32 = 0x00FF_FFFF;
-
-/// Completed SysTick periods (written only by the SysTick handler).
-static WRAPS: AtomicU32 = AtomicU32::new(0);
-
-#[exception]
-fn SysTick() {
-    // Only this handler writes WRAPS (load + store: thumbv6m has no atomic read-modify-write).
-    WRAPS.store(
-        WRAPS.load(Ordering::Relaxed).wrapping_add(1),
-        Ordering::Relaxed,
-    );
-}
-
-/// Core-clock ticks since SysTick was started.
-fn ticks() -> u64 {
-    loop {
-        let w1 = WRAPS.load(Ordering::Relaxed);
-        let cur = SYST::get_current();
-        let pending = SCB::is_pendst_pending();
-        let w2 = WRAPS.load(Ordering::Relaxed);
-        if w1 == w2 {
-            // A wrap whose interrupt is still pending, read after the reload (the counter is
-            // then near the top), has not been counted yet.
-            let extra = u64::from(pending && cur > RELOAD / 2);
-            return (u64::from(w1) + extra) * (u64::from(RELOAD) + 1) + u64::from(RELOAD - cur);
-        }
-    }
-}
-
-/// Runs `n` iterations of a two-instruction loop (`subs`, `bne`): `2 n` guest instructions.
-#[inline(never)]
-fn spin(n: u32) {
-    // SAFETY: the loop only decrements r0 and branches.
-    unsafe {
-        core::arch::asm!(
-            "2:",
-            "subs r0, #1",
-            "bne 2b",
-            inout("r0") n => _,
-            options(nomem, nostack),
-        );
-    }
-}
-
-/// Guest instructions per `CAL_TICKS` ticks, measured: `(instructions, ticks)` of a loop of
-/// 2 000 000 instructions (the difference of two loop lengths, so call overheads cancel).
-fn calibrate() -> (u64, u64) {
-    let t0 = ticks();
-    spin(500_000);
-    let t1 = ticks();
-    spin(1_500_000);
-    let t2 = ticks();
-    (2_000_000, (t2 - t1).saturating_sub(t1 - t0))
-}
 
 unsafe extern "C" {
     static _stack_start: u32;
@@ -125,85 +60,53 @@ pub fn stack_high_water() -> usize {
     top - p
 }
 
-#[entry]
-fn main() -> ! {
-    // The planner (the target field and its grid, about 27 KB). cortex-m-rt turns a `static mut`
-    // declared here into a safe `&'static mut`; `Planner::EMPTY` is all zeros, so it lands in
-    // `.bss` and is filled in place (no stack copy).
-    static mut PLANNER: decision::Planner = decision::Planner::EMPTY;
-
-    let mut cp = cortex_m::Peripherals::take().unwrap_or_else(|| fail("peripherals taken"));
-    cp.SYST.set_clock_source(SystClkSource::Core);
-    cp.SYST.set_reload(RELOAD);
-    cp.SYST.clear_current();
-    cp.SYST.enable_interrupt();
-    cp.SYST.enable_counter();
-    // After `clear_current` the counter reads 0 until its first reload.
-    while SYST::get_current() == 0 {}
-
-    let (cal_insns, cal_ticks) = calibrate();
-    if cal_ticks == 0 {
-        fail("SysTick does not count (run QEMU with -icount shift=0)");
+/// Recurses until the stack overflows (feature `stack-overflow-selftest`): 256 bytes a frame,
+/// kept alive by `black_box`. Never returns: the access below the stack faults.
+#[cfg(feature = "stack-overflow-selftest")]
+pub fn overflow_the_stack() -> ! {
+    #[inline(never)]
+    fn deeper(depth: u32) -> u32 {
+        let mut frame = [0u8; 256];
+        frame[(depth % 256) as usize] = depth as u8;
+        let frame = core::hint::black_box(frame);
+        if core::hint::black_box(true) {
+            deeper(depth + 1).wrapping_add(u32::from(frame[7]))
+        } else {
+            depth
+        }
     }
-    // Instructions per tick: the core clock is a whole number of instructions per tick under
-    // icount (40 on mps2-an386 at 25 MHz, 80 on lm3s6965evb at 12.5 MHz); the calibration can be
-    // off by one tick, so round.
-    let ipt = (cal_insns + cal_ticks / 2) / cal_ticks;
-    hprintln!("board: {}", BOARD);
-    hprintln!(
-        "SysTick: {} guest instructions per tick (calibration: {} instructions = {} ticks)",
-        ipt,
-        cal_insns,
-        cal_ticks
-    );
-
-    if cfg!(feature = "panic-selftest") {
-        panic!("panic-selftest: deliberate panic");
-    }
-    #[cfg(feature = "stress")]
-    stress::run(PLANNER, ticks, ipt);
-    #[cfg(not(feature = "stress"))]
-    builtin_pass(PLANNER, ipt)
+    defmt::println!("stack-overflow-selftest: recursing until the stack overflows");
+    let depth = deeper(0);
+    // Not reached with flip-link; without it the statics would be overwritten first.
+    defmt::println!("stack-overflow-selftest: returned from depth {=u32}", depth);
+    exit(false)
 }
 
-/// The normal firmware: the decision for the built-in pass, its cost in guest instructions
-/// (`ipt` per SysTick tick) and the stack high-water mark; exits QEMU.
-#[cfg(not(feature = "stress"))]
-fn builtin_pass(planner: &mut decision::Planner, ipt: u64) -> ! {
-    let t0 = ticks();
-    let pass = decision::setup(planner).unwrap_or_else(|e| fail_with(e));
-    let t1 = ticks();
-    let report = decision::run(planner, &pass).unwrap_or_else(|e| fail_with(e));
-    let t2 = ticks();
-    let insns = |dt: u64| dt * ipt;
-    report.print();
-    hprintln!(
-        "guest instructions per decision: {} (mission set-up, once: {})",
-        insns(t2 - t1),
-        insns(t1 - t0)
-    );
-    hprintln!("stack high-water: {} bytes", stack_high_water());
-    debug::exit(debug::EXIT_SUCCESS);
+/// Exits QEMU (semihosting), with success or failure.
+pub fn exit(success: bool) -> ! {
+    debug::exit(if success {
+        debug::EXIT_SUCCESS
+    } else {
+        debug::EXIT_FAILURE
+    });
     halt()
 }
 
-/// Prints the core's error and exits QEMU with failure.
+/// Logs the core's error and exits QEMU with failure.
 #[cfg_attr(feature = "stress", allow(dead_code))]
-fn fail_with(e: cropdust_core::Error) -> ! {
-    hprintln!("error: {}", e);
-    debug::exit(debug::EXIT_FAILURE);
-    halt()
+pub fn fail_with(e: cropdust_core::Error) -> ! {
+    defmt::println!("error: {}", defmt::Display2Format(&e));
+    exit(false)
 }
 
-/// Prints `why` and exits QEMU with failure.
-fn fail(why: &str) -> ! {
-    hprintln!("error: {}", why);
-    debug::exit(debug::EXIT_FAILURE);
-    halt()
+/// Logs `why` and exits QEMU with failure.
+pub fn fail(why: &str) -> ! {
+    defmt::println!("error: {=str}", why);
+    exit(false)
 }
 
 /// Parks the core (reached only if the semihosting exit returns).
-fn halt() -> ! {
+pub fn halt() -> ! {
     loop {
         cortex_m::asm::wfi();
     }
@@ -211,14 +114,57 @@ fn halt() -> ! {
 
 #[panic_handler]
 fn panic(info: &PanicInfo) -> ! {
-    hprintln!("panic: {}", info);
-    debug::exit(debug::EXIT_FAILURE);
-    halt()
+    defmt::println!("panic: {}", defmt::Display2Format(info));
+    exit(false)
 }
 
-#[exception]
-unsafe fn HardFault(ef: &ExceptionFrame) -> ! {
-    hprintln!("hard fault at pc {:#010x}", ef.pc());
-    debug::exit(debug::EXIT_FAILURE);
-    halt()
+/// The HardFault vector (it replaces cortex-m-rt's): a stack overflow reaches it with the stack
+/// pointer below the stack, where the handler could not push a frame, so it first moves the
+/// stack pointer back to the top of the stack, passing the faulting one to [`hard_fault`].
+#[unsafe(no_mangle)]
+#[unsafe(naked)]
+unsafe extern "C" fn HardFault() -> ! {
+    core::arch::naked_asm!(
+        "mrs r0, msp",
+        "ldr r1, ={top}",
+        "msr msp, r1",
+        "ldr r1, ={handler}",
+        "bx r1",
+        top = sym _stack_start,
+        handler = sym hard_fault,
+    )
+}
+
+/// Logs the fault (the faulting stack pointer `sp` and, if its exception frame lies inside the
+/// stack, the faulting pc) and exits QEMU with failure.
+extern "C" fn hard_fault(sp: u32) -> ! {
+    let bottom = &raw const _stack_end as u32;
+    let top = &raw const _stack_start as u32;
+    if sp >= bottom && sp.saturating_add(32) <= top {
+        // SAFETY: the 8-word exception frame lies inside the stack; word 6 is the return pc.
+        let pc = unsafe { core::ptr::read_volatile((sp as *const u32).add(6)) };
+        defmt::println!("hard fault at pc {=u32:#010x} (sp {=u32:#010x})", pc, sp);
+    } else {
+        defmt::println!(
+            "hard fault: stack overflow (sp {=u32:#010x}, stack {=u32:#010x}..{=u32:#010x})",
+            sp,
+            bottom,
+            top
+        );
+    }
+    exit(false)
+}
+
+/// The stress build's entry (the normal build's is RTIC's, src/flight.rs).
+#[cfg(feature = "stress")]
+#[cortex_m_rt::entry]
+fn main() -> ! {
+    // The planner (the target field and its grid, about 27 KB): all zeros, so in `.bss`.
+    static mut PLANNER: decision::Planner = decision::Planner::EMPTY;
+    let mut cp = cortex_m::Peripherals::take().unwrap_or_else(|| fail("peripherals taken"));
+    let calibration = clock::Calibration::measure(&mut cp.SYST)
+        .unwrap_or_else(|| fail("SysTick does not count (run QEMU with -icount shift=0)"));
+    defmt::println!("board: {=str}", board::NAME);
+    clock::Mono::start(cp.SYST, board::CLOCK_HZ);
+    stress::run(PLANNER, calibration)
 }

@@ -1,14 +1,11 @@
-//! The stress build (cargo feature `stress`, issue 7): instead of the built-in pass, runs
+//! The stress build (cargo feature `stress`): instead of the built-in pass, runs
 //! [`CASES`] random and malformed passes ([`crate::stress_cases`]) through the same on-board
 //! decision as the normal firmware (`decision::decide`, the planner in the same static memory),
 //! prints the tally, and exits QEMU with failure on any violation (a result that is neither a
 //! typed error nor finite and in range). A panic exits with failure through the firmware's
 //! panic handler.
-use cortex_m_semihosting::debug;
-
-use crate::host::hprintln;
-
 use crate::decision::{self, Planner};
+use crate::clock::{self, Calibration};
 use crate::stress_cases::run_all;
 
 /// Stress cases per run: 1000 (measured by run.sh: 1.08 G guest instructions on the Cortex-M4F
@@ -21,26 +18,21 @@ pub const CASES: u32 = if cfg!(board_m0) && !cfg!(real_fixed) {
 };
 
 /// Runs the stress cases on `planner`, prints the tally, the guest instructions they took
-/// (`ticks`: SysTick ticks so far, `ipt` guest instructions per tick) and the stack high-water
-/// mark, and exits QEMU: with failure if any result violated the contract.
-pub fn run(planner: &mut Planner, ticks: fn() -> u64, ipt: u64) -> ! {
-    let t0 = ticks();
+/// (SysTick counts converted with `calibration`) and the stack high-water mark, and exits QEMU:
+/// with failure if any result violated the contract. The tally's text is formatted on the
+/// device (`Display2Format`: the same text the host test builds with `Display`).
+pub fn run(planner: &mut Planner, calibration: Calibration) -> ! {
+    let t0 = clock::counts();
     let tally = run_all(CASES, planner, decision::decide, decision::bits);
-    let t1 = ticks();
-    hprintln!("real: {}", decision::REAL);
-    hprintln!("{}", tally);
-    let insns = (t1 - t0) * ipt;
-    hprintln!(
-        "guest instructions: {} for {} cases ({} per case)",
+    let insns = calibration.instructions(clock::counts() - t0);
+    defmt::println!("real: {=str}", decision::REAL);
+    defmt::println!("{}", defmt::Display2Format(&tally));
+    defmt::println!(
+        "guest instructions: {=u64} for {=u32} cases ({=u64} per case)",
         insns,
         tally.cases,
         insns / u64::from(tally.cases.max(1))
     );
-    hprintln!("stack high-water: {} bytes", crate::stack_high_water());
-    debug::exit(if tally.violations == 0 {
-        debug::EXIT_SUCCESS
-    } else {
-        debug::EXIT_FAILURE
-    });
-    crate::halt()
+    defmt::println!("stack high-water: {=usize} bytes", crate::stack_high_water());
+    crate::exit(tally.violations == 0)
 }

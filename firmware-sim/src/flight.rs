@@ -1,0 +1,150 @@
+//! The real-time application (RTIC 2): a periodic re-planning task at 5 Hz.
+//!
+//! `init` calibrates SysTick, does the mission set-up (the planner's target field, once) and
+//! starts the SysTick monotonic; the software task [`app::replan`] then runs [`TICKS`] ticks, one
+//! every 200 ms of virtual time. Each tick takes the next state ([`decision::flight_state`]), runs
+//! the planner work ([`decision::tick`], one call: today the whole on-board decision, later the
+//! bounded step of MODEL.md 11), publishes the commands in the shared resource `commands`, and
+//! logs them with the guest instructions the tick took and the deadline margin on a 168 MHz
+//! flight controller. After the last tick it logs the published commands, the figures run.sh
+//! checks, and the stack high-water mark, and exits QEMU.
+//!
+//! Why RTIC: its tasks are statically checked (priorities, resources and their locks are resolved
+//! at compile time, no allocator, no heap-allocated futures), it needs only the core's
+//! peripherals (no HAL, so the same application runs on the three QEMU machines, including
+//! mps2-an386, which has no peripheral crate), and its SysTick monotonic is the timer all three
+//! boards have. embassy would need a time driver per board.
+
+/// Ticks per run (1 s of flight at 5 Hz).
+pub const TICKS: u32 = 5;
+
+/// The task period: 5 Hz.
+pub const PERIOD_MS: u32 = 200;
+
+#[rtic::app(device = crate::board::pac, dispatchers = [IRQ0], peripherals = false)]
+mod app {
+    use super::{PERIOD_MS, TICKS};
+    use crate::board;
+    use crate::clock::{self, Calibration, Mono};
+    use crate::decision::{self, Commands, Planner};
+    use rtic_monotonics::systick::prelude::*;
+
+    #[shared]
+    struct Shared {
+        /// The commands the last tick published (None before the first).
+        commands: Option<Commands>,
+    }
+
+    #[local]
+    struct Local {
+        planner: &'static mut Planner,
+        calibration: Calibration,
+        setup_instructions: u64,
+    }
+
+    // The planner (the target field and its grid, 27 KB in f32): all zeros, so in `.bss`.
+    #[init(local = [planner_memory: Planner = Planner::EMPTY])]
+    fn init(mut cx: init::Context) -> (Shared, Local) {
+        let calibration = Calibration::measure(&mut cx.core.SYST)
+            .unwrap_or_else(|| crate::fail("SysTick does not count (run QEMU with -icount shift=0)"));
+        let (cal_insns, cal_counts) = calibration.loop_figures();
+        let x100 = calibration.per_count_x100();
+        defmt::println!("board: {=str}", board::NAME);
+        defmt::println!(
+            "SysTick: {=u64}.{=u64:02} guest instructions per count (calibration: {=u64} instructions = {=u64} counts)",
+            x100 / 100,
+            x100 % 100,
+            cal_insns,
+            cal_counts
+        );
+        // The clock QEMU models must be the board's, within 1 % (the monotonic's period is
+        // computed from it).
+        let hz = calibration.clock_hz();
+        let want = u64::from(board::CLOCK_HZ);
+        if hz * 100 < want * 99 || hz * 100 > want * 101 {
+            crate::fail("SysTick's clock is not the board's");
+        }
+        if cfg!(feature = "panic-selftest") {
+            panic!("panic-selftest: deliberate panic");
+        }
+        #[cfg(feature = "stack-overflow-selftest")]
+        crate::overflow_the_stack();
+
+        let planner = cx.local.planner_memory;
+        let t0 = clock::raw_counts();
+        decision::setup(planner).unwrap_or_else(|e| crate::fail_with(e));
+        let setup_instructions = calibration.instructions(clock::raw_counts() - t0);
+
+        Mono::start(cx.core.SYST, board::CLOCK_HZ);
+        // The only spawn of a task not yet running: cannot fail.
+        if replan::spawn().is_err() {
+            crate::fail("replan spawned twice");
+        }
+        (
+            Shared { commands: None },
+            Local {
+                planner,
+                calibration,
+                setup_instructions,
+            },
+        )
+    }
+
+    /// The 5 Hz re-planning task (see the module docs).
+    #[task(priority = 1, local = [planner, calibration, setup_instructions], shared = [commands])]
+    async fn replan(mut cx: replan::Context) {
+        let cal = *cx.local.calibration;
+        let period = PERIOD_MS.millis();
+        let budget_us = u64::from(PERIOD_MS) * 1000;
+        let mut next = Mono::now();
+        let (mut first, mut worst) = (0, 0);
+        for n in 1..=TICKS {
+            let state = decision::flight_state(n);
+            let t0 = clock::counts();
+            let out = decision::tick(cx.local.planner, &state);
+            let insns = cal.instructions(clock::counts() - t0);
+            let commands = out.unwrap_or_else(|e| crate::fail_with(e));
+            cx.shared.commands.lock(|c| *c = Some(commands));
+            if n == 1 {
+                first = insns;
+            }
+            worst = worst.max(insns);
+            // At 168 MHz and one instruction per cycle: a lower bound of the time (flash wait
+            // states and multi-cycle instructions only add), so the margin is an upper bound.
+            let us = insns * 1_000_000 / board::FLIGHT_MCU_HZ;
+            let margin = budget_us.saturating_sub(us);
+            commands.log(Some(n));
+            defmt::println!(
+                "tick {=u32}: {=u64} guest instructions; at 168 MHz >= {=u64}.{=u64:03} ms, deadline margin <= {=u64}.{=u64:03} ms of {=u32} ms{=str}",
+                n,
+                insns,
+                us / 1000,
+                us % 1000,
+                margin / 1000,
+                margin % 1000,
+                PERIOD_MS,
+                if us > budget_us { " (OVERRUN)" } else { "" }
+            );
+            next += period;
+            Mono::delay_until(next).await;
+        }
+        let published = cx.shared.commands.lock(|c| *c);
+        defmt::println!("real: {=str}", decision::REAL);
+        if let Some(c) = published {
+            c.log(None);
+        }
+        defmt::println!(
+            "guest instructions per decision: {=u64} (mission set-up, once: {=u64})",
+            first,
+            *cx.local.setup_instructions
+        );
+        defmt::println!(
+            "guest instructions per tick: at most {=u64} over {=u32} ticks at {=u32} ms",
+            worst,
+            TICKS,
+            PERIOD_MS
+        );
+        defmt::println!("stack high-water: {=usize} bytes", crate::stack_high_water());
+        crate::exit(true)
+    }
+}

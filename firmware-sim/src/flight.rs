@@ -90,6 +90,16 @@ mod app {
         )
     }
 
+    /// Sleeps between interrupts (RTIC's default idle is a busy loop, which QEMU would execute
+    /// for the whole 200 ms between ticks; with `wfi` and `-icount sleep=off` virtual time jumps
+    /// to the next SysTick instead).
+    #[idle]
+    fn idle(_: idle::Context) -> ! {
+        loop {
+            cortex_m::asm::wfi();
+        }
+    }
+
     /// The 5 Hz re-planning task (see the module docs).
     #[task(priority = 1, local = [planner, calibration, setup_instructions], shared = [commands])]
     async fn replan(mut cx: replan::Context) {

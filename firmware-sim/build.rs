@@ -14,7 +14,7 @@ fn main() {
     if m0 {
         println!("cargo::rustc-cfg=board_m0");
     }
-    // The planner's real type: fixed point when asked for, and by default on the M0 (issue 6:
+    // The planner's real type: fixed point when asked for, and by default on the M0 (
     // 40 % fewer instructions per decision than software f32 there; see run.sh).
     let feature = |f: &str| env::var_os(format!("CARGO_FEATURE_{f}")).is_some();
     if feature("FIXED") || (m0 && !feature("F32")) {

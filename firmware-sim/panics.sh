@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The panic paths a firmware ELF links (issue 7).
+# The panic paths a firmware ELF links.
 #
 #   firmware-sim/panics.sh ELF          one line per panic symbol the ELF defines: its demangled
 #                                       name (no hash) and the number of call sites that branch

@@ -38,14 +38,21 @@
 # Panic paths: firmware-sim/panics.sh lists the panic symbols each release ELF links with their
 # call-site counts (`--sites` names the source lines); a new one fails against panics-<board>.txt.
 #
-# Usage: firmware-sim/run.sh [--update]   (--update rewrites the checked-in files)
+# Usage: firmware-sim/run.sh [--update] [--main-only]   (--update rewrites the checked-in files;
+#   --main-only skips the stack-overflow and stress builds)
 # Installs what is missing: the two rustup targets, qemu-system-arm and llvm (apt, needs root),
 # flip-link and defmt-print (cargo install).
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-update=0
-[[ "${1:-}" == "--update" ]] && update=1
+update=0; main_only=0
+for arg in "$@"; do
+  case "$arg" in
+    --update) update=1 ;;
+    --main-only) main_only=1 ;;
+    *) echo "run.sh: unknown option $arg (--update, --main-only)"; exit 2 ;;
+  esac
+done
 
 # ---- tools -------------------------------------------------------------------------------------
 installed="$(rustup target list --installed)"
@@ -88,8 +95,8 @@ for variant in m4f:thumbv7em-none-eabihf: netduino:thumbv7em-none-eabihf:netduin
   IFS=: read -r board target feat <<<"$variant"
   feature=""; tdir="target"
   if [[ -n $feat ]]; then feature="--features=$feat"; tdir="target/$feat"; fi
-  fixed=0; [[ $board == *fixed ]] && fixed=1
-  expected="expected-decision$([[ $fixed == 1 ]] && echo -fixed).txt"
+  fixed=0; expected="expected-decision.txt"
+  if [[ $board == *fixed ]]; then fixed=1; expected="expected-decision-fixed.txt"; fi
   echo "== firmware $board ($target${feature:+ $feature})"
   CARGO_TARGET_DIR="$tdir" cargo build --release --target "$target" --quiet $feature
   elf="$tdir/$target/release/cropdust-firmware"
@@ -207,6 +214,7 @@ setup_instructions ${setup:-0}"
 
   # The stack-overflow test build (each board's default build only): with flip-link the
   # overflow runs off the bottom of RAM and faults; it must not report a decision.
+  [[ $main_only == 1 ]] && continue
   if [[ $board == m4f || $board == netduino || $board == m0-fixed ]]; then
     ofeat="stack-overflow-selftest${feat:+,$feat}"; odir="target/${ofeat//,/-}"
     echo "== stack overflow $board ($target --features=$ofeat)"
@@ -216,7 +224,7 @@ setup_instructions ${setup:-0}"
     rc=$?
     set -e
     cat "$oout"
-    if [[ $rc == 0 ]] || ! grep -q '^hard fault: stack overflow' "$oout" || grep -qE 'decision:|returned from depth' "$oout"; then
+    if [[ $rc == 0 ]] || ! grep -q '^hard fault: stack overflow' "$oout" || grep -qE 'decision:|the recursion returned' "$oout"; then
       echo "run.sh: FAIL: stack overflow $board: expected a HardFault and exit failure, no result (exit code $rc)"; status=1
     else
       echo "stack overflow $board: faulted (exit code $rc), no result"

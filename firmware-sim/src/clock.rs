@@ -8,6 +8,8 @@
 //! span many SysTick periods. The DWT cycle counter reads 0 under QEMU, hence instructions, not
 //! cycles. Measured spans include the SysTick interrupts that fell inside them (tens of
 //! instructions per millisecond of virtual time).
+use core::num::NonZeroU64;
+
 use cortex_m::peripheral::{SYST, syst::SystClkSource};
 use rtic_monotonics::systick::prelude::*;
 
@@ -21,9 +23,11 @@ const RAW_RELOAD: u32 = 0x00FF_FFFF;
 /// Guest instructions per SysTick count, as the exact ratio of a measured loop.
 #[derive(Clone, Copy)]
 pub struct Calibration {
-    instructions: u64,
-    counts: u64,
+    counts: NonZeroU64,
 }
+
+/// Guest instructions of the calibration loop (the difference of two loop lengths).
+const LOOP: u64 = 2_000_000;
 
 /// Runs `n` iterations of a two-instruction loop (`subs`, `bne`): `2 n` guest instructions.
 #[inline(never)]
@@ -62,31 +66,28 @@ impl Calibration {
         let t1 = raw_counts();
         spin(1_500_000);
         let t2 = raw_counts();
-        let counts = (t2 - t1).saturating_sub(t1 - t0);
-        (counts > 0).then_some(Calibration {
-            instructions: 2_000_000,
-            counts,
-        })
+        let counts = NonZeroU64::new((t2 - t1).saturating_sub(t1 - t0))?;
+        Some(Calibration { counts })
     }
 
     /// Guest instructions in `counts` SysTick counts.
     pub fn instructions(&self, counts: u64) -> u64 {
-        (counts * self.instructions + self.counts / 2) / self.counts
+        (counts * LOOP + self.counts.get() / 2) / self.counts
     }
 
     /// Guest instructions per SysTick count, times 100 (for the report).
     pub fn per_count_x100(&self) -> u64 {
-        (self.instructions * 100 + self.counts / 2) / self.counts
+        (LOOP * 100 + self.counts.get() / 2) / self.counts
     }
 
     /// The measured core clock in Hz (SysTick counts per 1e9 instructions).
     pub fn clock_hz(&self) -> u64 {
-        (self.counts * 1_000_000_000 + self.instructions / 2) / self.instructions
+        (self.counts.get() * 1_000_000_000 + LOOP / 2) / LOOP
     }
 
     /// The calibration loop: (instructions, SysTick counts).
     pub fn loop_figures(&self) -> (u64, u64) {
-        (self.instructions, self.counts)
+        (LOOP, self.counts.get())
     }
 }
 

@@ -68,7 +68,9 @@ mod app {
             panic!("panic-selftest: deliberate panic");
         }
         #[cfg(feature = "stack-overflow-selftest")]
-        crate::overflow_the_stack();
+        if crate::overflow_the_stack() > 0 {
+            crate::fail("stack-overflow-selftest: the recursion returned");
+        }
 
         let planner = cx.local.planner_memory;
         let t0 = clock::raw_counts();

@@ -2,8 +2,9 @@
 //!
 //! The normal build is a real-time application (RTIC 2, src/flight.rs): a 5 Hz task that each
 //! tick runs the planner work for the current state and publishes the commands. Everything it
-//! reports goes through defmt (`defmt-semihosting`: frames on the host's stdout; decode them with
-//! `defmt-print -e <elf>`, as run.sh and firmware-sim/qemu.sh do):
+//! reports goes through defmt (src/log.rs: frames on the host's stdout through semihosting;
+//! decode them with `defmt-print -e <elf>`, as firmware-sim/qemu.sh does for run.sh and the
+//! tests):
 //! * per tick and at the end: the decision and its cost `Pi`, in decimal and as IEEE-754 bit
 //!   patterns (so a host test can check that they are bit-identical to the host core's);
 //! * the guest instructions per tick and per decision (src/clock.rs: SysTick under
@@ -24,10 +25,10 @@
 use core::panic::PanicInfo;
 
 use cortex_m_semihosting::debug;
-use defmt_semihosting as _; // the defmt global logger
 
 mod board;
 mod clock;
+mod log; // the defmt global logger
 // The stress build uses the planner and decision, not the application's reports.
 #[cfg_attr(feature = "stress", allow(dead_code))]
 mod decision;
@@ -61,9 +62,10 @@ pub fn stack_high_water() -> usize {
 }
 
 /// Recurses until the stack overflows (feature `stack-overflow-selftest`): 256 bytes a frame,
-/// kept alive by `black_box`. Never returns: the access below the stack faults.
+/// kept alive by `black_box`. Does not return: the access below the stack faults (the depth it
+/// would return is for the caller to report as a failure).
 #[cfg(feature = "stack-overflow-selftest")]
-pub fn overflow_the_stack() -> ! {
+pub fn overflow_the_stack() -> u32 {
     #[inline(never)]
     fn deeper(depth: u32) -> u32 {
         let mut frame = [0u8; 256];
@@ -76,10 +78,7 @@ pub fn overflow_the_stack() -> ! {
         }
     }
     defmt::println!("stack-overflow-selftest: recursing until the stack overflows");
-    let depth = deeper(0);
-    // Not reached with flip-link; without it the statics would be overwritten first.
-    defmt::println!("stack-overflow-selftest: returned from depth {=u32}", depth);
-    exit(false)
+    deeper(0)
 }
 
 /// Exits QEMU (semihosting), with success or failure.

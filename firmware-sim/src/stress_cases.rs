@@ -1,4 +1,4 @@
-//! The stress cases of the firmware's `stress` build (issue 7): random and malformed passes for
+//! The stress cases of the firmware's `stress` build: random and malformed passes for
 //! the on-board release-timing decision, from the core's seeded generator
 //! (`cropdust_core::rng`), and the tally of what the decision made of them.
 //!

@@ -86,6 +86,13 @@ f64_routines='^(__aeabi_(d[a-z0-9]+|i2d|ui2d|l2d|ul2d|f2d)|__[a-z]*df[a-z0-9]*)$
 f32_routines='^(__aeabi_(f[a-z0-9]+|i2f|ui2f|l2f|ul2f|d2f)|__[a-z]*sf[a-z0-9]*|__[a-z]*hf[a-z0-9]*)$'
 # Allowlist: "<board> <symbol>", each with its reason. None is needed today.
 allowed_routines=()
+# The patterns must catch the routines the f32 report printer used to link.
+for sym in __aeabi_dadd __aeabi_dmul __aeabi_d2lz __adddf3 __extendsfdf2; do
+  grep -qE "$f64_routines" <<<"$sym" || { echo "run.sh: FAIL: the f64 pattern misses $sym"; exit 1; }
+done
+for sym in __aeabi_fadd __aeabi_fmul __aeabi_f2iz __addsf3 __floatsisf; do
+  grep -qE "$f32_routines" <<<"$sym" || { echo "run.sh: FAIL: the f32 pattern misses $sym"; exit 1; }
+done
 # board:target:features. The M0's default build is fixed point (build.rs), its f32 build needs
 # the feature `f32`; the M4F's default is f32. Each feature set has its own target directory,
 # target/<features joined by ->, the ones tests/firmware.rs uses, so that builds do not evict

@@ -147,15 +147,23 @@ fn ticks(output: &str) -> Vec<String> {
         let Some((n, body)) = rest.split_once(": ") else {
             continue;
         };
-        let n: usize = n.parse().unwrap_or_else(|e| panic!("bad tick number in `{line}`: {e}"));
-        assert!(n >= 1 && n <= per_tick.len() + 1, "tick {n} out of order:\n{output}");
+        let n: usize = n
+            .parse()
+            .unwrap_or_else(|e| panic!("bad tick number in `{line}`: {e}"));
+        assert!(
+            n >= 1 && n <= per_tick.len() + 1,
+            "tick {n} out of order:\n{output}"
+        );
         if n > per_tick.len() {
             per_tick.push(String::new());
         }
         per_tick[n - 1].push_str(body);
         per_tick[n - 1].push('\n');
     }
-    assert!(!per_tick.is_empty(), "no tick lines in the firmware output:\n{output}");
+    assert!(
+        !per_tick.is_empty(),
+        "no tick lines in the firmware output:\n{output}"
+    );
     per_tick
 }
 

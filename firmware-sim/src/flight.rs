@@ -45,8 +45,9 @@ mod app {
     // The planner (the target field and its grid, 27 KB in f32): all zeros, so in `.bss`.
     #[init(local = [planner_memory: Planner = Planner::EMPTY])]
     fn init(mut cx: init::Context) -> (Shared, Local) {
-        let calibration = Calibration::measure(&mut cx.core.SYST)
-            .unwrap_or_else(|| crate::fail("SysTick does not count (run QEMU with -icount shift=0)"));
+        let calibration = Calibration::measure(&mut cx.core.SYST).unwrap_or_else(|| {
+            crate::fail("SysTick does not count (run QEMU with -icount shift=0)")
+        });
         let (cal_insns, cal_counts) = calibration.loop_figures();
         let x100 = calibration.per_count_x100();
         defmt::println!("board: {=str}", board::NAME);
@@ -156,7 +157,10 @@ mod app {
             TICKS,
             PERIOD_MS
         );
-        defmt::println!("stack high-water: {=usize} bytes", crate::stack_high_water());
+        defmt::println!(
+            "stack high-water: {=usize} bytes",
+            crate::stack_high_water()
+        );
         crate::exit(true)
     }
 }

@@ -4,8 +4,8 @@
 //! prints the tally, and exits QEMU with failure on any violation (a result that is neither a
 //! typed error nor finite and in range). A panic exits with failure through the firmware's
 //! panic handler.
-use crate::decision::{self, Planner};
 use crate::clock::{self, Calibration};
+use crate::decision::{self, Planner};
 use crate::stress_cases::run_all;
 
 /// Stress cases per run: 1000 (measured by run.sh: 1.08 G guest instructions on the Cortex-M4F
@@ -33,6 +33,9 @@ pub fn run(planner: &mut Planner, calibration: Calibration) -> ! {
         tally.cases,
         insns / u64::from(tally.cases.max(1))
     );
-    defmt::println!("stack high-water: {=usize} bytes", crate::stack_high_water());
+    defmt::println!(
+        "stack high-water: {=usize} bytes",
+        crate::stack_high_water()
+    );
     crate::exit(tally.violations == 0)
 }

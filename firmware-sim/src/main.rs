@@ -26,7 +26,11 @@ use core::panic::PanicInfo;
 
 use cortex_m_semihosting::debug;
 
+// The stress build has no RTIC application: the device description and some report figures
+// are unused there.
+#[cfg_attr(feature = "stress", allow(dead_code, unused_imports))]
 mod board;
+#[cfg_attr(feature = "stress", allow(dead_code))]
 mod clock;
 mod log; // the defmt global logger
 // The stress build uses the planner and decision, not the application's reports.

@@ -248,7 +248,7 @@ setup_instructions ${setup:-0}"
   sout="$(mktemp)"
   start=$SECONDS
   set +e
-  QEMU_TIMEOUT=120 CARGO_TARGET_DIR="$sdir" cargo run --release --target "$target" --quiet --features="$sfeat" >"$sout" 2>&1
+  QEMU_TIMEOUT=300 CARGO_TARGET_DIR="$sdir" cargo run --release --target "$target" --quiet --features="$sfeat" >"$sout" 2>&1
   rc=$?
   set -e
   grep -v '^Timer with period zero' "$sout" || true

@@ -133,6 +133,10 @@ pub fn sphere_cd_re<R: Real>(re: R) -> R {
     }
 }
 
+/// A regime as the constructor lists it: (exponent of `s2`, `Cd |u|` coefficient before
+/// scaling, lower Re and upper Re of the geometric centre, upper Re, constant term).
+type RegimeDef<R> = (R, R, R, R, R, R);
+
 /// One regime of the kernel: `Cd |u| * k_d = add + coef * (s2 * scale)^p` for `s2 <= limit`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -192,7 +196,7 @@ impl<R: Real> DragModel<R> {
             R::ZERO,
         );
         let top = (k!(0.5), k!(0.18), k!(2.0e6), k!(2.0e7), k!(2.0e7), R::ZERO);
-        let (re_stokes, defs): (R, [(R, R, R, R, R, R); 4]) = match law {
+        let (re_stokes, defs): (R, [RegimeDef<R>; 4]) = match law {
             DragLaw::Chow => (
                 R::ONE,
                 [

@@ -146,7 +146,7 @@ impl Geodetic {
         // Also catches the centre (and points near it), where the latitude is undefined. A
         // point converted from an altitude at a limit comes back within rounding (1 mm of
         // slack) of it: clamped, so that its conversions accept it.
-        if !(alt >= MIN_ALTITUDE - 1e-3 && alt <= MAX_ALTITUDE + 1e-3) {
+        if !(MIN_ALTITUDE - 1e-3..=MAX_ALTITUDE + 1e-3).contains(&alt) {
             return Err(Error::OutOfRange("alt (beyond -100 km to 10 Earth radii)"));
         }
         let g = Geodetic {
@@ -295,7 +295,7 @@ mod tests {
         assert!(
             close(
                 oe,
-                [3_652_755.3058, 319_574.6799, 5_201_547.3536],
+                [3652755.3058, 319574.6799, 5201547.3536],
                 0.00005 + 1e-9
             ),
             "{oe:?}"

@@ -187,14 +187,14 @@ pub fn drag_rows(
             row.terminal[k] = v;
             row.re[k] = 2.0 * radius * p.rho_a / p.mu_f * v;
             let s32 = s.cast::<f32>();
-            let fall = |t: Option<f32>| t.map_or(f64::INFINITY, |t| t as f64);
-            row.fall[k] = fall(core_fall_time(
+            row.fall[k] = core_fall_time(
                 &s32.physics,
                 Scheme::default_adaptive(),
                 radius as f32,
                 height as f32,
                 tmax as f32,
-            ));
+            )
+            .map_or(f64::INFINITY, |t| t as f64);
             row.fall_reference[k] = crate::reference::fall_from_rest(&s, radius, height, tmax)
                 .map_or(f64::INFINITY, |f| f.0);
         }
@@ -251,13 +251,13 @@ pub fn report(rows: &[DragRow], height: f64, source: &str) -> String {
             r.fall[0],
             r.fall[1]
         );
-        for k in 0..2 {
+        for (k, sum) in sums.iter_mut().enumerate() {
             if r.fall[k].is_finite() && r.fall_reference[k].is_finite() {
                 worst_ref = worst_ref.max((r.fall[k] - r.fall_reference[k]).abs());
             }
             if let Some(m) = r.measured.filter(|_| r.diameter_mm <= FLATTENING_MM) {
-                sums[k][0] += (r.terminal[k] / m - 1.0).abs();
-                sums[k][1] += 1.0;
+                sum[0] += (r.terminal[k] / m - 1.0).abs();
+                sum[1] += 1.0;
             }
         }
     }
@@ -347,7 +347,7 @@ impl Draw for DragPlot {
         let finite_max = |f: &dyn Fn(&DragRow) -> [f64; 2]| {
             self.rows
                 .iter()
-                .flat_map(|r| f(r))
+                .flat_map(f)
                 .filter(|v| v.is_finite())
                 .fold(0.0, f64::max)
         };

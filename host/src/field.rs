@@ -36,6 +36,9 @@ pub const MAX_TARGETS: usize = TargetField::<f32, 4096, 262_144, u32>::CAPACITY;
 pub const BUILD_STACK: usize = 256 << 20;
 
 /// An evaluator of the smallest class that holds the field (module docs).
+// The seed's evaluator stays inline (no indirection on the common, hot case); the two large
+// classes are boxed because they are megabytes.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug)]
 pub enum HostEvaluator<R> {
     /// Up to 1,024 targets: the seed's evaluator.

@@ -222,7 +222,7 @@ pub fn fill(poly: &Polygon<f64>, s: f64, out: &mut Vec<[f64; 2]>) -> Result<f64,
     let (i0, i1) = ((b.min().x / s).ceil(), (b.max().x / s).floor());
     let (j0, j1) = ((b.min().y / s).ceil(), (b.max().y / s).floor());
     let nodes = (i1 - i0 + 1.0).max(0.0) * (j1 - j0 + 1.0).max(0.0);
-    if !(nodes <= MAX_GRID_NODES) {
+    if nodes.is_nan() || nodes > MAX_GRID_NODES {
         return Err(format!(
             "targets.spacing = {s:?} m puts {nodes:.3e} grid nodes in the polygon's bounding box \
              (at most {MAX_GRID_NODES:.0e}): use a larger spacing"

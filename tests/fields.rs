@@ -133,7 +133,11 @@ fn fill_count_follows_area_over_spacing_squared() {
         let s = 1.0 + u() * 9.0;
         let (cx, cy) = ((u() - 0.5) * 400.0, (u() - 0.5) * 400.0);
         let pts: Vec<[f64; 2]> = if trial % 2 == 0 {
-            let (w, h, a) = (20.0 + u() * 300.0, 20.0 + u() * 300.0, u() * std::f64::consts::TAU);
+            let (w, h, a) = (
+                20.0 + u() * 300.0,
+                20.0 + u() * 300.0,
+                u() * std::f64::consts::TAU,
+            );
             let (c, sn) = (a.cos(), a.sin());
             [[-w, -h], [w, -h], [w, h], [-w, h]]
                 .iter()

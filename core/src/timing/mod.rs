@@ -57,6 +57,9 @@ use crate::release::parcel_count;
 use crate::scenario::{Design, Horizon, Scenario};
 use crate::targets::TargetField;
 
+pub mod fx;
+pub use fx::{OnboardFx, onboard_decision_fx};
+
 /// The aircraft's state at the start of the pass (the decision's time 0).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]

@@ -125,8 +125,8 @@ pub struct Pass<R> {
     pub sprayer: Sprayer<R>,
     /// The GA over `(T_i, T_f)`.
     pub search: Settings,
-    /// The valve's delays: the search keeps `T_i >= delay_on` and `T_f >= delay_off` (see
-    /// [`window`]).
+    /// The valve's delays: the search keeps `T_i >= delay_on` and `T_f >= delay_off` (a
+    /// window ending earlier ends at `delay_off`).
     pub valve: Valve<R>,
     /// The frame the state is given in (its heading and ground, MODEL.md 11): landings are
     /// turned from the model frame into the field frame by it. [`Frame::NORTH`] for a pass

@@ -1,4 +1,4 @@
-//! Issue 5's quality goal on the host: the on-board decision's window (budget
+//! The on-board decision's quality goal on the host: the on-board decision's window (budget
 //! `ONBOARD_BUDGET`, GA `ONBOARD_SEARCH`, exactly what the firmware computes), evaluated with
 //! every parcel, scores within 0.02 of the best window the host finds with a large budget
 //! (`REFERENCE_BUDGET` parcels, GA `REFERENCE_SEARCH`), also evaluated with every parcel.

@@ -1,4 +1,4 @@
-//! On-board release-timing optimisation (issue 5): given the aircraft's state, the sprayer's
+//! On-board release-timing optimisation (MODEL.md 5 and 11): given the aircraft's state, the sprayer's
 //! settings, the wind and the target field, choose the release window `(T_i, T_f)` that
 //! minimises `Pi` over the pass, with the core's compact GA ([`crate::ga`]) and evaluator and a
 //! fixed parcel budget ([`Scenario::parcel_budget`]). The same code runs on the host
@@ -8,23 +8,24 @@
 //!
 //! A [`Pass`] is a scenario plus a [`State`] at the start of the pass (time 0: position,
 //! velocity, angular velocity) and a [`Sprayer`] (`R`, `A`, `zeta`, `v_drop`). It becomes the
-//! design of MODEL.md 5 with `T_i` and `T_f` free, both searched in `[0, T]` (`T` the scenario's
-//! pass duration). A gene's two times in increasing order are the window, so a gene and its
+//! design of MODEL.md 5 with `T_i` and `T_f` free, both searched in `[delay_on, T]` (`T` the
+//! scenario's pass duration, `delay_on` the [`Valve`]'s opening delay, 0 for the built-in pass). A gene's two times in increasing order are the window, so a gene and its
 //! mirror image mean the same window and no part of the box is wasted on empty ones. The rate
 //! `zeta` is not searched: under a parcel budget `M < N` the scores count `M` weighted parcels,
 //! so `Pi` does not depend on `zeta`, and with every parcel simulated a higher rate only adds
 //! parcels to the same landing distribution (`T_h` can only grow, `P_h / P_tot` stays put).
 //!
-//! # The shortcut (the issue's hint), and when it is exact
+//! # The fan shortcut, and when it is exact
 //!
-//! In straight flight (`omega = 0`: the body does not turn and the centre moves at the constant
-//! `v_c = (0, v_plane, 0)`) every parcel leaves the same nozzle offset in the same nozzle
+//! In straight, level flight (`omega = 0`: the body does not turn and the centre moves at the
+//! constant `v_c = (v_side, v_plane, 0)`, a crab allowed but no climb) every parcel leaves the same nozzle offset in the same nozzle
 //! direction, with velocity `v_c + v_drop n_j`, where `n_j` depends only on the parcel's index
 //! `j` (its noise draw, MODEL.md 7). If in addition the wind is uniform (no log-law profile, so
 //! the drag depends on the velocity alone) and every parcel is followed until it lands (the
 //! `Follow` horizon; under `Truncate` parcel `j` is stopped at `T - t_j`, which depends on the
 //! window), the trajectory *relative to the release point* does not depend on the release time:
-//! parcel `j` released at `t` lands at `L_j + (0, v_plane t)`, `L_j` the same for every window.
+//! parcel `j` released at `t` lands at `L_j + v_c t` (horizontal part), `L_j` the same for every
+//! window.
 //!
 //! So a decision simulates one fan of parcels ([`Planner::simulate_fan`]: the window `[0, T]`
 //! under the budget, indices `0..M`; a window inside `[0, T]` never holds more parcels, so its
@@ -36,8 +37,8 @@
 //! the edge of a hit circle; the test `shortcut_matches_full_evaluation` finds the two equal on
 //! every window of a sweep.
 //!
-//! When the shortcut is not exact ([`Pass::shortcut_exact`] is false: rotation, a log-law wind,
-//! or the `Truncate` horizon) every candidate gets a full evaluation ([`Method::Full`]: all `M`
+//! When the shortcut is not exact ([`Pass::shortcut_exact`] is false: rotation, a climb or
+//! descent, a log-law wind, or the `Truncate` horizon) every candidate gets a full evaluation ([`Method::Full`]: all `M`
 //! parcels integrated).
 //!
 //! # Memory
@@ -48,6 +49,17 @@
 //! its own (the planner scores every parcel against its own field, so the evaluator's is never
 //! used) and the GA; the fan is the caller's buffer of one `[R; 2]` per parcel. No heap, no
 //! panics: every failure is an [`Error`].
+//!
+//! # Flight stacks, valves and bounded work (MODEL.md 11)
+//!
+//! [`state`]: the flight stack's NED state ([`FlightState`]) and the one conversion into the
+//! model frame ([`FlightState::to_model`], [`Pass::at`]); landings are turned into the field
+//! frame for their hit tests, so the field is laid out once for every heading.
+//! [`search`]: the decision as a resumable search ([`SearchState`], [`Search`]) that does at
+//! most a given number of evaluations per call, warm-starts from the previous [`Plan`], and
+//! returns valve commands as timestamps ([`Plan`]); [`work`] is the worst case before it
+//! starts; [`tick`] is the per-state re-planning loop the host's `replay` and the firmware
+//! share. [`Planner::decide`] is the same search in one call.
 
 use crate::error::{Error, finite, non_negative, positive};
 use crate::eval::{Evaluator, Fate, ParcelRecord};
@@ -546,13 +558,13 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
     pub fn decide(&mut self, pass: &Pass<R>, fan: &mut [[R; 2]]) -> Result<Decision<R>, Error> {
         let mut st = SearchState::<R, S>::new(pass, 0, None)?;
         while !st.searched() {
-            self.step_with(&mut st, fan, u32::MAX)?;
+            self.advance(&mut st, fan, u32::MAX, false)?;
         }
         st.decision()
     }
 }
 
-/// The parcel budget of the host's reference search in the quality check (issue 5: "the best
+/// The parcel budget of the host's reference search in the quality check (the quality goal: "the best
 /// window the host finds with a large budget").
 pub const REFERENCE_BUDGET: u32 = 8192;
 
@@ -580,7 +592,7 @@ impl<R: Real> Pass<R> {
     }
 }
 
-/// The quality check of issue 5: a decision's window and a reference window, both evaluated
+/// The quality check of the on-board decision: a decision's window and a reference window, both evaluated
 /// with every parcel (no budget).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -591,7 +603,7 @@ pub struct Quality<R> {
     pub reference: Decision<R>,
     /// `Pi` of the reference window with every parcel.
     pub reference_pi: R,
-    /// `decision_pi - reference_pi` (issue 5 asks for at most 0.02).
+    /// `decision_pi - reference_pi` (the quality goal is at most 0.02).
     pub gap: R,
 }
 

@@ -371,6 +371,18 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
         fan: &mut [[R; 2]],
         max_evaluations: u32,
     ) -> Result<Progress<R>, Error> {
+        self.advance(st, fan, max_evaluations, true)
+    }
+
+    /// [`step_with`](Self::step_with); with `plan` false it stops once the GA has run (before
+    /// the final re-scoring: the one-call [`Planner::decide`]).
+    pub(super) fn advance(
+        &mut self,
+        st: &mut SearchState<R, S>,
+        fan: &mut [[R; 2]],
+        max_evaluations: u32,
+        plan: bool,
+    ) -> Result<Progress<R>, Error> {
         let mut done_now = 0u32;
         if st.phase == Phase::Done || max_evaluations == 0 {
             return Ok(progress(st, 0));
@@ -379,6 +391,9 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
         let pass = st.pass;
         let delay_off = pass.valve.delay_off;
         while done_now < max_evaluations && st.phase != Phase::Done {
+            if !plan && st.phase == Phase::Final {
+                break;
+            }
             match st.phase {
                 Phase::Fan => {
                     let (m, steps) = Self::fan(&mut ev, &pass, fan)?;
@@ -751,6 +766,12 @@ mod tests {
             // The one-call decision is the same window.
             let d = pl.decide(&pass, &mut [[0.0; 2]; 96]).unwrap();
             assert_eq!((d.t_i, d.t_f, d.pi), (whole.t_i, whole.t_f, whole.pi));
+            // Without the final re-scoring, which integrates only for the full method.
+            if pass.shortcut_exact() {
+                assert_eq!(d.steps, whole.steps);
+            } else {
+                assert!(d.steps < whole.steps);
+            }
         }
     }
 

@@ -637,6 +637,7 @@ mod tests {
             flight_time: t,
             fate: Fate::Landed,
             hit,
+            radius: 0.1,
         }
     }
 
@@ -678,6 +679,7 @@ mod tests {
             pi2: 0.0,
             pi,
             steps: 20,
+            spray: Default::default(),
         }
     }
 

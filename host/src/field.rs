@@ -66,9 +66,18 @@ fn on_big_stack<T: Send, F: FnOnce() -> T + Send>(f: F) -> T {
     });
     match (spawned.flatten(), slot) {
         (Some(v), _) => v,
-        (None, Some(f)) => f(),
+        (None, Some(f)) => run_here(f),
         (None, None) => unreachable!("the helper thread ran the job and returned its value"),
     }
+}
+
+/// Runs `f` on this thread, in a frame of its own: never inlined, so that the megabytes a large
+/// class's construction puts on the stack are not part of the caller's frame (an inlined copy
+/// made every caller of [`HostEvaluator::new`] probe megabytes of stack at entry, which
+/// overflowed an 8 MiB thread stack in f64).
+#[inline(never)]
+fn run_here<T, F: FnOnce() -> T>(f: F) -> T {
+    f()
 }
 
 /// Calls `$body` with `$e` bound to the evaluator inside, whatever its class.

@@ -79,7 +79,7 @@ BAD_FILES = [
     "base = \"nope\"\n",
     "w1 = 1e308\nw2 = 1e308\n",
     "[targets]\ncount = 0\n",
-    "[targets]\ncount = 100000\n",
+    "[targets]\ncount = 1000000\n",
     "[wind.log_law]\nu_star = 0.3\nz0 = 0.0\ndirection = 0.0\n",
     "T = \"long\"\n",
     "[targets]\nfile = \"missing.csv\"\n",

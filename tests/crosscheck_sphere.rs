@@ -39,7 +39,7 @@ fn sphere_file(dir: &tempfile::TempDir) -> String {
 fn sphere_scenario_round_trips_through_scenario_show() {
     let dir = tempfile::tempdir().unwrap();
     let f = sphere_file(&dir);
-    let o = cropdust(&["scenario", "show", "--scenario", &f]);
+    let o = cropdust(&["scenario", "show", &f]);
     let text = String::from_utf8_lossy(&o.stdout).to_string();
     assert!(
         o.status.success() && text.contains("drag = \"sphere\""),
@@ -47,7 +47,7 @@ fn sphere_scenario_round_trips_through_scenario_show() {
     );
     let back = dir.path().join("back.toml");
     std::fs::write(&back, &text).unwrap();
-    let o2 = cropdust(&["scenario", "show", "--scenario", back.to_str().unwrap()]);
+    let o2 = cropdust(&["scenario", "show", back.to_str().unwrap()]);
     assert_eq!(
         String::from_utf8_lossy(&o2.stdout),
         text.replace(&f, back.to_str().unwrap())
@@ -56,7 +56,7 @@ fn sphere_scenario_round_trips_through_scenario_show() {
     assert!(String::from_utf8_lossy(&seed.stdout).contains("drag = \"chow\""));
     let bad = dir.path().join("bad.toml");
     std::fs::write(&bad, "[physics]\ndrag = \"newton\"\n").unwrap();
-    let o = cropdust(&["scenario", "show", "--scenario", bad.to_str().unwrap()]);
+    let o = cropdust(&["scenario", "show", bad.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(

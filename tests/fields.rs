@@ -250,7 +250,7 @@ fn write(dir: &Path, name: &str, text: &str) -> String {
 fn example_field_round_trips_through_scenario_show() {
     let dir = tempfile::tempdir().unwrap();
     let example = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/field.toml");
-    let o = cropdust(&["scenario", "show", "--scenario", example]);
+    let o = cropdust(&["scenario", "show", example]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let shown = String::from_utf8(o.stdout).unwrap();
     assert!(
@@ -278,7 +278,11 @@ fn example_field_round_trips_through_scenario_show() {
     let o = cropdust(&["simulate", "--scenario", example, "--json"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!(j["targets_total"].as_u64(), Some(n as u64), "{j}");
+    assert_eq!(
+        j["outcome"]["targets_total"].as_u64(),
+        Some(n as u64),
+        "{j}"
+    );
 
     let bad = write(
         dir.path(),
@@ -290,7 +294,7 @@ fn example_field_round_trips_through_scenario_show() {
         bad
     );
     let t = write(dir.path(), "bad.toml", &toml);
-    let o = cropdust(&["scenario", "show", "--scenario", &t]);
+    let o = cropdust(&["scenario", "show", &t]);
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8(o.stderr).unwrap();
     assert_eq!(err.trim().lines().count(), 1, "{err}");
@@ -301,7 +305,7 @@ fn example_field_round_trips_through_scenario_show() {
         "noref.toml",
         "[targets]\ngeojson = \"x.geojson\"\n",
     );
-    let o = cropdust(&["scenario", "show", "--scenario", &t]);
+    let o = cropdust(&["scenario", "show", &t]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("needs a [reference] point"));
 }

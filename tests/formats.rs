@@ -142,8 +142,8 @@ fn out_of_range_values_are_named() {
             "targets.count must be greater than zero",
         ),
         (
-            "[targets]\ncount = 5000\n",
-            "5000 targets exceed the capacity",
+            "[targets]\ncount = 1000000\n",
+            "1000000 targets exceed the capacity of 131072",
         ),
         ("parcel_budget = 0\n", "parcel_budget is out of range"),
         (

@@ -1,6 +1,10 @@
 //! The aircraft: a 13-point rigid body moving with constant velocity and turning with constant
 //! angular velocity about its centre (MODEL.md 2).
 //!
+//! The centre velocity at time 0 is the full vector [`Design::centre_velocity`]: the seed's
+//! `(0, v_plane, 0)`, or a ground velocity with a crab (`v_side`) and a climb (`v_climb`) as the
+//! on-board planner gives it (MODEL.md 11).
+//!
 //! Offsets follow the exact rigid rotation `r_cp(t) = Rot(omega t) r_cp(0)` (Rodrigues'
 //! formula), the solution the seed's Euler update (eqs. 1.6-1.9) approximates. With
 //! `coordinated`, the centre velocity turns with the body, `v_c(t) = Rot(omega t) v_c(0)`, and
@@ -97,7 +101,7 @@ impl<R: Real> Kinematics<R> {
         };
         Kinematics {
             r0: design.r0,
-            v0: [R::ZERO, design.v_plane, R::ZERO],
+            v0: design.centre_velocity(),
             omega,
             rate,
             axis,

@@ -687,20 +687,9 @@ const EXP_T: [u32; 64] = [
 
 // ---- the on-board planner in fixed point --------------------------------------------------------
 
-/// The firmware's planner ([`crate::timing::Onboard`]) in fixed point: same lanes, field, grid
-/// and GA capacity.
-pub type OnboardFx = crate::timing::Planner<Fx, 8, 32, 4096, 16>;
-
-/// The on-board decision in fixed point, exactly as the firmware's `fixed` build makes it (fan
-/// of [`crate::timing::ONBOARD_FAN`] entries on the stack); the host calls it to check the
-/// firmware bit for bit.
-pub fn onboard_decision_fx(
-    planner: &mut OnboardFx,
-    pass: &crate::timing::Pass<Fx>,
-) -> Result<crate::timing::Decision<Fx>, crate::Error> {
-    let mut fan = [[Fx::ZERO; 2]; crate::timing::ONBOARD_FAN];
-    planner.decide(pass, &mut fan)
-}
+/// The fixed-point on-board planner lives with the planner ([`crate::timing::fx`]); these are
+/// its old names.
+pub use crate::timing::fx::{OnboardFx, onboard_decision_fx};
 
 #[cfg(test)]
 mod tests {

@@ -303,6 +303,22 @@ impl<R: Real, const NV: usize, const S: usize> Ga<R, NV, S> {
             .unwrap_or(&[])
     }
 
+    /// Replaces pending gene `i` (an index into [`pending`](Self::pending)) with `gene`, each
+    /// variable clamped to the bounds: a warm start puts a known good gene among the first ones
+    /// scored. Errors: `OutOfRange("gene")` when gene `i` is not pending (nothing changes).
+    pub fn set_pending(&mut self, i: usize, gene: [R; NV]) -> Result<(), Error> {
+        let n = self.settings.population;
+        let at = self.pending_from.saturating_add(i);
+        if at >= n || self.is_done() {
+            return Err(Error::OutOfRange("gene"));
+        }
+        let slot = self.genes.get_mut(at).ok_or(Error::OutOfRange("gene"))?;
+        for ((x, g), (lo, hi)) in slot.iter_mut().zip(gene).zip(self.bounds) {
+            *x = g.clamp_to(lo, hi);
+        }
+        Ok(())
+    }
+
     /// `true` when all generations have been evaluated.
     pub fn is_done(&self) -> bool {
         self.done >= self.settings.generations

@@ -44,6 +44,16 @@ pub struct Design<R> {
     pub zeta: R,
     /// Drop velocity `v_drop`, m/s, relative to the nozzle tip.
     pub v_drop: R,
+    /// Sideways (x) component of the centre velocity at time 0, m/s: a crab in a crosswind.
+    /// The centre velocity is the full vector [`Design::centre_velocity`]
+    /// `(v_side, v_plane, v_climb)`; MODEL.md 2 keeps `(0, v_plane, 0)` for the seed design, so
+    /// this and [`v_climb`](Self::v_climb) are 0 there. Not one of MODEL.md 5's design
+    /// variables (not in [`VAR_NAMES`], not searched by `optimize`): the on-board planner sets
+    /// it from the flight stack's ground velocity (MODEL.md 11).
+    pub v_side: R,
+    /// Vertical (z, up) component of the centre velocity at time 0, m/s: climb (> 0) or
+    /// descent (< 0). 0 in the seed design (see [`v_side`](Self::v_side)).
+    pub v_climb: R,
 }
 
 impl<R: Real> Design<R> {
@@ -59,7 +69,15 @@ impl<R: Real> Design<R> {
             t_f: a[10],
             zeta: a[11],
             v_drop: a[12],
+            v_side: R::ZERO,
+            v_climb: R::ZERO,
         }
+    }
+
+    /// The centre velocity at time 0, `(v_side, v_plane, v_climb)`, m/s (MODEL.md 2: the seed's
+    /// `(0, v_plane, 0)` when the two extra components are 0).
+    pub fn centre_velocity(&self) -> [R; 3] {
+        [self.v_side, self.v_plane, self.v_climb]
     }
 
     /// The 13 variables in the order of [`VAR_NAMES`].
@@ -83,7 +101,12 @@ impl<R: Real> Design<R> {
 
     /// The same design in another precision (through `f64`; for hosts and cross-checks).
     pub fn cast<S: Real>(&self) -> Design<S> {
-        Design::from_array(self.to_array().map(|x| S::from_f64(x.to_f64())))
+        let c = |x: R| S::from_f64(x.to_f64());
+        Design {
+            v_side: c(self.v_side),
+            v_climb: c(self.v_climb),
+            ..Design::from_array(self.to_array().map(c))
+        }
     }
 
     /// The centre of the seed's bounds: a reasonable design to start from.
@@ -93,12 +116,14 @@ impl<R: Real> Design<R> {
     }
 
     /// Checks the design: every value finite, `R > 0`, `A >= 0`, `zeta >= 0`, `v_drop >= 0`,
-    /// `v_plane >= 0`, `T_i >= 0`. `T_f <= T_i` is valid and releases nothing (MODEL.md 3).
+    /// `v_plane >= 0`, `T_i >= 0` (and `v_side`, `v_climb` finite). `T_f <= T_i` is valid and releases nothing (MODEL.md 3).
     pub fn validate(&self) -> Result<(), Error> {
         let a = self.to_array();
         for (i, x) in a.iter().enumerate() {
             finite(*x, VAR_NAMES[i])?;
         }
+        finite(self.v_side, "v_side")?;
+        finite(self.v_climb, "v_climb")?;
         positive(self.radius, "R")?;
         non_negative(self.amplitude, "A")?;
         non_negative(self.zeta, "zeta")?;

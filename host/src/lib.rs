@@ -15,6 +15,7 @@ pub mod optimize;
 pub mod plot;
 pub mod reference;
 pub mod release_timing;
+pub mod replay;
 pub mod scenario_cmd;
 pub mod simulate;
 pub mod study;

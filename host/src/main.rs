@@ -7,7 +7,7 @@ use clap::{Parser, Subcommand};
 
 use cropdust_host::cli_error::CliError;
 use cropdust_host::{
-    batch, crosscheck, optimize, release_timing, scenario_cmd, simulate, study, sweep,
+    batch, crosscheck, optimize, release_timing, replay, scenario_cmd, simulate, study, sweep,
 };
 
 /// Plans aerial releases of water and agricultural chemicals.
@@ -36,6 +36,8 @@ enum Command {
     Study(study::StudyArgs),
     /// Choose the release window for an aircraft state (MODEL.md 11; the firmware's decision).
     ReleaseTiming(release_timing::ReleaseTimingArgs),
+    /// Re-plan a flight log row by row with a bounded step per row (MODEL.md 11).
+    Replay(replay::ReplayArgs),
 }
 
 /// Parses the command line; a usage error becomes one line on stderr with exit code 2 (help
@@ -77,6 +79,7 @@ fn main() {
         Command::Optimize(a) => optimize::run(a),
         Command::Study(a) => study::run(a),
         Command::ReleaseTiming(a) => release_timing::run(a),
+        Command::Replay(a) => replay::run(a),
     };
     if let Err(e) = result {
         eprintln!("cropdust: error: {e}");

@@ -84,7 +84,7 @@ impl RefKinematics {
         };
         RefKinematics {
             r0: d.r0,
-            v0: [0.0, d.v_plane, 0.0],
+            v0: d.centre_velocity(),
             omega: d.omega,
             w,
             axis,

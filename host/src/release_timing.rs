@@ -1,28 +1,35 @@
-//! `cropdust release-timing`: the on-board release-window decision (issue 5) on the host, with
+//! `cropdust release-timing`: the on-board release-window decision (MODEL.md 5 and 11) on the host, with
 //! the same inputs as the firmware (a scenario plus the aircraft's state and the sprayer), and
-//! the quality check of the issue (`--quality`): the decision's window and the best window a
+//! the quality check (`--quality`): the decision's window and the best window a
 //! large-budget host search finds, both evaluated with every parcel.
 //!
 //! Without options it decides the firmware's built-in pass (`cropdust_core::timing::Pass::builtin`)
 //! with the firmware's planner and prints the same bits the firmware prints.
+//!
+//! With a flight-stack state (MODEL.md 11: `--ned-position`, `--ned-velocity`, `--heading`,
+//! `--rates`, `--wind-ned` or `--wind-speed`/`--wind-from`, `--delay-on`, `--delay-off`,
+//! `--timestamp-us`, `--ground-down`; any of them selects this mode) it converts the state into
+//! the model frame, runs the resumable search to the end and prints the valve commands as
+//! timestamps and along-track distances (`--json` too). In this mode the motion is MODEL.md 2's
+//! coordinated one (the velocity turns with the body), which straight flight does not notice.
 
 use std::time::Instant;
 
 use cropdust_core::Scenario;
 use cropdust_core::ga::Settings;
 use cropdust_core::timing::{
-    Decision, Method, ONBOARD_BUDGET, Onboard, Pass, Planner, REFERENCE_BUDGET, REFERENCE_SEARCH,
-    onboard_decision,
+    Decision, FlightState, Method, ONBOARD_BUDGET, Onboard, Pass, Plan, Planner, REFERENCE_BUDGET,
+    REFERENCE_SEARCH, SearchState, Valve, onboard_decision, wind_from_meteorological, work,
 };
 
 use crate::cli_error::CliError;
 use crate::io::ScenarioArgs;
 
 /// The host's planner: 64 lanes, 1024 targets, 4096 grid cells, 64 genes.
-type Host = Planner<f32, 64, 32, 4096, HOST_GENES>;
+pub type Host = Planner<f32, 64, 32, 4096, HOST_GENES>;
 
 /// GA population capacity of the host planner.
-const HOST_GENES: usize = 64;
+pub const HOST_GENES: usize = 64;
 
 /// Arguments of `cropdust release-timing`.
 #[derive(clap::Args, Debug)]
@@ -64,9 +71,246 @@ pub struct ReleaseTimingArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    flight: FlightArgs,
 }
 
-fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
+/// The flight-stack state of `cropdust release-timing` (MODEL.md 11). Defaults: the built-in
+/// pass flown north (NED position -40,125,-150, ground velocity 70,0,0, heading 0, no rates, no
+/// wind, ground at down 0, timestamp 0, an ideal valve).
+#[derive(clap::Args, Debug, Default)]
+pub struct FlightArgs {
+    /// Position, NED `n,e,d` m about the reference point.
+    #[arg(long = "ned-position", value_name = "N,E,D", value_parser = parse_vec3)]
+    pub ned_position: Option<[f64; 3]>,
+    /// Ground velocity, NED `vn,ve,vd` m/s (any direction; a crab or a climb is allowed).
+    #[arg(long = "ned-velocity", value_name = "VN,VE,VD", value_parser = parse_vec3)]
+    pub ned_velocity: Option<[f64; 3]>,
+    /// Heading (yaw of the nose), degrees clockwise from north.
+    #[arg(long, value_name = "DEG")]
+    pub heading: Option<f64>,
+    /// Body rates `p,q,r` (FRD: roll, pitch, yaw), rad/s.
+    #[arg(long, value_name = "P,Q,R", value_parser = parse_vec3)]
+    pub rates: Option<[f64; 3]>,
+    /// Wind as a NED vector, the direction it blows *to*, `n,e,d` m/s.
+    #[arg(long = "wind-ned", value_name = "N,E,D", value_parser = parse_vec3, conflicts_with_all = ["wind_speed", "wind_from"])]
+    pub wind_ned: Option<[f64; 3]>,
+    /// Wind speed, m/s (with --wind-from: a meteorological report).
+    #[arg(long = "wind-speed", value_name = "MS", requires = "wind_from")]
+    pub wind_speed: Option<f64>,
+    /// Direction the wind comes *from*, degrees clockwise from north (meteorological).
+    #[arg(long = "wind-from", value_name = "DEG", requires = "wind_speed")]
+    pub wind_from: Option<f64>,
+    /// Valve opening delay, s (command to flow).
+    #[arg(long = "delay-on", value_name = "S")]
+    pub delay_on: Option<f64>,
+    /// Valve closing delay, s.
+    #[arg(long = "delay-off", value_name = "S")]
+    pub delay_off: Option<f64>,
+    /// The state's timestamp, microseconds on the flight stack's clock.
+    #[arg(long = "timestamp-us", value_name = "US")]
+    pub timestamp_us: Option<u64>,
+    /// The flat ground's NED down-coordinate, m.
+    #[arg(long = "ground-down", value_name = "D")]
+    pub ground_down: Option<f64>,
+    // GEODETIC INPUT GOES HERE: `--lat/--lon/--alt` with a reference point, converted to the
+    // NED position above by the core's geodetic module (core/src/geodetic.rs, WGS84 -> ECEF ->
+    // local NED), which another part of the project provides; not written here.
+}
+
+impl FlightArgs {
+    /// `true` when any flight-stack option is given.
+    pub fn given(&self) -> bool {
+        self.ned_position.is_some()
+            || self.ned_velocity.is_some()
+            || self.heading.is_some()
+            || self.rates.is_some()
+            || self.wind_ned.is_some()
+            || self.wind_speed.is_some()
+            || self.delay_on.is_some()
+            || self.delay_off.is_some()
+            || self.timestamp_us.is_some()
+            || self.ground_down.is_some()
+    }
+
+    /// The valve of these options (an ideal one by default).
+    pub fn valve(&self) -> Result<Valve<f32>, CliError> {
+        let d = |v: Option<f64>, name: &str| -> Result<f32, CliError> {
+            match v {
+                None => Ok(0.0),
+                Some(x) if x.is_finite() && x >= 0.0 => Ok(x as f32),
+                Some(x) => Err(CliError::input(format!(
+                    "--{name} {x}: a valve delay is a number of seconds >= 0"
+                ))),
+            }
+        };
+        Ok(Valve {
+            delay_on: d(self.delay_on, "delay-on")?,
+            delay_off: d(self.delay_off, "delay-off")?,
+        })
+    }
+
+    /// The flight state of these options (see the struct's defaults).
+    pub fn state(&self) -> Result<FlightState<f32>, CliError> {
+        let finite = |x: f64, name: &str| -> Result<f64, CliError> {
+            if x.is_finite() {
+                Ok(x)
+            } else {
+                Err(CliError::input(format!(
+                    "--{name} {x}: not a finite number"
+                )))
+            }
+        };
+        let heading = finite(self.heading.unwrap_or(0.0), "heading")?.to_radians();
+        let wind = match (self.wind_ned, self.wind_speed, self.wind_from) {
+            (Some(w), _, _) => w.map(|x| x as f32),
+            (None, Some(s), Some(f)) => {
+                let s = finite(s, "wind-speed")?;
+                if s < 0.0 {
+                    return Err(CliError::input(format!(
+                        "--wind-speed {s}: a speed must not be negative"
+                    )));
+                }
+                let f = finite(f, "wind-from")?.to_radians();
+                wind_from_meteorological(s as f32, f as f32)
+            }
+            _ => [0.0; 3],
+        };
+        Ok(FlightState {
+            timestamp_us: self.timestamp_us.unwrap_or(0),
+            position: self
+                .ned_position
+                .unwrap_or([-40.0, 125.0, -150.0])
+                .map(|x| x as f32),
+            velocity: self
+                .ned_velocity
+                .unwrap_or([70.0, 0.0, 0.0])
+                .map(|x| x as f32),
+            heading: heading as f32,
+            rates: self.rates.unwrap_or([0.0; 3]).map(|x| x as f32),
+            wind,
+            ground_down: finite(self.ground_down.unwrap_or(0.0), "ground-down")? as f32,
+        })
+    }
+}
+
+/// A plan as JSON (commands, window, distances, prediction, work).
+pub fn plan_json(p: &Plan<f32>) -> serde_json::Value {
+    serde_json::json!({
+        "t0_us": p.t0_us, "open_us": p.open_us, "close_us": p.close_us,
+        "T_i": p.t_i, "T_f": p.t_f,
+        "start_distance_m": p.start_distance, "end_distance_m": p.end_distance,
+        "start_ned": p.start_ned, "end_ned": p.end_ned,
+        "pi": p.pi, "pi_bits": format!("{:#010x}", p.pi.to_bits()),
+        "targets_hit": p.targets_hit, "parcels_on_target": p.parcels_on_target,
+        "parcels_released": p.parcels_released, "method": p.method.name(),
+        "evaluations": p.evaluations, "steps": p.steps,
+    })
+}
+
+/// The flight-stack mode: the state converted, the whole search, the commands printed.
+fn run_flight(a: &ReleaseTimingArgs) -> Result<(), CliError> {
+    if a.position.is_some() || a.velocity.is_some() || a.omega.is_some() {
+        return Err(CliError::input(
+            "release-timing: --position/--velocity/--omega (model frame) cannot be combined with \
+             the flight-stack state (--ned-position, --heading, ...)",
+        ));
+    }
+    if a.quality {
+        return Err(CliError::input(
+            "release-timing: --quality checks the model-frame pass; drop the flight-stack options",
+        ));
+    }
+    let (mut base, points, source) = pass_from(a)?;
+    base.valve = a.flight.valve()?;
+    // A flight stack's ground velocity and yaw rate describe an arc: the velocity turns with
+    // the body (MODEL.md 2's coordinated motion; no effect on straight flight).
+    base.scenario.coordinated = true;
+    let state = a.flight.state()?;
+    let pass = base
+        .at(&state)
+        .map_err(|e| CliError::input(format!("release-timing: flight state: {e}")))?;
+    pass.validate(HOST_GENES)
+        .map_err(|e| CliError::input(format!("release-timing: {e}")))?;
+    let mut planner = Box::new(Host::EMPTY);
+    match &points {
+        Some(p) => planner.init_with_targets(&pass, p)?,
+        None => planner.init(&pass)?,
+    }
+    let w = work(&pass, HOST_GENES)?;
+    let mut fan = vec![[0.0_f32; 2]; w.parcels as usize];
+    let t0 = Instant::now();
+    let mut st = SearchState::<f32, HOST_GENES>::new(&pass, state.timestamp_us, None)?;
+    while !planner.step_with(&mut st, &mut fan, u32::MAX)?.done {}
+    let secs = t0.elapsed().as_secs_f64();
+    let p = *st
+        .plan()
+        .ok_or_else(|| CliError::failed("release-timing: the search made no plan"))?;
+    let targets = planner.field().len();
+    if a.json {
+        let v = serde_json::json!({
+            "source": source,
+            "flight_state": {"timestamp_us": state.timestamp_us, "position_ned": state.position,
+                             "velocity_ned": state.velocity,
+                             "heading_deg": f64::from(state.heading).to_degrees(),
+                             "rates_frd": state.rates, "wind_ned": state.wind,
+                             "ground_down": state.ground_down},
+            "model_state": {"position": pass.state.position, "velocity": pass.state.velocity,
+                            "omega": pass.state.omega, "wind": pass.scenario.wind.constant},
+            "valve": {"delay_on": pass.valve.delay_on, "delay_off": pass.valve.delay_off},
+            "targets": targets,
+            "plan": plan_json(&p),
+            "work": {"units": w.units, "windows": w.windows, "parcels": w.parcels,
+                     "parcels_integrated": w.parcels_integrated, "hit_tests": w.hit_tests,
+                     "parcel_steps_bound": w.parcel_steps_bound},
+            "seconds": secs,
+        });
+        println!("{v:#}");
+        return Ok(());
+    }
+    let us = |t: u64| t as f64 / 1e6;
+    println!(
+        "release-timing: {source}, flight-stack state at t0 = {} us, parcel budget {}",
+        state.timestamp_us,
+        pass.scenario.parcel_budget.unwrap_or(ONBOARD_BUDGET)
+    );
+    println!(
+        "commands: open at {} us (t0 + {:.6} s), close at {} us (t0 + {:.6} s)",
+        p.open_us,
+        us(p.open_us - p.t0_us),
+        p.close_us,
+        us(p.close_us - p.t0_us)
+    );
+    println!(
+        "release: T_i={} T_f={} s after t0; along-track {:.2} m to start, {:.2} m to end",
+        p.t_i, p.t_f, p.start_distance, p.end_distance
+    );
+    println!(
+        "segment: NED ({:.2}, {:.2}, {:.2}) to ({:.2}, {:.2}, {:.2}) m",
+        p.start_ned[0], p.start_ned[1], p.start_ned[2], p.end_ned[0], p.end_ned[1], p.end_ned[2]
+    );
+    println!(
+        "predicted: pi={} ({:#010x}), {} of {targets} targets hit, {} of {} parcels on target",
+        p.pi,
+        p.pi.to_bits(),
+        p.targets_hit,
+        p.parcels_on_target,
+        p.parcels_released
+    );
+    println!(
+        "search: {} units ({} windows) by the {} method, {} parcels, {} integration steps, {:.2?}",
+        p.evaluations,
+        w.windows,
+        p.method.name(),
+        w.parcels,
+        p.steps,
+        std::time::Duration::from_secs_f64(secs)
+    );
+    Ok(())
+}
+
+/// Parses `x,y,z` (three finite numbers).
+pub fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     if parts.len() != 3 {
         return Err(format!("`{s}`: expected three numbers separated by commas"));
@@ -83,16 +327,16 @@ fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
 }
 
 /// A pass, its explicit target points (if the scenario file lists them) and where it came from.
-type Inputs = (Pass<f32>, Option<Vec<[f32; 2]>>, String);
+pub type Inputs = (Pass<f32>, Option<Vec<[f32; 2]>>, String);
 
-/// The pass from the arguments: the built-in pass with the scenario and every option given
-/// replacing its part.
-fn pass_from(a: &ReleaseTimingArgs) -> Result<Inputs, CliError> {
+/// The built-in pass with the scenario file's parts (if one is given) and its explicit target
+/// points.
+pub fn base_pass(scenario: &ScenarioArgs) -> Result<Inputs, CliError> {
     let mut pass = Pass::<f32>::builtin();
     let mut points = None;
     let mut source = String::from("built-in pass (seed scenario)");
-    if a.scenario.scenario.is_some() {
-        let h = a.scenario.load()?;
+    if scenario.scenario.is_some() {
+        let h = scenario.load()?;
         let s: Scenario<f32> = h.scenario.cast();
         pass.scenario = Scenario {
             parcel_budget: s.parcel_budget.or(Some(ONBOARD_BUDGET)),
@@ -103,15 +347,22 @@ fn pass_from(a: &ReleaseTimingArgs) -> Result<Inputs, CliError> {
             .map(|p| p.iter().map(|q| [q[0] as f32, q[1] as f32]).collect());
         source = format!("scenario {}", h.source);
     }
+    Ok((pass, points, source))
+}
+
+/// The pass from the arguments: the built-in pass with the scenario and every option given
+/// replacing its part.
+pub fn pass_from(a: &ReleaseTimingArgs) -> Result<Inputs, CliError> {
+    let (mut pass, points, source) = base_pass(&a.scenario)?;
     let f = |x: f64| x as f32;
     if let Some(p) = a.position {
         pass.state.position = p.map(f);
     }
     if let Some(v) = a.velocity {
-        if v[0] != 0.0 || v[2] != 0.0 || v[1] < 0.0 {
+        if v[1] < 0.0 {
             return Err(CliError::input(format!(
-                "--velocity {},{},{}: the core's aircraft flies along +y; give 0,v,0 with v >= 0 \
-                 (state in the pass frame)",
+                "--velocity {},{},{}: the nose is along +y in the pass frame; the forward \
+                 component must be >= 0",
                 v[0], v[1], v[2]
             )));
         }
@@ -150,6 +401,9 @@ fn pass_from(a: &ReleaseTimingArgs) -> Result<Inputs, CliError> {
 
 /// Runs the subcommand.
 pub fn run(a: ReleaseTimingArgs) -> Result<(), CliError> {
+    if a.flight.given() {
+        return run_flight(&a);
+    }
     let (pass, points, source) = pass_from(&a)?;
     let mut planner = Box::new(Host::EMPTY);
     match &points {

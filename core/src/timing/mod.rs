@@ -1,4 +1,4 @@
-//! On-board release-timing optimisation (issue 5): given the aircraft's state, the sprayer's
+//! On-board release-timing optimisation (MODEL.md 5 and 11): given the aircraft's state, the sprayer's
 //! settings, the wind and the target field, choose the release window `(T_i, T_f)` that
 //! minimises `Pi` over the pass, with the core's compact GA ([`crate::ga`]) and evaluator and a
 //! fixed parcel budget ([`Scenario::parcel_budget`]). The same code runs on the host
@@ -8,23 +8,24 @@
 //!
 //! A [`Pass`] is a scenario plus a [`State`] at the start of the pass (time 0: position,
 //! velocity, angular velocity) and a [`Sprayer`] (`R`, `A`, `zeta`, `v_drop`). It becomes the
-//! design of MODEL.md 5 with `T_i` and `T_f` free, both searched in `[0, T]` (`T` the scenario's
-//! pass duration). A gene's two times in increasing order are the window, so a gene and its
+//! design of MODEL.md 5 with `T_i` and `T_f` free, both searched in `[delay_on, T]` (`T` the
+//! scenario's pass duration, `delay_on` the [`Valve`]'s opening delay, 0 for the built-in pass). A gene's two times in increasing order are the window, so a gene and its
 //! mirror image mean the same window and no part of the box is wasted on empty ones. The rate
 //! `zeta` is not searched: under a parcel budget `M < N` the scores count `M` weighted parcels,
 //! so `Pi` does not depend on `zeta`, and with every parcel simulated a higher rate only adds
 //! parcels to the same landing distribution (`T_h` can only grow, `P_h / P_tot` stays put).
 //!
-//! # The shortcut (the issue's hint), and when it is exact
+//! # The fan shortcut, and when it is exact
 //!
-//! In straight flight (`omega = 0`: the body does not turn and the centre moves at the constant
-//! `v_c = (0, v_plane, 0)`) every parcel leaves the same nozzle offset in the same nozzle
+//! In straight, level flight (`omega = 0`: the body does not turn and the centre moves at the
+//! constant `v_c = (v_side, v_plane, 0)`, a crab allowed but no climb) every parcel leaves the same nozzle offset in the same nozzle
 //! direction, with velocity `v_c + v_drop n_j`, where `n_j` depends only on the parcel's index
 //! `j` (its noise draw, MODEL.md 7). If in addition the wind is uniform (no log-law profile, so
 //! the drag depends on the velocity alone) and every parcel is followed until it lands (the
 //! `Follow` horizon; under `Truncate` parcel `j` is stopped at `T - t_j`, which depends on the
 //! window), the trajectory *relative to the release point* does not depend on the release time:
-//! parcel `j` released at `t` lands at `L_j + (0, v_plane t)`, `L_j` the same for every window.
+//! parcel `j` released at `t` lands at `L_j + v_c t` (horizontal part), `L_j` the same for every
+//! window.
 //!
 //! So a decision simulates one fan of parcels ([`Planner::simulate_fan`]: the window `[0, T]`
 //! under the budget, indices `0..M`; a window inside `[0, T]` never holds more parcels, so its
@@ -36,8 +37,8 @@
 //! the edge of a hit circle; the test `shortcut_matches_full_evaluation` finds the two equal on
 //! every window of a sweep.
 //!
-//! When the shortcut is not exact ([`Pass::shortcut_exact`] is false: rotation, a log-law wind,
-//! or the `Truncate` horizon) every candidate gets a full evaluation ([`Method::Full`]: all `M`
+//! When the shortcut is not exact ([`Pass::shortcut_exact`] is false: rotation, a climb or
+//! descent, a log-law wind, or the `Truncate` horizon) every candidate gets a full evaluation ([`Method::Full`]: all `M`
 //! parcels integrated).
 //!
 //! # Memory
@@ -48,14 +49,32 @@
 //! its own (the planner scores every parcel against its own field, so the evaluator's is never
 //! used) and the GA; the fan is the caller's buffer of one `[R; 2]` per parcel. No heap, no
 //! panics: every failure is an [`Error`].
+//!
+//! # Flight stacks, valves and bounded work (MODEL.md 11)
+//!
+//! [`state`]: the flight stack's NED state ([`FlightState`]) and the one conversion into the
+//! model frame ([`FlightState::to_model`], [`Pass::at`]); landings are turned into the field
+//! frame for their hit tests, so the field is laid out once for every heading.
+//! [`search`]: the decision as a resumable search ([`SearchState`], [`Search`]) that does at
+//! most a given number of evaluations per call, warm-starts from the previous [`Plan`], and
+//! returns valve commands as timestamps ([`Plan`]); [`work`] is the worst case before it
+//! starts; [`tick`] is the per-state re-planning loop the host's `replay` and the firmware
+//! share. [`Planner::decide`] is the same search in one call.
 
 use crate::error::{Error, finite, non_negative, positive};
 use crate::eval::{Evaluator, Fate, ParcelRecord};
-use crate::ga::{Ga, Settings};
+use crate::ga::Settings;
 use crate::real::{Real, k};
 use crate::release::parcel_count;
 use crate::scenario::{Design, Horizon, Scenario};
 use crate::targets::TargetField;
+
+pub mod fx;
+pub mod search;
+pub mod state;
+pub use fx::{OnboardFx, onboard_decision_fx};
+pub use search::{Plan, Progress, Search, SearchState, Tick, Ticker, Window, Work, tick, work};
+pub use state::{FlightState, Frame, ModelState, Yaw, wind_from_meteorological};
 
 /// The aircraft's state at the start of the pass (the decision's time 0).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -63,8 +82,9 @@ use crate::targets::TargetField;
 pub struct State<R> {
     /// Position of the aircraft's centre (x, y, z), m.
     pub position: [R; 3],
-    /// Velocity of the centre (x, y, z), m/s. The core's kinematics fly along +y (MODEL.md 2):
-    /// give the state in that frame, `(0, v_plane, 0)` with `v_plane >= 0`.
+    /// Velocity of the centre (x, y, z), m/s: the model frame's, the nose along +y
+    /// (MODEL.md 2, 11): `(v_side, v_plane, v_climb)` with `v_plane >= 0`; a crab gives an x
+    /// component, a climb a z component ([`FlightState::to_model`] converts a ground velocity).
     pub velocity: [R; 3],
     /// Angular velocity `omega` (x, y, z), rad/s.
     pub omega: [R; 3],
@@ -84,8 +104,27 @@ pub struct Sprayer<R> {
     pub v_drop: R,
 }
 
+/// The valve (MODEL.md 11): opening takes `delay_on` and closing `delay_off` seconds from
+/// command to flow.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Valve<R> {
+    /// Seconds from the open command to flow.
+    pub delay_on: R,
+    /// Seconds from the close command to no flow.
+    pub delay_off: R,
+}
+
+impl<R: Real> Valve<R> {
+    /// An ideal valve (no delays): the built-in pass's.
+    pub const IDEAL: Self = Valve {
+        delay_on: R::ZERO,
+        delay_off: R::ZERO,
+    };
+}
+
 /// One release-timing problem: scenario (wind, field, physics, numerics, parcel budget), state,
-/// sprayer and the GA's settings.
+/// sprayer, valve, frame and the GA's settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Pass<R> {
@@ -98,6 +137,13 @@ pub struct Pass<R> {
     pub sprayer: Sprayer<R>,
     /// The GA over `(T_i, T_f)`.
     pub search: Settings,
+    /// The valve's delays: the search keeps `T_i >= delay_on` and `T_f >= delay_off` (a
+    /// window ending earlier ends at `delay_off`).
+    pub valve: Valve<R>,
+    /// The frame the state is given in (its heading and ground, MODEL.md 11): landings are
+    /// turned from the model frame into the field frame by it. [`Frame::NORTH`] for a pass
+    /// given directly in the model frame.
+    pub frame: Frame<R>,
 }
 
 /// The GA settings of the on-board decision ([`Pass::builtin`]): 16 genes (4 parents, 4
@@ -145,6 +191,8 @@ impl<R: Real> Pass<R> {
                 v_drop: k!(250.0),
             },
             search: ONBOARD_SEARCH,
+            valve: Valve::IDEAL,
+            frame: Frame::NORTH,
         }
     }
 
@@ -152,6 +200,8 @@ impl<R: Real> Pass<R> {
     pub fn design(&self, t_i: R, t_f: R) -> Design<R> {
         Design {
             v_plane: self.state.velocity[1],
+            v_side: self.state.velocity[0],
+            v_climb: self.state.velocity[2],
             omega: self.state.omega,
             r0: self.state.position,
             radius: self.sprayer.radius,
@@ -163,14 +213,17 @@ impl<R: Real> Pass<R> {
         }
     }
 
-    /// The search box of `(T_i, T_f)`: `[0, T]` each.
+    /// The search box of `(T_i, T_f)`: `[delay_on, T]` each (`[0, T]` with an ideal valve).
     pub fn bounds(&self) -> [(R, R); 2] {
-        [(R::ZERO, self.scenario.t_total); 2]
+        [(self.valve.delay_on, self.scenario.t_total); 2]
     }
 
-    /// Checks the pass: the scenario, the state (finite; velocity `(0, v, 0)` with `v >= 0`,
-    /// else `OutOfRange("state.velocity")`), the sprayer (`R > 0`; `A`, `zeta`, `v_drop >= 0`)
-    /// and the GA settings against the population capacity `capacity`.
+    /// Checks the pass: the scenario, the state (finite; forward speed `velocity[1] >= 0`, else
+    /// `OutOfRange("state.velocity")`), the sprayer (`R > 0`; `A`, `zeta`, `v_drop >= 0`), the
+    /// valve (delays finite and `>= 0`; `OutOfRange("valve.delay_on")` unless
+    /// `delay_on < T`, `OutOfRange("valve.delay_off")` unless `delay_off <= T`: delays longer
+    /// than the pass), the frame (`NonFinite("heading")`, `NonFinite("ground_down")`) and the GA
+    /// settings against the population capacity `capacity`.
     pub fn validate(&self, capacity: usize) -> Result<(), Error> {
         self.scenario.validate()?;
         let s = &self.state;
@@ -184,9 +237,18 @@ impl<R: Real> Pass<R> {
                 finite(*x, name)?;
             }
         }
-        if s.velocity[0] != R::ZERO || s.velocity[2] != R::ZERO || s.velocity[1] < R::ZERO {
+        if s.velocity[1] < R::ZERO {
             return Err(Error::OutOfRange("state.velocity"));
         }
+        let t = self.scenario.t_total;
+        if non_negative(self.valve.delay_on, "valve.delay_on")? >= t {
+            return Err(Error::OutOfRange("valve.delay_on"));
+        }
+        if non_negative(self.valve.delay_off, "valve.delay_off")? > t {
+            return Err(Error::OutOfRange("valve.delay_off"));
+        }
+        finite(self.frame.heading, "heading")?;
+        finite(self.frame.ground_down, "ground_down")?;
         positive(self.sprayer.radius, "R")?;
         non_negative(self.sprayer.amplitude, "A")?;
         non_negative(self.sprayer.zeta, "zeta")?;
@@ -194,10 +256,11 @@ impl<R: Real> Pass<R> {
         self.search.check(capacity)
     }
 
-    /// `true` when the fan shortcut is exact (see the module docs): no rotation, no log-law
-    /// profile (or one with `u_star = 0`), and the `Follow` horizon.
+    /// `true` when the fan shortcut is exact (see the module docs): no rotation, level flight
+    /// (no climb), no log-law profile (or one with `u_star = 0`), and the `Follow` horizon.
     pub fn shortcut_exact(&self) -> bool {
-        let straight = self.state.omega.iter().all(|w| *w == R::ZERO);
+        let straight =
+            self.state.omega.iter().all(|w| *w == R::ZERO) && self.state.velocity[2] == R::ZERO;
         let uniform = match self.scenario.wind.log_law {
             None => true,
             Some(l) => l.u_star == R::ZERO,
@@ -215,6 +278,16 @@ pub enum Method {
     Shortcut,
     /// A full evaluation (all `M` parcels integrated) per candidate.
     Full,
+}
+
+impl Method {
+    /// The method's name in reports and files: `shortcut` or `full`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Shortcut => "shortcut",
+            Method::Full => "full",
+        }
+    }
 }
 
 /// The decision.
@@ -237,6 +310,24 @@ pub struct Decision<R> {
     pub steps: u64,
 }
 
+/// One window's score under the parcel budget.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Score<R> {
+    /// `Pi`.
+    pub pi: R,
+    /// Targets hit, `T_h`.
+    pub targets_hit: u32,
+    /// Computational parcels on a target, `P_h`.
+    pub parcels_hit: u32,
+    /// Computational parcels simulated.
+    pub simulated: u32,
+    /// Physical parcels `N` of the window.
+    pub physical: u64,
+    /// Integration step attempts (0 for the shortcut).
+    pub steps: u64,
+}
+
 /// The evaluator a decision integrates with: `B` lanes and a dummy one-target field (the
 /// planner scores against its own field).
 type Integrator<R, const B: usize> = Evaluator<R, B, 1, 1>;
@@ -246,6 +337,8 @@ type Integrator<R, const B: usize> = Evaluator<R, B, 1, 1>;
 #[derive(Clone, Debug)]
 pub struct Planner<R, const B: usize, const C: usize, const G: usize, const S: usize> {
     field: TargetField<R, C, G>,
+    /// The field is indexed for its `hit_distance` (no re-index while it stays the same).
+    indexed: bool,
 }
 
 /// The firmware's planner: 8 lanes, 1024 targets, 4096 grid cells (the finest grid the field's
@@ -258,6 +351,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
     /// A planner with no targets (a constant, for static memory): [`init`](Self::init) it.
     pub const EMPTY: Self = Planner {
         field: TargetField::EMPTY,
+        indexed: false,
     };
 
     /// A planner for `pass` (validated), its targets laid out by `pass.scenario.targets`.
@@ -267,15 +361,19 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
         Ok(p)
     }
 
-    /// [`new`](Self::new) in place: validates `pass` and lays out its disk field.
+    /// [`new`](Self::new) in place: validates `pass` and lays out its disk field (in the field
+    /// frame, see [`state`]).
     pub fn init(&mut self, pass: &Pass<R>) -> Result<(), Error> {
         pass.validate(S)?;
+        self.indexed = false;
         self.field.fill_disk(&pass.scenario.targets)
     }
 
-    /// In place, a planner for `pass` with explicit target points (x, y) instead of the disk.
+    /// In place, a planner for `pass` with explicit target points (x, y) of the field frame
+    /// (x east, y north; [`Frame::target_to_field`] converts NED targets) instead of the disk.
     pub fn init_with_targets(&mut self, pass: &Pass<R>, points: &[[R; 2]]) -> Result<(), Error> {
         pass.validate(S)?;
+        self.indexed = false;
         self.field.fill_points(points)
     }
 
@@ -287,33 +385,52 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
     }
 
     /// Validates `pass`, checks the field is laid out, indexes it for the hit distance
-    /// `beta R + R_t` and makes the integrator.
+    /// `beta R + R_t` (unless it already is) and makes the integrator.
     fn start(&mut self, pass: &Pass<R>) -> Result<Integrator<R, B>, Error> {
         pass.validate(S)?;
         if self.field.is_empty() {
             return Err(Error::EmptyField);
         }
         let s = &pass.scenario;
-        self.field
-            .index(s.beta * pass.sprayer.radius + s.target_radius);
+        let h = s.beta * pass.sprayer.radius + s.target_radius;
+        if !(self.indexed && self.field.hit_distance() == h) {
+            self.field.index(h);
+            self.indexed = true;
+        }
         Integrator::with_targets(s, &[[R::ZERO; 2]])
     }
 
-    /// `Pi` from the field's hit flags and `P_h` of `simulated` parcels (the evaluator's formula).
-    fn pi(&self, s: &Scenario<R>, parcels_hit: u32, simulated: u32) -> R {
+    /// The score from the field's hit flags and `P_h` of `simulated` parcels (the evaluator's
+    /// formula for `Pi`).
+    fn score(&self, s: &Scenario<R>, parcels_hit: u32, simulated: u32) -> Score<R> {
         let t_tot = R::from_u32(u32::try_from(self.field.len()).unwrap_or(u32::MAX));
-        let pi1 = R::ONE - R::from_u32(self.field.hit_count()) / t_tot;
+        let targets_hit = self.field.hit_count();
+        let pi1 = R::ONE - R::from_u32(targets_hit) / t_tot;
         let pi2 = if simulated == 0 {
             R::ONE
         } else {
             R::ONE - R::from_u32(parcels_hit) / R::from_u32(simulated)
         };
-        s.w1 * pi1 + s.w2 * pi2
+        Score {
+            pi: s.w1 * pi1 + s.w2 * pi2,
+            targets_hit,
+            parcels_hit,
+            simulated,
+            physical: 0,
+            steps: 0,
+        }
+    }
+
+    /// The centre's horizontal velocity in the field frame.
+    fn field_velocity(pass: &Pass<R>) -> [R; 2] {
+        let v = pass.state.velocity;
+        pass.frame.model_to_field(v[0], v[1])
     }
 
     /// Simulates the fan of `pass` (the window `[0, T]` under the budget) into `fan`: `fan[j]`
-    /// is parcel `j`'s landing point minus `(0, v_plane t_j)`, infinite for a parcel that never
-    /// lands (lost or step-limited). Returns the number of parcels and the step attempts.
+    /// is parcel `j`'s landing point in the field frame minus the centre's displacement
+    /// `v_c t_j` (field frame), infinite for a parcel that never lands (lost or step-limited).
+    /// Returns the number of parcels and the step attempts.
     /// Errors: `Capacity { what: "fan parcels" }` when `fan` is too short.
     pub fn simulate_fan(
         &mut self,
@@ -341,13 +458,16 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
         }
         // Infinite: the hit test misses a non-finite point.
         let never = R::ONE / R::ZERO;
-        let v = pass.state.velocity[1];
+        let v = Self::field_velocity(pass);
+        let frame = pass.frame;
         fan.fill([never; 2]);
         let out = ev.evaluate(&design, &mut |rec: &ParcelRecord<R>| {
             if rec.fate == Fate::Landed
                 && let Some(l) = fan.get_mut(rec.index as usize)
             {
-                *l = [rec.landing[0], rec.landing[1] - v * rec.release_time];
+                let f = frame.model_to_field(rec.landing[0], rec.landing[1]);
+                let t = rec.release_time;
+                *l = [f[0] - v[0] * t, f[1] - v[1] * t];
             }
         })?;
         Ok((m, out.steps))
@@ -367,11 +487,17 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
             return Err(Error::OutOfRange("shortcut"));
         }
         self.start(pass)?;
-        self.shortcut(pass, fan, t_i, t_f)
+        Ok(self.shortcut(pass, fan, t_i, t_f)?.pi)
     }
 
     /// The shortcut's score; the field is indexed for the pass.
-    fn shortcut(&mut self, pass: &Pass<R>, fan: &[[R; 2]], t_i: R, t_f: R) -> Result<R, Error> {
+    fn shortcut(
+        &mut self,
+        pass: &Pass<R>,
+        fan: &[[R; 2]],
+        t_i: R,
+        t_f: R,
+    ) -> Result<Score<R>, Error> {
         let count = parcel_count(&pass.design(t_i, t_f), &pass.scenario)?;
         let n = count.simulated;
         let lands = fan.get(..n as usize).ok_or(Error::Capacity {
@@ -380,22 +506,26 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
             capacity: u32::try_from(fan.len()).unwrap_or(u32::MAX),
         })?;
         self.field.clear_hits();
-        let v = pass.state.velocity[1];
+        let v = Self::field_velocity(pass);
         let mut parcels_hit = 0u32;
         for (j, l) in lands.iter().enumerate() {
             let t = count.time(j as u32);
-            parcels_hit += u32::from(self.field.hit(l[0], l[1] + v * t));
+            parcels_hit += u32::from(self.field.hit(l[0] + v[0] * t, l[1] + v[1] * t));
         }
-        Ok(self.pi(&pass.scenario, parcels_hit, n))
+        Ok(Score {
+            physical: count.physical,
+            ..self.score(&pass.scenario, parcels_hit, n)
+        })
     }
 
     /// `Pi` of `(t_i, t_f)` by a full evaluation under the pass's budget: every computational
     /// parcel integrated and scored against the planner's field exactly as
-    /// [`Evaluator::evaluate`] scores (same hit test, same formula). Also returns the step
-    /// attempts.
+    /// [`Evaluator::evaluate`] scores (same hit test, same formula; landings turned into the
+    /// field frame). Also returns the step attempts.
     pub fn score_full(&mut self, pass: &Pass<R>, t_i: R, t_f: R) -> Result<(R, u64), Error> {
         let mut ev = self.start(pass)?;
-        self.full(&mut ev, pass, t_i, t_f)
+        let s = self.full(&mut ev, pass, t_i, t_f)?;
+        Ok((s.pi, s.steps))
     }
 
     fn full(
@@ -404,77 +534,37 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
         pass: &Pass<R>,
         t_i: R,
         t_f: R,
-    ) -> Result<(R, u64), Error> {
+    ) -> Result<Score<R>, Error> {
         self.field.clear_hits();
         let mut parcels_hit = 0u32;
         let field = &mut self.field;
+        let frame = pass.frame;
         let out = ev.evaluate(&pass.design(t_i, t_f), &mut |rec: &ParcelRecord<R>| {
             let scored = matches!(rec.fate, Fate::Landed | Fate::Truncated);
-            parcels_hit += u32::from(scored && field.hit(rec.landing[0], rec.landing[1]));
+            let l = frame.model_to_field(rec.landing[0], rec.landing[1]);
+            parcels_hit += u32::from(scored && field.hit(l[0], l[1]));
         })?;
-        Ok((
-            self.pi(&pass.scenario, parcels_hit, out.simulated),
-            out.steps,
-        ))
+        Ok(Score {
+            physical: out.n_physical,
+            steps: out.steps,
+            ..self.score(&pass.scenario, parcels_hit, out.simulated)
+        })
     }
 
-    /// Chooses the release window for `pass` (see the module docs). `fan` is the shortcut's
-    /// buffer, one entry per parcel of the budget (`min(M, N(0, T))` entries; unused, so it may
-    /// be empty, when the shortcut is not exact).
+    /// Chooses the release window for `pass` (see the module docs) in one call: the whole
+    /// resumable search ([`search`]) run to the end, without the final re-scoring of a
+    /// [`Plan`]. `fan` is the shortcut's buffer, one entry per parcel of the budget
+    /// (`min(M, N(0, T))` entries; unused, so it may be empty, when the shortcut is not exact).
     pub fn decide(&mut self, pass: &Pass<R>, fan: &mut [[R; 2]]) -> Result<Decision<R>, Error> {
-        let mut ev = self.start(pass)?;
-        let method = if pass.shortcut_exact() {
-            Method::Shortcut
-        } else {
-            Method::Full
-        };
-        let (parcels, mut steps) = match method {
-            Method::Shortcut => Self::fan(&mut ev, pass, fan)?,
-            Method::Full => {
-                let d = pass.design(R::ZERO, pass.scenario.t_total);
-                (parcel_count(&d, &pass.scenario)?.simulated, 0)
-            }
-        };
-        let fan: &[[R; 2]] = fan.get(..parcels as usize).unwrap_or(&[]);
-        let mut ga: Ga<R, 2, S> = Ga::new_named(&pass.bounds(), &["T_i", "T_f"], &pass.search)?;
-        let mut costs = [R::ZERO; S];
-        let mut genes = [[R::ZERO; 2]; S];
-        while !ga.is_done() {
-            let pending = ga.pending();
-            // At most `S` (the GA's capacity); the bound lets the compiler drop the slices'
-            // index checks (no panic path in the firmware).
-            let m = pending.len().min(S);
-            for (g, p) in genes.iter_mut().zip(pending) {
-                *g = *p;
-            }
-            for (c, g) in costs.iter_mut().zip(&genes).take(m) {
-                let (a, b) = window(g);
-                *c = match method {
-                    Method::Shortcut => self.shortcut(pass, fan, a, b)?,
-                    Method::Full => {
-                        let (pi, st) = self.full(&mut ev, pass, a, b)?;
-                        steps += st;
-                        pi
-                    }
-                };
-            }
-            ga.tell(&costs[..m])?;
+        let mut st = SearchState::<R, S>::new(pass, 0, None)?;
+        while !st.searched() {
+            self.advance(&mut st, fan, u32::MAX, false)?;
         }
-        let (best, pi) = ga.best().ok_or(Error::OutOfRange("generations"))?;
-        let (t_i, t_f) = window(&best);
-        Ok(Decision {
-            t_i,
-            t_f,
-            pi,
-            method,
-            evaluations: ga.evaluations(),
-            parcels,
-            steps,
-        })
+        st.decision()
     }
 }
 
-/// The parcel budget of the host's reference search in the quality check (issue 5: "the best
+/// The parcel budget of the host's reference search in the quality check (the quality goal: "the best
 /// window the host finds with a large budget").
 pub const REFERENCE_BUDGET: u32 = 8192;
 
@@ -502,7 +592,7 @@ impl<R: Real> Pass<R> {
     }
 }
 
-/// The quality check of issue 5: a decision's window and a reference window, both evaluated
+/// The quality check of the on-board decision: a decision's window and a reference window, both evaluated
 /// with every parcel (no budget).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -513,7 +603,7 @@ pub struct Quality<R> {
     pub reference: Decision<R>,
     /// `Pi` of the reference window with every parcel.
     pub reference_pi: R,
-    /// `decision_pi - reference_pi` (issue 5 asks for at most 0.02).
+    /// `decision_pi - reference_pi` (the quality goal is at most 0.02).
     pub gap: R,
 }
 
@@ -547,12 +637,17 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
 /// The window of a gene: its two times in increasing order. Both genes are searched in
 /// `[0, T]`, and a gene and its mirror image mean the same window, so no part of the search box
 /// is wasted on empty windows (`T_f < T_i`).
-fn window<R: Real>(g: &[R; 2]) -> (R, R) {
-    if g[1] < g[0] {
+///
+/// With a valve whose closing takes `delay_off`, the release cannot end before `delay_off`
+/// (the close command cannot be given before `t0`): an earlier end is moved to `delay_off`.
+/// With an ideal valve that never applies (the genes are `>= 0`).
+fn window<R: Real>(g: &[R; 2], delay_off: R) -> (R, R) {
+    let (a, b) = if g[1] < g[0] {
         (g[1], g[0])
     } else {
         (g[0], g[1])
-    }
+    };
+    (a, if b < delay_off { delay_off } else { b })
 }
 
 /// The fan buffer size of the on-board decision: [`ONBOARD_BUDGET`] entries.
@@ -601,8 +696,14 @@ mod tests {
     #[test]
     fn bad_inputs_are_named() {
         let mut p = Pass::<f32>::builtin();
-        p.state.velocity = [1.0, 70.0, 0.0];
+        p.state.velocity = [1.0, -70.0, 0.0];
         assert_eq!(p.validate(16), Err(Error::OutOfRange("state.velocity")));
+        // A crab and a climb are valid; a climb is not a pass the shortcut is exact for.
+        p.state.velocity = [5.0, 70.0, 1.0];
+        p.validate(16).unwrap();
+        assert!(!p.shortcut_exact());
+        p.state.velocity[2] = 0.0;
+        assert!(p.shortcut_exact());
         let mut p = Pass::<f32>::builtin();
         p.state.position[2] = f32::NAN;
         assert_eq!(p.validate(16), Err(Error::NonFinite("state.z")));

@@ -1,0 +1,943 @@
+//! The decision as a resumable search with bounded work per call (MODEL.md 11).
+//!
+//! A [`SearchState`] is plain data the caller owns (no references, no heap; a C caller can
+//! keep it in its own memory): the pass, the GA, where the search stands. Each call of
+//! [`Planner::step_with`] (or [`Planner::step`] with the fan inside a [`Search`]) does at most
+//! `max_evaluations` units of work and returns the best window so far and whether the search is
+//! done. A unit is one of:
+//!
+//! * the fan (shortcut only, first): `M` parcels integrated once, about one full evaluation;
+//! * one candidate window scored (a hit test per parcel by the shortcut, or `M` parcels
+//!   integrated by the full method);
+//! * the final re-scoring of the chosen window for its counts (targets and parcels on target).
+//!
+//! Every unit is a pure function of the pass and the GA's state, so the result after the whole
+//! search is the same however its work was split (test `split_invariance`). [`work`] gives the
+//! whole decision's units, parcels integrated and hit tests before it starts, so a caller can
+//! bound its time.
+//!
+//! A new state warm-starts from the previous [`Plan`]: the old window shifted by the time
+//! elapsed between the two states' timestamps becomes the first gene of the first generation.
+
+use super::{Decision, FlightState, Method, Pass, Planner, Score, window};
+use crate::aircraft::Kinematics;
+use crate::error::Error;
+use crate::ga::Ga;
+use crate::real::{Real, k};
+use crate::release::parcel_count;
+
+/// A window and its cost.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Window<R> {
+    /// Release start `T_i`, s after `t0`.
+    pub t_i: R,
+    /// Release end `T_f`, s after `t0`.
+    pub t_f: R,
+    /// `Pi` under the parcel budget.
+    pub pi: R,
+}
+
+/// What one step returns.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Progress<R> {
+    /// The best window scored so far (`None` before the first).
+    pub best: Option<Window<R>>,
+    /// `true` when the search is over ([`SearchState::plan`] has the result).
+    pub done: bool,
+    /// Units of work this call did (at most its `max_evaluations`).
+    pub evaluations: u32,
+}
+
+/// The result of a whole search: the valve commands and what they are predicted to do
+/// (MODEL.md 11).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Plan<R> {
+    /// The state's timestamp `t0`, microseconds.
+    pub t0_us: u64,
+    /// Open command: `t0 + T_i - delay_on`, microseconds (rounded to the nearest).
+    pub open_us: u64,
+    /// Close command: `t0 + T_f - delay_off`, microseconds. When `T_f <= T_i` nothing is
+    /// released and both commands may be skipped.
+    pub close_us: u64,
+    /// The physical window `T_i`, s after `t0` (`>= delay_on`).
+    pub t_i: R,
+    /// The physical window `T_f`, s after `t0` (`>= delay_off`).
+    pub t_f: R,
+    /// Along-track distance of the centre from its position at `t0` to where release starts:
+    /// the ground speed (horizontal speed at `t0`, constant over the pass in MODEL.md 2's
+    /// motion about a vertical axis) times `T_i`, m.
+    pub start_distance: R,
+    /// The same to where release ends (`T_f`), m.
+    pub end_distance: R,
+    /// The centre's predicted position at `T_i`, NED, m.
+    pub start_ned: [R; 3],
+    /// The centre's predicted position at `T_f`, NED, m.
+    pub end_ned: [R; 3],
+    /// Predicted `Pi` under the parcel budget.
+    pub pi: R,
+    /// Targets expected to be hit, `T_h` (of the field's `T_tot`).
+    pub targets_hit: u32,
+    /// Physical parcels expected on a target: `P_h / M * N` (the computational parcels on a
+    /// target scaled to the window's `N` physical parcels).
+    pub parcels_on_target: u64,
+    /// Physical parcels released, `N`.
+    pub parcels_released: u64,
+    /// How candidates were scored.
+    pub method: Method,
+    /// Units of work the search did (fan, candidates, final re-scoring).
+    pub evaluations: u64,
+    /// Integration step attempts, all units together.
+    pub steps: u64,
+}
+
+/// The worst case of one whole decision, known before it starts ([`work`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Work {
+    /// The method the decision will use.
+    pub method: Method,
+    /// Units of work (see the module docs): what `max_evaluations` counts.
+    pub units: u64,
+    /// Candidate windows the GA scores.
+    pub windows: u64,
+    /// Computational parcels per evaluation, `M = min(budget, N(0, T))`.
+    pub parcels: u32,
+    /// Parcels integrated over the decision: `M` (the fan) for the shortcut, `(windows + 1) M`
+    /// for the full method.
+    pub parcels_integrated: u64,
+    /// Hit tests against the field: `(windows + 1) M` (every method).
+    pub hit_tests: u64,
+    /// Upper bound on integration step attempts: `parcels_integrated * max_steps_per_parcel`.
+    pub parcel_steps_bound: u64,
+}
+
+/// The worst case of a decision for `pass` (validated as [`Pass::validate`] with capacity `S`).
+/// Per method: the shortcut integrates `M` parcels once and makes `M` hit tests per window;
+/// the full method integrates `M` parcels per window. The measured step attempts are in
+/// [`Plan::steps`]; the bound uses the scenario's `max_steps_per_parcel`.
+pub fn work<R: Real>(pass: &Pass<R>, capacity: usize) -> Result<Work, Error> {
+    pass.validate(capacity)?;
+    let method = method_of(pass);
+    let d = pass.design(R::ZERO, pass.scenario.t_total);
+    let m = parcel_count(&d, &pass.scenario)?.simulated;
+    let windows = pass.search.evaluations();
+    let mm = u64::from(m);
+    let (units, integrated) = match method {
+        Method::Shortcut => (windows.saturating_add(2), mm),
+        Method::Full => (
+            windows.saturating_add(1),
+            windows.saturating_add(1).saturating_mul(mm),
+        ),
+    };
+    Ok(Work {
+        method,
+        units,
+        windows,
+        parcels: m,
+        parcels_integrated: integrated,
+        hit_tests: windows.saturating_add(1).saturating_mul(mm),
+        parcel_steps_bound: integrated
+            .saturating_mul(u64::from(pass.scenario.max_steps_per_parcel)),
+    })
+}
+
+fn method_of<R: Real>(pass: &Pass<R>) -> Method {
+    if pass.shortcut_exact() {
+        Method::Shortcut
+    } else {
+        Method::Full
+    }
+}
+
+/// Where a search stands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+enum Phase {
+    /// The fan is next (shortcut).
+    Fan,
+    /// GA candidates are next.
+    Genes,
+    /// The chosen window's re-scoring is next.
+    Final,
+    /// Over: the plan is made.
+    Done,
+}
+
+/// The state of one resumable search (see the module docs): plain data, `Clone`, no
+/// references; `S` is the GA's population capacity (the planner's).
+#[derive(Clone, Debug)]
+pub struct SearchState<R, const S: usize> {
+    pass: Pass<R>,
+    t0_us: u64,
+    ga: Ga<R, 2, S>,
+    method: Method,
+    phase: Phase,
+    /// `M`: parcels of the fan (shortcut) or per candidate (full).
+    parcels: u32,
+    /// Next pending gene of the current generation to score.
+    next: usize,
+    costs: [R; S],
+    steps: u64,
+    units: u64,
+    best: Option<Window<R>>,
+    plan: Option<Plan<R>>,
+}
+
+/// Seconds as whole microseconds, rounded to the nearest (`x >= 0`); `None` when it does not
+/// fit.
+fn micros<R: Real>(x: R) -> Option<u64> {
+    if !(x >= R::ZERO) {
+        return None;
+    }
+    let whole = x.floor();
+    let s = whole.floor_i32();
+    if s == i32::MAX {
+        return None;
+    }
+    let frac = ((x - whole) * k!(1.0e6) + k!(0.5)).floor_i32();
+    (s as u64)
+        .checked_mul(1_000_000)?
+        .checked_add(u64::try_from(frac).ok()?)
+}
+
+/// Microseconds as seconds.
+fn seconds<R: Real>(us: u64) -> R {
+    let s = u32::try_from(us / 1_000_000).unwrap_or(u32::MAX);
+    R::from_u32(s) + R::from_u32((us % 1_000_000) as u32) / k!(1.0e6)
+}
+
+impl<R: Real, const S: usize> SearchState<R, S> {
+    /// A search for `pass` from a state at `t0_us` (validated against capacity `S`; the
+    /// planner's [`Planner::step_with`] checks the field). `warm`: the previous decision, whose
+    /// window shifted by `t0_us - warm.t0_us` becomes the first gene (clamped into the search
+    /// box). Errors: those of [`Pass::validate`]; `OutOfRange("timestamp_us")` when `t0_us` is
+    /// before the warm plan's.
+    pub fn new(pass: &Pass<R>, t0_us: u64, warm: Option<&Plan<R>>) -> Result<Self, Error> {
+        pass.validate(S)?;
+        let method = method_of(pass);
+        let d = pass.design(R::ZERO, pass.scenario.t_total);
+        let parcels = parcel_count(&d, &pass.scenario)?.simulated;
+        let mut ga: Ga<R, 2, S> = Ga::new_named(&pass.bounds(), &["T_i", "T_f"], &pass.search)?;
+        if let Some(w) = warm {
+            let dt = t0_us
+                .checked_sub(w.t0_us)
+                .ok_or(Error::OutOfRange("timestamp_us"))?;
+            let dt = seconds::<R>(dt);
+            ga.set_pending(0, [w.t_i - dt, w.t_f - dt])?;
+        }
+        Ok(SearchState {
+            pass: *pass,
+            t0_us,
+            ga,
+            method,
+            phase: match method {
+                Method::Shortcut => Phase::Fan,
+                Method::Full => Phase::Genes,
+            },
+            parcels,
+            next: 0,
+            costs: [R::ZERO; S],
+            steps: 0,
+            units: 0,
+            best: None,
+            plan: None,
+        })
+    }
+
+    /// The pass searched.
+    pub fn pass(&self) -> &Pass<R> {
+        &self.pass
+    }
+
+    /// The method the search uses.
+    pub fn method(&self) -> Method {
+        self.method
+    }
+
+    /// `true` when the search is over.
+    pub fn is_done(&self) -> bool {
+        self.phase == Phase::Done
+    }
+
+    /// `true` once the GA has run (the window is chosen; only its re-scoring may remain).
+    pub fn searched(&self) -> bool {
+        matches!(self.phase, Phase::Final | Phase::Done)
+    }
+
+    /// The best window so far.
+    pub fn best(&self) -> Option<Window<R>> {
+        self.best
+    }
+
+    /// Units of work done so far.
+    pub fn evaluations(&self) -> u64 {
+        self.units
+    }
+
+    /// The result, once [`is_done`](Self::is_done).
+    pub fn plan(&self) -> Option<&Plan<R>> {
+        self.plan.as_ref()
+    }
+
+    /// The GA's result as a [`Decision`] (the one-call decision's result), once
+    /// [`searched`](Self::searched).
+    pub fn decision(&self) -> Result<Decision<R>, Error> {
+        let (best, pi) = self.ga.best().ok_or(Error::OutOfRange("generations"))?;
+        let (t_i, t_f) = window(&best, self.pass.valve.delay_off);
+        Ok(Decision {
+            t_i,
+            t_f,
+            pi,
+            method: self.method,
+            evaluations: self.ga.evaluations(),
+            parcels: self.parcels,
+            steps: self.steps,
+        })
+    }
+
+    /// The plan from the chosen window's score.
+    fn make_plan(&self, t_i: R, t_f: R, s: &Score<R>) -> Result<Plan<R>, Error> {
+        let p = &self.pass;
+        let at = |dt: R| {
+            micros(dt)
+                .and_then(|us| self.t0_us.checked_add(us))
+                .ok_or(Error::OutOfRange("timestamp_us"))
+        };
+        let open_us = at(t_i - p.valve.delay_on)?;
+        let close_us = at(t_f - p.valve.delay_off)?;
+        let v = p.state.velocity;
+        let ground_speed = (v[0] * v[0] + v[1] * v[1]).sqrt();
+        let kin = Kinematics::new(&p.design(t_i, t_f), p.scenario.coordinated);
+        let ned = |t: R| p.frame.point_to_ned(kin.centre(t));
+        let on_target = if s.simulated == 0 {
+            0
+        } else {
+            let x = u128::from(s.parcels_hit) * u128::from(s.physical) / u128::from(s.simulated);
+            u64::try_from(x).unwrap_or(u64::MAX)
+        };
+        Ok(Plan {
+            t0_us: self.t0_us,
+            open_us,
+            close_us,
+            t_i,
+            t_f,
+            start_distance: ground_speed * t_i,
+            end_distance: ground_speed * t_f,
+            start_ned: ned(t_i),
+            end_ned: ned(t_f),
+            pi: s.pi,
+            targets_hit: s.targets_hit,
+            parcels_on_target: on_target,
+            parcels_released: s.physical,
+            method: self.method,
+            evaluations: self.units,
+            steps: self.steps,
+        })
+    }
+}
+
+/// A search with its fan buffer of `F` entries inside (`F >= M` for the shortcut): what
+/// [`Planner::step`] resumes. Plain data like [`SearchState`].
+#[derive(Clone, Debug)]
+pub struct Search<R, const S: usize, const F: usize> {
+    /// The search.
+    pub state: SearchState<R, S>,
+    fan: [[R; 2]; F],
+}
+
+impl<R: Real, const S: usize, const F: usize> Search<R, S, F> {
+    /// A search for `pass` at `t0_us`, warm-started from `warm` ([`SearchState::new`]).
+    pub fn new(pass: &Pass<R>, t0_us: u64, warm: Option<&Plan<R>>) -> Result<Self, Error> {
+        Ok(Search {
+            state: SearchState::new(pass, t0_us, warm)?,
+            fan: [[R::ZERO; 2]; F],
+        })
+    }
+}
+
+impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
+    Planner<R, B, C, G, S>
+{
+    /// Resumes `search` for at most `max_evaluations` units of work (see the module docs);
+    /// `fan` is the shortcut's buffer, the same one on every call of one search (at least `M`
+    /// entries for the shortcut; unused by the full method). A call on a finished search does
+    /// nothing. Errors: those of the pass and the field (`EmptyField`), and a `fan` too short.
+    pub fn step_with(
+        &mut self,
+        st: &mut SearchState<R, S>,
+        fan: &mut [[R; 2]],
+        max_evaluations: u32,
+    ) -> Result<Progress<R>, Error> {
+        self.advance(st, fan, max_evaluations, true)
+    }
+
+    /// [`step_with`](Self::step_with); with `plan` false it stops once the GA has run (before
+    /// the final re-scoring: the one-call [`Planner::decide`]).
+    pub(super) fn advance(
+        &mut self,
+        st: &mut SearchState<R, S>,
+        fan: &mut [[R; 2]],
+        max_evaluations: u32,
+        plan: bool,
+    ) -> Result<Progress<R>, Error> {
+        let mut done_now = 0u32;
+        if st.phase == Phase::Done || max_evaluations == 0 {
+            return Ok(progress(st, 0));
+        }
+        let mut ev = self.start(&st.pass)?;
+        let pass = st.pass;
+        let delay_off = pass.valve.delay_off;
+        while done_now < max_evaluations && st.phase != Phase::Done {
+            if !plan && st.phase == Phase::Final {
+                break;
+            }
+            match st.phase {
+                Phase::Fan => {
+                    let (m, steps) = Self::fan(&mut ev, &pass, fan)?;
+                    st.parcels = m;
+                    st.steps += steps;
+                    st.phase = Phase::Genes;
+                }
+                Phase::Genes => {
+                    let lands: &[[R; 2]] = fan.get(..st.parcels as usize).unwrap_or(&[]);
+                    let pending = st.ga.pending();
+                    let Some(g) = pending.get(st.next) else {
+                        return Err(Error::OutOfRange("generations"));
+                    };
+                    let (a, b) = window(g, delay_off);
+                    let cost = match st.method {
+                        Method::Shortcut => self.shortcut(&pass, lands, a, b)?.pi,
+                        Method::Full => {
+                            let s = self.full(&mut ev, &pass, a, b)?;
+                            st.steps += s.steps;
+                            s.pi
+                        }
+                    };
+                    if let Some(c) = st.costs.get_mut(st.next) {
+                        *c = cost;
+                    }
+                    let better = match st.best {
+                        None => true,
+                        Some(w) => cost < w.pi || !w.pi.is_finite(),
+                    };
+                    if better {
+                        st.best = Some(Window {
+                            t_i: a,
+                            t_f: b,
+                            pi: cost,
+                        });
+                    }
+                    st.next += 1;
+                    if st.next >= pending.len() {
+                        let m = st.next.min(S);
+                        st.ga.tell(&st.costs[..m])?;
+                        st.next = 0;
+                        if let Some((g, pi)) = st.ga.best() {
+                            let (t_i, t_f) = window(&g, delay_off);
+                            st.best = Some(Window { t_i, t_f, pi });
+                        }
+                        if st.ga.is_done() {
+                            st.phase = Phase::Final;
+                        }
+                    }
+                }
+                Phase::Final => {
+                    let d = st.decision()?;
+                    let lands: &[[R; 2]] = fan.get(..st.parcels as usize).unwrap_or(&[]);
+                    let s = match st.method {
+                        Method::Shortcut => self.shortcut(&pass, lands, d.t_i, d.t_f)?,
+                        Method::Full => self.full(&mut ev, &pass, d.t_i, d.t_f)?,
+                    };
+                    st.steps += s.steps;
+                    st.plan = Some(st.make_plan(d.t_i, d.t_f, &s)?);
+                    st.phase = Phase::Done;
+                }
+                Phase::Done => {}
+            }
+            st.units += 1;
+            done_now += 1;
+        }
+        if let (Some(p), true) = (st.plan.as_mut(), st.phase == Phase::Done) {
+            p.evaluations = st.units;
+        }
+        Ok(progress(st, done_now))
+    }
+
+    /// [`step_with`](Self::step_with) on a [`Search`] (its own fan).
+    pub fn step<const F: usize>(
+        &mut self,
+        search: &mut Search<R, S, F>,
+        max_evaluations: u32,
+    ) -> Result<Progress<R>, Error> {
+        self.step_with(&mut search.state, &mut search.fan, max_evaluations)
+    }
+}
+
+fn progress<R: Real, const S: usize>(st: &SearchState<R, S>, evaluations: u32) -> Progress<R> {
+    Progress {
+        best: st.best,
+        done: st.is_done(),
+        evaluations,
+    }
+}
+
+/// The re-planning loop of a flight computer, one tick per new state (what `cropdust replay`
+/// and the firmware run): the search in progress, the last finished plan.
+#[derive(Clone, Debug)]
+pub struct Ticker<R, const S: usize, const F: usize> {
+    search: Option<Search<R, S, F>>,
+    last: Option<Plan<R>>,
+}
+
+impl<R: Real, const S: usize, const F: usize> Default for Ticker<R, S, F> {
+    fn default() -> Self {
+        Self::NEW
+    }
+}
+
+impl<R: Real, const S: usize, const F: usize> Ticker<R, S, F> {
+    /// No search yet, no plan.
+    pub const NEW: Self = Ticker {
+        search: None,
+        last: None,
+    };
+
+    /// The last finished plan.
+    pub fn last(&self) -> Option<&Plan<R>> {
+        self.last.as_ref()
+    }
+}
+
+/// What one tick did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Tick<R> {
+    /// The commands in force: the last finished plan (`None` until the first finishes).
+    pub plan: Option<Plan<R>>,
+    /// `true` when this tick started a new search from its state.
+    pub started: bool,
+    /// `true` when this tick finished a search (then `plan` is its result).
+    pub done: bool,
+    /// Units of work this tick did (at most its budget).
+    pub evaluations: u32,
+    /// The search's best window so far.
+    pub best: Option<Window<R>>,
+}
+
+/// One tick: when no search is running, start one for `base` flown from `state`
+/// ([`Pass::at`]), warm-started from the last plan; then resume it for at most
+/// `evaluations_per_tick` units. A finished search's plan becomes the commands in force and
+/// the next tick starts a new search from its own (newer) state.
+pub fn tick<
+    R: Real,
+    const B: usize,
+    const C: usize,
+    const G: usize,
+    const S: usize,
+    const F: usize,
+>(
+    planner: &mut Planner<R, B, C, G, S>,
+    ticker: &mut Ticker<R, S, F>,
+    base: &Pass<R>,
+    state: &FlightState<R>,
+    evaluations_per_tick: u32,
+) -> Result<Tick<R>, Error> {
+    let started = ticker.search.is_none();
+    if started {
+        let pass = base.at(state)?;
+        ticker.search = Some(Search::new(
+            &pass,
+            state.timestamp_us,
+            ticker.last.as_ref(),
+        )?);
+    }
+    let Some(search) = ticker.search.as_mut() else {
+        return Err(Error::OutOfRange("search"));
+    };
+    let p = planner.step(search, evaluations_per_tick)?;
+    if p.done {
+        ticker.last = search.state.plan().copied();
+        ticker.search = None;
+    }
+    Ok(Tick {
+        plan: ticker.last,
+        started,
+        done: p.done,
+        evaluations: p.evaluations,
+        best: p.best,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ga::Settings;
+    use crate::timing::{Onboard, Valve, onboard_decision};
+
+    type Host = Planner<f32, 16, 32, 4096, 16>;
+    type Host64 = Planner<f64, 16, 32, 4096, 16>;
+
+    /// The built-in pass as the flight stack gives it: flown north from NED (-40, 125, -150).
+    fn north<R: Real>() -> FlightState<R> {
+        FlightState {
+            timestamp_us: 5_000_000,
+            position: [k!(-40.0), k!(125.0), k!(-150.0)],
+            velocity: [k!(70.0), R::ZERO, R::ZERO],
+            heading: R::ZERO,
+            rates: [R::ZERO; 3],
+            wind: [R::ZERO; 3],
+            ground_down: R::ZERO,
+        }
+    }
+
+    /// `s` with the whole scene turned by `psi` (clockwise, about the NED origin): position,
+    /// velocity, wind and heading.
+    fn turned(s: &FlightState<f64>, psi: f64) -> FlightState<f64> {
+        let (sn, c) = psi.sin_cos();
+        let rot = |v: [f64; 3]| [v[0] * c - v[1] * sn, v[0] * sn + v[1] * c, v[2]];
+        FlightState {
+            position: rot(s.position),
+            velocity: rot(s.velocity),
+            wind: rot(s.wind),
+            heading: s.heading + psi,
+            ..*s
+        }
+    }
+
+    /// A field-frame point (x east, y north) turned by `psi` clockwise.
+    fn turn_point(p: [f64; 2], psi: f64) -> [f64; 2] {
+        let (sn, c) = psi.sin_cos();
+        let (n, e) = (p[1], p[0]);
+        [n * sn + e * c, n * c - e * sn]
+    }
+
+    fn cast_state<R: Real>(s: &FlightState<f64>) -> FlightState<R> {
+        FlightState {
+            timestamp_us: s.timestamp_us,
+            position: s.position.map(R::from_f64),
+            velocity: s.velocity.map(R::from_f64),
+            heading: R::from_f64(s.heading),
+            rates: s.rates.map(R::from_f64),
+            wind: s.wind.map(R::from_f64),
+            ground_down: R::from_f64(s.ground_down),
+        }
+    }
+
+    #[test]
+    fn a_pass_flown_north_is_the_builtin_pass_bit_for_bit() {
+        let base = Pass::<f32>::builtin();
+        let p = base.at(&north()).unwrap();
+        assert_eq!(p, base);
+        let bits = |p: &Pass<f32>| {
+            let s = p.state;
+            [s.position, s.velocity, s.omega].map(|v| v.map(f32::to_bits))
+        };
+        assert_eq!(bits(&p), bits(&base));
+        let mut pl = Onboard::new(&base).unwrap();
+        let want = onboard_decision(&mut pl, &base).unwrap();
+        let mut s = Search::<f32, 16, 96>::new(&p, 5_000_000, None).unwrap();
+        while !pl.step(&mut s, 10).unwrap().done {}
+        let plan = *s.state.plan().unwrap();
+        assert_eq!(
+            (plan.t_i.to_bits(), plan.t_f.to_bits(), plan.pi.to_bits()),
+            (want.t_i.to_bits(), want.t_f.to_bits(), want.pi.to_bits())
+        );
+        assert_eq!(plan.method, Method::Shortcut);
+        // The counts are the chosen window's.
+        let (pi, _) = pl.score_full(&p, plan.t_i, plan.t_f).unwrap();
+        assert_eq!(pi, plan.pi);
+        assert_eq!(pl.field().hit_count(), plan.targets_hit);
+        // Along-track distances at 70 m/s; positions on the track (north from -40).
+        assert_eq!(plan.start_distance, 70.0 * plan.t_i);
+        assert!((plan.start_ned[0] - (-40.0 + 70.0 * plan.t_i)).abs() < 1e-4);
+        assert_eq!(plan.start_ned[1], 125.0);
+        assert_eq!(
+            plan.open_us,
+            5_000_000 + (plan.t_i as f64 * 1e6).round() as u64
+        );
+    }
+
+    /// Scores of a fixed set of windows for the built-in pass and the same pass turned to
+    /// heading `psi` (targets turned with it): the number of windows whose score differs.
+    fn heading_differences<R: Real>(psi: f64, wind: [f64; 3]) -> (usize, usize) {
+        let base = Pass::<R>::builtin();
+        let mut s0 = north::<f64>();
+        s0.wind = wind;
+        let s1 = turned(&s0, psi);
+        let p0 = base.at(&cast_state(&s0)).unwrap();
+        let p1 = base.at(&cast_state(&s1)).unwrap();
+        let mut pl0 = Planner::<R, 16, 32, 4096, 16>::new(&p0).unwrap();
+        let pts: Vec<[R; 2]> = (0..pl0.field().len())
+            .map(|i| {
+                let q = pl0.field().point(i).unwrap().map(|x| x.to_f64());
+                turn_point(q, psi).map(R::from_f64)
+            })
+            .collect();
+        let mut pl1 = Box::new(Planner::<R, 16, 32, 4096, 16>::EMPTY);
+        pl1.init_with_targets(&p1, &pts).unwrap();
+        let (mut fan0, mut fan1) = ([[R::ZERO; 2]; 96], [[R::ZERO; 2]; 96]);
+        pl0.simulate_fan(&p0, &mut fan0).unwrap();
+        pl1.simulate_fan(&p1, &mut fan1).unwrap();
+        let (mut differ, mut total) = (0, 0);
+        for i in 0..6 {
+            for j in 0..6 {
+                let (a, b) = (
+                    R::from_f64(0.4 * i as f64),
+                    R::from_f64(0.2 + 0.4 * j as f64),
+                );
+                let f0 = pl0.score_full(&p0, a, b).unwrap().0;
+                let f1 = pl1.score_full(&p1, a, b).unwrap().0;
+                let c0 = pl0.score_shortcut(&p0, &fan0, a, b).unwrap();
+                let c1 = pl1.score_shortcut(&p1, &fan1, a, b).unwrap();
+                total += 2;
+                differ += usize::from(f0 != f1) + usize::from(c0 != c1);
+            }
+        }
+        (differ, total)
+    }
+
+    #[test]
+    fn other_headings_score_the_same_windows_the_same() {
+        let wind = [1.5, -5.0, 0.0];
+        for psi in [137.0_f64.to_radians(), 0.5, -2.0, core::f64::consts::PI] {
+            let (d64, n) = heading_differences::<f64>(psi, wind);
+            assert_eq!(d64, 0, "f64 heading {psi}: {d64} of {n} windows differ");
+            let (d32, n) = heading_differences::<f32>(psi, wind);
+            std::println!("heading {psi:.4} rad: f32 {d32} of {n} windows differ (f64 none)");
+            // Only a landing that rounding moves across a hit circle's edge can differ.
+            assert!(d32 * 6 <= n, "f32 heading {psi}: {d32} of {n}");
+        }
+    }
+
+    fn plan_of(pl: &mut Host, pass: &Pass<f32>, t0: u64, split: u32) -> (Plan<f32>, u32) {
+        let mut s = Search::<f32, 16, 96>::new(pass, t0, None).unwrap();
+        let mut calls = 0;
+        loop {
+            let p = pl.step(&mut s, split).unwrap();
+            calls += 1;
+            assert!(p.evaluations <= split);
+            if p.done {
+                break;
+            }
+        }
+        (*s.state.plan().unwrap(), calls)
+    }
+
+    fn crosswind_137() -> (Pass<f32>, FlightState<f32>) {
+        let mut s = turned(&north::<f64>(), 137.0_f64.to_radians());
+        // 5 m/s crosswind from the left of the track, the nose crabbed 4 degrees into it.
+        s.wind = wind_from_meteorological(5.0, s.heading - core::f64::consts::FRAC_PI_2);
+        s.heading -= 4.0_f64.to_radians();
+        let s = cast_state::<f32>(&s);
+        (Pass::<f32>::builtin().at(&s).unwrap(), s)
+    }
+
+    use super::super::wind_from_meteorological;
+
+    #[test]
+    fn split_invariance() {
+        let mut full = Pass::<f32>::builtin();
+        full.state.omega = [0.0, 0.0, 0.05];
+        full.scenario.parcel_budget = Some(16);
+        full.search = Settings {
+            population: 4,
+            parents: 2,
+            children: 2,
+            new_genes: 0,
+            generations: 3,
+            readapt_every: 2,
+            seed: 1,
+        };
+        for pass in [Pass::<f32>::builtin(), crosswind_137().0, full] {
+            let mut pl = Host::new(&pass).unwrap();
+            let (whole, calls) = plan_of(&mut pl, &pass, 7, u32::MAX);
+            assert_eq!(calls, 1);
+            let w = work(&pass, 16).unwrap();
+            assert_eq!(whole.evaluations, w.units);
+            assert!(whole.steps <= w.parcel_steps_bound);
+            for split in [1, 2, 3, 7, 10, 64] {
+                let (p, calls) = plan_of(&mut pl, &pass, 7, split);
+                assert_eq!(p, whole, "split {split}");
+                assert_eq!(u64::from(calls), w.units.div_ceil(u64::from(split)));
+            }
+            // The one-call decision is the same window.
+            let d = pl.decide(&pass, &mut [[0.0; 2]; 96]).unwrap();
+            assert_eq!((d.t_i, d.t_f, d.pi), (whole.t_i, whole.t_f, whole.pi));
+            // Without the final re-scoring, which integrates only for the full method.
+            if pass.shortcut_exact() {
+                assert_eq!(d.steps, whole.steps);
+            } else {
+                assert!(d.steps < whole.steps);
+            }
+        }
+    }
+
+    #[test]
+    fn worst_case_report_per_method() {
+        let p = Pass::<f32>::builtin();
+        let w = work(&p, 16).unwrap();
+        assert_eq!(w.method, Method::Shortcut);
+        assert_eq!((w.windows, w.units, w.parcels), (88, 90, 96));
+        assert_eq!((w.parcels_integrated, w.hit_tests), (96, 89 * 96));
+        let mut q = p;
+        q.state.velocity[2] = 2.0;
+        let w = work(&q, 16).unwrap();
+        assert_eq!(w.method, Method::Full);
+        assert_eq!((w.units, w.parcels_integrated), (89, 89 * 96));
+    }
+
+    #[test]
+    fn warm_start_puts_the_shifted_window_first() {
+        let pass = Pass::<f32>::builtin();
+        let mut pl = Host::new(&pass).unwrap();
+        let (first, _) = plan_of(&mut pl, &pass, 1_000_000, u32::MAX);
+        // 0.25 s later, 17.5 m further north.
+        let mut later = north::<f32>();
+        later.timestamp_us = 1_250_000;
+        later.position[0] += 17.5;
+        let p2 = pass.at(&later).unwrap();
+        let st = SearchState::<f32, 16>::new(&p2, later.timestamp_us, Some(&first)).unwrap();
+        let g = st.ga.pending()[0];
+        assert_eq!(g, [first.t_i - 0.25, first.t_f - 0.25]);
+        let mut s = Search::<f32, 16, 96> {
+            state: st,
+            fan: [[0.0; 2]; 96],
+        };
+        while !pl.step(&mut s, 5).unwrap().done {}
+        let second = *s.state.plan().unwrap();
+        // The warm gene is among the scored: the result is at least as good.
+        let mut fan = [[0.0; 2]; 96];
+        pl.simulate_fan(&p2, &mut fan).unwrap();
+        let warm = pl.score_shortcut(&p2, &fan, g[0], g[1]).unwrap();
+        assert!(second.pi <= warm, "{} vs {warm}", second.pi);
+        // A clock going backwards is an error.
+        assert_eq!(
+            SearchState::<f32, 16>::new(&p2, 999_999, Some(&first)).err(),
+            Some(Error::OutOfRange("timestamp_us"))
+        );
+    }
+
+    #[test]
+    fn delays_are_honoured() {
+        let mut pass = Pass::<f32>::builtin();
+        pass.valve = Valve {
+            delay_on: 0.35,
+            delay_off: 1.5,
+        };
+        let mut pl = Host::new(&pass).unwrap();
+        let t0 = 2_000_000;
+        let (p, _) = plan_of(&mut pl, &pass, t0, 9);
+        assert!(p.t_i >= 0.35 && p.t_f >= 1.5 && p.t_i <= p.t_f, "{p:?}");
+        assert!(p.open_us >= t0 && p.close_us >= t0);
+        let us = |x: f32| (f64::from(x) * 1e6).round() as u64;
+        assert!(p.open_us.abs_diff(t0 + us(p.t_i - 0.35)) <= 1);
+        assert!(p.close_us.abs_diff(t0 + us(p.t_f - 1.5)) <= 1);
+        // Every candidate of the search box starts no earlier than delay_on.
+        assert_eq!(pass.bounds(), [(0.35, 2.5); 2]);
+    }
+
+    #[test]
+    fn new_errors_are_reached() {
+        let base = Pass::<f32>::builtin();
+        let cases: [(fn(&mut Pass<f32>), Error); 6] = [
+            (
+                |p| p.valve.delay_on = 2.5,
+                Error::OutOfRange("valve.delay_on"),
+            ),
+            (
+                |p| p.valve.delay_off = 2.6,
+                Error::OutOfRange("valve.delay_off"),
+            ),
+            (
+                |p| p.valve.delay_on = f32::NAN,
+                Error::NonFinite("valve.delay_on"),
+            ),
+            (
+                |p| p.valve.delay_off = -0.1,
+                Error::Negative("valve.delay_off"),
+            ),
+            (
+                |p| p.frame.heading = f32::INFINITY,
+                Error::NonFinite("heading"),
+            ),
+            (
+                |p| p.frame.ground_down = f32::NAN,
+                Error::NonFinite("ground_down"),
+            ),
+        ];
+        for (f, e) in cases {
+            let mut p = base;
+            f(&mut p);
+            assert_eq!(SearchState::<f32, 16>::new(&p, 0, None).err(), Some(e));
+        }
+        let mut s = north::<f32>();
+        s.position[2] = 1.0;
+        assert_eq!(base.at(&s), Err(Error::OutOfRange("position.d")));
+        let mut s = north::<f32>();
+        s.heading = f32::NAN;
+        assert_eq!(base.at(&s), Err(Error::NonFinite("heading")));
+        let mut s = north::<f32>();
+        s.velocity[0] = f32::NAN;
+        assert_eq!(base.at(&s), Err(Error::NonFinite("velocity.n")));
+        // Flying backwards in the nose frame.
+        let mut s = north::<f32>();
+        s.velocity = [-70.0, 0.0, 0.0];
+        let p = base.at(&s).unwrap();
+        assert_eq!(p.validate(16), Err(Error::OutOfRange("state.velocity")));
+        // The GA's warm-start slot.
+        let mut ga = Ga::<f32, 2, 4>::new(
+            &[(0.0, 1.0); 2],
+            &Settings {
+                population: 4,
+                parents: 2,
+                children: 2,
+                new_genes: 0,
+                generations: 2,
+                readapt_every: 0,
+                seed: 1,
+            },
+        )
+        .unwrap();
+        assert_eq!(ga.set_pending(9, [0.5; 2]), Err(Error::OutOfRange("gene")));
+        ga.set_pending(0, [2.0, -1.0]).unwrap();
+        assert_eq!(ga.pending()[0], [1.0, 0.0]);
+    }
+
+    #[test]
+    fn ticks_replan_with_a_bounded_budget() {
+        let pass = Pass::<f32>::builtin();
+        let mut pl = Host::new(&pass).unwrap();
+        let mut ticker = Ticker::<f32, 16, 96>::NEW;
+        let (whole, _) = plan_of(&mut pl, &pass, 5_000_000, u32::MAX);
+        let mut s = north::<f32>();
+        let mut finished = 0;
+        for t in 0..25u32 {
+            let k = tick(&mut pl, &mut ticker, &pass, &s, 10).unwrap();
+            assert!(k.evaluations <= 10);
+            assert_eq!(k.started, t % 9 == 0, "tick {t}");
+            if k.done {
+                finished += 1;
+                if finished == 1 {
+                    assert_eq!(k.plan, Some(whole));
+                }
+            }
+            s.timestamp_us += 20_000;
+            s.position[0] += 1.4;
+        }
+        assert_eq!(finished, 2);
+    }
+
+    #[test]
+    fn f64_search_matches_f64_decide() {
+        let pass = Pass::<f64>::builtin();
+        let mut pl = Box::new(Host64::new(&pass).unwrap());
+        let mut s = Search::<f64, 16, 96>::new(&pass, 0, None).unwrap();
+        while !pl.step(&mut s, 4).unwrap().done {}
+        let d = pl.decide(&pass, &mut [[0.0; 2]; 96]).unwrap();
+        let p = s.state.plan().unwrap();
+        assert_eq!((p.t_i, p.t_f, p.pi), (d.t_i, d.t_f, d.pi));
+    }
+}

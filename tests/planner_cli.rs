@@ -1,0 +1,140 @@
+//! End-to-end tests of the on-board planner's host commands (MODEL.md 11): `release-timing`
+//! with a flight-stack state and `replay` of the example flight logs.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn cropdust(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_cropdust"))
+        .args(args)
+        .output()
+        .expect("run cropdust")
+}
+
+fn ok(args: &[&str]) -> String {
+    let o = cropdust(args);
+    assert!(
+        o.status.success(),
+        "cropdust {args:?} failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8(o.stdout).expect("utf-8 output")
+}
+
+/// Exit code 2 and one line on stderr containing `needle`.
+fn bad(args: &[&str], needle: &str) {
+    let o = cropdust(args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "cropdust {args:?}: stderr {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    assert!(err.contains(needle), "{args:?}: {err:?} lacks {needle:?}");
+}
+
+#[test]
+fn a_north_flight_state_gives_the_builtin_decision() {
+    // The model-frame decision's bits.
+    let old = ok(&["release-timing", "--json"]);
+    let old: serde_json::Value = serde_json::from_str(&old).unwrap();
+    let new = ok(&[
+        "release-timing",
+        "--heading",
+        "0",
+        "--timestamp-us",
+        "1000000",
+        "--json",
+    ]);
+    let new: serde_json::Value = serde_json::from_str(&new).unwrap();
+    let plan = &new["plan"];
+    assert_eq!(plan["pi_bits"], old["decision"]["pi_bits"]);
+    assert_eq!(plan["T_i"], old["decision"]["T_i"]);
+    assert_eq!(plan["T_f"], old["decision"]["T_f"]);
+    assert_eq!(plan["method"], "shortcut");
+    assert_eq!(new["work"]["units"], 90);
+    assert_eq!(plan["evaluations"], 90);
+    let open = plan["open_us"].as_u64().unwrap();
+    let t_i = plan["T_i"].as_f64().unwrap();
+    assert_eq!(open, 1_000_000 + (t_i * 1e6).round() as u64);
+}
+
+#[test]
+fn delays_and_a_meteorological_wind() {
+    let out = ok(&[
+        "release-timing",
+        "--heading",
+        "137",
+        "--ned-position",
+        "-40,125,-150",
+        "--ned-velocity",
+        "-51.19,47.74,0",
+        "--wind-speed",
+        "5",
+        "--wind-from",
+        "47",
+        "--delay-on",
+        "0.3",
+        "--delay-off",
+        "0.2",
+        "--timestamp-us",
+        "2000000",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let p = &v["plan"];
+    assert!(p["T_i"].as_f64().unwrap() >= 0.3 - 1e-7);
+    assert!(p["open_us"].as_u64().unwrap() >= 2_000_000);
+    assert!(p["close_us"].as_u64().unwrap() >= p["open_us"].as_u64().unwrap());
+    // Wind from 47 degrees blows towards 227: south-west.
+    let w = &v["flight_state"]["wind_ned"];
+    assert!(w[0].as_f64().unwrap() < 0.0 && w[1].as_f64().unwrap() < 0.0);
+    let text = ok(&["release-timing", "--heading", "10", "--delay-on", "0.5"]);
+    assert!(text.contains("commands: open at "), "{text}");
+    assert!(text.contains("along-track"), "{text}");
+}
+
+#[test]
+fn bad_flight_states_are_one_line_errors() {
+    bad(&["release-timing", "--heading", "nan"], "heading");
+    bad(&["release-timing", "--ned-position", "0,0,5"], "position.d");
+    bad(&["release-timing", "--delay-on", "3"], "valve.delay_on");
+    bad(&["release-timing", "--delay-off", "-1"], "delay-off");
+    bad(
+        &["release-timing", "--heading", "10", "--velocity", "0,70,0"],
+        "cannot be combined",
+    );
+    bad(&["replay", "/nonexistent/flight.csv"], "flight.csv");
+}
+
+#[test]
+fn replay_writes_one_row_per_tick_and_a_plot() {
+    let dir = tempfile::tempdir().unwrap();
+    let logs = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
+    for name in ["straight_crosswind.csv", "turning.csv"] {
+        let out = dir.path().join(name);
+        let log = logs.join(name);
+        let text = ok(&[
+            "replay",
+            log.to_str().unwrap(),
+            "--evals-per-tick",
+            "10",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(text.contains("last plan"), "{text}");
+        let csv = std::fs::read_to_string(out.join("ticks.csv")).unwrap();
+        let rows: Vec<&str> = csv.lines().collect();
+        assert_eq!(rows.len(), 41, "{name}");
+        assert!(rows[0].starts_with("timestamp_us,started,done,evaluations,method"));
+        assert!(rows.iter().skip(1).all(|r| {
+            let e: u32 = r.split(',').nth(3).unwrap().parse().unwrap();
+            e <= 10
+        }));
+        assert!(rows.iter().any(|r| r.split(',').nth(2) == Some("1")));
+        let method = if name == "turning.csv" {
+            "full"
+        } else {
+            "shortcut"
+        };
+        assert!(csv.contains(method), "{name}: {csv}");
+        assert!(std::fs::metadata(out.join("track.png")).unwrap().len() > 1000);
+    }
+}

@@ -114,6 +114,9 @@ for variant in m4f:thumbv7em-none-eabihf: netduino:thumbv7em-none-eabihf:netduin
   rc=$?
   set -e
   cat "$out"
+  # The decoded output beside the ELF, for tests/firmware.rs (it reads it instead of running the
+  # same ELF again while it is newer than the ELF).
+  if [[ $rc == 0 ]]; then cp "$out" "$elf.out"; else rm -f "$elf.out"; fi
   if [[ $rc != 0 ]]; then
     echo "run.sh: FAIL: firmware $board exited with code $rc"; status=1
   fi
@@ -122,7 +125,7 @@ for variant in m4f:thumbv7em-none-eabihf: netduino:thumbv7em-none-eabihf:netduin
   if ! diff -u "$expected" "$out.decision"; then
     echo "run.sh: FAIL: $board decision differs from firmware-sim/$expected"; status=1
   fi
-  ticks="$(grep -cE '^tick [0-9]+: decision:' "$out" || true)"
+  ticks="$(grep -cE '^tick [0-9]+: [a-z_]+ t0_us=' "$out" || true)"
   want_ticks="$(sed -n 's/^guest instructions per tick: at most [0-9]* over \([0-9]*\) ticks.*/\1/p' "$out")"
   if [[ -z $want_ticks || $ticks != "$want_ticks" ]]; then
     echo "run.sh: FAIL: $board logged $ticks ticks' decisions, ${want_ticks:-?} ticks ran"; status=1
@@ -227,7 +230,7 @@ setup_instructions ${setup:-0}"
     echo "== stack overflow $board ($target --features=$ofeat)"
     oout="$(mktemp)"
     set +e
-    CARGO_TARGET_DIR="$odir" cargo run --release --target "$target" --quiet --features="$ofeat" >"$oout" 2>&1
+    CARGO_TARGET_DIR="$odir" cargo run --profile selftest --target "$target" --quiet --features="$ofeat" >"$oout" 2>&1
     rc=$?
     set -e
     cat "$oout"
@@ -248,9 +251,11 @@ setup_instructions ${setup:-0}"
   sout="$(mktemp)"
   start=$SECONDS
   set +e
-  QEMU_TIMEOUT=300 CARGO_TARGET_DIR="$sdir" cargo run --release --target "$target" --quiet --features="$sfeat" >"$sout" 2>&1
+  QEMU_TIMEOUT=300 CARGO_TARGET_DIR="$sdir" cargo run --profile selftest --target "$target" --quiet --features="$sfeat" >"$sout" 2>&1
   rc=$?
   set -e
+  self="$sdir/$target/selftest/cropdust-firmware"
+  if [[ $rc == 0 ]]; then cp "$sout" "$self.out"; else rm -f "$self.out"; fi
   grep -v '^Timer with period zero' "$sout" || true
   echo "stress $board: build and QEMU wall time $((SECONDS - start)) s"
   if [[ $rc != 0 ]]; then

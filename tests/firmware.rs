@@ -4,10 +4,11 @@
 //! of that name) and the Cortex-M0 (`lm3s6965evb -cpu cortex-m0`), in both real types (f32, the
 //! M4F's default, and the core's fixed point `cropdust_core::fixed::Fx`, the M0's default), runs
 //! it under QEMU with a timeout (the runner `firmware-sim/qemu.sh`, which decodes the firmware's
-//! defmt frames with `defmt-print`, so the tests read decoded lines), and checks that the
-//! decision and its cost logged by every tick of the 5 Hz task, and the published one at the end,
-//! are bit-identical to what the host core computes in the same type for the same built-in pass
-//! (`cropdust_core::timing::Pass::builtin`). A missing QEMU, rustup target, flip-link or
+//! defmt frames with `defmt-print`, so the tests read decoded lines), and checks bit for bit
+//! against the host in the same real type: the reference decision (the built-in pass,
+//! `cropdust_core::timing::Pass::builtin`, from a cold start) and every tick of the 5 Hz
+//! task's flight-log replays (host/examples/, one bounded step per row, MODEL.md 11) against
+//! `cropdust replay` with the same units per tick (f32) or the core's same loop (fixed point). A missing QEMU, rustup target, flip-link or
 //! defmt-print fails the test with a message saying how to install it (`firmware-sim/run.sh`
 //! installs them).
 //!
@@ -63,32 +64,81 @@ fn require_tools(target: &str) {
     }
 }
 
-/// Builds and runs the firmware for `target` with the cargo feature `feature` (`""` for none)
-/// under QEMU (the runner of `firmware-sim/.cargo/config.toml`, itself under `timeout`),
-/// returning its output. A build with features gets its own target directory,
-/// `target/<features, joined by ->` (the one firmware-sim/run.sh uses), so that it does not
-/// evict the default.
-fn run_firmware_with(target: &str, feature: &str) -> String {
-    require_tools(target);
+/// The cargo profile of a firmware build: `selftest` (firmware-sim/Cargo.toml: release code
+/// without fat LTO, quicker to build) for the test builds (`stress`, `*-selftest`), `release`
+/// for the application, whose sizes and instruction counts run.sh reports.
+fn profile_of(feature: &str) -> &'static str {
+    if feature.contains("stress") || feature.contains("selftest") {
+        "selftest"
+    } else {
+        "release"
+    }
+}
+
+/// A cargo command for the firmware: `cargo <verb> --profile <profile_of(feature)> --target
+/// <target> [--features <feature>]` in firmware-sim/, under `timeout`, with the target directory
+/// run.sh uses (`target/<features, joined by ->` for a build with features, so that builds do
+/// not evict each other) and no global RUSTFLAGS (they would replace the config's link flags).
+fn firmware_cargo(verb: &str, target: &str, feature: &str) -> Command {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let dir = firmware_dir();
     let mut cmd = Command::new("timeout");
     cmd.arg("1200")
         .arg(cargo)
-        .args(["run", "--release", "--quiet", "--target", target])
-        .current_dir(&dir);
-    if !feature.is_empty() {
-        cmd.args(["--features", feature]);
-        cmd.env(
-            "CARGO_TARGET_DIR",
-            dir.join("target").join(feature.replace(',', "-")),
-        );
-    }
-    let out = cmd
-        // The firmware's link flags come from its own config; a global RUSTFLAGS would replace them.
+        .args([verb, "--profile", profile_of(feature), "--quiet", "--target", target])
+        .current_dir(&dir)
         .env_remove("RUSTFLAGS")
         .env_remove("CARGO_ENCODED_RUSTFLAGS")
-        .env_remove("CARGO_BUILD_TARGET")
+        .env_remove("CARGO_BUILD_TARGET");
+    if !feature.is_empty() {
+        cmd.args(["--features", feature]);
+        cmd.env("CARGO_TARGET_DIR", target_dir(feature));
+    }
+    cmd
+}
+
+/// The firmware's target directory for `feature` (run.sh's).
+fn target_dir(feature: &str) -> PathBuf {
+    let t = firmware_dir().join("target");
+    if feature.is_empty() {
+        t
+    } else {
+        t.join(feature.replace(',', "-"))
+    }
+}
+
+/// Builds and runs the firmware for `target` with the cargo feature `feature` (`""` for none)
+/// under QEMU (the runner of `firmware-sim/.cargo/config.toml`, itself under `timeout`),
+/// returning its decoded output.
+///
+/// A run is deterministic (`-icount shift=0`): the same ELF prints the same output. run.sh,
+/// which runs every build before the tests in tests/run-all.sh, saves each successful run's
+/// output beside the ELF (`<elf>.out`); when that file is newer than the ELF (the build below
+/// did not relink it) this reads it instead of running QEMU a second time. Any change to the
+/// firmware or the core relinks the ELF and so makes the saved output stale.
+fn run_firmware_with(target: &str, feature: &str) -> String {
+    require_tools(target);
+    let built = firmware_cargo("build", target, feature)
+        .output()
+        .expect("running cargo for the firmware");
+    assert!(
+        built.status.success(),
+        "firmware build for {target} ({feature}) failed:\n{}",
+        String::from_utf8_lossy(&built.stderr)
+    );
+    let elf = target_dir(feature)
+        .join(target)
+        .join(profile_of(feature))
+        .join("cropdust-firmware");
+    let saved = elf.with_extension("out");
+    let modified = |p: &Path| std::fs::metadata(p).and_then(|m| m.modified()).ok();
+    if let (Some(e), Some(o)) = (modified(&elf), modified(&saved))
+        && o >= e
+        && let Ok(text) = std::fs::read_to_string(&saved)
+    {
+        return text;
+    }
+    let out = firmware_cargo("run", target, feature)
         .output()
         .expect("running cargo for the firmware");
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
@@ -136,48 +186,230 @@ fn hex_of(output: &str, prefix: &str, name: &str, digits: usize) -> String {
     hex.to_string()
 }
 
-/// Each tick's logged lines (`tick <n>: decision: ...`, `tick <n>: pi: ...`) without their
-/// `tick <n>: ` prefix, in tick order: one text per tick, read like the final report.
-fn ticks(output: &str) -> Vec<String> {
-    let mut per_tick: Vec<String> = Vec::new();
-    for line in output.lines() {
-        let Some(rest) = line.strip_prefix("tick ") else {
-            continue;
-        };
-        let Some((n, body)) = rest.split_once(": ") else {
-            continue;
-        };
-        let n: usize = n
-            .parse()
-            .unwrap_or_else(|e| panic!("bad tick number in `{line}`: {e}"));
-        assert!(
-            n >= 1 && n <= per_tick.len() + 1,
-            "tick {n} out of order:\n{output}"
-        );
-        if n > per_tick.len() {
-            per_tick.push(String::new());
-        }
-        per_tick[n - 1].push_str(body);
-        per_tick[n - 1].push('\n');
-    }
-    assert!(
-        !per_tick.is_empty(),
-        "no tick lines in the firmware output:\n{output}"
-    );
-    per_tick
+/// The firmware's logged ticks of the log replays: per tick, the log's name and the line's text
+/// after it (`t0_us=... started=... plan: ...`), in tick order, with the units per tick of each
+/// log (its `log <name>: <n> ticks at <E> units per tick` line).
+struct FirmwareTicks {
+    ticks: Vec<(String, String)>,
+    evals_per_tick: Vec<(String, u32)>,
 }
 
-/// The final report and every tick's lines of `out`, each with a `decision:` and a `pi:` line.
-fn reports(out: &str) -> Vec<String> {
-    let mut all = vec![out.to_string()];
-    all.extend(ticks(out));
-    all
+fn firmware_ticks(output: &str) -> FirmwareTicks {
+    let mut ticks = Vec::new();
+    let mut evals_per_tick = Vec::new();
+    for line in output.lines() {
+        if let Some(rest) = line.strip_prefix("tick ") {
+            let Some((n, body)) = rest.split_once(": ") else {
+                continue;
+            };
+            let Some((log, fields)) = body.split_once(" t0_us=") else {
+                continue; // the tick's instruction count
+            };
+            let n: usize = n.parse().unwrap_or_else(|e| panic!("`{line}`: {e}"));
+            assert_eq!(n, ticks.len() + 1, "tick {n} out of order:\n{output}");
+            ticks.push((log.to_string(), format!(" t0_us={fields}")));
+        } else if let Some(rest) = line.strip_prefix("log ") {
+            let (name, rest) = rest.split_once(": ").unwrap_or_else(|| panic!("`{line}`"));
+            let e = rest
+                .split_once(" ticks at ")
+                .and_then(|(_, r)| r.split(' ').next())
+                .and_then(|e| e.parse().ok())
+                .unwrap_or_else(|| panic!("no units per tick in `{line}`"));
+            evals_per_tick.push((name.to_string(), e));
+        }
+    }
+    assert!(!ticks.is_empty(), "no tick lines in the firmware output:\n{output}");
+    assert!(evals_per_tick.len() >= 2, "no log summaries:\n{output}");
+    FirmwareTicks {
+        ticks,
+        evals_per_tick,
+    }
+}
+
+/// The text after ` name=` on a tick line, up to the next space.
+fn field<'a>(line: &'a str, name: &str) -> &'a str {
+    let at = line
+        .find(&format!(" {name}="))
+        .unwrap_or_else(|| panic!("no `{name}=` in `{line}`"));
+    let rest = &line[at + name.len() + 2..];
+    rest.split(' ').next().unwrap_or("")
+}
+
+/// One tick as both sides give it: timestamps and counts, the method, and each real value's
+/// bit pattern (widened to 64 bits), `None` for the plan before the first one finishes.
+#[derive(Debug, PartialEq)]
+struct TickBits {
+    t0_us: u64,
+    started: bool,
+    done: bool,
+    evaluations: u32,
+    plan: Option<(String, u64, u64, [u64; 7], u32)>,
+}
+
+/// The firmware's tick line as [`TickBits`] (`digits`: 8 hex digits for f32, 16 for `Fx`).
+fn tick_bits_of_line(line: &str, digits: usize) -> TickBits {
+    let int = |name: &str| -> u64 {
+        field(line, name)
+            .parse()
+            .unwrap_or_else(|e| panic!("{name} in `{line}`: {e}"))
+    };
+    let plan = if line.ends_with("plan: none") {
+        None
+    } else {
+        let real = |name: &str| {
+            let hex = hex_of(line, "", &format!(" {name}"), digits);
+            u64::from_str_radix(&hex, 16).unwrap_or_else(|e| panic!("{name}: {e}"))
+        };
+        Some((
+            field(line, "method").to_string(),
+            int("open_us"),
+            int("close_us"),
+            ["T_i", "T_f", "pi", "start_n", "start_e", "end_n", "end_e"].map(real),
+            int("targets") as u32,
+        ))
+    };
+    TickBits {
+        t0_us: int("t0_us"),
+        started: int("started") == 1,
+        done: int("done") == 1,
+        evaluations: int("evals") as u32,
+        plan,
+    }
+}
+
+/// `cropdust replay` (the host binary) on `log` with `evals_per_tick`: its ticks.csv rows as
+/// [`TickBits`] (each real printed by Rust's shortest round-trip `f32` formatting, so parsing
+/// it back gives its exact bits).
+fn replay_on_host(log: &str, evals_per_tick: u32) -> Vec<TickBits> {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = firmware_dir().join(format!("../host/examples/{log}.csv"));
+    let out = Command::new(env!("CARGO_BIN_EXE_cropdust"))
+        .arg("replay")
+        .arg(&path)
+        .args(["--evals-per-tick", &evals_per_tick.to_string()])
+        .arg("--out")
+        .arg(dir.path())
+        .output()
+        .expect("running cropdust replay");
+    assert!(
+        out.status.success(),
+        "cropdust replay {log}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(dir.path().join("ticks.csv")).expect("ticks.csv");
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some(cropdust_host::replay::TICKS_HEADER));
+    lines
+        .map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            assert_eq!(c.len(), 15, "`{l}`");
+            let int = |i: usize| -> u64 { c[i].parse().unwrap_or_else(|e| panic!("`{l}`: {e}")) };
+            let real = |i: usize| -> u64 {
+                let x: f32 = c[i].parse().unwrap_or_else(|e| panic!("`{l}`: {e}"));
+                u64::from(x.to_bits())
+            };
+            TickBits {
+                t0_us: int(0),
+                started: int(1) == 1,
+                done: int(2) == 1,
+                evaluations: int(3) as u32,
+                plan: (!c[4].is_empty()).then(|| {
+                    (
+                        c[4].to_string(),
+                        int(5),
+                        int(6),
+                        [7, 8, 9, 11, 12, 13, 14].map(real),
+                        int(10) as u32,
+                    )
+                }),
+            }
+        })
+        .collect()
+}
+
+/// The same replay by the host core in fixed point (`cropdust replay` is `f32` only): the
+/// firmware's loop, [`cropdust_core::timing::tick`] with the fixed-point on-board planner, from
+/// the log's `f32` states converted as the firmware converts them.
+fn replay_fx_on_host(log: &str, evals_per_tick: u32) -> Vec<TickBits> {
+    use cropdust_core::timing::{ONBOARD_FAN, Ticker, tick};
+    let path = firmware_dir().join(format!("../host/examples/{log}.csv"));
+    let rows = cropdust_host::replay::read_log(&path).expect("reading the log");
+    let mut base = Pass::<Fx>::builtin();
+    base.scenario.coordinated = true;
+    let mut planner = Box::new(OnboardFx::EMPTY);
+    planner.init(&base).expect("valid base pass");
+    let mut ticker = Box::new(Ticker::<Fx, 16, ONBOARD_FAN>::NEW);
+    let b = |x: Fx| x.to_bits() as u64;
+    rows.iter()
+        .map(|r| {
+            let s = r.state(0.0).to_real::<Fx>();
+            let k = tick(&mut *planner, &mut *ticker, &base, &s, evals_per_tick).expect("tick");
+            TickBits {
+                t0_us: s.timestamp_us,
+                started: k.started,
+                done: k.done,
+                evaluations: k.evaluations,
+                plan: k.plan.map(|p| {
+                    (
+                        p.method.name().to_string(),
+                        p.open_us,
+                        p.close_us,
+                        [
+                            b(p.t_i),
+                            b(p.t_f),
+                            b(p.pi),
+                            b(p.start_ned[0]),
+                            b(p.start_ned[1]),
+                            b(p.end_ned[0]),
+                            b(p.end_ned[1]),
+                        ],
+                        p.targets_hit,
+                    )
+                }),
+            }
+        })
+        .collect()
+}
+
+/// Every logged tick of `out` against `host(log, E)` for its log, in order; every log's
+/// replay must finish at least one plan on one of the logs (the straight one).
+fn check_ticks(
+    target: &str,
+    out: &str,
+    digits: usize,
+    host: fn(&str, u32) -> Vec<TickBits>,
+) {
+    let fw = firmware_ticks(out);
+    let mut at = 0;
+    let mut plans = 0;
+    for (log, e) in &fw.evals_per_tick {
+        let want = host(log, *e);
+        let got: Vec<TickBits> = fw.ticks[at..at + want.len()]
+            .iter()
+            .map(|(name, line)| {
+                assert_eq!(name, log, "{target}: tick of another log");
+                tick_bits_of_line(line, digits)
+            })
+            .collect();
+        for (i, (g, w)) in got.iter().zip(&want).enumerate() {
+            assert_eq!(
+                g, w,
+                "{target}: log {log}, tick {} ({} units per tick): firmware differs from host",
+                i + 1,
+                e
+            );
+        }
+        plans += want.iter().filter(|t| t.done).count();
+        at += want.len();
+    }
+    assert_eq!(at, fw.ticks.len(), "{target}: ticks beyond the logs");
+    assert!(plans > 0, "{target}: no plan finished in any log");
 }
 
 /// The f32 build (`feature`: `""` on the M4F, where f32 is the default, `"f32"` on the M0,
-/// `"netduinoplus2"` on that board) against the host core in f32: every tick's decision and the
-/// published one. Today every tick plans the built-in pass from the same planner state (the
-/// firmware's `decision::flight_state`), so each equals the host's one decision.
+/// `"netduinoplus2"` on that board) against the host in f32: the reference decision (the
+/// built-in pass from a cold start) against `onboard_decision`, and every tick of the log
+/// replays against `cropdust replay` with the same units per tick.
 fn check_against_host(target: &str, feature: &str) {
     let out = run_firmware_with(target, feature);
     assert!(out.contains("real: f32"), "{out}");
@@ -186,20 +418,18 @@ fn check_against_host(target: &str, feature: &str) {
     planner.init(&pass).expect("built-in pass is valid");
     let d = onboard_decision(&mut planner, &pass).expect("host decision");
     let want = (d.t_i.to_bits(), d.t_f.to_bits(), d.pi.to_bits());
-    for report in reports(&out) {
-        let got = (
-            bits(&report, "decision:", "T_i"),
-            bits(&report, "decision:", "T_f"),
-            bits(&report, "pi:", "pi"),
-        );
-        assert_eq!(
-            got, want,
-            "{target}: firmware decision (T_i, T_f, Pi) bits differ from the host's \
-             ({} {} {}):\n{out}",
-            d.t_i, d.t_f, d.pi
-        );
-    }
-    // The firmware measured itself: the report lines are there and plausible.
+    let got = (
+        bits(&out, "decision:", "T_i"),
+        bits(&out, "decision:", "T_f"),
+        bits(&out, "pi:", "pi"),
+    );
+    assert_eq!(
+        got, want,
+        "{target}: firmware decision (T_i, T_f, Pi) bits differ from the host's ({} {} {}):\n{out}",
+        d.t_i, d.t_f, d.pi
+    );
+    check_ticks(target, &out, 8, replay_on_host);
+    // The firmware measured itself: the report lines are there.
     assert!(out.contains("guest instructions per decision: "), "{out}");
     assert!(out.contains("guest instructions per tick: "), "{out}");
     assert!(out.contains("stack high-water: "), "{out}");
@@ -221,7 +451,7 @@ fn m0_f32_decision_is_bit_identical_to_host() {
 }
 
 /// The `fixed` build (planner in `cropdust_core::fixed::Fx`) against the host core in the same
-/// fixed-point type: bit-identical decision, as for f32.
+/// fixed-point type: the reference decision and every tick of the log replays, bit for bit.
 ///
 /// `feature`: `"fixed"` on the M4F, `""` on the M0, where fixed point is the default.
 fn check_fixed_against_host(target: &str, feature: &str) {
@@ -232,18 +462,16 @@ fn check_fixed_against_host(target: &str, feature: &str) {
     planner.init(&pass).expect("built-in pass is valid");
     let d = onboard_decision_fx(&mut planner, &pass).expect("host decision");
     let want = (d.t_i.to_bits(), d.t_f.to_bits(), d.pi.to_bits());
-    for report in reports(&out) {
-        let got = (
-            bits64(&report, "decision:", "T_i"),
-            bits64(&report, "decision:", "T_f"),
-            bits64(&report, "pi:", "pi"),
-        );
-        assert_eq!(
-            got, want,
-            "{target}: fixed-point firmware decision bits differ from the host's ({:?}):\n{out}",
-            d
-        );
-    }
+    let got = (
+        bits64(&out, "decision:", "T_i"),
+        bits64(&out, "decision:", "T_f"),
+        bits64(&out, "pi:", "pi"),
+    );
+    assert_eq!(
+        got, want,
+        "{target}: fixed-point firmware decision bits differ from the host's ({d:?}):\n{out}"
+    );
+    check_ticks(target, &out, 16, replay_fx_on_host);
     assert!(out.contains("guest instructions per decision: "), "{out}");
 }
 
@@ -261,22 +489,7 @@ fn m4f_fixed_decision_is_bit_identical_to_host() {
 fn firmware_panic_exits_with_failure() {
     let target = "thumbv7em-none-eabihf";
     require_tools(target);
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let dir = firmware_dir();
-    let out = Command::new("timeout")
-        .arg("600")
-        .arg(cargo)
-        .args(["run", "--release", "--quiet", "--target", target])
-        .args(["--features", "panic-selftest"])
-        .current_dir(&dir)
-        // Its own target directory, so that this build does not evict the normal one.
-        .env(
-            "CARGO_TARGET_DIR",
-            dir.join("target").join("panic-selftest"),
-        )
-        .env_remove("RUSTFLAGS")
-        .env_remove("CARGO_ENCODED_RUSTFLAGS")
-        .env_remove("CARGO_BUILD_TARGET")
+    let out = firmware_cargo("run", target, "panic-selftest")
         .output()
         .expect("running cargo for the firmware");
     let stdout = String::from_utf8_lossy(&out.stdout);

@@ -11,12 +11,12 @@
 //! Values are printed in decimal and as their exact bit patterns: 8 hex digits (IEEE-754) for
 //! `f32`, 16 (the raw I32F32 bits) for `Fx`.
 use cropdust_core::Error;
-use cropdust_core::timing::{Decision, Method, Pass};
+use cropdust_core::timing::{self, FlightState, Method, ONBOARD_FAN, Pass, Plan, Tick};
 
 #[cfg(not(real_fixed))]
 pub use cropdust_core::timing::Onboard as Planner;
-/// The on-board decision in the planner's real type.
-#[cfg(not(real_fixed))]
+/// The on-board decision in the planner's real type (the stress build's).
+#[cfg(all(not(real_fixed), feature = "stress"))]
 pub use cropdust_core::timing::onboard_decision as decide;
 /// The real type of the planner.
 #[cfg(not(real_fixed))]
@@ -24,8 +24,8 @@ pub type R = f32;
 
 #[cfg(real_fixed)]
 pub use cropdust_core::fixed::OnboardFx as Planner;
-/// The on-board decision in the planner's real type.
-#[cfg(real_fixed)]
+/// The on-board decision in the planner's real type (the stress build's).
+#[cfg(all(real_fixed, feature = "stress"))]
 pub use cropdust_core::fixed::onboard_decision_fx as decide;
 /// The real type of the planner.
 #[cfg(real_fixed)]
@@ -125,27 +125,92 @@ impl defmt::Format for Shown {
     }
 }
 
-/// The state the planner is fed each tick. Today: the built-in pass ([`Pass::builtin`]); the
-/// flight-log replay (MODEL.md 11) will feed the aircraft's state from the log here.
-pub struct State {
-    /// The pass to plan.
-    pub pass: Pass<R>,
+/// The planner's re-planning loop state (the search in progress and the last finished plan),
+/// in static memory like the planner: GA population capacity 16 (the planner's), fan of
+/// [`ONBOARD_FAN`] entries.
+pub type Ticker = timing::Ticker<R, 16, ONBOARD_FAN>;
+
+/// The flight logs the 5 Hz task replays, embedded by build.rs from host/examples/ as `f32`
+/// states (converted to the real type per tick, [`FlightState::to_real`]).
+mod logs {
+    use cropdust_core::timing::FlightState;
+    include!(concat!(env!("OUT_DIR"), "/logs.rs"));
 }
 
-/// The commands a tick publishes: the release window (open the valve at `T_i`, close it at
-/// `T_f`) and its cost.
+/// A flight log and the work the task may do per tick on it.
+pub struct Log {
+    /// Its name (the file `host/examples/<name>.csv`).
+    pub name: &'static str,
+    /// Its states, one per tick.
+    pub rows: &'static [FlightState<f32>],
+    /// Units of work per tick (MODEL.md 11's bounded step): the same as
+    /// `cropdust replay --evals-per-tick`.
+    pub evals_per_tick: u32,
+}
+
+/// The logs, in the order the task replays them; each replay starts from a fresh
+/// [`Ticker`], as `cropdust replay` does. The per-tick budgets keep a tick within the 20 ms of
+/// a 5 Hz task's share on a 168 MHz flight controller (run.sh prints the figures): the straight
+/// pass uses the fan shortcut (a unit is one window's hit tests, the fan itself one unit), the
+/// turning pass the full method (a unit integrates the window's parcels).
+pub const LOGS: [Log; 2] = [
+    Log {
+        name: "straight_crosswind",
+        rows: &logs::STRAIGHT_CROSSWIND,
+        evals_per_tick: STRAIGHT_EVALS_PER_TICK,
+    },
+    Log {
+        name: "turning",
+        rows: &logs::TURNING,
+        evals_per_tick: TURNING_EVALS_PER_TICK,
+    },
+];
+
+/// Units per tick on the straight log.
+pub const STRAIGHT_EVALS_PER_TICK: u32 = 10;
+/// Units per tick on the turning log.
+pub const TURNING_EVALS_PER_TICK: u32 = 2;
+
+/// The base pass of the log replays: the built-in pass's scenario, sprayer, search and an
+/// ideal valve, with MODEL.md 2's coordinated motion (the velocity turns with the body), as
+/// `cropdust replay` flies a log; each tick flies it from the row's state ([`Pass::at`]).
+pub fn replay_base() -> Pass<R> {
+    let mut base = Pass::<R>::builtin();
+    base.scenario.coordinated = true;
+    base
+}
+
+/// The commands a tick publishes: the plan in force and what the tick did.
 #[derive(Clone, Copy)]
 pub struct Commands {
-    /// The decision the window comes from.
-    pub decision: Decision<R>,
+    /// The tick (see [`timing::Tick`]).
+    pub tick: Tick<R>,
 }
 
-/// The work of one 5 Hz tick: plans `state` and returns the commands to publish. Today it runs
-/// the whole on-board decision ([`decide`]); the bounded, resumable step of MODEL.md 11 (at most
-/// E evaluations per tick, warm start from the last decision) replaces this one call.
-pub fn tick(planner: &mut Planner, state: &State) -> Result<Commands, Error> {
+/// The whole on-board decision from a cold start for the built-in pass flown north (its
+/// flight state at `t0 = 0`), in one unbounded step of a fresh `ticker`: the mission's
+/// reference decision (expected-decision*.txt; the host computes it with `onboard_decision`,
+/// the same bits).
+pub fn cold_decision(planner: &mut Planner, ticker: &mut Ticker) -> Result<Plan<R>, Error> {
+    let base = Pass::<R>::builtin();
+    *ticker = Ticker::NEW;
+    let t = timing::tick(planner, ticker, &base, &base.flight_state(0), u32::MAX)?;
+    t.plan.ok_or(Error::OutOfRange("search"))
+}
+
+/// The work of one 5 Hz tick on `log`'s row `row`: a bounded step of the re-planning loop
+/// (MODEL.md 11: at most `log.evals_per_tick` units, warm start from the last plan), the
+/// core's [`timing::tick`].
+pub fn tick(
+    planner: &mut Planner,
+    ticker: &mut Ticker,
+    base: &Pass<R>,
+    state: &FlightState<f32>,
+    evals_per_tick: u32,
+) -> Result<Commands, Error> {
+    let state = state.to_real::<R>();
     Ok(Commands {
-        decision: decide(planner, &state.pass)?,
+        tick: timing::tick(planner, ticker, base, &state, evals_per_tick)?,
     })
 }
 
@@ -160,30 +225,72 @@ impl defmt::Format for Prefix {
     }
 }
 
+/// Logs the published plan's `decision:` and `pi:` lines (the bit patterns tests/firmware.rs
+/// compares with the host's) and its cost, prefixed with `tick <n>: ` for a tick's.
+pub fn log_plan(p: &Plan<R>, tick: Option<u32>) {
+    let prefix = Prefix(tick);
+    defmt::println!(
+        "{}decision: T_i={} T_f={} s",
+        prefix,
+        Shown(p.t_i),
+        Shown(p.t_f)
+    );
+    defmt::println!("{}pi: pi={} under the parcel budget", prefix, Shown(p.pi));
+    defmt::println!(
+        "{}search: {=u64} units of work by {=str}, {=u64} integration steps",
+        prefix,
+        p.evaluations,
+        method_name(p.method),
+        p.steps
+    );
+}
+
+fn method_name(m: Method) -> &'static str {
+    match m {
+        Method::Shortcut => "the fan shortcut",
+        Method::Full => "full evaluation",
+    }
+}
+
 impl Commands {
-    /// Logs the commands: the `decision:` and `pi:` lines carry the bit patterns that
-    /// tests/firmware.rs compares with the host's; prefixed with `tick <n>: ` for a tick's.
-    pub fn log(&self, tick: Option<u32>) {
-        let prefix = Prefix(tick);
-        let d = &self.decision;
-        defmt::println!(
-            "{}decision: T_i={} T_f={} s",
-            prefix,
-            Shown(d.t_i),
-            Shown(d.t_f)
-        );
-        defmt::println!("{}pi: pi={} under the parcel budget", prefix, Shown(d.pi));
-        defmt::println!(
-            "{}search: {=u64} windows scored by {=str}, {=u32} parcels, {=u64} integration steps",
-            prefix,
-            d.evaluations,
-            match d.method {
-                Method::Shortcut => "the fan shortcut",
-                Method::Full => "full evaluation",
-            },
-            d.parcels,
-            d.steps
-        );
+    /// Logs tick `n` of `log` (one line, what tests/firmware.rs compares with `cropdust
+    /// replay`'s ticks.csv row): the row's timestamp, whether the tick started and finished a
+    /// search, its units of work, and the commands in force (the last finished plan: open and
+    /// close timestamps, `T_i`, `T_f`, `Pi` with bit patterns, targets hit, the release
+    /// segment's north/east ends) or `plan: none`.
+    pub fn log(&self, n: u32, log: &str, timestamp_us: u64) {
+        let t = &self.tick;
+        match &t.plan {
+            Some(p) => defmt::println!(
+                "tick {=u32}: {=str} t0_us={=u64} started={=u8} done={=u8} evals={=u32} plan: method={=str} open_us={=u64} close_us={=u64} T_i={} T_f={} pi={} targets={=u32} start_n={} start_e={} end_n={} end_e={}",
+                n,
+                log,
+                timestamp_us,
+                u8::from(t.started),
+                u8::from(t.done),
+                t.evaluations,
+                p.method.name(),
+                p.open_us,
+                p.close_us,
+                Shown(p.t_i),
+                Shown(p.t_f),
+                Shown(p.pi),
+                p.targets_hit,
+                Shown(p.start_ned[0]),
+                Shown(p.start_ned[1]),
+                Shown(p.end_ned[0]),
+                Shown(p.end_ned[1])
+            ),
+            None => defmt::println!(
+                "tick {=u32}: {=str} t0_us={=u64} started={=u8} done={=u8} evals={=u32} plan: none",
+                n,
+                log,
+                timestamp_us,
+                u8::from(t.started),
+                u8::from(t.done),
+                t.evaluations
+            ),
+        }
     }
 }
 
@@ -191,11 +298,4 @@ impl Commands {
 /// out its target field in `planner` (in place: the planner lives in static memory).
 pub fn setup(planner: &mut Planner) -> Result<(), Error> {
     planner.init(&Pass::<R>::builtin())
-}
-
-/// The state of tick `n` (1-based). Today every tick plans the built-in pass.
-pub fn flight_state(_n: u32) -> State {
-    State {
-        pass: Pass::<R>::builtin(),
-    }
 }

@@ -1,13 +1,16 @@
 //! The real-time application (RTIC 2): a periodic re-planning task at 5 Hz.
 //!
 //! `init` calibrates SysTick, does the mission set-up (the planner's target field, once) and
-//! starts the SysTick monotonic; the software task [`app::replan`] then runs [`TICKS`] ticks, one
-//! every 200 ms of virtual time. Each tick takes the next state ([`decision::flight_state`]), runs
-//! the planner work ([`decision::tick`], one call: today the whole on-board decision, later the
-//! bounded step of MODEL.md 11), publishes the commands in the shared resource `commands`, and
-//! logs them with the guest instructions the tick took and the deadline margin on a 168 MHz
-//! flight controller. After the last tick it logs the published commands, the figures run.sh
-//! checks, and the stack high-water mark, and exits QEMU.
+//! starts the SysTick monotonic; the software task [`app::replan`] then makes the reference
+//! decision (the whole on-board decision for the built-in pass from a cold start,
+//! [`decision::cold_decision`]) and replays the flight logs ([`decision::LOGS`], embedded at
+//! build time), one row per tick, one tick every 200 ms of virtual time. Each tick feeds the
+//! row's flight state (MODEL.md 11) to a bounded step of the re-planning loop
+//! ([`decision::tick`]: at most the log's units of work, warm start from the last plan),
+//! publishes the commands in force in the shared resource `commands`, and logs them with the
+//! guest instructions the tick took and the deadline margin on a 168 MHz flight controller.
+//! After the last tick it logs the reference decision, the figures run.sh checks, and the stack
+//! high-water mark, and exits QEMU.
 //!
 //! Why RTIC: its tasks are statically checked (priorities, resources and their locks are resolved
 //! at compile time, no allocator, no heap-allocated futures), it needs only the core's
@@ -15,18 +18,15 @@
 //! mps2-an386, which has no peripheral crate), and its SysTick monotonic is the timer all three
 //! boards have. embassy would need a time driver per board.
 
-/// Ticks per run (1 s of flight at 5 Hz).
-pub const TICKS: u32 = 5;
-
 /// The task period: 5 Hz.
 pub const PERIOD_MS: u32 = 200;
 
 #[rtic::app(device = crate::board::pac, dispatchers = [IRQ0], peripherals = false)]
 mod app {
-    use super::{PERIOD_MS, TICKS};
+    use super::PERIOD_MS;
     use crate::board;
     use crate::clock::{self, Calibration, Mono};
-    use crate::decision::{self, Commands, Planner};
+    use crate::decision::{self, Commands, LOGS, Planner, Ticker};
     use rtic_monotonics::systick::prelude::*;
 
     #[shared]
@@ -38,12 +38,14 @@ mod app {
     #[local]
     struct Local {
         planner: &'static mut Planner,
+        ticker: &'static mut Ticker,
         calibration: Calibration,
         setup_instructions: u64,
     }
 
-    // The planner (the target field and its grid, 27 KB in f32): all zeros, so in `.bss`.
-    #[init(local = [planner_memory: Planner = Planner::EMPTY])]
+    // The planner (the target field and its grid, 27 KB in f32): all zeros, so in `.bss`. The
+    // re-planning loop's state (the search in progress, its fan, the last plan) beside it.
+    #[init(local = [planner_memory: Planner = Planner::EMPTY, ticker_memory: Ticker = Ticker::NEW])]
     fn init(mut cx: init::Context) -> (Shared, Local) {
         let calibration = Calibration::measure(&mut cx.core.SYST).unwrap_or_else(|| {
             crate::fail("SysTick does not count (run QEMU with -icount shift=0)")
@@ -87,6 +89,7 @@ mod app {
             Shared { commands: None },
             Local {
                 planner,
+                ticker: cx.local.ticker_memory,
                 calibration,
                 setup_instructions,
             },
@@ -104,57 +107,87 @@ mod app {
     }
 
     /// The 5 Hz re-planning task (see the module docs).
-    #[task(priority = 1, local = [planner, calibration, setup_instructions], shared = [commands])]
+    #[task(priority = 1, local = [planner, ticker, calibration, setup_instructions], shared = [commands])]
     async fn replan(mut cx: replan::Context) {
         let cal = *cx.local.calibration;
         let period = PERIOD_MS.millis();
         let budget_us = u64::from(PERIOD_MS) * 1000;
+        let planner = cx.local.planner;
+        let ticker = cx.local.ticker;
+
+        // The reference: the whole decision for the built-in pass from a cold start.
+        let t0 = clock::counts();
+        let cold = decision::cold_decision(planner, ticker);
+        let decision_insns = cal.instructions(clock::counts() - t0);
+        let cold = cold.unwrap_or_else(|e| crate::fail_with(e));
+
         let mut next = Mono::now();
-        let (mut first, mut worst) = (0, 0);
-        for n in 1..=TICKS {
-            let state = decision::flight_state(n);
-            let t0 = clock::counts();
-            let out = decision::tick(cx.local.planner, &state);
-            let insns = cal.instructions(clock::counts() - t0);
-            let commands = out.unwrap_or_else(|e| crate::fail_with(e));
-            cx.shared.commands.lock(|c| *c = Some(commands));
-            if n == 1 {
-                first = insns;
+        let (mut n, mut worst) = (0u32, 0u64);
+        for log in &LOGS {
+            // Each log from a fresh loop, as `cropdust replay` runs one: the replay's base pass
+            // (its field laid out again) and no search or plan yet.
+            let base = decision::replay_base();
+            planner
+                .init(&base)
+                .unwrap_or_else(|e| crate::fail_with(e));
+            **ticker = Ticker::NEW;
+            let (mut log_worst, mut log_insns, mut units, mut plans) = (0u64, 0u64, 0u64, 0u32);
+            for row in log.rows {
+                n += 1;
+                let t0 = clock::counts();
+                let out = decision::tick(planner, ticker, &base, row, log.evals_per_tick);
+                let insns = cal.instructions(clock::counts() - t0);
+                let commands: Commands = out.unwrap_or_else(|e| crate::fail_with(e));
+                cx.shared.commands.lock(|c| *c = Some(commands));
+                worst = worst.max(insns);
+                log_worst = log_worst.max(insns);
+                log_insns += insns;
+                units += u64::from(commands.tick.evaluations);
+                plans += u32::from(commands.tick.done);
+                commands.log(n, log.name, row.timestamp_us);
+                // At 168 MHz and one instruction per cycle: a lower bound of the time (flash
+                // wait states and multi-cycle instructions only add), so the margin is an
+                // upper bound.
+                let us = insns * 1_000_000 / board::FLIGHT_MCU_HZ;
+                let margin = budget_us.saturating_sub(us);
+                defmt::println!(
+                    "tick {=u32}: {=u64} guest instructions; at 168 MHz >= {=u64}.{=u64:03} ms, deadline margin <= {=u64}.{=u64:03} ms of {=u32} ms{=str}",
+                    n,
+                    insns,
+                    us / 1000,
+                    us % 1000,
+                    margin / 1000,
+                    margin % 1000,
+                    PERIOD_MS,
+                    if us > budget_us { " (OVERRUN)" } else { "" }
+                );
+                next += period;
+                Mono::delay_until(next).await;
             }
-            worst = worst.max(insns);
-            // At 168 MHz and one instruction per cycle: a lower bound of the time (flash wait
-            // states and multi-cycle instructions only add), so the margin is an upper bound.
-            let us = insns * 1_000_000 / board::FLIGHT_MCU_HZ;
-            let margin = budget_us.saturating_sub(us);
-            commands.log(Some(n));
             defmt::println!(
-                "tick {=u32}: {=u64} guest instructions; at 168 MHz >= {=u64}.{=u64:03} ms, deadline margin <= {=u64}.{=u64:03} ms of {=u32} ms{=str}",
-                n,
-                insns,
-                us / 1000,
-                us % 1000,
-                margin / 1000,
-                margin % 1000,
-                PERIOD_MS,
-                if us > budget_us { " (OVERRUN)" } else { "" }
+                "log {=str}: {=usize} ticks at {=u32} units per tick, {=u32} plans finished; guest instructions per tick at most {=u64}, per unit of work {=u64} on average",
+                log.name,
+                log.rows.len(),
+                log.evals_per_tick,
+                plans,
+                log_worst,
+                log_insns / units.max(1)
             );
-            next += period;
-            Mono::delay_until(next).await;
         }
-        let published = cx.shared.commands.lock(|c| *c);
         defmt::println!("real: {=str}", decision::REAL);
-        if let Some(c) = published {
-            c.log(None);
+        decision::log_plan(&cold, None);
+        if cx.shared.commands.lock(|c| c.is_none()) {
+            crate::fail("no commands published");
         }
         defmt::println!(
             "guest instructions per decision: {=u64} (mission set-up, once: {=u64})",
-            first,
+            decision_insns,
             *cx.local.setup_instructions
         );
         defmt::println!(
             "guest instructions per tick: at most {=u64} over {=u32} ticks at {=u32} ms",
             worst,
-            TICKS,
+            n,
             PERIOD_MS
         );
         defmt::println!(

@@ -418,9 +418,13 @@ fn mutate<R: Real>(d: &mut Draw, p: &mut Pass<R>, m: u32) {
         // Below ground, or far below.
         3 => p.state.position[2] = d.real(lit(-200.0), R::ZERO),
         4 => p.state.velocity[0] = h,
-        5 => p.state.velocity[2] = h,
+        // A climb or descent: the full method when in range.
+        5 => {
+            p.state.velocity[2] = h;
+            cheapen(p);
+        }
         6 => p.state.velocity[1] = h,
-        // Heading not along +y.
+        // A crab (sideways ground velocity in the model frame): valid, the shortcut.
         7 => {
             let v = p.state.velocity[1];
             p.state.velocity = [v * lit(0.6), v * lit(0.8), R::ZERO];

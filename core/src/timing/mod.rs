@@ -161,6 +161,16 @@ pub const ONBOARD_SEARCH: Settings = Settings {
     seed: 1,
 };
 
+/// The largest forward or sideways speed a pass may have, m/s (model frame, [`Pass::validate`]):
+/// above MODEL.md 5's `v_plane` bound (1000 km/h, 277.8 m/s). A flight stack's state beyond it
+/// is a sensor fault, not a pass to plan: a typed error instead of a search that integrates
+/// parcels released at absurd speeds.
+pub const MAX_SPEED: f32 = 300.0;
+
+/// The largest climb or descent rate a pass may have, m/s ([`Pass::validate`]): well above what
+/// a spraying aircraft does on a pass (a few m/s), below what would be a dive or a fault.
+pub const MAX_CLIMB: f32 = 50.0;
+
 /// The parcel budget `M` of the on-board decision ([`Pass::builtin`]): with [`ONBOARD_SEARCH`]
 /// the largest that keeps the Cortex-M4F decision within 8.4 M instructions (128 parcels take
 /// 10.3 M).
@@ -218,8 +228,9 @@ impl<R: Real> Pass<R> {
         [(self.valve.delay_on, self.scenario.t_total); 2]
     }
 
-    /// Checks the pass: the scenario, the state (finite; forward speed `velocity[1] >= 0`, else
-    /// `OutOfRange("state.velocity")`), the sprayer (`R > 0`; `A`, `zeta`, `v_drop >= 0`), the
+    /// Checks the pass: the scenario, the state (finite; forward speed `0 <= velocity[1] <=`
+    /// [`MAX_SPEED`], sideways `|velocity[0]| <= MAX_SPEED`, vertical `|velocity[2]| <=`
+    /// [`MAX_CLIMB`], else `OutOfRange("state.velocity")`), the sprayer (`R > 0`; `A`, `zeta`, `v_drop >= 0`), the
     /// valve (delays finite and `>= 0`; `OutOfRange("valve.delay_on")` unless
     /// `delay_on < T`, `OutOfRange("valve.delay_off")` unless `delay_off <= T`: delays longer
     /// than the pass), the frame (`NonFinite("heading")`, `NonFinite("ground_down")`) and the GA
@@ -237,7 +248,11 @@ impl<R: Real> Pass<R> {
                 finite(*x, name)?;
             }
         }
-        if s.velocity[1] < R::ZERO {
+        if s.velocity[1] < R::ZERO
+            || s.velocity[1] > R::lit(MAX_SPEED, MAX_SPEED as f64)
+            || s.velocity[0].abs() > R::lit(MAX_SPEED, MAX_SPEED as f64)
+            || s.velocity[2].abs() > R::lit(MAX_CLIMB, MAX_CLIMB as f64)
+        {
             return Err(Error::OutOfRange("state.velocity"));
         }
         let t = self.scenario.t_total;

@@ -189,6 +189,8 @@ pub struct SearchState<R, const S: usize> {
 /// Seconds as whole microseconds, rounded to the nearest (`x >= 0`); `None` when it does not
 /// fit.
 fn micros<R: Real>(x: R) -> Option<u64> {
+    // Negated so that NaN is refused too.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     if !(x >= R::ZERO) {
         return None;
     }

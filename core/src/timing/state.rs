@@ -209,6 +209,25 @@ pub struct ModelState<R> {
     pub wind: [R; 3],
 }
 
+impl FlightState<f32> {
+    /// This state in the real type `R`, each value by [`Real::lit`] from its `f32` (exact for
+    /// `f32` and `f64`; for fixed point `fixed`'s saturating conversion of the `f32` bits, by
+    /// integer work, so no float routine is linked): how the fixed-point firmware and its host
+    /// check take the `f32` states of a flight log.
+    pub fn to_real<R: Real>(&self) -> FlightState<R> {
+        let c = |v: [f32; 3]| v.map(|x| R::lit(x, f64::from(x)));
+        FlightState {
+            timestamp_us: self.timestamp_us,
+            position: c(self.position),
+            velocity: c(self.velocity),
+            heading: R::lit(self.heading, f64::from(self.heading)),
+            rates: c(self.rates),
+            wind: c(self.wind),
+            ground_down: R::lit(self.ground_down, f64::from(self.ground_down)),
+        }
+    }
+}
+
 impl<R: Real> FlightState<R> {
     /// Checks the state: every value finite (`NonFinite` naming it: `"heading"`,
     /// `"position.n"`, ...) and the aircraft not below the ground (`OutOfRange("position.d")`

@@ -4,9 +4,9 @@
 # pytest. Installs python3-venv (Debian) if venv cannot be made, and maturin, pytest, numpy
 # into the environment when missing (the package index).
 #
-# Fast on a second run: the extension and the binary are release builds in the workspace's
-# target/ (the python crate is a workspace member: one Cargo.lock, shared dependencies), and the
-# environment (target/python-venv, or $CROPDUST_VENV) is kept.
+# Fast on a second run: the extension and the binary are `test`-profile builds in the
+# workspace's target/ (the python crate is a workspace member: one Cargo.lock, shared
+# dependencies), and the environment (target/python-venv, or $CROPDUST_VENV) is kept.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 venv=${CROPDUST_VENV:-target/python-venv}
@@ -29,12 +29,16 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 venv=$(cd "$venv" && pwd)
-cargo build --release -q -p cropdust-host --bin cropdust
-# `maturin develop` builds the extension (release profile) and installs it into the venv.
-VIRTUAL_ENV="$venv" "$venv/bin/maturin" develop --release -m python/Cargo.toml
+# The binary and the extension in the workspace's `test` profile (optimised, with debug
+# assertions and overflow checks; target/debug/): after `cargo test --workspace` (tests/run-all.sh
+# runs it first) both reuse its compiled dependencies instead of a second, release build of
+# everything. Results are the same bits in any profile (the core's arithmetic is deterministic).
+cargo build --profile test -q -p cropdust-host --bin cropdust
+# `maturin develop` builds the extension and installs it into the venv.
+VIRTUAL_ENV="$venv" "$venv/bin/maturin" develop --profile test -m python/Cargo.toml
 
 rc=0
-CROPDUST_BIN="$PWD/target/release/cropdust" "$venv/bin/python" -m pytest -q python/tests "$@" || rc=$?
+CROPDUST_BIN="$PWD/target/debug/cropdust" "$venv/bin/python" -m pytest -q python/tests "$@" || rc=$?
 case $rc in
   0) ;;
   5) echo "python/run-tests.sh: pytest collected no tests" >&2; exit 1 ;;

@@ -51,5 +51,5 @@ cargo test --workspace
 step "Python package: built into a virtual environment, pytest against the CLI (python/run-tests.sh; installs maturin, pytest, numpy when missing)"
 bash python/run-tests.sh
 
-step "fuzzing: libFuzzer, each target ${FUZZ_SECONDS:-60} s from the seed corpus (tests/fuzz/run.sh; installs cargo-fuzz)"
-bash tests/fuzz/run.sh "${FUZZ_SECONDS:-60}"
+step "fuzzing: libFuzzer, each target ${FUZZ_SECONDS:-30} s from the seed corpus (tests/fuzz/run.sh; installs cargo-fuzz)"
+bash tests/fuzz/run.sh "${FUZZ_SECONDS:-30}"

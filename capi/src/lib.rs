@@ -1,0 +1,993 @@
+//! # cropdust-capi
+//!
+//! The C interface to cropdust's on-board release-timing planner (MODEL.md 11), for C and C++
+//! flight software (PX4 modules, ArduPilot tasks) on the host or on a Cortex-M4F. It wraps the
+//! core's planner ([`cropdust_core::timing`]: [`Onboard`], [`Search`], [`Plan`]) and nothing
+//! else: the same call sequence as `cropdust release-timing` in flight-stack mode and
+//! `cropdust replay`, in `f32`.
+//!
+//! * No heap: all state lives in a workspace the caller provides, of
+//!   [`CROPDUST_WORKSPACE_SIZE`] bytes aligned to [`CROPDUST_WORKSPACE_ALIGN`] (static memory
+//!   on firmware). It is plain data with no pointers into itself.
+//! * No crash: every function checks its pointers, the workspace's size and alignment and every
+//!   float, and returns a [`CropdustStatus`]; [`cropdust_last_error`] names the offending input.
+//! * Deterministic: the same inputs give the same bits on every machine (the core's rule).
+//!
+//! Call sequence: [`cropdust_init`] (physics, sprayer, valve, targets) once; then per decision
+//! [`cropdust_start`] (a flight state, optionally warm-started from the previous plan),
+//! [`cropdust_step`] until it reports done (at most `E` units of work per call), and
+//! [`cropdust_commands`] for the valve commands. `include/cropdust.h` is generated from this
+//! file by cbindgen (`tests/header.rs`).
+#![no_std]
+#![deny(missing_docs)]
+
+// Hosted targets: the staticlib carries std (its panic handler and runtime); the code below uses
+// only `core`.
+#[cfg(not(target_os = "none"))]
+extern crate std;
+
+use core::ffi::{c_char, c_int, c_void};
+use core::mem::{align_of, size_of};
+use core::ptr::{self, addr_of, addr_of_mut};
+
+use cropdust_core::Error;
+use cropdust_core::scenario::Nozzles;
+use cropdust_core::timing::{
+    FlightState, Method, ONBOARD_BUDGET, ONBOARD_FAN, Onboard, Pass, Plan, Search, Valve, work,
+};
+
+/// Version of this interface (the structs, the statuses and the functions). It changes whenever
+/// any of them changes; compare it with [`cropdust_abi_version`] at start-up.
+pub const CROPDUST_ABI_VERSION: u32 = 1;
+
+/// Bytes the caller provides for the workspace (at least the planner's real size on every
+/// target: a compile-time assertion checks it).
+pub const CROPDUST_WORKSPACE_SIZE: usize = 29696;
+
+/// Alignment, in bytes, of the workspace's address.
+pub const CROPDUST_WORKSPACE_ALIGN: usize = 8;
+
+/// Largest parcel budget `M` (the planner's fan buffer: computational parcels per evaluation).
+pub const CROPDUST_MAX_PARCELS: u32 = 96;
+
+/// Largest number of explicit targets.
+pub const CROPDUST_MAX_TARGETS: u32 = 1024;
+
+/// Bytes of [`CropdustErrorInfo::what`], the terminating NUL included.
+pub const CROPDUST_WHAT_LEN: usize = 40;
+
+/// GA population capacity of the on-board planner (its genes).
+const GENES: usize = 16;
+
+/// The resumable search with its fan buffer.
+type OnboardSearch = Search<f32, GENES, ONBOARD_FAN>;
+
+const _: () = {
+    assert!(size_of::<Workspace>() <= CROPDUST_WORKSPACE_SIZE);
+    assert!(align_of::<Workspace>() <= CROPDUST_WORKSPACE_ALIGN);
+    assert!(CROPDUST_WORKSPACE_ALIGN.is_power_of_two());
+    assert!(CROPDUST_MAX_PARCELS as usize == ONBOARD_FAN);
+    assert!(CROPDUST_MAX_PARCELS == ONBOARD_BUDGET);
+    assert!(CROPDUST_MAX_TARGETS as usize == 32 * 32);
+    assert!(size_of::<CropdustTarget>() == size_of::<[f32; 2]>());
+    assert!(align_of::<CropdustTarget>() == align_of::<[f32; 2]>());
+};
+
+/// What a call returned. One value per error of the core (`cropdust_core::Error`), then the
+/// interface's own.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CropdustStatus {
+    /// Success.
+    Ok = 0,
+    /// An input is NaN or infinite ([`cropdust_last_error`] names it).
+    NonFinite = 1,
+    /// An input that must be strictly positive is zero or negative.
+    NotPositive = 2,
+    /// An input that must not be negative is negative.
+    Negative = 3,
+    /// An input is outside the range it accepts (an aircraft below the ground, a valve delay
+    /// longer than the pass, a clock going backwards, an unknown option value, ...).
+    OutOfRange = 4,
+    /// A lower bound is above its upper bound.
+    InvertedBounds = 5,
+    /// The target field has no targets.
+    EmptyField = 6,
+    /// More items than a fixed-capacity buffer holds (parcel budget, targets): the error info
+    /// gives how many were asked for and how many fit.
+    Capacity = 7,
+    /// A required pointer is NULL.
+    NullPointer = 8,
+    /// The workspace is smaller than [`CROPDUST_WORKSPACE_SIZE`].
+    WorkspaceTooSmall = 9,
+    /// The workspace's address is not a multiple of [`CROPDUST_WORKSPACE_ALIGN`].
+    WorkspaceMisaligned = 10,
+    /// An input array's address is not aligned for its element type.
+    ArgumentMisaligned = 11,
+    /// The workspace was not initialised by a successful [`cropdust_init`].
+    NotInitialised = 12,
+    /// No decision is in progress ([`cropdust_step`]) or none was ever started
+    /// ([`cropdust_commands`]).
+    NotStarted = 13,
+    /// A decision is in progress and none has finished yet: there are no commands.
+    NotDone = 14,
+    /// The decision is already finished: the step did nothing (start a new one).
+    Done = 15,
+}
+
+/// How the planner scored the candidate windows.
+#[repr(u32)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CropdustMethod {
+    /// Straight, level flight in a uniform wind: one fan of parcels simulated, then a hit test
+    /// per parcel per window (exact; the planner's module docs).
+    Shortcut = 0,
+    /// Every candidate fully evaluated (turning, climbing or descending flight).
+    Full = 1,
+}
+
+/// Values of [`CropdustConfig::nozzles`].
+#[repr(u32)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CropdustNozzles {
+    /// The centre nozzle only (MODEL.md 3, the seed).
+    Centre = 0,
+    /// All three nozzles share the flow.
+    All = 1,
+}
+
+/// Physical constants (MODEL.md 1).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CropdustPhysics {
+    /// Gravity, m/s^2 (9.81).
+    pub g: f32,
+    /// Air density, kg/m^3 (1.225).
+    pub rho_a: f32,
+    /// Parcel density, kg/m^3 (1000).
+    pub rho_p: f32,
+    /// Air viscosity, Pa s (1.8e-5).
+    pub mu_f: f32,
+}
+
+/// The sprayer's settings (MODEL.md 3).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CropdustSprayer {
+    /// Parcel radius `R`, m (> 0).
+    pub radius: f32,
+    /// Sprayer amplitude `A` (>= 0).
+    pub amplitude: f32,
+    /// Volumetric drop rate `zeta`, m^3/s (>= 0).
+    pub zeta: f32,
+    /// Drop velocity `v_drop`, m/s (>= 0).
+    pub v_drop: f32,
+}
+
+/// The valve (MODEL.md 11): seconds from command to flow.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CropdustValve {
+    /// Seconds from the open command to flow (>= 0, below the pass duration).
+    pub delay_on: f32,
+    /// Seconds from the close command to no flow (>= 0, at most the pass duration).
+    pub delay_off: f32,
+}
+
+/// One target point on the ground, in the field frame: x east, y north, metres, about the same
+/// reference point as the NED flight state (a NED target `(n, e)` is `{ .east = e, .north = n }`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CropdustTarget {
+    /// East coordinate, m.
+    pub east: f32,
+    /// North coordinate, m.
+    pub north: f32,
+}
+
+/// The scenario of [`cropdust_init`]: the core's seed scenario (MODEL.md 1-4, 8) with these
+/// settings and these targets. [`cropdust_default_config`] fills in the firmware's built-in
+/// pass. The wind is the flight state's (uniform); the GA is the on-board one (16 genes, 88
+/// windows, MODEL.md 6).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CropdustConfig {
+    /// Physical constants.
+    pub physics: CropdustPhysics,
+    /// The sprayer.
+    pub sprayer: CropdustSprayer,
+    /// The valve's delays.
+    pub valve: CropdustValve,
+    /// Duration `T` of the pass searched, s (> 0; 2.5 in the seed): `T_i` and `T_f` lie in
+    /// `[delay_on, T]` after the state's timestamp.
+    pub pass_duration: f32,
+    /// Splatter `beta`: a parcel of radius `R` hits a target within `beta R + R_t` (40).
+    pub beta: f32,
+    /// Target radius `R_t`, m (1).
+    pub target_radius: f32,
+    /// Parcel budget `M`: computational parcels per evaluation, 1 to [`CROPDUST_MAX_PARCELS`].
+    pub parcel_budget: u32,
+    /// Which nozzles spray: a [`CropdustNozzles`] value.
+    pub nozzles: u32,
+    /// 1: the centre velocity turns with the body (MODEL.md 2's `coordinated` motion: what a
+    /// flight stack's ground velocity and yaw rate describe); 0: the seed's constant velocity.
+    pub coordinated: u32,
+    /// Seed of the GA's random stream (1).
+    pub ga_seed: u64,
+    /// `target_count` targets, or NULL with `target_count` 0 for the seed's field (1000 targets
+    /// in the disk of radius 65 m about east 125, north 125). Read during [`cropdust_init`]
+    /// only.
+    pub targets: *const CropdustTarget,
+    /// Number of `targets`, at most [`CROPDUST_MAX_TARGETS`].
+    pub target_count: u32,
+}
+
+/// The flight stack's state at a timestamp (MODEL.md 11), as PX4 and MAVLink give it.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CropdustFlightState {
+    /// Timestamp `t0` on the caller's clock, microseconds: the commands are on the same clock.
+    pub timestamp_us: u64,
+    /// Position of the aircraft's centre, NED (north, east, down) about the reference point, m.
+    pub position_ned: [f32; 3],
+    /// Ground velocity, NED, m/s (a crab or a climb is allowed; the nose must not point
+    /// backwards along it).
+    pub velocity_ned: [f32; 3],
+    /// Heading: yaw of the nose, radians clockwise from north.
+    pub heading: f32,
+    /// Body rates `(p, q, r)` (forward, right, down axes), rad/s.
+    pub rates_frd: [f32; 3],
+    /// Wind, NED, m/s: the direction the air moves to (PX4's `wind` topic).
+    pub wind_ned: [f32; 3],
+    /// The flat ground's NED down-coordinate, m (the aircraft must be above it: `down <=
+    /// ground_down`).
+    pub ground_down: f32,
+}
+
+/// What [`cropdust_step`] reports.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CropdustProgress {
+    /// 1 when the decision is finished ([`cropdust_commands`] has its commands), else 0.
+    pub done: u32,
+    /// Units of work this call did (at most its `max_evaluations`).
+    pub evaluations: u32,
+    /// Units of work the decision has done so far.
+    pub units_done: u64,
+    /// Units of work of the whole decision (known at the start: the fan, every candidate
+    /// window and the final re-scoring).
+    pub units_total: u64,
+    /// 1 when `best_*` hold a window (after the first candidate is scored), else 0.
+    pub has_best: u32,
+    /// Best window so far: release start `T_i`, s after `t0`.
+    pub best_t_i: f32,
+    /// Best window so far: release end `T_f`, s after `t0`.
+    pub best_t_f: f32,
+    /// Best window so far: its `Pi` under the parcel budget.
+    pub best_pi: f32,
+}
+
+/// The valve commands of a finished decision and what they are predicted to do (MODEL.md 11).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CropdustCommands {
+    /// The decision's state timestamp `t0`, microseconds.
+    pub t0_us: u64,
+    /// Open command: `t0 + T_i - delay_on`, microseconds (rounded to the nearest).
+    pub open_us: u64,
+    /// Close command: `t0 + T_f - delay_off`, microseconds. When `T_f <= T_i` nothing is
+    /// released and both commands may be skipped.
+    pub close_us: u64,
+    /// Release start `T_i`, s after `t0` (flow begins).
+    pub t_i: f32,
+    /// Release end `T_f`, s after `t0` (flow ends).
+    pub t_f: f32,
+    /// Along-track distance from the position at `t0` to where release starts, m.
+    pub start_distance: f32,
+    /// Along-track distance from the position at `t0` to where release ends, m.
+    pub end_distance: f32,
+    /// Predicted position of the centre at `T_i`, NED, m.
+    pub start_ned: [f32; 3],
+    /// Predicted position of the centre at `T_f`, NED, m.
+    pub end_ned: [f32; 3],
+    /// Predicted `Pi` (MODEL.md 4) under the parcel budget; lower is better, in `[0, 2]`.
+    pub pi: f32,
+    /// The bits of `pi` (IEEE 754 single), for logs that must compare exactly.
+    pub pi_bits: u32,
+    /// Targets expected to be hit, `T_h`.
+    pub targets_hit: u32,
+    /// Targets in the field, `T_tot`.
+    pub targets_total: u32,
+    /// Physical parcels expected on a target.
+    pub parcels_on_target: u64,
+    /// Physical parcels released, `N`.
+    pub parcels_released: u64,
+    /// How candidates were scored.
+    pub method: CropdustMethod,
+    /// 1 when these commands are the result of the decision most recently started; 0 when a
+    /// newer decision is still in progress (these are the previous decision's, still in
+    /// force).
+    pub current: u32,
+    /// Units of work the decision did.
+    pub evaluations: u64,
+    /// Integration step attempts, all units together.
+    pub steps: u64,
+}
+
+/// Details of the last status other than OK that a call on a workspace returned.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CropdustErrorInfo {
+    /// The status ([`CropdustStatus::Ok`] when no call has failed since [`cropdust_init`]).
+    pub status: CropdustStatus,
+    /// For [`CropdustStatus::Capacity`]: how many were asked for (saturated), else 0.
+    pub needed: u32,
+    /// For [`CropdustStatus::Capacity`]: how many fit, else 0.
+    pub capacity: u32,
+    /// 1 when `what` was cut to fit (never for the core's names), else 0.
+    pub truncated: u32,
+    /// NUL-terminated name of the offending input, as MODEL.md and the core name it (`"R"`,
+    /// `"position.d"`, `"valve.delay_on"`, ...) or of the argument (`"config"`, `"state"`);
+    /// empty when the status names no input.
+    pub what: [c_char; CROPDUST_WHAT_LEN],
+}
+
+// ---------------------------------------------------------------------------------------------
+// The workspace (not in the header: C sees bytes).
+
+/// "CROPDUST" with the ABI version in the last byte: an initialised workspace.
+const MAGIC_READY: u64 = 0x4352_4f50_4455_5300 | CROPDUST_ABI_VERSION as u64;
+/// A workspace whose last initialisation failed: only its error record is valid.
+const MAGIC_FAILED: u64 = 0x4641_494c_4544_0000 | CROPDUST_ABI_VERSION as u64;
+
+/// The last failure, as plain data (every bit pattern valid).
+#[repr(C)]
+#[derive(Clone, Copy)]
+struct ErrorRecord {
+    status: u32,
+    needed: u32,
+    capacity: u32,
+    truncated: u32,
+    what: [u8; CROPDUST_WHAT_LEN],
+}
+
+impl ErrorRecord {
+    const NONE: Self = ErrorRecord {
+        status: 0,
+        needed: 0,
+        capacity: 0,
+        truncated: 0,
+        what: [0; CROPDUST_WHAT_LEN],
+    };
+}
+
+#[repr(C)]
+struct Workspace {
+    /// [`MAGIC_READY`] or [`MAGIC_FAILED`]; anything else: not initialised.
+    magic: u64,
+    error: ErrorRecord,
+    planner: Onboard,
+    /// The configured pass (its state is replaced by each decision's flight state).
+    base: Pass<f32>,
+    /// The decision in progress or just finished.
+    search: Option<OnboardSearch>,
+    /// Units of work of `search`.
+    units_total: u64,
+    /// The last finished plan (the commands in force).
+    last: Option<Plan<f32>>,
+    /// `last` is `search`'s result.
+    last_current: bool,
+}
+
+/// Why a call failed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Failure {
+    Core(Error),
+    Api(CropdustStatus, &'static str),
+}
+
+impl From<Error> for Failure {
+    fn from(e: Error) -> Self {
+        Failure::Core(e)
+    }
+}
+
+impl Failure {
+    fn status(self) -> CropdustStatus {
+        match self {
+            Failure::Api(s, _) => s,
+            Failure::Core(e) => match e {
+                Error::NonFinite(_) => CropdustStatus::NonFinite,
+                Error::NotPositive(_) => CropdustStatus::NotPositive,
+                Error::Negative(_) => CropdustStatus::Negative,
+                Error::OutOfRange(_) => CropdustStatus::OutOfRange,
+                Error::InvertedBounds(_) => CropdustStatus::InvertedBounds,
+                Error::EmptyField => CropdustStatus::EmptyField,
+                Error::Capacity { .. } => CropdustStatus::Capacity,
+            },
+        }
+    }
+
+    fn record(self) -> ErrorRecord {
+        let (what, needed, capacity) = match self {
+            Failure::Api(_, w) => (w, 0, 0),
+            Failure::Core(e) => match e {
+                Error::NonFinite(w)
+                | Error::NotPositive(w)
+                | Error::Negative(w)
+                | Error::OutOfRange(w)
+                | Error::InvertedBounds(w) => (w, 0, 0),
+                Error::EmptyField => ("targets", 0, 0),
+                Error::Capacity {
+                    what,
+                    needed,
+                    capacity,
+                } => (what, needed, capacity),
+            },
+        };
+        let mut r = ErrorRecord {
+            status: self.status() as u32,
+            needed,
+            capacity,
+            ..ErrorRecord::NONE
+        };
+        let bytes = what.as_bytes();
+        let n = bytes.len().min(CROPDUST_WHAT_LEN - 1);
+        r.truncated = u32::from(n < bytes.len());
+        for (d, s) in r.what.iter_mut().zip(bytes.iter().take(n)) {
+            *d = *s;
+        }
+        r
+    }
+}
+
+fn api(status: CropdustStatus, what: &'static str) -> Failure {
+    Failure::Api(status, what)
+}
+
+/// Checks the workspace region: not NULL, large enough, aligned.
+fn check_region(ws: *const c_void, size: usize) -> Result<(), CropdustStatus> {
+    if ws.is_null() {
+        return Err(CropdustStatus::NullPointer);
+    }
+    if (ws as usize) % CROPDUST_WORKSPACE_ALIGN != 0 {
+        return Err(CropdustStatus::WorkspaceMisaligned);
+    }
+    if size < CROPDUST_WORKSPACE_SIZE {
+        return Err(CropdustStatus::WorkspaceTooSmall);
+    }
+    Ok(())
+}
+
+/// The magic word of a checked region.
+///
+/// # Safety
+/// `w` passed [`check_region`].
+unsafe fn magic(w: *const Workspace) -> u64 {
+    // SAFETY: the region is at least the workspace's size and aligned; the word is read as
+    // plain bytes whatever the caller left in it.
+    unsafe { ptr::read_volatile(addr_of!((*w).magic)) }
+}
+
+/// The initialised workspace at `ws`.
+///
+/// # Safety
+/// `ws` is NULL or points to `size` bytes the caller owns, not used by anything else during
+/// the call.
+unsafe fn workspace<'a>(ws: *mut c_void, size: usize) -> Result<&'a mut Workspace, CropdustStatus> {
+    check_region(ws, size)?;
+    let w = ws.cast::<Workspace>();
+    // SAFETY: checked region; the magic says a successful `cropdust_init` wrote every field.
+    unsafe {
+        if magic(w) != MAGIC_READY {
+            return Err(CropdustStatus::NotInitialised);
+        }
+        Ok(&mut *w)
+    }
+}
+
+/// Writes `value` to the caller's `out` (any alignment).
+fn put<T>(out: *mut T, value: T, what: &'static str) -> Result<(), Failure> {
+    if out.is_null() {
+        return Err(api(CropdustStatus::NullPointer, what));
+    }
+    // SAFETY: not NULL; the caller provides room for a `T`; unaligned writes are allowed.
+    unsafe { out.write_unaligned(value) };
+    Ok(())
+}
+
+/// Reads the caller's `*p` (any alignment).
+fn get<T>(p: *const T, what: &'static str) -> Result<T, Failure> {
+    if p.is_null() {
+        return Err(api(CropdustStatus::NullPointer, what));
+    }
+    // SAFETY: not NULL; the caller provides a `T` (plain data: every field is a number or a
+    // pointer, any bit pattern valid).
+    Ok(unsafe { p.read_unaligned() })
+}
+
+impl Workspace {
+    /// Records the outcome of a call and returns its status.
+    fn finish(&mut self, r: Result<(), Failure>) -> CropdustStatus {
+        match r {
+            Ok(()) => CropdustStatus::Ok,
+            Err(f) => {
+                self.error = f.record();
+                f.status()
+            }
+        }
+    }
+
+    fn start(&mut self, state: *const CropdustFlightState, warm: u32) -> Result<(), Failure> {
+        let s = get(state, "state")?;
+        let warm = match warm {
+            0 => false,
+            1 => true,
+            _ => return Err(Failure::Core(Error::OutOfRange("warm"))),
+        };
+        let fs = FlightState {
+            timestamp_us: s.timestamp_us,
+            position: s.position_ned,
+            velocity: s.velocity_ned,
+            heading: s.heading,
+            rates: s.rates_frd,
+            wind: s.wind_ned,
+            ground_down: s.ground_down,
+        };
+        let pass = self.base.at(&fs)?;
+        let units = work(&pass, GENES)?.units;
+        let from = if warm { self.last.as_ref() } else { None };
+        let search = OnboardSearch::new(&pass, fs.timestamp_us, from)?;
+        self.search = Some(search);
+        self.units_total = units;
+        self.last_current = false;
+        Ok(())
+    }
+
+    fn step(&mut self, max: u32, progress: *mut CropdustProgress) -> Result<(), Failure> {
+        if progress.is_null() {
+            return Err(api(CropdustStatus::NullPointer, "progress"));
+        }
+        if max == 0 {
+            return Err(Failure::Core(Error::OutOfRange("max_evaluations")));
+        }
+        let Some(search) = self.search.as_mut() else {
+            return Err(api(CropdustStatus::NotStarted, "step"));
+        };
+        let report = |done: bool, evaluations: u32, s: &OnboardSearch, total: u64| {
+            let best = s.state.best();
+            CropdustProgress {
+                done: u32::from(done),
+                evaluations,
+                units_done: s.state.evaluations(),
+                units_total: total,
+                has_best: u32::from(best.is_some()),
+                best_t_i: best.map_or(0.0, |w| w.t_i),
+                best_t_f: best.map_or(0.0, |w| w.t_f),
+                best_pi: best.map_or(0.0, |w| w.pi),
+            }
+        };
+        if search.state.is_done() {
+            put(progress, report(true, 0, search, self.units_total), "progress")?;
+            return Err(api(CropdustStatus::Done, "step"));
+        }
+        match self.planner.step(search, max) {
+            Ok(p) => {
+                if p.done {
+                    self.last = search.state.plan().copied();
+                    self.last_current = true;
+                }
+                put(
+                    progress,
+                    report(p.done, p.evaluations, search, self.units_total),
+                    "progress",
+                )
+            }
+            Err(e) => {
+                // The decision cannot go on: abandon it (the last plan stays in force).
+                self.search = None;
+                Err(Failure::Core(e))
+            }
+        }
+    }
+
+    fn commands(&self, out: *mut CropdustCommands) -> Result<(), Failure> {
+        if out.is_null() {
+            return Err(api(CropdustStatus::NullPointer, "commands"));
+        }
+        let Some(p) = self.last.as_ref() else {
+            return Err(match self.search {
+                Some(_) => api(CropdustStatus::NotDone, "commands"),
+                None => api(CropdustStatus::NotStarted, "commands"),
+            });
+        };
+        let c = CropdustCommands {
+            t0_us: p.t0_us,
+            open_us: p.open_us,
+            close_us: p.close_us,
+            t_i: p.t_i,
+            t_f: p.t_f,
+            start_distance: p.start_distance,
+            end_distance: p.end_distance,
+            start_ned: p.start_ned,
+            end_ned: p.end_ned,
+            pi: p.pi,
+            pi_bits: p.pi.to_bits(),
+            targets_hit: p.targets_hit,
+            targets_total: u32::try_from(self.planner.field().len()).unwrap_or(u32::MAX),
+            parcels_on_target: p.parcels_on_target,
+            parcels_released: p.parcels_released,
+            method: match p.method {
+                Method::Shortcut => CropdustMethod::Shortcut,
+                Method::Full => CropdustMethod::Full,
+            },
+            current: u32::from(self.last_current),
+            evaluations: p.evaluations,
+            steps: p.steps,
+        };
+        put(out, c, "commands")
+    }
+}
+
+/// The configured pass: the built-in pass (seed scenario) with the config's settings.
+fn base_pass(c: &CropdustConfig) -> Result<Pass<f32>, Failure> {
+    let mut p = Pass::<f32>::builtin();
+    let ph = &mut p.scenario.physics;
+    ph.g = c.physics.g;
+    ph.rho_a = c.physics.rho_a;
+    ph.rho_p = c.physics.rho_p;
+    ph.mu_f = c.physics.mu_f;
+    p.sprayer.radius = c.sprayer.radius;
+    p.sprayer.amplitude = c.sprayer.amplitude;
+    p.sprayer.zeta = c.sprayer.zeta;
+    p.sprayer.v_drop = c.sprayer.v_drop;
+    p.valve = Valve {
+        delay_on: c.valve.delay_on,
+        delay_off: c.valve.delay_off,
+    };
+    p.scenario.t_total = c.pass_duration;
+    p.scenario.beta = c.beta;
+    p.scenario.target_radius = c.target_radius;
+    if c.parcel_budget > CROPDUST_MAX_PARCELS {
+        return Err(Failure::Core(Error::Capacity {
+            what: "parcel_budget",
+            needed: c.parcel_budget,
+            capacity: CROPDUST_MAX_PARCELS,
+        }));
+    }
+    // 0 is the core's `OutOfRange("parcel_budget")`.
+    p.scenario.parcel_budget = Some(c.parcel_budget);
+    p.scenario.nozzles = match c.nozzles {
+        0 => Nozzles::Centre,
+        1 => Nozzles::All,
+        _ => return Err(Failure::Core(Error::OutOfRange("nozzles"))),
+    };
+    p.scenario.coordinated = match c.coordinated {
+        0 => false,
+        1 => true,
+        _ => return Err(Failure::Core(Error::OutOfRange("coordinated"))),
+    };
+    p.search.seed = c.ga_seed;
+    p.validate(GENES)?;
+    Ok(p)
+}
+
+/// Initialises the workspace fields in place (the planner is filled where it lies: no copy of
+/// it on the stack).
+///
+/// # Safety
+/// `w` passed [`check_region`]; its magic is [`MAGIC_FAILED`].
+unsafe fn init_in_place(w: *mut Workspace, config: *const CropdustConfig) -> Result<(), Failure> {
+    let c = get(config, "config")?;
+    let base = base_pass(&c)?;
+    let (targets, n) = (c.targets, c.target_count);
+    if targets.is_null() && n != 0 {
+        return Err(api(CropdustStatus::NullPointer, "targets"));
+    }
+    if !targets.is_null() && n == 0 {
+        return Err(Failure::Core(Error::EmptyField));
+    }
+    if (targets as usize) % align_of::<CropdustTarget>() != 0 {
+        return Err(api(CropdustStatus::ArgumentMisaligned, "targets"));
+    }
+    if n > CROPDUST_MAX_TARGETS {
+        return Err(Failure::Core(Error::Capacity {
+            what: "targets",
+            needed: n,
+            capacity: CROPDUST_MAX_TARGETS,
+        }));
+    }
+    // SAFETY: the region holds a `Workspace`; each field is written before it is used, and the
+    // magic (still FAILED) keeps every other call from reading them until all are written.
+    unsafe {
+        addr_of_mut!((*w).planner).write(Onboard::EMPTY);
+        let planner = &mut *addr_of_mut!((*w).planner);
+        if targets.is_null() {
+            planner.init(&base)?;
+        } else {
+            // SAFETY: aligned, not NULL, `n <= CROPDUST_MAX_TARGETS` elements the caller
+            // provides; `CropdustTarget` is laid out as `[f32; 2]` (east, north: the field
+            // frame's x, y).
+            let pts = core::slice::from_raw_parts(targets.cast::<[f32; 2]>(), n as usize);
+            planner.init_with_targets(&base, pts)?;
+        }
+        addr_of_mut!((*w).base).write(base);
+        addr_of_mut!((*w).search).write(None);
+        addr_of_mut!((*w).units_total).write(0);
+        addr_of_mut!((*w).last).write(None);
+        addr_of_mut!((*w).last_current).write(false);
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// The functions.
+
+/// The interface's version, [`CROPDUST_ABI_VERSION`] of the library linked (compare it with
+/// the header's constant at start-up).
+#[unsafe(no_mangle)]
+pub extern "C" fn cropdust_abi_version() -> u32 {
+    CROPDUST_ABI_VERSION
+}
+
+/// Bytes the workspace needs: [`CROPDUST_WORKSPACE_SIZE`] of the library linked.
+#[unsafe(no_mangle)]
+pub extern "C" fn cropdust_workspace_size() -> usize {
+    CROPDUST_WORKSPACE_SIZE
+}
+
+/// Alignment the workspace's address needs: [`CROPDUST_WORKSPACE_ALIGN`] of the library
+/// linked.
+#[unsafe(no_mangle)]
+pub extern "C" fn cropdust_workspace_align() -> usize {
+    CROPDUST_WORKSPACE_ALIGN
+}
+
+/// A static, NUL-terminated name of `status` (`"ok"`, `"non-finite input"`, ...);
+/// `"unknown status"` for a value that is none of [`CropdustStatus`]'s.
+#[unsafe(no_mangle)]
+pub extern "C" fn cropdust_status_name(status: c_int) -> *const c_char {
+    let s: &'static core::ffi::CStr = match status {
+        0 => c"ok",
+        1 => c"non-finite input",
+        2 => c"input not positive",
+        3 => c"negative input",
+        4 => c"input out of range",
+        5 => c"inverted bounds",
+        6 => c"empty target field",
+        7 => c"capacity exceeded",
+        8 => c"null pointer",
+        9 => c"workspace too small",
+        10 => c"workspace misaligned",
+        11 => c"argument misaligned",
+        12 => c"workspace not initialised",
+        13 => c"no decision started",
+        14 => c"decision not done",
+        15 => c"decision already done",
+        _ => c"unknown status",
+    };
+    s.as_ptr()
+}
+
+/// Fills `*config` with the firmware's built-in pass: the seed scenario's physics, field
+/// (NULL targets) and splatter, `R = 0.1` m, `A = 0.25`, `zeta = 35` m^3/s, `v_drop = 250`
+/// m/s, an ideal valve, `T = 2.5` s, budget 96, the centre nozzle, coordinated motion, GA seed 1.
+///
+/// # Safety
+/// `config` is NULL or points to room for a [`CropdustConfig`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn cropdust_default_config(config: *mut CropdustConfig) -> CropdustStatus {
+    let p = Pass::<f32>::builtin();
+    let ph = p.scenario.physics;
+    let c = CropdustConfig {
+        physics: CropdustPhysics {
+            g: ph.g,
+            rho_a: ph.rho_a,
+            rho_p: ph.rho_p,
+            mu_f: ph.mu_f,
+        },
+        sprayer: CropdustSprayer {
+            radius: p.sprayer.radius,
+            amplitude: p.sprayer.amplitude,
+            zeta: p.sprayer.zeta,
+            v_drop: p.sprayer.v_drop,
+        },
+        valve: CropdustValve {
+            delay_on: p.valve.delay_on,
+            delay_off: p.valve.delay_off,
+        },
+        pass_duration: p.scenario.t_total,
+        beta: p.scenario.beta,
+        target_radius: p.scenario.target_radius,
+        parcel_budget: ONBOARD_BUDGET,
+        nozzles: CropdustNozzles::Centre as u32,
+        coordinated: 1,
+        ga_seed: p.search.seed,
+        targets: ptr::null(),
+        target_count: 0,
+    };
+    match put(config, c, "config") {
+        Ok(()) => CropdustStatus::Ok,
+        Err(f) => f.status(),
+    }
+}
+
+/// Initialises the workspace `workspace` of `workspace_size` bytes with `config`: validates
+/// every setting, lays out the target field (explicit targets are copied: the array may be
+/// freed afterwards). Any previous content is discarded. On failure the workspace is not
+/// initialised (every other call returns [`CropdustStatus::NotInitialised`]) but
+/// [`cropdust_last_error`] names the bad setting.
+///
+/// # Safety
+/// `workspace` is NULL or points to `workspace_size` writable bytes that nothing else uses
+/// during the call; `config` is NULL or points to a [`CropdustConfig`] whose `targets` holds
+/// `target_count` elements.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn cropdust_init(
+    workspace: *mut c_void,
+    workspace_size: usize,
+    config: *const CropdustConfig,
+) -> CropdustStatus {
+    if let Err(s) = check_region(workspace, workspace_size) {
+        return s;
+    }
+    let w = workspace.cast::<Workspace>();
+    // SAFETY: checked region; the magic and the error record are plain data.
+    unsafe {
+        addr_of_mut!((*w).magic).write(MAGIC_FAILED);
+        addr_of_mut!((*w).error).write(ErrorRecord::NONE);
+        match init_in_place(w, config) {
+            Ok(()) => {
+                ptr::write_volatile(addr_of_mut!((*w).magic), MAGIC_READY);
+                CropdustStatus::Ok
+            }
+            Err(f) => {
+                addr_of_mut!((*w).error).write(f.record());
+                f.status()
+            }
+        }
+    }
+}
+
+/// Starts a decision from the flight state `*state` (converted to the model frame, MODEL.md
+/// 11). `warm` 1: warm-started from the last finished plan (its window shifted by the time
+/// elapsed; a cold start when there is none); 0: cold. A decision in progress is replaced. On
+/// failure (a NaN, an aircraft below the ground, a clock going backwards, ...) nothing changes.
+///
+/// # Safety
+/// `workspace` as for [`cropdust_init`]; `state` is NULL or points to a
+/// [`CropdustFlightState`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn cropdust_start(
+    workspace: *mut c_void,
+    workspace_size: usize,
+    state: *const CropdustFlightState,
+    warm: u32,
+) -> CropdustStatus {
+    // SAFETY: the caller's contract above.
+    match unsafe { self::workspace(workspace, workspace_size) } {
+        Ok(w) => {
+            let r = w.start(state, warm);
+            w.finish(r)
+        }
+        Err(s) => s,
+    }
+}
+
+/// Resumes the decision for at most `max_evaluations` (>= 1) units of work and reports in
+/// `*progress` whether it is done. The result does not depend on how the work is split.
+/// Returns [`CropdustStatus::Done`] (progress written, no work) on a finished decision and
+/// [`CropdustStatus::NotStarted`] when none is in progress; a failure abandons the decision.
+///
+/// # Safety
+/// `workspace` as for [`cropdust_init`]; `progress` is NULL or points to room for a
+/// [`CropdustProgress`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn cropdust_step(
+    workspace: *mut c_void,
+    workspace_size: usize,
+    max_evaluations: u32,
+    progress: *mut CropdustProgress,
+) -> CropdustStatus {
+    // SAFETY: the caller's contract above.
+    match unsafe { self::workspace(workspace, workspace_size) } {
+        Ok(w) => {
+            let r = w.step(max_evaluations, progress);
+            w.finish(r)
+        }
+        Err(s) => s,
+    }
+}
+
+/// Writes the commands in force to `*commands`: the last finished decision's (`current` 0 while
+/// a newer one is in progress). [`CropdustStatus::NotDone`] when a decision is in progress and
+/// none has finished, [`CropdustStatus::NotStarted`] when none was started.
+///
+/// # Safety
+/// `workspace` as for [`cropdust_init`]; `commands` is NULL or points to room for a
+/// [`CropdustCommands`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn cropdust_commands(
+    workspace: *mut c_void,
+    workspace_size: usize,
+    commands: *mut CropdustCommands,
+) -> CropdustStatus {
+    // SAFETY: the caller's contract above.
+    match unsafe { self::workspace(workspace, workspace_size) } {
+        Ok(w) => {
+            let r = w.commands(commands);
+            w.finish(r)
+        }
+        Err(s) => s,
+    }
+}
+
+/// Writes to `*info` the details of the last status other than OK returned by a call on this
+/// workspace since [`cropdust_init`] (also after a failed initialisation). Its own failures
+/// (NULL, size, alignment, never initialised) are only returned.
+///
+/// # Safety
+/// `workspace` as for [`cropdust_init`]; `info` is NULL or points to room for a
+/// [`CropdustErrorInfo`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn cropdust_last_error(
+    workspace: *const c_void,
+    workspace_size: usize,
+    info: *mut CropdustErrorInfo,
+) -> CropdustStatus {
+    if let Err(s) = check_region(workspace, workspace_size) {
+        return s;
+    }
+    let w = workspace.cast::<Workspace>();
+    // SAFETY: checked region; with either magic the error record was written by `cropdust_init`.
+    let r = unsafe {
+        let m = magic(w);
+        if m != MAGIC_READY && m != MAGIC_FAILED {
+            return CropdustStatus::NotInitialised;
+        }
+        ptr::read(addr_of!((*w).error))
+    };
+    let status = match r.status {
+        0 => CropdustStatus::Ok,
+        1 => CropdustStatus::NonFinite,
+        2 => CropdustStatus::NotPositive,
+        3 => CropdustStatus::Negative,
+        4 => CropdustStatus::OutOfRange,
+        5 => CropdustStatus::InvertedBounds,
+        6 => CropdustStatus::EmptyField,
+        7 => CropdustStatus::Capacity,
+        8 => CropdustStatus::NullPointer,
+        9 => CropdustStatus::WorkspaceTooSmall,
+        10 => CropdustStatus::WorkspaceMisaligned,
+        11 => CropdustStatus::ArgumentMisaligned,
+        12 => CropdustStatus::NotInitialised,
+        13 => CropdustStatus::NotStarted,
+        14 => CropdustStatus::NotDone,
+        15 => CropdustStatus::Done,
+        _ => return CropdustStatus::NotInitialised,
+    };
+    let out = CropdustErrorInfo {
+        status,
+        needed: r.needed,
+        capacity: r.capacity,
+        truncated: r.truncated,
+        what: r.what.map(|b| b as c_char),
+    };
+    match put(info, out, "info") {
+        Ok(()) => CropdustStatus::Ok,
+        Err(f) => f.status(),
+    }
+}
+
+/// Bare-metal targets: a panic halts (the core and this crate do not panic on any input; the
+/// M4F test checks the linked image has no panic path left).
+#[cfg(all(target_os = "none", not(test)))]
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    loop {
+        core::hint::spin_loop();
+    }
+}
+
+#[cfg(test)]
+mod tests;

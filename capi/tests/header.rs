@@ -1,0 +1,77 @@
+//! `include/cropdust.h` is what cbindgen generates from `src/lib.rs` with `cbindgen.toml`, and
+//! every item in it has a comment. `CROPDUST_UPDATE_HEADER=1` rewrites the checked-in header.
+
+use std::path::Path;
+
+fn generate() -> String {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let config = cbindgen::Config::from_file(dir.join("cbindgen.toml")).expect("cbindgen.toml");
+    let bindings = cbindgen::Builder::new()
+        .with_config(config)
+        .with_src(dir.join("src/lib.rs"))
+        .generate()
+        .expect("cbindgen generates the header");
+    let mut out = Vec::new();
+    bindings.write(&mut out);
+    String::from_utf8(out).expect("the header is UTF-8")
+}
+
+#[test]
+fn header_is_up_to_date() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("include/cropdust.h");
+    let want = generate();
+    if std::env::var_os("CROPDUST_UPDATE_HEADER").is_some() {
+        std::fs::write(&path, &want).expect("write include/cropdust.h");
+    }
+    let have = std::fs::read_to_string(&path).unwrap_or_default();
+    assert!(
+        have == want,
+        "include/cropdust.h is out of date with src/lib.rs: regenerate it with \
+         `CROPDUST_UPDATE_HEADER=1 cargo test -p cropdust-capi --test header`"
+    );
+}
+
+/// Every declaration line (a constant, a type, an enum value, a field, a function) follows a
+/// comment.
+#[test]
+fn every_item_is_commented() {
+    let h = generate();
+    let lines: Vec<&str> = h.lines().map(str::trim).collect();
+    let mut items = 0;
+    let mut prev = "";
+    let mut in_comment = false;
+    for l in &lines {
+        let starts_comment = l.starts_with("/*");
+        if starts_comment || in_comment {
+            in_comment = !l.ends_with("*/");
+            prev = l;
+            continue;
+        }
+        let structural = l.is_empty()
+            || l.starts_with("#if")
+            || l.starts_with("#endif")
+            || l.starts_with("#else")
+            || l.starts_with("#include")
+            || l.starts_with("#define CROPDUST_H")
+            || l.starts_with('}')
+            || l.starts_with("extern \"C\"")
+            || *l == "{"
+            || l.starts_with("typedef uint32_t ")
+            || l.starts_with(": uint32_t")
+            || (l.starts_with("typedef struct") && !l.ends_with(';'))
+            || (l.starts_with("typedef enum") && !l.ends_with(';'))
+            || (l.starts_with("enum ") && !l.ends_with(';'))
+            // `typedef enum CropdustMethod CropdustMethod;` (C23's alias of a commented enum).
+            || (l.starts_with("typedef enum") && l.ends_with(';'))
+            // The continuation lines of a function's parameter list.
+            || (prev.ends_with(',') && !l.starts_with("CROPDUST_"));
+        if !structural {
+            items += 1;
+            assert!(prev.ends_with("*/"), "no comment before `{l}`");
+        }
+        if !l.is_empty() {
+            prev = l;
+        }
+    }
+    assert!(items > 60, "only {items} items checked");
+}

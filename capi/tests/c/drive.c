@@ -6,8 +6,8 @@
  * which tests/c_program.rs compares with the core's decision computed in Rust and
  * run-tests.sh compares between the host and the Cortex-M4F under QEMU.
  *
- * No float arithmetic here: every input is a literal, so the bits do not depend on the C
- * compiler. The same file builds for the host (cc) and for the M4F (arm-none-eabi-gcc,
+ * No rounding in C: every input is a literal or an exact sum of small integers, so the bits
+ * do not depend on the C compiler. The same file builds for the host (cc) and for the M4F (arm-none-eabi-gcc,
  * newlib's semihosting printf).
  */
 #include <inttypes.h>
@@ -17,7 +17,21 @@
 
 #include "cropdust.h"
 
+/* newlib's <inttypes.h> leaves the 64-bit macros out under -std=c99 (uint64_t is unsigned long
+ * long on arm-none-eabi). */
+#ifndef PRIu64
+#define PRIu64 "llu"
+#endif
+
 #define WS_SIZE ((size_t)CROPDUST_WORKSPACE_SIZE)
+
+#ifdef CROPDUST_DRIVE_CLOCK
+/* Guest instructions since reset (m4f/startup.c): "cost" lines, M4F only (not compared). */
+uint64_t drive_instructions(void);
+#define CLOCK() drive_instructions()
+#else
+#define CLOCK() 0u
+#endif
 
 /* Room for a misaligned workspace too. */
 static union {
@@ -129,16 +143,30 @@ static void decide(void *ws, const char *label, const CropdustFlightState *s, ui
     CropdustCommands c;
     CropdustStatus st;
     uint32_t calls = 0;
+    uint64_t t0, t1, t_start, max_call = 0u;
     print_state(label, s);
+    t0 = CLOCK();
     check("start", cropdust_start(ws, WS_SIZE, s, warm), CROPDUST_STATUS_OK);
+    t_start = CLOCK() - t0;
     do {
+        t1 = CLOCK();
         st = cropdust_step(ws, WS_SIZE, per_call, &p);
+        t1 = CLOCK() - t1;
+        max_call = t1 > max_call ? t1 : max_call;
         calls++;
         check("step", st, CROPDUST_STATUS_OK);
         check_true("step within its budget", p.evaluations <= per_call && p.evaluations > 0);
     } while (st == CROPDUST_STATUS_OK && !p.done && calls < 100000u);
     printf("work %s: per_call=%" PRIu32 " calls=%" PRIu32 " units=%" PRIu64 "/%" PRIu64 "\n",
            label, per_call, calls, p.units_done, p.units_total);
+#ifdef CROPDUST_DRIVE_CLOCK
+    printf("cost %s: instructions=%" PRIu64 " start=%" PRIu64 " largest_step_call=%" PRIu64 "\n",
+           label, CLOCK() - t0, t_start, max_call);
+#else
+    (void)t0;
+    (void)t_start;
+    (void)max_call;
+#endif
     check("commands", cropdust_commands(ws, WS_SIZE, &c), CROPDUST_STATUS_OK);
     check_true("commands are current", c.current == 1);
     check_true("pi_bits are pi's", c.pi_bits == bits(c.pi));
@@ -399,5 +427,6 @@ int main(void) {
     statuses();
     printf("status checks: %u passed, %u failed\n", passed, failed);
     printf("END\n");
+    fflush(stdout);
     return failed == 0 ? 0 : 1;
 }

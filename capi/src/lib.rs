@@ -450,7 +450,7 @@ fn check_region(ws: *const c_void, size: usize) -> Result<(), CropdustStatus> {
     if ws.is_null() {
         return Err(CropdustStatus::NullPointer);
     }
-    if (ws as usize) % CROPDUST_WORKSPACE_ALIGN != 0 {
+    if !ws.addr().is_multiple_of(CROPDUST_WORKSPACE_ALIGN) {
         return Err(CropdustStatus::WorkspaceMisaligned);
     }
     if size < CROPDUST_WORKSPACE_SIZE {
@@ -568,7 +568,11 @@ impl Workspace {
             }
         };
         if search.state.is_done() {
-            put(progress, report(true, 0, search, self.units_total), "progress")?;
+            put(
+                progress,
+                report(true, 0, search, self.units_total),
+                "progress",
+            )?;
             return Err(api(CropdustStatus::Done, "step"));
         }
         match self.planner.step(search, max) {
@@ -687,7 +691,7 @@ unsafe fn init_in_place(w: *mut Workspace, config: *const CropdustConfig) -> Res
     if !targets.is_null() && n == 0 {
         return Err(Failure::Core(Error::EmptyField));
     }
-    if (targets as usize) % align_of::<CropdustTarget>() != 0 {
+    if !targets.addr().is_multiple_of(align_of::<CropdustTarget>()) {
         return Err(api(CropdustStatus::ArgumentMisaligned, "targets"));
     }
     if n > CROPDUST_MAX_TARGETS {

@@ -64,12 +64,22 @@ fn last_error(w: *mut c_void) -> CropdustErrorInfo {
 }
 
 fn what(e: &CropdustErrorInfo) -> std::string::String {
-    let bytes: std::vec::Vec<u8> = e.what.iter().take_while(|c| **c != 0).map(|c| *c as u8).collect();
+    let bytes: std::vec::Vec<u8> = e
+        .what
+        .iter()
+        .take_while(|c| **c != 0)
+        .map(|c| *c as u8)
+        .collect();
     std::string::String::from_utf8(bytes).unwrap()
 }
 
 /// Runs a decision from `s` in steps of `per_call`; returns the commands and the calls made.
-fn decide(w: *mut c_void, s: &CropdustFlightState, warm: u32, per_call: u32) -> (CropdustCommands, u32) {
+fn decide(
+    w: *mut c_void,
+    s: &CropdustFlightState,
+    warm: u32,
+    per_call: u32,
+) -> (CropdustCommands, u32) {
     // SAFETY: an initialised workspace, valid pointers.
     unsafe {
         assert_eq!(cropdust_start(w, SIZE, s, warm), CropdustStatus::Ok);
@@ -81,7 +91,10 @@ fn decide(w: *mut c_void, s: &CropdustFlightState, warm: u32, per_call: u32) -> 
             calls += 1;
         }
         let mut c = core::mem::MaybeUninit::<CropdustCommands>::uninit();
-        assert_eq!(cropdust_commands(w, SIZE, c.as_mut_ptr()), CropdustStatus::Ok);
+        assert_eq!(
+            cropdust_commands(w, SIZE, c.as_mut_ptr()),
+            CropdustStatus::Ok
+        );
         (c.assume_init(), calls)
     }
 }
@@ -153,20 +166,38 @@ fn workspace_checks() {
     let c = config();
     // SAFETY: the pointers are NULL, or point to the buffer (large enough) or to locals.
     unsafe {
-        assert_eq!(cropdust_init(ptr::null_mut(), SIZE, &c), CropdustStatus::NullPointer);
-        assert_eq!(cropdust_init(w, SIZE - 1, &c), CropdustStatus::WorkspaceTooSmall);
+        assert_eq!(
+            cropdust_init(ptr::null_mut(), SIZE, &c),
+            CropdustStatus::NullPointer
+        );
+        assert_eq!(
+            cropdust_init(w, SIZE - 1, &c),
+            CropdustStatus::WorkspaceTooSmall
+        );
         assert_eq!(
             cropdust_init(w.cast::<u8>().add(4).cast(), SIZE, &c),
             CropdustStatus::WorkspaceMisaligned
         );
         let mut p = zero_progress();
-        assert_eq!(cropdust_step(w, SIZE, 1, &mut p), CropdustStatus::NotInitialised);
-        assert_eq!(cropdust_init(w, SIZE, ptr::null()), CropdustStatus::NullPointer);
+        assert_eq!(
+            cropdust_step(w, SIZE, 1, &mut p),
+            CropdustStatus::NotInitialised
+        );
+        assert_eq!(
+            cropdust_init(w, SIZE, ptr::null()),
+            CropdustStatus::NullPointer
+        );
         assert_eq!(what(&last_error(w)), "config");
-        assert_eq!(cropdust_step(w, SIZE, 1, &mut p), CropdustStatus::NotInitialised);
+        assert_eq!(
+            cropdust_step(w, SIZE, 1, &mut p),
+            CropdustStatus::NotInitialised
+        );
         assert_eq!(cropdust_init(w, SIZE, &c), CropdustStatus::Ok);
         assert_eq!(last_error(w).status, CropdustStatus::Ok);
-        assert_eq!(cropdust_step(w, SIZE, 1, &mut p), CropdustStatus::NotStarted);
+        assert_eq!(
+            cropdust_step(w, SIZE, 1, &mut p),
+            CropdustStatus::NotStarted
+        );
         let mut s = north();
         s.position_ned[2] = 0.5;
         assert_eq!(cropdust_start(w, SIZE, &s, 0), CropdustStatus::OutOfRange);
@@ -186,7 +217,10 @@ fn split_does_not_change_the_commands_and_matches_the_one_call_decision() {
     for per_call in [1, 3, 10, 89] {
         let (split, calls) = decide(w, &north(), 0, per_call);
         assert_eq!(split, whole, "per_call {per_call}");
-        assert_eq!(u64::from(calls), whole.evaluations.div_ceil(u64::from(per_call)));
+        assert_eq!(
+            u64::from(calls),
+            whole.evaluations.div_ceil(u64::from(per_call))
+        );
     }
     let mut pl = Box::new(Onboard::new(&Pass::builtin()).unwrap());
     let d = cropdust_core::timing::onboard_decision(&mut pl, &Pass::builtin()).unwrap();
@@ -216,7 +250,10 @@ fn a_failed_start_changes_nothing() {
         assert_eq!(cropdust_step(w, SIZE, 1, &mut p), CropdustStatus::Done);
         assert_eq!((p.done, p.evaluations), (1, 0));
         let mut again = core::mem::MaybeUninit::<CropdustCommands>::uninit();
-        assert_eq!(cropdust_commands(w, SIZE, again.as_mut_ptr()), CropdustStatus::Ok);
+        assert_eq!(
+            cropdust_commands(w, SIZE, again.as_mut_ptr()),
+            CropdustStatus::Ok
+        );
         assert_eq!(again.assume_init(), first);
     }
 }
@@ -229,7 +266,10 @@ fn unaligned_inputs_and_outputs_are_accepted() {
     let mut raw = [0u8; size_of::<CropdustConfig>() + 1];
     // SAFETY: `raw` has room for a config at offset 1; unaligned reads and writes are allowed.
     unsafe {
-        raw.as_mut_ptr().add(1).cast::<CropdustConfig>().write_unaligned(c);
+        raw.as_mut_ptr()
+            .add(1)
+            .cast::<CropdustConfig>()
+            .write_unaligned(c);
         assert_eq!(
             cropdust_init(w, SIZE, raw.as_ptr().add(1).cast()),
             CropdustStatus::Ok

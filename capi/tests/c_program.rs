@@ -180,7 +180,7 @@ fn expected() -> Vec<String> {
     let mut later = north();
     later.timestamp_us = 5_250_000;
     later.position[0] = -22.5;
-    let (mut lines, plans) = replan("A", &base, &[], &[("A", north(), 10), ("B", later, 7)]);
+    let (mut lines, plans) = replan("A", &base, &[], &[("A", north(), 10), ("B", later, 1)]);
     // The first decision is the firmware's one-call decision of the built-in pass.
     let mut ob = Box::new(Onboard::new(&Pass::builtin()).unwrap());
     let d = onboard_decision(&mut ob, &Pass::builtin()).unwrap();
@@ -228,14 +228,30 @@ fn c_program_matches_the_core_bit_for_bit() {
     let exe = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cropdust-capi-drive");
     let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
     let out = Command::new(&cc)
-        .args(["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-I"])
+        .args([
+            "-std=c99",
+            "-O2",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-pedantic",
+            "-I",
+        ])
         .arg(dir.join("include"))
         .arg(dir.join("tests/c/drive.c"))
         .arg(&lib)
         .arg("-o")
         .arg(&exe)
         // The staticlib's std needs these on Linux (`rustc --print native-static-libs`).
-        .args(["-lgcc_s", "-lutil", "-lrt", "-lpthread", "-lm", "-ldl", "-lc"])
+        .args([
+            "-lgcc_s",
+            "-lutil",
+            "-lrt",
+            "-lpthread",
+            "-lm",
+            "-ldl",
+            "-lc",
+        ])
         .output()
         .expect("run cc");
     assert!(
@@ -262,7 +278,11 @@ fn c_program_matches_the_core_bit_for_bit() {
     assert!(n > 100, "only {n} status checks ran");
     let got: Vec<&str> = stdout
         .lines()
-        .filter(|l| ["input ", "config ", "work ", "plan "].iter().any(|p| l.starts_with(p)))
+        .filter(|l| {
+            ["input ", "config ", "work ", "plan "]
+                .iter()
+                .any(|p| l.starts_with(p))
+        })
         .collect();
     let want = expected();
     assert_eq!(got.len(), want.len(), "lines:\n{}", got.join("\n"));

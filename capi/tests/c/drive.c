@@ -199,10 +199,11 @@ static void decisions(void *ws) {
     s = north();
     decide(ws, "A", &s, 0, 10);
 
-    /* B: 0.25 s and 17.5 m later, warm-started from A. */
+    /* B: 0.25 s and 17.5 m later, warm-started from A, one unit per call (the M4F cost line of
+     * B gives the largest unit: the fan). */
     s.timestamp_us = 5250000u;
     s.position_ned[0] = -22.5f;
-    decide(ws, "B", &s, 1, 7);
+    decide(ws, "B", &s, 1, 1);
 
     /* C: heading 137 degrees crabbed 4 degrees into a crosswind, valve delays, own targets. */
     for (i = 0; i < 256; i++) {

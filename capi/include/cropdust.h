@@ -45,9 +45,14 @@
 
 /**
  * What a call returned. One value per error of the core (`cropdust_core::Error`), then the
- * interface's own.
+ * interface's own. A 32-bit value on every target: C sees `uint32_t` (bare-metal ARM GCC makes
+ * plain C enums one byte, `-fshort-enums`, so no function returns a C enum).
  */
-typedef enum CropdustStatus {
+enum CropdustStatus
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
   /**
    * Success.
    */
@@ -115,7 +120,14 @@ typedef enum CropdustStatus {
    * The decision is already finished: the step did nothing (start a new one).
    */
   CROPDUST_STATUS_DONE = 15,
-} CropdustStatus;
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum CropdustStatus CropdustStatus;
+#else
+typedef uint32_t CropdustStatus;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
 
 /**
  * How the planner scored the candidate windows.
@@ -469,7 +481,7 @@ typedef struct CropdustErrorInfo {
   /**
    * The status ([`CropdustStatus::Ok`] when no call has failed since [`cropdust_init`]).
    */
-  enum CropdustStatus status;
+  CropdustStatus status;
   /**
    * For [`CropdustStatus::Capacity`]: how many were asked for (saturated), else 0.
    */
@@ -525,7 +537,7 @@ const char *cropdust_status_name(int status);
  * # Safety
  * `config` is NULL or points to room for a [`CropdustConfig`].
  */
-enum CropdustStatus cropdust_default_config(struct CropdustConfig *config);
+CropdustStatus cropdust_default_config(struct CropdustConfig *config);
 
 /**
  * Initialises the workspace `workspace` of `workspace_size` bytes with `config`: validates
@@ -539,9 +551,9 @@ enum CropdustStatus cropdust_default_config(struct CropdustConfig *config);
  * during the call; `config` is NULL or points to a [`CropdustConfig`] whose `targets` holds
  * `target_count` elements.
  */
-enum CropdustStatus cropdust_init(void *workspace,
-                                  size_t workspace_size,
-                                  const struct CropdustConfig *config);
+CropdustStatus cropdust_init(void *workspace,
+                             size_t workspace_size,
+                             const struct CropdustConfig *config);
 
 /**
  * Starts a decision from the flight state `*state` (converted to the model frame, MODEL.md
@@ -553,10 +565,10 @@ enum CropdustStatus cropdust_init(void *workspace,
  * `workspace` as for [`cropdust_init`]; `state` is NULL or points to a
  * [`CropdustFlightState`].
  */
-enum CropdustStatus cropdust_start(void *workspace,
-                                   size_t workspace_size,
-                                   const struct CropdustFlightState *state,
-                                   uint32_t warm);
+CropdustStatus cropdust_start(void *workspace,
+                              size_t workspace_size,
+                              const struct CropdustFlightState *state,
+                              uint32_t warm);
 
 /**
  * Resumes the decision for at most `max_evaluations` (>= 1) units of work and reports in
@@ -568,10 +580,10 @@ enum CropdustStatus cropdust_start(void *workspace,
  * `workspace` as for [`cropdust_init`]; `progress` is NULL or points to room for a
  * [`CropdustProgress`].
  */
-enum CropdustStatus cropdust_step(void *workspace,
-                                  size_t workspace_size,
-                                  uint32_t max_evaluations,
-                                  struct CropdustProgress *progress);
+CropdustStatus cropdust_step(void *workspace,
+                             size_t workspace_size,
+                             uint32_t max_evaluations,
+                             struct CropdustProgress *progress);
 
 /**
  * Writes the commands in force to `*commands`: the last finished decision's (`current` 0 while
@@ -582,9 +594,9 @@ enum CropdustStatus cropdust_step(void *workspace,
  * `workspace` as for [`cropdust_init`]; `commands` is NULL or points to room for a
  * [`CropdustCommands`].
  */
-enum CropdustStatus cropdust_commands(void *workspace,
-                                      size_t workspace_size,
-                                      struct CropdustCommands *commands);
+CropdustStatus cropdust_commands(void *workspace,
+                                 size_t workspace_size,
+                                 struct CropdustCommands *commands);
 
 /**
  * Writes to `*info` the details of the last status other than OK returned by a call on this
@@ -595,9 +607,9 @@ enum CropdustStatus cropdust_commands(void *workspace,
  * `workspace` as for [`cropdust_init`]; `info` is NULL or points to room for a
  * [`CropdustErrorInfo`].
  */
-enum CropdustStatus cropdust_last_error(const void *workspace,
-                                        size_t workspace_size,
-                                        struct CropdustErrorInfo *info);
+CropdustStatus cropdust_last_error(const void *workspace,
+                                   size_t workspace_size,
+                                   struct CropdustErrorInfo *info);
 
 #ifdef __cplusplus
 }  // extern "C"

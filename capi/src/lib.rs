@@ -74,8 +74,9 @@ const _: () = {
 };
 
 /// What a call returned. One value per error of the core (`cropdust_core::Error`), then the
-/// interface's own.
-#[repr(C)]
+/// interface's own. A 32-bit value on every target: C sees `uint32_t` (bare-metal ARM GCC makes
+/// plain C enums one byte, `-fshort-enums`, so no function returns a C enum).
+#[repr(u32)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CropdustStatus {
     /// Success.

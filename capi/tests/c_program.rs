@@ -276,6 +276,19 @@ fn c_program_matches_the_core_bit_for_bit() {
         .and_then(|x| x.parse().ok())
         .expect("count");
     assert!(n > 100, "only {n} status checks ran");
+    // The C compiler lays the structs out as Rust does.
+    use cropdust_capi::*;
+    use std::mem::size_of;
+    let layout = format!(
+        "layout: config={} state={} progress={} commands={} error={} target={}",
+        size_of::<CropdustConfig>(),
+        size_of::<CropdustFlightState>(),
+        size_of::<CropdustProgress>(),
+        size_of::<CropdustCommands>(),
+        size_of::<CropdustErrorInfo>(),
+        size_of::<CropdustTarget>()
+    );
+    assert!(stdout.lines().any(|l| l == layout), "no line `{layout}`");
     let got: Vec<&str> = stdout
         .lines()
         .filter(|l| {

@@ -40,6 +40,9 @@ static union {
 } ws_mem;
 
 typedef char align_is_at_most_8[(CROPDUST_WORKSPACE_ALIGN <= 8) ? 1 : -1];
+/* Statuses and methods are 32 bits whatever the compiler's enum size (-fshort-enums). */
+typedef char status_is_32_bits[(sizeof(CropdustStatus) == 4) ? 1 : -1];
+typedef char method_is_32_bits[(sizeof(CropdustMethod) == 4) ? 1 : -1];
 
 static unsigned passed;
 static unsigned failed;
@@ -424,6 +427,10 @@ static void statuses(void) {
 }
 
 int main(void) {
+    printf("layout: config=%lu state=%lu progress=%lu commands=%lu error=%lu target=%lu\n",
+           (unsigned long)sizeof(CropdustConfig), (unsigned long)sizeof(CropdustFlightState),
+           (unsigned long)sizeof(CropdustProgress), (unsigned long)sizeof(CropdustCommands),
+           (unsigned long)sizeof(CropdustErrorInfo), (unsigned long)sizeof(CropdustTarget));
     decisions(ws_mem.bytes);
     statuses();
     printf("status checks: %u passed, %u failed\n", passed, failed);

@@ -63,8 +63,9 @@ c++ -x c++ -std=c++17 "${strict[@]}" -c "$here/tests/c/header_check.c" -o "$out/
 echo "header: compiles as C99 (cc) and C++17 (c++) with -Wall -Wextra -Werror -pedantic"
 
 # 3. The host's output, then the M4F's.
-nice -n 10 cargo build -p cropdust-capi --release
-cc -std=c99 -O2 "${strict[@]}" "$here/tests/c/drive.c" "$target/release/libcropdust_capi.a" \
+# The host library in the `test` profile (target/debug/), sharing `cargo test`'s build.
+nice -n 10 cargo build -p cropdust-capi --profile test
+cc -std=c99 -O2 "${strict[@]}" "$here/tests/c/drive.c" "$target/debug/libcropdust_capi.a" \
     -o "$out/drive-host" -lgcc_s -lutil -lrt -lpthread -lm -ldl -lc
 "$out/drive-host" >"$out/drive-host.out" || fail "the host C program failed: $out/drive-host.out"
 

@@ -66,7 +66,10 @@ fn main() {
 /// them, and the host test compares its ticks with `cropdust replay`'s on the same files.
 fn embed_logs(out: &std::path::Path) {
     const LOGS: [(&str, &str); 2] = [
-        ("straight_crosswind", "../host/examples/straight_crosswind.csv"),
+        (
+            "straight_crosswind",
+            "../host/examples/straight_crosswind.csv",
+        ),
         ("turning", "../host/examples/turning.csv"),
     ];
     const HEADER: &str = "timestamp_us,n,e,d,vn,ve,vd,heading_deg,p,q,r,wind_n,wind_e,wind_d";
@@ -77,16 +80,25 @@ fn embed_logs(out: &std::path::Path) {
         println!("cargo:rerun-if-changed={path}");
         let text = fs::read_to_string(path).unwrap_or_else(|e| panic!("reading {path}: {e}"));
         let mut lines = text.lines();
-        assert_eq!(lines.next(), Some(HEADER), "{path}: not a flight log header");
+        assert_eq!(
+            lines.next(),
+            Some(HEADER),
+            "{path}: not a flight log header"
+        );
         let mut rows = String::new();
         let mut count = 0;
         for (i, line) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
             let cols: Vec<&str> = line.split(',').collect();
             assert_eq!(cols.len(), 14, "{path}: row {}: 14 columns", i + 1);
-            let t: u64 = cols[0].parse().unwrap_or_else(|e| panic!("{path}: row {}: {e}", i + 1));
+            let t: u64 = cols[0]
+                .parse()
+                .unwrap_or_else(|e| panic!("{path}: row {}: {e}", i + 1));
             let x: Vec<f64> = cols[1..]
                 .iter()
-                .map(|c| c.parse().unwrap_or_else(|e| panic!("{path}: row {}: {c}: {e}", i + 1)))
+                .map(|c| {
+                    c.parse()
+                        .unwrap_or_else(|e| panic!("{path}: row {}: {c}: {e}", i + 1))
+                })
                 .collect();
             rows.push_str(&format!(
                 "    FlightState {{ timestamp_us: {t}, position: {}, velocity: {}, heading: {}, \

@@ -4,7 +4,7 @@
 # pytest. Installs python3-venv (Debian) if venv cannot be made, and maturin, pytest, numpy
 # into the environment when missing (the package index).
 #
-# Fast on a second run: the extension and the binary are `test`-profile builds in the
+# Fast on a second run: the extension and the binary are `quick`-profile builds in the
 # workspace's target/ (the python crate is a workspace member: one Cargo.lock, shared
 # dependencies), and the environment (target/python-venv, or $CROPDUST_VENV) is kept.
 set -euo pipefail
@@ -29,16 +29,16 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 venv=$(cd "$venv" && pwd)
-# The binary and the extension in the workspace's `test` profile (optimised, with debug
-# assertions and overflow checks; target/debug/): after `cargo test --workspace` (tests/run-all.sh
-# runs it first) both reuse its compiled dependencies instead of a second, release build of
-# everything. Results are the same bits in any profile (the core's arithmetic is deterministic).
-cargo build --profile test -q -p cropdust-host --bin cropdust
+# The binary and the extension in the workspace's `quick` profile (release code without LTO and
+# with parallel code generation: a fraction of the release build's time; target/quick/). Both in
+# the same profile, so they share its compiled dependencies. (`maturin --profile test` would
+# build a test harness, not an extension.)
+cargo build --profile quick -q -p cropdust-host --bin cropdust
 # `maturin develop` builds the extension and installs it into the venv.
-VIRTUAL_ENV="$venv" "$venv/bin/maturin" develop --profile test -m python/Cargo.toml
+VIRTUAL_ENV="$venv" "$venv/bin/maturin" develop --profile quick -m python/Cargo.toml
 
 rc=0
-CROPDUST_BIN="$PWD/target/debug/cropdust" "$venv/bin/python" -m pytest -q python/tests "$@" || rc=$?
+CROPDUST_BIN="$PWD/target/quick/cropdust" "$venv/bin/python" -m pytest -q python/tests "$@" || rc=$?
 case $rc in
   0) ;;
   5) echo "python/run-tests.sh: pytest collected no tests" >&2; exit 1 ;;

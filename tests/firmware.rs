@@ -85,7 +85,14 @@ fn firmware_cargo(verb: &str, target: &str, feature: &str) -> Command {
     let mut cmd = Command::new("timeout");
     cmd.arg("1200")
         .arg(cargo)
-        .args([verb, "--profile", profile_of(feature), "--quiet", "--target", target])
+        .args([
+            verb,
+            "--profile",
+            profile_of(feature),
+            "--quiet",
+            "--target",
+            target,
+        ])
         .current_dir(&dir)
         .env_remove("RUSTFLAGS")
         .env_remove("CARGO_ENCODED_RUSTFLAGS")
@@ -218,7 +225,10 @@ fn firmware_ticks(output: &str) -> FirmwareTicks {
             evals_per_tick.push((name.to_string(), e));
         }
     }
-    assert!(!ticks.is_empty(), "no tick lines in the firmware output:\n{output}");
+    assert!(
+        !ticks.is_empty(),
+        "no tick lines in the firmware output:\n{output}"
+    );
     assert!(evals_per_tick.len() >= 2, "no log summaries:\n{output}");
     FirmwareTicks {
         ticks,
@@ -373,12 +383,7 @@ fn replay_fx_on_host(log: &str, evals_per_tick: u32) -> Vec<TickBits> {
 
 /// Every logged tick of `out` against `host(log, E)` for its log, in order; every log's
 /// replay must finish at least one plan on one of the logs (the straight one).
-fn check_ticks(
-    target: &str,
-    out: &str,
-    digits: usize,
-    host: fn(&str, u32) -> Vec<TickBits>,
-) {
+fn check_ticks(target: &str, out: &str, digits: usize, host: fn(&str, u32) -> Vec<TickBits>) {
     let fw = firmware_ticks(out);
     let mut at = 0;
     let mut plans = 0;
@@ -393,7 +398,8 @@ fn check_ticks(
             .collect();
         for (i, (g, w)) in got.iter().zip(&want).enumerate() {
             assert_eq!(
-                g, w,
+                g,
+                w,
                 "{target}: log {log}, tick {} ({} units per tick): firmware differs from host",
                 i + 1,
                 e

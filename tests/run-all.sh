@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Every test of cropdust, with the set-up a fresh machine needs (the README's test command).
 # Installs: rustfmt/clippy components, the two ARM targets, QEMU (Debian's qemu-system-arm), the
-# firmware's linker and log decoder (flip-link, defmt-print: cargo install), and the Python
-# package's virtual environment (python/run-tests.sh).
+# firmware's linker and log decoder (flip-link, defmt-print: cargo install), the ARM C compiler
+# for the C interface's firmware test (Debian's gcc-arm-none-eabi, capi/run-tests.sh), and the
+# Python package's virtual environment (python/run-tests.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -47,6 +48,9 @@ bash firmware-sim/run.sh
 
 step "host workspace tests (unit, cross-crate, end-to-end, firmware vs host)"
 cargo test --workspace
+
+step "C interface: header compile checks, the C test program on the host and cross-compiled for the Cortex-M4F under QEMU, bit for bit against the host (capi/run-tests.sh; installs gcc-arm-none-eabi)"
+bash capi/run-tests.sh
 
 step "Python package: built into a virtual environment, pytest against the CLI (python/run-tests.sh; installs maturin, pytest, numpy when missing)"
 bash python/run-tests.sh

@@ -1,6 +1,8 @@
-//! The work the firmware measures: the core's on-board release-timing decision for the built-in
-//! pass ([`Pass::builtin`]), exactly as the host computes it (`onboard_decision`, or
-//! `cropdust_core::fixed::onboard_decision_fx` in the `fixed` build).
+//! The work the firmware measures, in the core's planner (MODEL.md 11), exactly as the host
+//! computes it: the reference decision (the built-in pass, [`Pass::builtin`], flown north from
+//! a cold start: [`cold_decision`]) and the 5 Hz task's ticks over the flight logs ([`LOGS`]):
+//! each a bounded step of the core's re-planning loop ([`tick`], `cropdust_core::timing::tick`,
+//! the function `cropdust replay` calls).
 //!
 //! The real type (`cfg(real_fixed)`, set by build.rs): by default fixed point on the Cortex-M0
 //! and `f32` on the Cortex-M4F; the cargo features `fixed` and `f32` force one. The defaults
@@ -10,8 +12,8 @@
 //! 64 KB; on the M4F the hardware f32 decision is several times faster than fixed point.
 //! Values are printed in decimal and as their exact bit patterns: 8 hex digits (IEEE-754) for
 //! `f32`, 16 (the raw I32F32 bits) for `Fx`.
-use cropdust_core::Error;
 use cropdust_core::timing::{self, FlightState, Method, ONBOARD_FAN, Pass, Plan, Tick};
+use cropdust_core::{Error, Real};
 
 #[cfg(not(real_fixed))]
 pub use cropdust_core::timing::Onboard as Planner;
@@ -196,6 +198,59 @@ pub fn cold_decision(planner: &mut Planner, ticker: &mut Ticker) -> Result<Plan<
     *ticker = Ticker::NEW;
     let t = timing::tick(planner, ticker, &base, &base.flight_state(0), u32::MAX)?;
     t.plan.ok_or(Error::OutOfRange("search"))
+}
+
+/// The reference pass turned to a track of 137 degrees with a 5 m/s crosswind from the left:
+/// the built-in pass's state and its field's centre turned about the NED origin (the field's
+/// random points keep their offsets from the centre, so it is the same kind of field, not the
+/// same points), the wind blowing towards the track's right and the nose crabbed 4.09 degrees
+/// into it (heading 132.91 degrees). Straight flight in uniform wind: the fan shortcut, as flown
+/// north. Its decision's cost against [`cold_decision`]'s is what the heading and the crab add.
+pub fn turned_pass() -> (Pass<R>, FlightState<R>) {
+    let mut base = Pass::<R>::builtin();
+    // The field's centre (scenario frame: x east, y north), turned by 137 degrees.
+    base.scenario.targets.centre = [lit(-6.169_417_694_583_984), lit(-176.669_007_710_208_63)];
+    let state = FlightState {
+        timestamp_us: 0,
+        position: [
+            lit(-55.995_646_943_045_51),
+            lit(-118.699_147_104_896_26),
+            lit(-150.0),
+        ],
+        velocity: [
+            lit(-51.194_759_113_341_93),
+            lit(47.739_885_204_374_9),
+            R::ZERO,
+        ],
+        heading: lit(2.319_793_610_446_941),
+        rates: [R::ZERO; 3],
+        wind: [
+            lit(-3.409_991_800_312_493),
+            lit(-3.656_768_508_095_852),
+            R::ZERO,
+        ],
+        ground_down: R::ZERO,
+    };
+    (base, state)
+}
+
+/// A constant in the real type (from its `f32`; no `f64` arithmetic on the board).
+fn lit(x: f32) -> R {
+    R::lit(x, 0.0)
+}
+
+/// The whole decision for [`turned_pass`] from a cold start (one unbounded step of a fresh
+/// `ticker`); `planner` must be laid out for its field first ([`turned_setup`]).
+pub fn turned_decision(planner: &mut Planner, ticker: &mut Ticker) -> Result<Plan<R>, Error> {
+    let (base, state) = turned_pass();
+    *ticker = Ticker::NEW;
+    let t = timing::tick(planner, ticker, &base, &state, u32::MAX)?;
+    t.plan.ok_or(Error::OutOfRange("search"))
+}
+
+/// Lays out [`turned_pass`]'s field in `planner`.
+pub fn turned_setup(planner: &mut Planner) -> Result<(), Error> {
+    planner.init(&turned_pass().0)
 }
 
 /// The work of one 5 Hz tick on `log`'s row `row`: a bounded step of the re-planning loop

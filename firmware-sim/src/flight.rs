@@ -120,6 +120,22 @@ mod app {
         let cold = decision::cold_decision(planner, ticker);
         let decision_insns = cal.instructions(clock::counts() - t0);
         let cold = cold.unwrap_or_else(|e| crate::fail_with(e));
+        // The same pass on a track of 137 degrees with a crosswind (its field laid out first,
+        // outside the measured decision, as the mission set-up is).
+        decision::turned_setup(planner).unwrap_or_else(|e| crate::fail_with(e));
+        let t0 = clock::counts();
+        let turned = decision::turned_decision(planner, ticker);
+        let turned_insns = cal.instructions(clock::counts() - t0);
+        let turned = turned.unwrap_or_else(|e| crate::fail_with(e));
+        defmt::println!(
+            "heading 137 deg, 5 m/s crosswind: {=u64} guest instructions per decision ({=u64} units of work by {=str}, {=u64} integration steps; flown north: {=u64} instructions, {=u64} units)",
+            turned_insns,
+            turned.evaluations,
+            turned.method.name(),
+            turned.steps,
+            decision_insns,
+            cold.evaluations
+        );
 
         let mut next = Mono::now();
         let (mut n, mut worst) = (0u32, 0u64);
@@ -127,9 +143,7 @@ mod app {
             // Each log from a fresh loop, as `cropdust replay` runs one: the replay's base pass
             // (its field laid out again) and no search or plan yet.
             let base = decision::replay_base();
-            planner
-                .init(&base)
-                .unwrap_or_else(|e| crate::fail_with(e));
+            planner.init(&base).unwrap_or_else(|e| crate::fail_with(e));
             **ticker = Ticker::NEW;
             let (mut log_worst, mut log_insns, mut units, mut plans) = (0u64, 0u64, 0u64, 0u32);
             for row in log.rows {

@@ -35,7 +35,7 @@ enum Command {
     /// Reports that measure the framework (GA quality, integrator convergence, ...).
     Study(study::StudyArgs),
     /// Choose the release window for an aircraft state (MODEL.md 11; the firmware's decision).
-    ReleaseTiming(release_timing::ReleaseTimingArgs),
+    ReleaseTiming(Box<release_timing::ReleaseTimingArgs>),
     /// Re-plan a flight log row by row with a bounded step per row (MODEL.md 11).
     Replay(replay::ReplayArgs),
 }
@@ -78,7 +78,7 @@ fn main() {
         Command::Crosscheck(a) => crosscheck::run(a),
         Command::Optimize(a) => optimize::run(a),
         Command::Study(a) => study::run(a),
-        Command::ReleaseTiming(a) => release_timing::run(a),
+        Command::ReleaseTiming(a) => release_timing::run(*a),
         Command::Replay(a) => replay::run(a),
     };
     if let Err(e) = result {

@@ -37,36 +37,36 @@ pub struct ReleaseTimingArgs {
     #[command(flatten)]
     scenario: ScenarioArgs,
     /// Aircraft centre at time 0, `x,y,z` m. Default: the built-in pass's (125,-40,150).
-    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3)]
+    #[arg(allow_hyphen_values = true, long, value_name = "X,Y,Z", value_parser = parse_vec3)]
     position: Option<[f64; 3]>,
     /// Velocity at time 0, `vx,vy,vz` m/s, along +y: `0,v,0`. Default 0,70,0.
-    #[arg(long, value_name = "VX,VY,VZ", value_parser = parse_vec3)]
+    #[arg(allow_hyphen_values = true, long, value_name = "VX,VY,VZ", value_parser = parse_vec3)]
     velocity: Option<[f64; 3]>,
     /// Angular velocity, `wx,wy,wz` rad/s. Default 0,0,0 (straight flight: the fan shortcut).
-    #[arg(long, value_name = "WX,WY,WZ", value_parser = parse_vec3)]
+    #[arg(allow_hyphen_values = true, long, value_name = "WX,WY,WZ", value_parser = parse_vec3)]
     omega: Option<[f64; 3]>,
     /// Parcel radius R, m. Default 0.1.
-    #[arg(long, value_name = "M")]
+    #[arg(allow_hyphen_values = true, long, value_name = "M")]
     radius: Option<f64>,
     /// Sprayer amplitude A. Default 0.25.
-    #[arg(long, value_name = "A")]
+    #[arg(allow_hyphen_values = true, long, value_name = "A")]
     amplitude: Option<f64>,
     /// Drop rate zeta, m^3/s. Default 35.
-    #[arg(long, value_name = "M3S")]
+    #[arg(allow_hyphen_values = true, long, value_name = "M3S")]
     zeta: Option<f64>,
     /// Drop velocity v_drop, m/s. Default 250.
-    #[arg(long = "v-drop", value_name = "MS")]
+    #[arg(allow_hyphen_values = true, long = "v-drop", value_name = "MS")]
     v_drop: Option<f64>,
     /// Parcel budget M of the decision. Default: the scenario's `parcel_budget`, else 128 (the
     /// firmware's).
-    #[arg(long, value_name = "M")]
+    #[arg(allow_hyphen_values = true, long, value_name = "M")]
     budget: Option<u32>,
     /// Also run the quality check: every-parcel Pi of the decision's window against the best
     /// window of a large-budget host search; exits 1 when the gap exceeds 0.02.
     #[arg(long)]
     quality: bool,
     /// With --quality: repeat the decision with GA seeds 1..=N and report the spread of the gap.
-    #[arg(long, value_name = "N")]
+    #[arg(allow_hyphen_values = true, long, value_name = "N")]
     seeds: Option<u64>,
     /// Print one JSON object instead of text.
     #[arg(long)]
@@ -81,37 +81,47 @@ pub struct ReleaseTimingArgs {
 #[derive(clap::Args, Debug, Default)]
 pub struct FlightArgs {
     /// Position, NED `n,e,d` m about the reference point.
-    #[arg(long = "ned-position", value_name = "N,E,D", value_parser = parse_vec3)]
+    #[arg(allow_hyphen_values = true, long = "ned-position", value_name = "N,E,D", value_parser = parse_vec3)]
     pub ned_position: Option<[f64; 3]>,
     /// Ground velocity, NED `vn,ve,vd` m/s (any direction; a crab or a climb is allowed).
-    #[arg(long = "ned-velocity", value_name = "VN,VE,VD", value_parser = parse_vec3)]
+    #[arg(allow_hyphen_values = true, long = "ned-velocity", value_name = "VN,VE,VD", value_parser = parse_vec3)]
     pub ned_velocity: Option<[f64; 3]>,
     /// Heading (yaw of the nose), degrees clockwise from north.
-    #[arg(long, value_name = "DEG")]
+    #[arg(allow_hyphen_values = true, long, value_name = "DEG")]
     pub heading: Option<f64>,
     /// Body rates `p,q,r` (FRD: roll, pitch, yaw), rad/s.
-    #[arg(long, value_name = "P,Q,R", value_parser = parse_vec3)]
+    #[arg(allow_hyphen_values = true, long, value_name = "P,Q,R", value_parser = parse_vec3)]
     pub rates: Option<[f64; 3]>,
     /// Wind as a NED vector, the direction it blows *to*, `n,e,d` m/s.
-    #[arg(long = "wind-ned", value_name = "N,E,D", value_parser = parse_vec3, conflicts_with_all = ["wind_speed", "wind_from"])]
+    #[arg(allow_hyphen_values = true, long = "wind-ned", value_name = "N,E,D", value_parser = parse_vec3, conflicts_with_all = ["wind_speed", "wind_from"])]
     pub wind_ned: Option<[f64; 3]>,
     /// Wind speed, m/s (with --wind-from: a meteorological report).
-    #[arg(long = "wind-speed", value_name = "MS", requires = "wind_from")]
+    #[arg(
+        allow_hyphen_values = true,
+        long = "wind-speed",
+        value_name = "MS",
+        requires = "wind_from"
+    )]
     pub wind_speed: Option<f64>,
     /// Direction the wind comes *from*, degrees clockwise from north (meteorological).
-    #[arg(long = "wind-from", value_name = "DEG", requires = "wind_speed")]
+    #[arg(
+        allow_hyphen_values = true,
+        long = "wind-from",
+        value_name = "DEG",
+        requires = "wind_speed"
+    )]
     pub wind_from: Option<f64>,
     /// Valve opening delay, s (command to flow).
-    #[arg(long = "delay-on", value_name = "S")]
+    #[arg(allow_hyphen_values = true, long = "delay-on", value_name = "S")]
     pub delay_on: Option<f64>,
     /// Valve closing delay, s.
-    #[arg(long = "delay-off", value_name = "S")]
+    #[arg(allow_hyphen_values = true, long = "delay-off", value_name = "S")]
     pub delay_off: Option<f64>,
     /// The state's timestamp, microseconds on the flight stack's clock.
-    #[arg(long = "timestamp-us", value_name = "US")]
+    #[arg(allow_hyphen_values = true, long = "timestamp-us", value_name = "US")]
     pub timestamp_us: Option<u64>,
     /// The flat ground's NED down-coordinate, m.
-    #[arg(long = "ground-down", value_name = "D")]
+    #[arg(allow_hyphen_values = true, long = "ground-down", value_name = "D")]
     pub ground_down: Option<f64>,
     // GEODETIC INPUT GOES HERE: `--lat/--lon/--alt` with a reference point, converted to the
     // NED position above by the core's geodetic module (core/src/geodetic.rs, WGS84 -> ECEF ->

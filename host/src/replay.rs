@@ -37,19 +37,34 @@ pub struct ReplayArgs {
     #[command(flatten)]
     scenario: ScenarioArgs,
     /// Units of work per tick (row): the bounded step of the resumable search.
-    #[arg(long = "evals-per-tick", value_name = "E", default_value_t = 10)]
+    #[arg(
+        allow_hyphen_values = true,
+        long = "evals-per-tick",
+        value_name = "E",
+        default_value_t = 10
+    )]
     evals_per_tick: u32,
     /// Valve opening delay, s.
-    #[arg(long = "delay-on", value_name = "S")]
+    #[arg(allow_hyphen_values = true, long = "delay-on", value_name = "S")]
     delay_on: Option<f64>,
     /// Valve closing delay, s.
-    #[arg(long = "delay-off", value_name = "S")]
+    #[arg(allow_hyphen_values = true, long = "delay-off", value_name = "S")]
     delay_off: Option<f64>,
     /// The flat ground's NED down-coordinate, m.
-    #[arg(long = "ground-down", value_name = "D", default_value_t = 0.0)]
+    #[arg(
+        allow_hyphen_values = true,
+        long = "ground-down",
+        value_name = "D",
+        default_value_t = 0.0
+    )]
     ground_down: f64,
     /// Output directory: `ticks.csv` and `track.png`.
-    #[arg(long, value_name = "DIR", default_value = "replay-out")]
+    #[arg(
+        allow_hyphen_values = true,
+        long,
+        value_name = "DIR",
+        default_value = "replay-out"
+    )]
     out: PathBuf,
 }
 

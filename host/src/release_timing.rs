@@ -19,11 +19,11 @@ use cropdust_core::Scenario;
 use cropdust_core::ga::Settings;
 use cropdust_core::timing::{
     Decision, FlightState, Method, ONBOARD_BUDGET, Onboard, Pass, Plan, Planner, REFERENCE_BUDGET,
-    REFERENCE_SEARCH, SearchState, Valve, onboard_decision, wind_from_meteorological, work,
+    REFERENCE_SEARCH, SearchState, Valve, Work, onboard_decision, wind_from_meteorological, work,
 };
 
 use crate::cli_error::CliError;
-use crate::io::ScenarioArgs;
+use crate::io::{HostScenario, ScenarioArgs};
 
 /// The host's planner: 64 lanes, 1024 targets, 4096 grid cells, 64 genes.
 pub type Host = Planner<f32, 64, 32, 4096, HOST_GENES>;
@@ -208,6 +208,15 @@ pub fn plan_json(p: &Plan<f32>) -> serde_json::Value {
     })
 }
 
+/// A decision's worst-case work ([`work`]) as JSON.
+pub fn work_json(w: &Work) -> serde_json::Value {
+    serde_json::json!({
+        "units": w.units, "windows": w.windows, "parcels": w.parcels,
+        "parcels_integrated": w.parcels_integrated, "hit_tests": w.hit_tests,
+        "parcel_steps_bound": w.parcel_steps_bound,
+    })
+}
+
 /// The flight-stack mode: the state converted, the whole search, the commands printed.
 fn run_flight(a: &ReleaseTimingArgs) -> Result<(), CliError> {
     if a.position.is_some() || a.velocity.is_some() || a.omega.is_some() {
@@ -260,9 +269,7 @@ fn run_flight(a: &ReleaseTimingArgs) -> Result<(), CliError> {
             "valve": {"delay_on": pass.valve.delay_on, "delay_off": pass.valve.delay_off},
             "targets": targets,
             "plan": plan_json(&p),
-            "work": {"units": w.units, "windows": w.windows, "parcels": w.parcels,
-                     "parcels_integrated": w.parcels_integrated, "hit_tests": w.hit_tests,
-                     "parcel_steps_bound": w.parcel_steps_bound},
+            "work": work_json(&w),
             "seconds": secs,
         });
         println!("{v:#}");
@@ -332,11 +339,20 @@ pub type Inputs = (Pass<f32>, Option<Vec<[f32; 2]>>, String);
 /// The built-in pass with the scenario file's parts (if one is given) and its explicit target
 /// points.
 pub fn base_pass(scenario: &ScenarioArgs) -> Result<Inputs, CliError> {
+    let h = match scenario.scenario {
+        Some(_) => Some(scenario.load()?),
+        None => None,
+    };
+    Ok(base_pass_of(h.as_ref()))
+}
+
+/// [`base_pass`] for a scenario already loaded (`None`: the built-in pass on the seed
+/// scenario): what the Python binding calls with its `Scenario` object.
+pub fn base_pass_of(h: Option<&HostScenario>) -> Inputs {
     let mut pass = Pass::<f32>::builtin();
     let mut points = None;
     let mut source = String::from("built-in pass (seed scenario)");
-    if scenario.scenario.is_some() {
-        let h = scenario.load()?;
+    if let Some(h) = h {
         let s: Scenario<f32> = h.scenario.cast();
         pass.scenario = Scenario {
             parcel_budget: s.parcel_budget.or(Some(ONBOARD_BUDGET)),
@@ -344,10 +360,11 @@ pub fn base_pass(scenario: &ScenarioArgs) -> Result<Inputs, CliError> {
         };
         points = h
             .points
+            .as_ref()
             .map(|p| p.iter().map(|q| [q[0] as f32, q[1] as f32]).collect());
         source = format!("scenario {}", h.source);
     }
-    Ok((pass, points, source))
+    (pass, points, source)
 }
 
 /// The pass from the arguments: the built-in pass with the scenario and every option given

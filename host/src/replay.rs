@@ -27,7 +27,7 @@ use crate::plot::{Draw, render};
 use crate::release_timing::{FlightArgs, HOST_GENES, base_pass};
 
 /// Fan capacity of the replay's searches (the largest parcel budget it takes).
-const FAN: usize = 8192;
+pub const FAN: usize = 8192;
 
 /// Arguments of `cropdust replay`.
 #[derive(clap::Args, Debug)]

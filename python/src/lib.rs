@@ -2,8 +2,10 @@
 //!
 //! A thin layer over the CLI's own code (crate `cropdust-host`): scenarios are read and written
 //! by `io` (no second parser), `evaluate` and `landings` are `simulate`'s evaluation,
-//! `evaluate_many` is `batch`'s parallel path and `optimize` is `optimize`'s GA driver, so every
-//! result has the same bits as the command that computes it. Errors carry the one-line message
+//! `evaluate_many` is `batch`'s parallel path, `optimize` is `optimize`'s GA driver and
+//! `release_timing`, `replay` and `Planner` ([`timing`]) are `release-timing`'s flight-stack
+//! mode and `replay`'s loop, so every result has the same bits as the command that computes
+//! it. Errors carry the one-line message
 //! the CLI prints, as `cropdust.Error` (a `ValueError`).
 //!
 //! Long computations run with the interpreter detached (`Python::detach`, formerly
@@ -30,6 +32,8 @@ use cropdust_host::evaluation::{self, HostEvaluator, OUTCOME_FIELDS};
 use cropdust_host::io::{self, HostScenario};
 use cropdust_host::optimize::{self as host_optimize, HostRecord};
 use cropdust_host::simulate::LANDING_COLUMNS;
+
+mod timing;
 use numpy::{PyArray1, PyFixedUnicode, PyReadonlyArray2};
 use pyo3::exceptions::{PyException, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -53,7 +57,7 @@ pyo3::create_exception!(
 
 /// A CLI error as a Python exception: bad input (exit code 2) is `cropdust.Error`, a failed
 /// check (exit code 1) a `RuntimeError`.
-fn py_err(e: CliError) -> PyErr {
+pub(crate) fn py_err(e: CliError) -> PyErr {
     if e.exit_code() == 2 {
         Error::new_err(e.to_string())
     } else {
@@ -61,7 +65,7 @@ fn py_err(e: CliError) -> PyErr {
     }
 }
 
-fn input_err(msg: impl Into<String>) -> PyErr {
+pub(crate) fn input_err(msg: impl Into<String>) -> PyErr {
     py_err(CliError::input(msg))
 }
 
@@ -419,7 +423,7 @@ fn read_designs(s: &Scenario, designs: &Bound<'_, PyAny>) -> PyResult<Vec<Design
 }
 
 /// A JSON value (the CLI's JSON outputs) as the Python object `json.loads` would give.
-fn py_json<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+pub(crate) fn py_json<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
     use serde_json::Value;
     Ok(match v {
         Value::Null => py.None().into_bound(py),
@@ -467,7 +471,7 @@ fn outcome_dict<'py, R: Real>(py: Python<'py>, o: &Outcome<R>) -> PyResult<Bound
     Ok(d)
 }
 
-fn column<'py, T: numpy::Element, X>(
+pub(crate) fn column<'py, T: numpy::Element, X>(
     py: Python<'py>,
     xs: &[X],
     f: impl Fn(&X) -> T,
@@ -555,6 +559,75 @@ fn landing_columns<'py, R: Real>(
     Ok(d)
 }
 
+/// What `evaluate` and `landings` do with one design, in either precision: a computation on
+/// the scenario's evaluator (the interpreter detached) and its result as a Python dict.
+trait OneDesign {
+    /// The computation's result in precision `R`.
+    type Out<R: Prec>: Send;
+    /// Evaluates `d` on `ev`.
+    fn compute<R: Prec>(ev: &mut HostEvaluator<R>, d: &Design<f64>) -> Result<Self::Out<R>, CliError>;
+    /// The result as Python.
+    fn to_py<'py, R: Prec>(py: Python<'py>, out: &Self::Out<R>) -> PyResult<Bound<'py, PyDict>>;
+}
+
+/// `evaluate`: the outcome.
+struct OutcomeJob;
+
+impl OneDesign for OutcomeJob {
+    type Out<R: Prec> = Outcome<R>;
+    fn compute<R: Prec>(ev: &mut HostEvaluator<R>, d: &Design<f64>) -> Result<Outcome<R>, CliError> {
+        evaluation::evaluate(ev, d)
+    }
+    fn to_py<'py, R: Prec>(py: Python<'py>, out: &Outcome<R>) -> PyResult<Bound<'py, PyDict>> {
+        outcome_dict(py, out)
+    }
+}
+
+/// `landings`: every parcel's record.
+struct LandingsJob;
+
+impl OneDesign for LandingsJob {
+    type Out<R: Prec> = Vec<ParcelRecord<R>>;
+    fn compute<R: Prec>(
+        ev: &mut HostEvaluator<R>,
+        d: &Design<f64>,
+    ) -> Result<Vec<ParcelRecord<R>>, CliError> {
+        Ok(evaluation::evaluate_records(ev, d)?.1)
+    }
+    fn to_py<'py, R: Prec>(
+        py: Python<'py>,
+        out: &Vec<ParcelRecord<R>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        landing_columns(py, out)
+    }
+}
+
+/// Reads the design of `evaluate`/`landings` and runs job `J` on it in the chosen precision.
+fn one_design<'py, J: OneDesign>(
+    py: Python<'py>,
+    s: &Scenario,
+    design: Option<&Bound<'py, PyAny>>,
+    precision: &str,
+    variables: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = read_design(s, design, variables, "design")?;
+    match self::precision(precision)? {
+        Precision::F32 => run_one::<J, f32>(py, s, &d),
+        Precision::F64 => run_one::<J, f64>(py, s, &d),
+    }
+}
+
+fn run_one<'py, J: OneDesign, R: Prec>(
+    py: Python<'py>,
+    s: &Scenario,
+    d: &Design<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let out = py
+        .detach(|| s.with_evaluator::<R, _>(|ev| J::compute(ev, d)))
+        .map_err(py_err)?;
+    J::to_py(py, &out)
+}
+
 /// Evaluates one design and returns its outcome (MODEL.md 5, 7) as a dict with the keys of
 /// ``cropdust.OUTCOME_FIELDS``, the ``outcome`` object of ``cropdust simulate --json``.
 ///
@@ -570,22 +643,7 @@ fn evaluate<'py>(
     precision: &str,
     variables: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let s = scenario.get();
-    let d = read_design(s, design, variables, "design")?;
-    match self::precision(precision)? {
-        Precision::F32 => {
-            let o = py
-                .detach(|| s.with_evaluator::<f32, _>(|ev| evaluation::evaluate(ev, &d)))
-                .map_err(py_err)?;
-            outcome_dict(py, &o)
-        }
-        Precision::F64 => {
-            let o = py
-                .detach(|| s.with_evaluator::<f64, _>(|ev| evaluation::evaluate(ev, &d)))
-                .map_err(py_err)?;
-            outcome_dict(py, &o)
-        }
-    }
+    one_design::<OutcomeJob>(py, scenario.get(), design, precision, variables)
 }
 
 /// Evaluates one design and returns one row per computational parcel, in index order, as a
@@ -600,22 +658,7 @@ fn landings<'py>(
     precision: &str,
     variables: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let s = scenario.get();
-    let d = read_design(s, design, variables, "design")?;
-    match self::precision(precision)? {
-        Precision::F32 => {
-            let (_, recs) = py
-                .detach(|| s.with_evaluator::<f32, _>(|ev| evaluation::evaluate_records(ev, &d)))
-                .map_err(py_err)?;
-            landing_columns(py, &recs)
-        }
-        Precision::F64 => {
-            let (_, recs) = py
-                .detach(|| s.with_evaluator::<f64, _>(|ev| evaluation::evaluate_records(ev, &d)))
-                .map_err(py_err)?;
-            landing_columns(py, &recs)
-        }
-    }
+    one_design::<LandingsJob>(py, scenario.get(), design, precision, variables)
 }
 
 /// Evaluates many designs in parallel (``cropdust batch``'s code path, the interpreter
@@ -882,8 +925,9 @@ fn optimize<'py>(
 /// cropdust: plans aerial releases of water and agricultural chemicals (MODEL.md).
 ///
 /// Scenarios (``Scenario``), one evaluation (``evaluate``, ``landings``), many in parallel
-/// (``evaluate_many``) and the genetic algorithm (``optimize``), with the bits of the
-/// ``cropdust`` command. Invalid input raises ``cropdust.Error`` with the CLI's message.
+/// (``evaluate_many``), the genetic algorithm (``optimize``) and the on-board planner of
+/// MODEL.md 11 (``release_timing``, ``replay``, ``Planner``), with the bits of the ``cropdust``
+/// command. Invalid input raises ``cropdust.Error`` with the CLI's message.
 #[pymodule]
 fn cropdust(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
@@ -899,5 +943,6 @@ fn cropdust(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(landings, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate_many, m)?)?;
     m.add_function(wrap_pyfunction!(optimize, m)?)?;
+    timing::register(m)?;
     Ok(())
 }

@@ -1,0 +1,981 @@
+//! The on-board planner of MODEL.md 11 from Python: `release_timing` (one whole search from a
+//! flight-stack state, `cropdust release-timing --json`'s plan), `replay` (a flight log
+//! re-planned tick by tick, `cropdust replay`'s ticks.csv) and `Planner` (the bounded-step
+//! search a Python simulation loop drives).
+//!
+//! Everything numeric is the CLI's own code: the base pass ([`base_pass_of`]), the flight-state
+//! conversion ([`FlightArgs::state`], [`FlightArgs::valve`]), the log reader ([`read_log`],
+//! [`LogRow::state`]), the plan's JSON ([`plan_json`], [`work_json`]) and the core's search and
+//! ticker. The bindings only read Python values (with messages naming the Python argument)
+//! and turn results into dicts and arrays.
+
+use std::path::PathBuf;
+
+use cropdust_core::Error as CoreError;
+use cropdust_core::timing::{
+    FlightState, MAX_CLIMB, MAX_SPEED, Pass, Plan, SearchState, Ticker, Work, tick, work,
+};
+use cropdust_host::cli_error::CliError;
+use cropdust_host::release_timing::{
+    FlightArgs, HOST_GENES, Host, base_pass_of, plan_json, work_json,
+};
+use cropdust_host::replay::{FAN, LOG_HEADER, LogRow, TICKS_HEADER, read_log};
+use numpy::PyFixedUnicode;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyMapping, PyString};
+
+use crate::{Scenario, column, input_err, py_err, py_json};
+
+/// Default NED position of the flight-stack state: the built-in pass flown north (the CLI's).
+const DEFAULT_POSITION: [f64; 3] = [-40.0, 125.0, -150.0];
+/// Default NED ground velocity (the CLI's).
+const DEFAULT_VELOCITY: [f64; 3] = [70.0, 0.0, 0.0];
+
+/// The repr of a Python value on one line (a NumPy array's spans several), for messages.
+fn repr(v: &Bound<'_, PyAny>) -> String {
+    let r = v.repr().map(|r| r.to_string()).unwrap_or_default();
+    r.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// A finite number (`int`, `float`, NumPy scalar; not `bool` or `str`) named `name`.
+fn number(v: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    if v.is_instance_of::<PyBool>() || v.is_instance_of::<PyString>() {
+        return Err(input_err(format!("{name} = {}: not a number", repr(v))));
+    }
+    let x: f64 = v
+        .extract()
+        .map_err(|_| input_err(format!("{name} = {}: not a number", repr(v))))?;
+    if !x.is_finite() {
+        return Err(input_err(format!("{name} = {x}: not a finite number")));
+    }
+    Ok(x)
+}
+
+/// Three finite numbers (a tuple, list or NumPy array) named `name`; `what` names the
+/// components in the message.
+fn vec3(v: &Bound<'_, PyAny>, name: &str, what: &str) -> PyResult<[f64; 3]> {
+    let shape_err = || {
+        input_err(format!(
+            "{name} = {}: expected three numbers ({what})",
+            repr(v)
+        ))
+    };
+    if v.is_instance_of::<PyString>() || v.cast::<PyMapping>().is_ok() {
+        return Err(shape_err());
+    }
+    let items: Vec<Bound<'_, PyAny>> = v
+        .try_iter()
+        .map_err(|_| shape_err())?
+        .collect::<PyResult<_>>()
+        .map_err(|_| shape_err())?;
+    if items.len() != 3 {
+        return Err(shape_err());
+    }
+    let mut out = [0.0; 3];
+    for (i, (x, item)) in out.iter_mut().zip(&items).enumerate() {
+        *x = number(item, &format!("{name}[{i}]"))?;
+    }
+    Ok(out)
+}
+
+/// A whole number in `[0, max]` (Python `int` or NumPy integer; not `bool` or `float`).
+fn whole(v: &Bound<'_, PyAny>, name: &str, what: &str, max: u64) -> PyResult<u64> {
+    let bad = || input_err(format!("{name} = {}: {what}", repr(v)));
+    if v.is_instance_of::<PyBool>() {
+        return Err(bad());
+    }
+    let x: i128 = v.extract().map_err(|_| bad())?;
+    u64::try_from(x).ok().filter(|x| *x <= max).ok_or_else(bad)
+}
+
+/// An optional argument given and not `None`.
+fn given<'a, 'py>(v: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'py, PyAny>> {
+    v.filter(|x| !x.is_none())
+}
+
+/// The wind of a flight-stack state as the caller gives it.
+#[derive(Clone, Copy, Debug)]
+enum WindIn {
+    /// No wind.
+    Calm,
+    /// A NED vector, blowing to.
+    Ned([f64; 3]),
+    /// A meteorological report: speed, m/s, and the direction it comes from, degrees.
+    Report(f64, f64),
+}
+
+/// A flight-stack state as Python gives it (MODEL.md 11), checked; converted by the CLI's own
+/// [`FlightArgs::state`].
+#[derive(Clone, Copy, Debug)]
+struct StateIn {
+    timestamp_us: u64,
+    position: [f64; 3],
+    velocity: [f64; 3],
+    heading_deg: f64,
+    rates: [f64; 3],
+    wind: WindIn,
+}
+
+/// The keyword names of a flight-stack state.
+const STATE_KEYS: [&str; 8] = [
+    "timestamp_us",
+    "position_ned",
+    "velocity_ned",
+    "heading_deg",
+    "rates_frd",
+    "wind_ned",
+    "wind_speed",
+    "wind_from_deg",
+];
+
+impl StateIn {
+    /// Reads the state's arguments (`None`: the CLI's default).
+    #[allow(clippy::too_many_arguments)]
+    fn read(
+        timestamp_us: Option<&Bound<'_, PyAny>>,
+        position_ned: Option<&Bound<'_, PyAny>>,
+        velocity_ned: Option<&Bound<'_, PyAny>>,
+        heading_deg: Option<&Bound<'_, PyAny>>,
+        rates_frd: Option<&Bound<'_, PyAny>>,
+        wind_ned: Option<&Bound<'_, PyAny>>,
+        wind_speed: Option<&Bound<'_, PyAny>>,
+        wind_from_deg: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let timestamp_us = match given(timestamp_us) {
+            Some(v) => whole(
+                v,
+                "timestamp_us",
+                "a timestamp is a whole number of microseconds >= 0",
+                u64::MAX,
+            )?,
+            None => 0,
+        };
+        let v3 = |v: Option<&Bound<'_, PyAny>>, name: &str, what: &str, default: [f64; 3]| {
+            given(v).map_or(Ok(default), |v| vec3(v, name, what))
+        };
+        let position = v3(position_ned, "position_ned", "north, east, down, m", DEFAULT_POSITION)?;
+        let velocity = v3(
+            velocity_ned,
+            "velocity_ned",
+            "north, east, down, m/s",
+            DEFAULT_VELOCITY,
+        )?;
+        let rates = v3(rates_frd, "rates_frd", "p, q, r, rad/s", [0.0; 3])?;
+        let heading_deg = given(heading_deg).map_or(Ok(0.0), |v| number(v, "heading_deg"))?;
+        let wind = match (given(wind_ned), given(wind_speed), given(wind_from_deg)) {
+            (None, None, None) => WindIn::Calm,
+            (Some(w), None, None) => WindIn::Ned(vec3(w, "wind_ned", "north, east, down, m/s")?),
+            (None, Some(s), Some(f)) => {
+                let s = number(s, "wind_speed")?;
+                if s < 0.0 {
+                    return Err(input_err(format!(
+                        "wind_speed = {s}: a speed must not be negative"
+                    )));
+                }
+                WindIn::Report(s, number(f, "wind_from_deg")?)
+            }
+            (Some(_), _, _) => {
+                return Err(input_err(
+                    "wind_ned cannot be combined with wind_speed/wind_from_deg: give the wind \
+                     one way",
+                ));
+            }
+            (None, Some(_), None) | (None, None, Some(_)) => {
+                return Err(input_err(
+                    "wind_speed and wind_from_deg go together (a meteorological report)",
+                ));
+            }
+        };
+        Ok(StateIn {
+            timestamp_us,
+            position,
+            velocity,
+            heading_deg,
+            rates,
+            wind,
+        })
+    }
+
+    /// Reads a state from a mapping with the keys of [`STATE_KEYS`] (and keyword arguments,
+    /// which win).
+    fn from_mapping(
+        state: Option<&Bound<'_, PyAny>>,
+        keywords: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let py = match (state, keywords) {
+            (Some(s), _) => s.py(),
+            (None, Some(k)) => k.py(),
+            (None, None) => {
+                return Err(input_err(
+                    "state: expected a mapping or keyword arguments (timestamp_us, position_ned, \
+                     velocity_ned, heading_deg, ...)",
+                ));
+            }
+        };
+        let all = PyDict::new(py);
+        if let Some(s) = state.filter(|s| !s.is_none()) {
+            let m = s.cast::<PyMapping>().map_err(|_| {
+                input_err(format!(
+                    "state = {}: expected a mapping such as {{\"position_ned\": (n, e, d), ...}}",
+                    repr(s)
+                ))
+            })?;
+            for item in m.items()?.iter() {
+                let (k, v): (Bound<'_, PyAny>, Bound<'_, PyAny>) = item.extract()?;
+                all.set_item(k, v)?;
+            }
+        }
+        if let Some(k) = keywords {
+            all.update(k.as_mapping())?;
+        }
+        for k in all.keys() {
+            let name: String = k.extract().unwrap_or_else(|_| repr(&k));
+            if !STATE_KEYS.contains(&name.as_str()) {
+                return Err(input_err(format!(
+                    "state: unknown key {name:?} (expected: {})",
+                    STATE_KEYS.join(", ")
+                )));
+            }
+        }
+        let g = |k: &str| all.get_item(k).ok().flatten();
+        let v: Vec<Option<Bound<'_, PyAny>>> = STATE_KEYS.iter().map(|k| g(k)).collect();
+        Self::read(
+            v[0].as_ref(),
+            v[1].as_ref(),
+            v[2].as_ref(),
+            v[3].as_ref(),
+            v[4].as_ref(),
+            v[5].as_ref(),
+            v[6].as_ref(),
+            v[7].as_ref(),
+        )
+    }
+
+    /// The flight state in `f32` by the CLI's conversion, ground at `ground_down`; an aircraft
+    /// below the ground is refused here (on the `f32` values the core checks).
+    fn flight_state(&self, ground_down: f64) -> PyResult<FlightState<f32>> {
+        let (wind_ned, wind_speed, wind_from) = match self.wind {
+            WindIn::Calm => (None, None, None),
+            WindIn::Ned(w) => (Some(w), None, None),
+            WindIn::Report(s, f) => (None, Some(s), Some(f)),
+        };
+        let s = FlightArgs {
+            ned_position: Some(self.position),
+            ned_velocity: Some(self.velocity),
+            heading: Some(self.heading_deg),
+            rates: Some(self.rates),
+            wind_ned,
+            wind_speed,
+            wind_from,
+            timestamp_us: Some(self.timestamp_us),
+            ground_down: Some(ground_down),
+            ..FlightArgs::default()
+        }
+        .state()
+        .map_err(py_err)?;
+        below_ground(&s, "position_ned")?;
+        Ok(s)
+    }
+}
+
+/// `OutOfRange("position.d")` before the core gives it, with the Python names.
+fn below_ground(s: &FlightState<f32>, name: &str) -> PyResult<()> {
+    if s.position[2] > s.ground_down {
+        return Err(input_err(format!(
+            "{name}: down = {} is below the ground (ground_down = {}); down grows downwards",
+            s.position[2], s.ground_down
+        )));
+    }
+    Ok(())
+}
+
+/// A core error of the flight-stack pass, with the Python names where the core's name is the
+/// model frame's.
+fn pass_err(ctx: &str, e: CoreError) -> PyErr {
+    match e {
+        CoreError::OutOfRange("state.velocity") => input_err(format!(
+            "{ctx}: velocity_ned is beyond the planner's limits: along the heading 0 to \
+             {MAX_SPEED} m/s (not backwards), sideways at most {MAX_SPEED} m/s, vertically at \
+             most {MAX_CLIMB} m/s"
+        )),
+        CoreError::OutOfRange("position.d") => input_err(format!(
+            "{ctx}: position_ned is below the ground (down > ground_down)"
+        )),
+        e => input_err(format!("{ctx}: {e}")),
+    }
+}
+
+/// A valve delay: a finite number of seconds `>= 0` (`None`: 0, an ideal valve).
+fn delay(v: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<f64> {
+    let Some(v) = v.filter(|v| !v.is_none()) else {
+        return Ok(0.0);
+    };
+    let x = number(v, name)?;
+    if x < 0.0 {
+        return Err(input_err(format!(
+            "{name} = {x}: a valve delay is a number of seconds >= 0"
+        )));
+    }
+    Ok(x)
+}
+
+/// The base pass of the flight-stack mode, as `cropdust release-timing` and `cropdust replay`
+/// make it: the built-in pass or the scenario ([`base_pass_of`]), the budget, the valve (the
+/// CLI's [`FlightArgs::valve`]), MODEL.md 2's coordinated motion. Delays longer than the pass
+/// are refused here with the Python names; the target points, if the scenario lists them.
+fn flight_base(
+    scenario: Option<&Bound<'_, Scenario>>,
+    delay_on: f64,
+    delay_off: f64,
+    budget: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(Pass<f32>, Option<Vec<[f32; 2]>>)> {
+    let (mut base, points, _) = base_pass_of(scenario.map(|s| &s.get().h));
+    if let Some(b) = budget.filter(|b| !b.is_none()) {
+        base.scenario.parcel_budget = Some(whole(
+            b,
+            "budget",
+            "the parcel budget is a whole number from 1 to 4294967295",
+            u64::from(u32::MAX),
+        )
+        .and_then(|b| {
+            if b == 0 {
+                Err(input_err("budget = 0: the parcel budget must be at least 1"))
+            } else {
+                Ok(b as u32)
+            }
+        })?);
+    }
+    base.valve = FlightArgs {
+        delay_on: Some(delay_on),
+        delay_off: Some(delay_off),
+        ..FlightArgs::default()
+    }
+    .valve()
+    .map_err(py_err)?;
+    let t = base.scenario.t_total;
+    if base.valve.delay_on >= t {
+        return Err(input_err(format!(
+            "delay_on = {delay_on}: the valve must open before the pass ends (T = {t} s)"
+        )));
+    }
+    if base.valve.delay_off > t {
+        return Err(input_err(format!(
+            "delay_off = {delay_off}: longer than the pass (T = {t} s)"
+        )));
+    }
+    // A flight stack's ground velocity and yaw rate describe an arc: the velocity turns with
+    // the body (MODEL.md 2's coordinated motion; no effect on straight flight).
+    base.scenario.coordinated = true;
+    Ok((base, points))
+}
+
+/// A host planner with its field laid out for `pass` (the scenario's points, else its disk).
+fn planner_for(pass: &Pass<f32>, points: &Option<Vec<[f32; 2]>>) -> Result<Box<Host>, CliError> {
+    let mut planner = Box::new(Host::EMPTY);
+    match points {
+        Some(p) => planner.init_with_targets(pass, p)?,
+        None => planner.init(pass)?,
+    }
+    Ok(planner)
+}
+
+/// A plan as a dict with the keys of `cropdust release-timing --json`'s `plan` object.
+fn plan_dict<'py>(py: Python<'py>, p: &Plan<f32>) -> PyResult<Bound<'py, PyAny>> {
+    py_json(py, &plan_json(p))
+}
+
+/// The on-board release-window decision from a flight-stack state (MODEL.md 11): what
+/// ``cropdust release-timing --json`` computes with the flight-stack options, with the same
+/// bits.
+///
+/// The state: ``timestamp_us`` (microseconds on the flight stack's clock), ``position_ned``
+/// (north, east, down, m), ``velocity_ned`` (ground velocity, m/s; a crab or a climb is
+/// allowed), ``heading_deg`` (yaw of the nose, degrees clockwise from north), ``rates_frd``
+/// (body rates p, q, r, rad/s) and the wind, either ``wind_ned`` (the direction it blows to,
+/// m/s) or ``wind_speed`` with ``wind_from_deg`` (a meteorological report: where it comes
+/// from). Defaults are the CLI's: the built-in pass flown north (position (-40, 125, -150),
+/// velocity (70, 0, 0)), no rates, no wind. ``delay_on`` / ``delay_off``: the valve's delays,
+/// s; ``ground_down``: the flat ground's NED down-coordinate; ``scenario``: the wind profile,
+/// field and numerics (default: the built-in pass on the seed scenario); ``budget``: the
+/// parcel budget (default: the scenario's, else 96).
+///
+/// Returns a dict with the keys of the CLI's ``plan`` object (``t0_us``, ``open_us``,
+/// ``close_us``, ``T_i``, ``T_f``, ``start_distance_m``, ``end_distance_m``, ``start_ned``,
+/// ``end_ned``, ``pi``, ``pi_bits``, ``targets_hit``, ``parcels_on_target``,
+/// ``parcels_released``, ``method``, ``evaluations``, ``steps``) and ``work``, the CLI's
+/// ``work`` object (the worst case known before the search: ``units``, ``windows``,
+/// ``parcels``, ``parcels_integrated``, ``hit_tests``, ``parcel_steps_bound``). Raises
+/// ``cropdust.Error`` naming the argument on bad input (not finite, below the ground, delays
+/// longer than the pass, wrong shapes).
+#[pyfunction]
+#[pyo3(signature = (
+    scenario = None, /, *, timestamp_us = None, position_ned = None, velocity_ned = None,
+    heading_deg = None, rates_frd = None, wind_ned = None, wind_speed = None,
+    wind_from_deg = None, delay_on = None, delay_off = None, ground_down = None, budget = None
+))]
+#[allow(clippy::too_many_arguments)]
+pub fn release_timing<'py>(
+    py: Python<'py>,
+    scenario: Option<&Bound<'py, Scenario>>,
+    timestamp_us: Option<&Bound<'py, PyAny>>,
+    position_ned: Option<&Bound<'py, PyAny>>,
+    velocity_ned: Option<&Bound<'py, PyAny>>,
+    heading_deg: Option<&Bound<'py, PyAny>>,
+    rates_frd: Option<&Bound<'py, PyAny>>,
+    wind_ned: Option<&Bound<'py, PyAny>>,
+    wind_speed: Option<&Bound<'py, PyAny>>,
+    wind_from_deg: Option<&Bound<'py, PyAny>>,
+    delay_on: Option<&Bound<'py, PyAny>>,
+    delay_off: Option<&Bound<'py, PyAny>>,
+    ground_down: Option<&Bound<'py, PyAny>>,
+    budget: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let state = StateIn::read(
+        timestamp_us,
+        position_ned,
+        velocity_ned,
+        heading_deg,
+        rates_frd,
+        wind_ned,
+        wind_speed,
+        wind_from_deg,
+    )?;
+    let ground = ground_level(ground_down)?;
+    let (base, points) = flight_base(
+        scenario,
+        delay(delay_on, "delay_on")?,
+        delay(delay_off, "delay_off")?,
+        budget,
+    )?;
+    let fs = state.flight_state(ground)?;
+    let pass = base
+        .at(&fs)
+        .map_err(|e| pass_err("release_timing: flight state", e))?;
+    pass.validate(HOST_GENES)
+        .map_err(|e| pass_err("release_timing", e))?;
+    let (plan, w) = py
+        .detach(|| -> Result<(Plan<f32>, Work), CliError> {
+            let mut planner = planner_for(&pass, &points)?;
+            let w = work(&pass, HOST_GENES)?;
+            let mut fan = vec![[0.0_f32; 2]; w.parcels as usize];
+            let mut st = SearchState::<f32, HOST_GENES>::new(&pass, fs.timestamp_us, None)?;
+            while !planner.step_with(&mut st, &mut fan, u32::MAX)?.done {}
+            let p = *st
+                .plan()
+                .ok_or_else(|| CliError::failed("release_timing: the search made no plan"))?;
+            Ok((p, w))
+        })
+        .map_err(py_err)?;
+    let d = plan_dict(py, &plan)?.cast_into::<PyDict>()?;
+    d.set_item("work", py_json(py, &work_json(&w))?)?;
+    Ok(d)
+}
+
+/// The ground's NED down-coordinate (`None`: 0).
+fn ground_level(v: Option<&Bound<'_, PyAny>>) -> PyResult<f64> {
+    v.filter(|v| !v.is_none())
+        .map_or(Ok(0.0), |v| number(v, "ground_down"))
+}
+
+/// The search in progress of a [`PyPlanner`].
+struct Running {
+    state: SearchState<f32, HOST_GENES>,
+    fan: Vec<[f32; 2]>,
+    work: Work,
+}
+
+/// The on-board planner as a bounded-step search (MODEL.md 11), for a Python simulation loop:
+/// ``start(state)`` begins a search from a flight-stack state, each ``step(n)`` does at most
+/// ``n`` units of work (the fan, a candidate window, the final re-scoring) and says whether it
+/// is done, ``plan`` is the last finished plan (the commands in force).
+///
+/// ``Planner(scenario=None, *, delay_on=0, delay_off=0, ground_down=0, budget=None)``: the
+/// pass of ``release_timing`` without the state. The same search split into any steps gives
+/// the same plan as ``release_timing``; a search started with ``warm=True`` (the default)
+/// starts from the last finished plan's window shifted by the elapsed time, as
+/// ``cropdust replay`` re-plans.
+#[pyclass(module = "cropdust", name = "Planner")]
+pub struct PyPlanner {
+    base: Pass<f32>,
+    planner: Box<Host>,
+    ground_down: f64,
+    running: Option<Running>,
+    last: Option<Plan<f32>>,
+}
+
+#[pymethods]
+impl PyPlanner {
+    /// A planner for the built-in pass (or ``scenario``'s) with the valve, ground and budget
+    /// given; no search yet.
+    #[new]
+    #[pyo3(signature = (scenario = None, /, *, delay_on = None, delay_off = None, ground_down = None, budget = None))]
+    fn new(
+        scenario: Option<&Bound<'_, Scenario>>,
+        delay_on: Option<&Bound<'_, PyAny>>,
+        delay_off: Option<&Bound<'_, PyAny>>,
+        ground_down: Option<&Bound<'_, PyAny>>,
+        budget: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let ground_down = ground_level(ground_down)?;
+        let (base, points) = flight_base(
+            scenario,
+            delay(delay_on, "delay_on")?,
+            delay(delay_off, "delay_off")?,
+            budget,
+        )?;
+        let planner = planner_for(&base, &points).map_err(py_err)?;
+        Ok(PyPlanner {
+            base,
+            planner,
+            ground_down,
+            running: None,
+            last: None,
+        })
+    }
+
+    /// Starts a new search (dropping one in progress) from a flight-stack state: a mapping
+    /// and/or keyword arguments with the names of ``release_timing``'s state (``timestamp_us``,
+    /// ``position_ned``, ``velocity_ned``, ``heading_deg``, ``rates_frd``, ``wind_ned`` or
+    /// ``wind_speed`` + ``wind_from_deg``; keywords win). ``warm``: start from the last
+    /// finished plan (its timestamp must not be later than this state's). Returns the
+    /// search's worst-case work (``release_timing``'s ``work``).
+    #[pyo3(signature = (state = None, /, *, warm = true, **fields))]
+    fn start<'py>(
+        &mut self,
+        py: Python<'py>,
+        state: Option<&Bound<'py, PyAny>>,
+        warm: bool,
+        fields: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let s = StateIn::from_mapping(state, fields)?;
+        let fs = s.flight_state(self.ground_down)?;
+        let pass = self
+            .base
+            .at(&fs)
+            .map_err(|e| pass_err("Planner.start: flight state", e))?;
+        let w = work(&pass, HOST_GENES).map_err(|e| pass_err("Planner.start", e))?;
+        let warm_plan = if warm { self.last.as_ref() } else { None };
+        if let Some(p) = warm_plan
+            && fs.timestamp_us < p.t0_us
+        {
+            return Err(input_err(format!(
+                "Planner.start: timestamp_us = {} is before the last plan's ({}); start with \
+                 warm=False for an unrelated state",
+                fs.timestamp_us, p.t0_us
+            )));
+        }
+        let st = SearchState::new(&pass, fs.timestamp_us, warm_plan)
+            .map_err(|e| pass_err("Planner.start", e))?;
+        self.running = Some(Running {
+            state: st,
+            fan: vec![[0.0_f32; 2]; w.parcels as usize],
+            work: w,
+        });
+        py_json(py, &work_json(&w))
+    }
+
+    /// Resumes the search for at most ``max_evaluations`` units of work (at least 1) and
+    /// returns ``True`` when it is done (then ``plan`` is its result). A finished search does
+    /// nothing and returns ``True``.
+    fn step(&mut self, py: Python<'_>, max_evaluations: &Bound<'_, PyAny>) -> PyResult<bool> {
+        let n = whole(
+            max_evaluations,
+            "max_evaluations",
+            "a number of units of work from 1 to 4294967295",
+            u64::from(u32::MAX),
+        )?;
+        if n == 0 {
+            return Err(input_err(
+                "max_evaluations = 0: a step must do at least one unit of work",
+            ));
+        }
+        let Some(run) = self.running.as_mut() else {
+            return Err(input_err(
+                "Planner.step: no search started (call start(state) first)",
+            ));
+        };
+        let planner = &mut self.planner;
+        let progress = py
+            .detach(|| planner.step_with(&mut run.state, &mut run.fan, n as u32))
+            .map_err(|e| pass_err("Planner.step", e))?;
+        if progress.done {
+            self.last = run.state.plan().copied();
+        }
+        Ok(progress.done)
+    }
+
+    /// The last finished plan (``release_timing``'s keys without ``work``), or ``None``.
+    #[getter]
+    fn plan<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.last.as_ref().map(|p| plan_dict(py, p)).transpose()
+    }
+
+    /// ``True`` when a search was started and is done.
+    #[getter]
+    fn done(&self) -> bool {
+        self.running.as_ref().is_some_and(|r| r.state.is_done())
+    }
+
+    /// Units of work the current search has done (0 before ``start``).
+    #[getter]
+    fn evaluations(&self) -> u64 {
+        self.running.as_ref().map_or(0, |r| r.state.evaluations())
+    }
+
+    /// The current search's best window so far, ``{"T_i", "T_f", "pi"}`` (s after its
+    /// state's timestamp; ``pi`` under the budget), or ``None``.
+    #[getter]
+    fn best<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(w) = self.running.as_ref().and_then(|r| r.state.best()) else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        d.set_item("T_i", w.t_i)?;
+        d.set_item("T_f", w.t_f)?;
+        d.set_item("pi", w.pi)?;
+        Ok(Some(d))
+    }
+
+    /// The current search's worst-case work (``release_timing``'s ``work``), or ``None``.
+    #[getter]
+    fn work<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.running
+            .as_ref()
+            .map(|r| py_json(py, &work_json(&r.work)))
+            .transpose()
+    }
+
+    fn __repr__(&self) -> String {
+        let what = match &self.running {
+            None => "no search".to_string(),
+            Some(r) if r.state.is_done() => "search done".to_string(),
+            Some(r) => format!("search at {} of {} units", r.state.evaluations(), r.work.units),
+        };
+        format!(
+            "<cropdust.Planner: {what}, {} plan>",
+            if self.last.is_some() { "a" } else { "no" }
+        )
+    }
+}
+
+/// The log's columns (`cropdust replay`'s CSV header).
+pub fn log_columns() -> Vec<&'static str> {
+    LOG_HEADER.split(',').collect()
+}
+
+/// The columns of `replay`'s result (the ticks.csv header).
+pub fn tick_columns() -> Vec<&'static str> {
+    TICKS_HEADER.split(',').collect()
+}
+
+/// One log cell: a timestamp (whole microseconds; an integral float is taken) or a number
+/// (any float, NaN included: the core names it).
+fn cell_timestamp(v: &Bound<'_, PyAny>, at: &str) -> PyResult<u64> {
+    let bad = || {
+        input_err(format!(
+            "{at}: timestamp_us = {}: a timestamp is a whole number of microseconds >= 0",
+            repr(v)
+        ))
+    };
+    if v.is_instance_of::<PyBool>() {
+        return Err(bad());
+    }
+    if let Ok(x) = v.extract::<i128>() {
+        return u64::try_from(x).map_err(|_| bad());
+    }
+    let x: f64 = v.extract().map_err(|_| bad())?;
+    // 2^64 as f64: the first value that does not fit.
+    if x >= 0.0 && x.fract() == 0.0 && x < 18_446_744_073_709_551_616.0 {
+        Ok(x as u64)
+    } else {
+        Err(bad())
+    }
+}
+
+fn cell_number(v: &Bound<'_, PyAny>, at: &str, name: &str) -> PyResult<f64> {
+    if v.is_instance_of::<PyBool>() || v.is_instance_of::<PyString>() {
+        return Err(input_err(format!("{at}: {name} = {}: not a number", repr(v))));
+    }
+    v.extract()
+        .map_err(|_| input_err(format!("{at}: {name} = {}: not a number", repr(v))))
+}
+
+/// A log row from its 14 cells in [`LOG_HEADER`]'s order.
+fn log_row(cells: &[Bound<'_, PyAny>], at: &str) -> PyResult<LogRow> {
+    let names = log_columns();
+    let mut x = [0.0; 13];
+    for (i, v) in x.iter_mut().enumerate() {
+        *v = cell_number(&cells[i + 1], at, names[i + 1])?;
+    }
+    Ok(LogRow {
+        timestamp_us: cell_timestamp(&cells[0], at)?,
+        n: x[0],
+        e: x[1],
+        d: x[2],
+        vn: x[3],
+        ve: x[4],
+        vd: x[5],
+        heading_deg: x[6],
+        p: x[7],
+        q: x[8],
+        r: x[9],
+        wind_n: x[10],
+        wind_e: x[11],
+        wind_d: x[12],
+    })
+}
+
+/// The values of an array-like as nested Python lists (`numpy.asarray(v).tolist()`) with its
+/// shape; `ctx` names it in messages.
+fn as_lists<'py>(v: &Bound<'py, PyAny>, ctx: &str) -> PyResult<(Vec<usize>, Bound<'py, PyAny>)> {
+    let np = v.py().import("numpy")?;
+    let a = np.getattr("asarray")?.call1((v,)).map_err(|e| {
+        input_err(format!(
+            "{ctx}: not readable as an array of numbers: {}",
+            e.value(v.py())
+        ))
+    })?;
+    let kind: String = a.getattr("dtype")?.getattr("kind")?.extract()?;
+    if !["b", "i", "u", "f"].contains(&kind.as_str()) {
+        return Err(input_err(format!(
+            "{ctx}: expected numbers, got an array of dtype {}",
+            a.getattr("dtype")?.str()?
+        )));
+    }
+    let shape: Vec<usize> = a.getattr("shape")?.extract()?;
+    Ok((shape, a.call_method0("tolist")?))
+}
+
+/// A flight log from Python: a path (the CLI's reader), a mapping of columns or a NumPy
+/// structured array (fields named as the log's columns), or rows (an `(n, 14)` array or a
+/// sequence of 14-number rows in the log's column order). Also the name for messages.
+fn read_log_py(log: &Bound<'_, PyAny>) -> PyResult<(Vec<LogRow>, String)> {
+    let names = log_columns();
+    if log.is_instance_of::<PyString>() || log.hasattr("__fspath__")? {
+        let p: PathBuf = log.extract()?;
+        let rows = read_log(&p).map_err(py_err)?;
+        return Ok((rows, p.display().to_string()));
+    }
+    let structured = log
+        .getattr("dtype")
+        .ok()
+        .and_then(|d| d.getattr("names").ok())
+        .is_some_and(|n| !n.is_none());
+    let rows = if structured || log.cast::<PyMapping>().is_ok() {
+        // Columns by name.
+        let keys: Vec<String> = if structured {
+            log.getattr("dtype")?.getattr("names")?.extract()?
+        } else {
+            let m = log.cast::<PyMapping>()?;
+            m.keys()?
+                .iter()
+                .map(|k| k.extract::<String>().unwrap_or_else(|_| repr(&k)))
+                .collect()
+        };
+        if let Some(k) = keys.iter().find(|k| !names.contains(&k.as_str())) {
+            return Err(input_err(format!(
+                "log: unknown column {k:?} (the columns are: {})",
+                names.join(", ")
+            )));
+        }
+        let mut cols = Vec::with_capacity(names.len());
+        let mut n = None;
+        for name in &names {
+            let c = log.get_item(name).map_err(|_| {
+                input_err(format!(
+                    "log: no column {name:?} (the columns are: {})",
+                    names.join(", ")
+                ))
+            })?;
+            let (shape, list) = as_lists(&c, &format!("log column {name:?}"))?;
+            if shape.len() != 1 || n.is_some_and(|n| n != shape[0]) {
+                return Err(input_err(format!(
+                    "log column {name:?}: shape {shape:?}; every column is one value per row, \
+                     all of the same length"
+                )));
+            }
+            n = Some(shape[0]);
+            let items: Vec<Bound<'_, PyAny>> = list.try_iter()?.collect::<PyResult<_>>()?;
+            cols.push(items);
+        }
+        let n = n.unwrap_or(0);
+        (0..n)
+            .map(|i| {
+                let cells: Vec<Bound<'_, PyAny>> = cols.iter().map(|c| c[i].clone()).collect();
+                log_row(&cells, &format!("log row {}", i + 1))
+            })
+            .collect::<PyResult<Vec<_>>>()?
+    } else {
+        let (shape, list) = as_lists(log, "log")?;
+        if shape.len() != 2 || shape[1] != names.len() {
+            return Err(input_err(format!(
+                "log: expected a path, a mapping of columns or an array of shape (n, {}) \
+                 (columns: {}), got shape {shape:?}",
+                names.len(),
+                names.join(", ")
+            )));
+        }
+        let mut rows = Vec::with_capacity(shape[0]);
+        for (i, r) in list.try_iter()?.enumerate() {
+            let cells: Vec<Bound<'_, PyAny>> = r?.try_iter()?.collect::<PyResult<_>>()?;
+            rows.push(log_row(&cells, &format!("log row {}", i + 1))?);
+        }
+        rows
+    };
+    if rows.is_empty() {
+        return Err(input_err("log: no rows"));
+    }
+    for (i, w) in rows.windows(2).enumerate() {
+        if w[1].timestamp_us < w[0].timestamp_us {
+            return Err(input_err(format!(
+                "log row {}: timestamp_us {} is before the previous row's {}",
+                i + 2,
+                w[1].timestamp_us,
+                w[0].timestamp_us
+            )));
+        }
+    }
+    Ok((rows, "log".to_string()))
+}
+
+/// One row of `replay`'s result.
+struct TickOut {
+    timestamp_us: u64,
+    started: bool,
+    done: bool,
+    evaluations: u32,
+    plan: Option<Plan<f32>>,
+}
+
+/// The longest method name ("shortcut").
+const METHOD_LEN: usize = 8;
+
+fn method_text(p: &Option<Plan<f32>>) -> PyFixedUnicode<METHOD_LEN> {
+    let mut a = [0u32; METHOD_LEN];
+    if let Some(p) = p {
+        for (c, ch) in a.iter_mut().zip(p.method.name().chars()) {
+            *c = ch as u32;
+        }
+    }
+    PyFixedUnicode(a)
+}
+
+/// Re-plans a flight log tick by tick as ``cropdust replay`` does (MODEL.md 11), with the same
+/// bits: at each row, when no search is running a new one starts from the row's state,
+/// warm-started from the last plan, and every row resumes it for at most ``evals_per_tick``
+/// units of work.
+///
+/// ``log``: a CSV file (path; host/FORMATS.md), an ``(n, 14)`` array or a sequence of rows in
+/// the columns of ``cropdust.LOG_COLUMNS`` (``timestamp_us, n, e, d, vn, ve, vd, heading_deg,
+/// p, q, r, wind_n, wind_e, wind_d``), or a mapping of those columns (or a NumPy structured
+/// array with those fields). ``scenario``, ``delay_on``, ``delay_off``, ``ground_down``: as
+/// for ``release_timing`` (and ``cropdust replay``'s options).
+///
+/// Returns a dict of arrays keyed by ``cropdust.TICK_COLUMNS``, the columns of ticks.csv, one
+/// row per log row: ``timestamp_us`` (uint64), ``started``, ``done`` (bool), ``evaluations``
+/// (uint32), ``method`` (str), ``open_us``, ``close_us`` (uint64), ``T_i``, ``T_f``, ``pi``
+/// (float64: the ``f32`` values exactly), ``targets_hit`` (uint32), ``start_n``, ``start_e``,
+/// ``end_n``, ``end_e`` (float64). The plan columns are the commands in force (the last
+/// finished plan); before the first plan finishes ``method`` is ``""``, the times and counts 0
+/// and the reals NaN (ticks.csv leaves them empty).
+#[pyfunction]
+#[pyo3(signature = (log, evals_per_tick = None, *, scenario = None, delay_on = None, delay_off = None, ground_down = None))]
+pub fn replay<'py>(
+    py: Python<'py>,
+    log: &Bound<'py, PyAny>,
+    evals_per_tick: Option<&Bound<'py, PyAny>>,
+    scenario: Option<&Bound<'py, Scenario>>,
+    delay_on: Option<&Bound<'py, PyAny>>,
+    delay_off: Option<&Bound<'py, PyAny>>,
+    ground_down: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let per_tick = match evals_per_tick.filter(|v| !v.is_none()) {
+        None => 10,
+        Some(v) => whole(
+            v,
+            "evals_per_tick",
+            "a number of units of work from 1 to 4294967295",
+            u64::from(u32::MAX),
+        )? as u32,
+    };
+    if per_tick == 0 {
+        return Err(input_err(
+            "evals_per_tick = 0: each tick must do at least one unit of work",
+        ));
+    }
+    let ground = ground_level(ground_down)?;
+    let (base, points) = flight_base(
+        scenario,
+        delay(delay_on, "delay_on")?,
+        delay(delay_off, "delay_off")?,
+        None,
+    )?;
+    let (rows, name) = read_log_py(log)?;
+    let out = py
+        .detach(|| -> Result<Vec<TickOut>, CliError> {
+            let mut planner = planner_for(&base, &points)?;
+            let mut ticker = Box::new(Ticker::<f32, HOST_GENES, FAN>::NEW);
+            let mut out = Vec::with_capacity(rows.len());
+            for (i, row) in rows.iter().enumerate() {
+                let state = row.state(ground);
+                let k = tick(&mut *planner, &mut *ticker, &base, &state, per_tick)
+                    .map_err(|e| CliError::input(format!("{name}: row {}: {e}", i + 1)))?;
+                out.push(TickOut {
+                    timestamp_us: state.timestamp_us,
+                    started: k.started,
+                    done: k.done,
+                    evaluations: k.evaluations,
+                    plan: k.plan,
+                });
+            }
+            Ok(out)
+        })
+        .map_err(py_err)?;
+    let d = PyDict::new(py);
+    let real = |f: fn(&Plan<f32>) -> f32| {
+        move |t: &TickOut| t.plan.as_ref().map_or(f64::NAN, |p| f64::from(f(p)))
+    };
+    for name in tick_columns() {
+        let a = match name {
+            "timestamp_us" => column(py, &out, |t| t.timestamp_us),
+            "started" => column(py, &out, |t| t.started),
+            "done" => column(py, &out, |t| t.done),
+            "evaluations" => column(py, &out, |t| t.evaluations),
+            "method" => column(py, &out, |t| method_text(&t.plan)),
+            "open_us" => column(py, &out, |t| t.plan.map_or(0, |p| p.open_us)),
+            "close_us" => column(py, &out, |t| t.plan.map_or(0, |p| p.close_us)),
+            "T_i" => column(py, &out, real(|p| p.t_i)),
+            "T_f" => column(py, &out, real(|p| p.t_f)),
+            "pi" => column(py, &out, real(|p| p.pi)),
+            "targets_hit" => column(py, &out, |t| t.plan.map_or(0, |p| p.targets_hit)),
+            "start_n" => column(py, &out, real(|p| p.start_ned[0])),
+            "start_e" => column(py, &out, real(|p| p.start_ned[1])),
+            "end_n" => column(py, &out, real(|p| p.end_ned[0])),
+            "end_e" => column(py, &out, real(|p| p.end_ned[1])),
+            other => {
+                return Err(pyo3::exceptions::PyRuntimeError::new_err(format!(
+                    "tick column {other} has no array (a bug in the bindings)"
+                )));
+            }
+        };
+        d.set_item(name, a)?;
+    }
+    Ok(d)
+}
+
+/// Registers the planner's functions, class and column names in the module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add(
+        "LOG_COLUMNS",
+        pyo3::types::PyTuple::new(py, log_columns())?,
+    )?;
+    m.add(
+        "TICK_COLUMNS",
+        pyo3::types::PyTuple::new(py, tick_columns())?,
+    )?;
+    m.add_class::<PyPlanner>()?;
+    m.add_function(wrap_pyfunction!(release_timing, m)?)?;
+    m.add_function(wrap_pyfunction!(replay, m)?)?;
+    Ok(())
+}

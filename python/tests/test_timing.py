@@ -1,0 +1,377 @@
+"""The on-board planner (MODEL.md 11): `release_timing`, `Planner` and `replay` against
+`cropdust release-timing --json` and `cropdust replay`, bit for bit; bad input raises
+cropdust.Error naming it."""
+
+import math
+
+import numpy as np
+import pytest
+
+import cropdust
+
+from conftest import REPO, read_csv
+
+EXAMPLES = REPO / "host" / "examples"
+LOGS = ["straight_crosswind.csv", "turning.csv"]
+
+
+def cli_flags(case: dict) -> list:
+    """The `release-timing` options of a `release_timing` call (numbers as shortest repr)."""
+    names = {
+        "timestamp_us": "--timestamp-us",
+        "position_ned": "--ned-position",
+        "velocity_ned": "--ned-velocity",
+        "heading_deg": "--heading",
+        "rates_frd": "--rates",
+        "wind_ned": "--wind-ned",
+        "wind_speed": "--wind-speed",
+        "wind_from_deg": "--wind-from",
+        "delay_on": "--delay-on",
+        "delay_off": "--delay-off",
+        "ground_down": "--ground-down",
+        "budget": "--budget",
+    }
+    out = []
+    for k, v in case.items():
+        if isinstance(v, (tuple, list)):
+            text = ",".join(repr(float(x)) for x in v)
+        elif isinstance(v, int):
+            text = str(v)
+        else:
+            text = repr(float(v))
+        out += [names[k], text]
+    return out
+
+
+# The turning pass of host/examples/turning.csv's first row, a climbing crab, and the rest.
+PSI = math.radians(-20.0)
+CASES = {
+    "north, defaults": {"heading_deg": 0.0},
+    "crosswind crab, valve": {
+        "timestamp_us": 10_000_000,
+        "position_ned": (-120.0, 125.0, -150.0),
+        "velocity_ned": (70.0, 0.0, 0.0),
+        "heading_deg": -4.0856,
+        "wind_speed": 5.0,
+        "wind_from_deg": 270.0,
+        "delay_on": 0.2,
+        "delay_off": 0.15,
+    },
+    "turning, full method": {
+        "timestamp_us": 20_000_000,
+        "position_ned": (-110.0, 165.0, -150.0),
+        "velocity_ned": (70.0 * math.cos(PSI), 70.0 * math.sin(PSI), 0.0),
+        "heading_deg": -20.0,
+        "rates_frd": (0.0, 0.0, 0.12),
+        "budget": 24,
+    },
+    "climbing, wind vector, ground": {
+        "timestamp_us": 123_456_789,
+        "position_ned": (-40.0, 120.0, -140.0),
+        "velocity_ned": (69.0, 3.0, -1.5),
+        "heading_deg": 1.5,
+        "wind_ned": (0.5, -3.0, 0.0),
+        "ground_down": 4.0,
+        "budget": 32,
+        "delay_off": 0.3,
+    },
+}
+
+
+def plan_of(cli_json: dict) -> dict:
+    return {**cli_json["plan"], "work": cli_json["work"]}
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_release_timing_equals_the_cli(cli, name):
+    case = CASES[name]
+    expected = plan_of(cli.json("release-timing", "--json", *cli_flags(case)))
+    got = cropdust.release_timing(**case)
+    assert got == expected
+    assert list(got) == list(expected)
+    assert type(got["open_us"]) is int and type(got["pi"]) is float
+    assert got["pi_bits"] == f"{np.float32(got['pi']).view(np.uint32):#010x}"
+
+
+def test_methods_and_valve_commands():
+    crab = cropdust.release_timing(**CASES["crosswind crab, valve"])
+    assert crab["method"] == "shortcut"
+    # open = t0 + T_i - delay_on (rounded to whole microseconds), T_i >= delay_on.
+    assert crab["T_i"] >= np.float32(0.2)
+    assert abs(crab["open_us"] - (10_000_000 + (crab["T_i"] - 0.2) * 1e6)) <= 1
+    assert abs(crab["close_us"] - (10_000_000 + (crab["T_f"] - 0.15) * 1e6)) <= 1
+    assert cropdust.release_timing(**CASES["turning, full method"])["method"] == "full"
+    assert cropdust.release_timing(**CASES["climbing, wind vector, ground"])["method"] == "full"
+
+
+def test_scenario_and_budget_equal_the_cli(cli, tmp_path):
+    f = tmp_path / "windy.toml"
+    f.write_text("parcel_budget = 48\n[wind]\nconstant = [1.0, -0.5, 0.0]\n")
+    s = cropdust.Scenario.from_file(f)
+    case = {"heading_deg": 10.0, "delay_on": 0.1}
+    expected = plan_of(cli.json("release-timing", "--json", "--scenario", f, *cli_flags(case)))
+    got = cropdust.release_timing(s, **case)
+    assert got == expected and got["work"]["parcels"] == 48
+    # The explicit budget wins over the scenario's.
+    expected = plan_of(
+        cli.json("release-timing", "--json", "--scenario", f, "--budget", "20", *cli_flags(case))
+    )
+    assert cropdust.release_timing(s, budget=20, **case) == expected
+
+
+def test_sequences_and_numpy_values_are_taken():
+    case = CASES["crosswind crab, valve"]
+    a = cropdust.release_timing(**case)
+    b = cropdust.release_timing(
+        **{
+            **case,
+            "position_ned": np.array(case["position_ned"]),
+            "velocity_ned": list(case["velocity_ned"]),
+            "heading_deg": np.float64(case["heading_deg"]),
+            "timestamp_us": np.uint64(case["timestamp_us"]),
+        }
+    )
+    assert a == b
+
+
+@pytest.mark.parametrize("name", ["crosswind crab, valve", "turning, full method"])
+def test_planner_steps_give_the_plan_of_release_timing(name):
+    case = dict(CASES[name])
+    whole = cropdust.release_timing(**case)
+    valve = {k: case.pop(k) for k in ("delay_on", "delay_off", "ground_down", "budget") if k in case}
+    for step in [1, 7, 1000]:
+        p = cropdust.Planner(**valve)
+        assert p.plan is None and p.work is None and not p.done
+        work = p.start(case)
+        assert work == whole["work"] == p.work
+        calls = 0
+        while not p.step(step):
+            calls += 1
+            assert p.evaluations == calls * step
+            assert p.best is not None and p.plan is None
+        assert p.done and p.evaluations == whole["evaluations"]
+        assert p.plan == {k: v for k, v in whole.items() if k != "work"}
+        assert p.step(5) is True and p.plan["evaluations"] == whole["evaluations"]
+    # Keywords and a mapping give the same state.
+    q = cropdust.Planner(**valve)
+    q.start(**case)
+    while not q.step(50):
+        pass
+    assert q.plan == p.plan
+
+
+def parse_ticks(path):
+    return read_csv(path)
+
+
+def assert_ticks_equal(got: dict, rows: list):
+    """`replay`'s arrays against ticks.csv, bit for bit (reals as f32)."""
+    assert list(got) == list(cropdust.TICK_COLUMNS) == list(rows[0])
+    n = len(rows)
+    for name, a in got.items():
+        assert len(a) == n, name
+    for i, r in enumerate(rows):
+        assert got["timestamp_us"][i] == int(r["timestamp_us"])
+        assert got["started"][i] == (r["started"] == "1")
+        assert got["done"][i] == (r["done"] == "1")
+        assert got["evaluations"][i] == int(r["evaluations"])
+        assert got["method"][i] == r["method"]
+        for k in ["open_us", "close_us", "targets_hit"]:
+            assert got[k][i] == (int(r[k]) if r[k] else 0), (i, k)
+        for k in ["T_i", "T_f", "pi", "start_n", "start_e", "end_n", "end_e"]:
+            x = got[k][i]
+            if r[k] == "":
+                assert math.isnan(x), (i, k)
+            else:
+                want = np.float32(r[k])
+                assert np.float32(x).view(np.uint32) == want.view(np.uint32), (i, k, x, r[k])
+                assert x == float(want), (i, k)
+
+
+@pytest.mark.parametrize("log", LOGS)
+@pytest.mark.parametrize("per_tick", [10, 3])
+def test_replay_equals_the_cli(cli, tmp_path, log, per_tick):
+    out = tmp_path / "out"
+    cli.ok("replay", EXAMPLES / log, "--evals-per-tick", per_tick, "--out", out)
+    rows = parse_ticks(out / "ticks.csv")
+    got = cropdust.replay(EXAMPLES / log, per_tick)
+    assert_ticks_equal(got, rows)
+    assert got["done"].any() and got["started"][0]
+    assert got["timestamp_us"].dtype == np.uint64 and got["T_i"].dtype == np.float64
+    # The same log as an array, as rows and as columns.
+    table = np.loadtxt(EXAMPLES / log, delimiter=",", skiprows=1)
+    for same in [
+        cropdust.replay(table, per_tick),
+        cropdust.replay(table.tolist(), evals_per_tick=per_tick),
+        cropdust.replay({c: table[:, j] for j, c in enumerate(cropdust.LOG_COLUMNS)}, per_tick),
+        cropdust.replay(
+            np.genfromtxt(EXAMPLES / log, delimiter=",", names=True, dtype=None), per_tick
+        ),
+    ]:
+        for k in got:
+            assert np.array_equal(got[k], same[k], equal_nan=True), k
+
+
+def test_replay_options_equal_the_cli(cli, tmp_path):
+    out = tmp_path / "out"
+    cli.ok(
+        "replay", EXAMPLES / "straight_crosswind.csv", "--delay-on", "0.25", "--delay-off",
+        "0.1", "--ground-down", "2.5", "--evals-per-tick", "20", "--out", out,
+    )
+    got = cropdust.replay(
+        str(EXAMPLES / "straight_crosswind.csv"), 20, delay_on=0.25, delay_off=0.1,
+        ground_down=2.5,
+    )
+    assert_ticks_equal(got, parse_ticks(out / "ticks.csv"))
+
+
+@pytest.mark.parametrize("log", LOGS)
+def test_a_planner_loop_is_the_replay(log):
+    """What a Python simulation loop does with Planner: replay's ticks, bit for bit."""
+    per_tick = 10
+    want = cropdust.replay(EXAMPLES / log, per_tick)
+    p = cropdust.Planner()
+    searching = False
+    for i, r in enumerate(read_csv(EXAMPLES / log)):
+        f = {k: float(v) for k, v in r.items()}
+        started = not searching
+        if started:
+            p.start(
+                timestamp_us=int(r["timestamp_us"]),
+                position_ned=(f["n"], f["e"], f["d"]),
+                velocity_ned=(f["vn"], f["ve"], f["vd"]),
+                heading_deg=f["heading_deg"],
+                rates_frd=(f["p"], f["q"], f["r"]),
+                wind_ned=(f["wind_n"], f["wind_e"], f["wind_d"]),
+            )
+        before = p.evaluations
+        done = p.step(per_tick)
+        searching = not done
+        assert started == want["started"][i] and done == want["done"][i]
+        assert p.evaluations - before == want["evaluations"][i]
+        plan = p.plan
+        if plan is None:
+            assert want["method"][i] == ""
+        else:
+            assert plan["open_us"] == want["open_us"][i] and plan["pi"] == want["pi"][i]
+            assert plan["T_i"] == want["T_i"][i] and plan["T_f"] == want["T_f"][i]
+            assert plan["start_ned"][:2] == [want["start_n"][i], want["start_e"][i]]
+
+
+def one_line_error(f, *args, match, **kw):
+    with pytest.raises(cropdust.Error) as e:
+        f(*args, **kw)
+    msg = str(e.value)
+    assert "\n" not in msg, msg
+    assert match in msg, msg
+    return msg
+
+
+STATE_ERRORS = [
+    ({"position_ned": (0.0, float("nan"), -10.0)}, "position_ned[1] = nan: not a finite number"),
+    ({"heading_deg": float("inf")}, "heading_deg = inf: not a finite number"),
+    ({"heading_deg": "north"}, "heading_deg = 'north': not a number"),
+    ({"rates_frd": (0.0, 0.0)}, "rates_frd = (0.0, 0.0): expected three numbers"),
+    ({"velocity_ned": np.zeros((2, 3))}, "velocity_ned = "),
+    ({"velocity_ned": "70,0,0"}, "expected three numbers"),
+    ({"wind_ned": [1.0, None, 0.0]}, "wind_ned[1] = None: not a number"),
+    ({"position_ned": (0.0, 0.0, 5.0)}, "position_ned: down = 5 is below the ground"),
+    ({"position_ned": (0.0, 0.0, -1.0), "ground_down": -2.0}, "below the ground (ground_down = -2)"),
+    ({"ground_down": float("nan")}, "ground_down = nan: not a finite number"),
+    ({"timestamp_us": -1}, "timestamp_us = -1: a timestamp is a whole number"),
+    ({"timestamp_us": 1.5e6}, "timestamp_us = 1500000.0: a timestamp is a whole number"),
+    ({"timestamp_us": 2**64}, "timestamp_us = 18446744073709551616"),
+    ({"wind_speed": 3.0}, "wind_speed and wind_from_deg go together"),
+    ({"wind_ned": (1, 0, 0), "wind_speed": 3.0, "wind_from_deg": 0}, "give the wind one way"),
+    ({"wind_speed": -3.0, "wind_from_deg": 0}, "wind_speed = -3.0: a speed must not be negative"),
+    ({"velocity_ned": (-70.0, 0.0, 0.0)}, "velocity_ned is beyond the planner's limits"),
+    ({"velocity_ned": (70.0, 0.0, 80.0)}, "velocity_ned is beyond the planner's limits"),
+    ({"position_ned": (1e300, 0.0, -100.0)}, "position.n is not a finite number"),
+]
+
+PASS_ERRORS = [
+    ({"delay_on": 2.5}, "delay_on = 2.5: the valve must open before the pass ends (T = 2.5 s)"),
+    ({"delay_off": 3.0}, "delay_off = 3.0: longer than the pass (T = 2.5 s)"),
+    ({"delay_on": -0.1}, "delay_on = -0.1: a valve delay is a number of seconds >= 0"),
+    ({"delay_off": float("nan")}, "delay_off = nan: not a finite number"),
+    ({"budget": 0}, "budget = 0: the parcel budget must be at least 1"),
+    ({"budget": 2**32}, "budget = 4294967296: the parcel budget is a whole number"),
+    ({"budget": 3.5}, "budget = 3.5: the parcel budget is a whole number"),
+]
+
+
+@pytest.mark.parametrize("kw,match", STATE_ERRORS + PASS_ERRORS)
+def test_release_timing_errors_name_the_input(kw, match):
+    one_line_error(cropdust.release_timing, match=match, **kw)
+
+
+@pytest.mark.parametrize("kw,match", STATE_ERRORS)
+def test_planner_start_errors_name_the_input(kw, match):
+    if match.startswith("ground_down"):
+        return  # a planner's ground is its constructor's (tested below)
+    kw = dict(kw)
+    p = cropdust.Planner(ground_down=kw.pop("ground_down", 0.0))
+    one_line_error(p.start, kw, match=match)
+    assert p.work is None and p.plan is None
+
+
+GROUND_ERRORS = [
+    ({"ground_down": "x"}, "ground_down = 'x': not a number"),
+    ({"ground_down": float("nan")}, "ground_down = nan: not a finite number"),
+]
+
+
+@pytest.mark.parametrize("kw,match", PASS_ERRORS + GROUND_ERRORS)
+def test_planner_constructor_errors(kw, match):
+    one_line_error(cropdust.Planner, match=match, **kw)
+
+
+def test_planner_misuse():
+    p = cropdust.Planner()
+    one_line_error(p.step, 5, match="no search started")
+    p.start(timestamp_us=5_000_000)
+    one_line_error(p.step, 0, match="max_evaluations = 0")
+    one_line_error(p.step, -1, match="max_evaluations = -1")
+    one_line_error(p.start, {"speed": 3}, match='unknown key "speed"')
+    one_line_error(p.start, [1, 2, 3], match="expected a mapping")
+    while not p.step(100):
+        pass
+    one_line_error(p.start, timestamp_us=4_000_000, match="before the last plan's (5000000)")
+    p.start(timestamp_us=4_000_000, warm=False)
+    assert not p.done and p.plan["t0_us"] == 5_000_000
+    assert "search at 0 of" in repr(p)
+
+
+def test_replay_errors(tmp_path):
+    good = np.loadtxt(EXAMPLES / "turning.csv", delimiter=",", skiprows=1)
+    one_line_error(cropdust.replay, good[:, :13], match="shape (n, 14)")
+    one_line_error(cropdust.replay, good[0], match="shape (n, 14)")
+    one_line_error(cropdust.replay, good[:0], match="log: no rows")
+    one_line_error(cropdust.replay, [["a"] * 14], match="expected numbers")
+    bad = good.copy()
+    bad[0, 7] = np.nan
+    one_line_error(cropdust.replay, bad, match="log: row 1: heading is not a finite number")
+    bad = good.copy()
+    bad[5, 0] = bad[4, 0] - 1
+    one_line_error(cropdust.replay, bad, match="log row 6: timestamp_us")
+    bad = good.copy()
+    bad[2, 0] = 1.5
+    one_line_error(cropdust.replay, bad, match="log row 3: timestamp_us = 1.5")
+    bad = good.copy()
+    bad[0, 3] = 10.0
+    one_line_error(cropdust.replay, bad, match="log: row 1: position.d is out of range")
+    cols = {c: good[:, j] for j, c in enumerate(cropdust.LOG_COLUMNS)}
+    one_line_error(cropdust.replay, {**cols, "speed": good[:, 0]}, match='unknown column "speed"')
+    del cols["wind_d"]
+    one_line_error(cropdust.replay, cols, match='no column "wind_d"')
+    cols["wind_d"] = good[:3, 0]
+    one_line_error(cropdust.replay, cols, match='log column "wind_d": shape [3]')
+    one_line_error(cropdust.replay, good, 0, match="evals_per_tick = 0")
+    one_line_error(cropdust.replay, good, delay_on=5.0, match="delay_on = 5.0")
+    one_line_error(cropdust.replay, tmp_path / "missing.csv", match="missing.csv")
+    f = tmp_path / "short.csv"
+    f.write_text("timestamp_us,n,e\n1,2,3\n")
+    one_line_error(cropdust.replay, f, match="short.csv: row 1")
+    # The CLI's message for the same file.
+    f.write_text((EXAMPLES / "turning.csv").read_text().replace("-150.0000", "nan", 1))
+    one_line_error(cropdust.replay, f, match="row 1: position.d is not a finite number")

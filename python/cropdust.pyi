@@ -1,8 +1,8 @@
 """cropdust: plans aerial releases of water and agricultural chemicals (MODEL.md).
 
 Scenarios (``Scenario``), one evaluation (``evaluate``, ``landings``), many in parallel
-(``evaluate_many``) and the genetic algorithm (``optimize``), with the bits of the ``cropdust``
-command. Invalid input raises ``cropdust.Error`` with the CLI's message.
+(``evaluate_many``), the genetic algorithm (``optimize``) and the on-board planner of MODEL.md 11
+(``release_timing``, ``replay``, ``Planner``), with the bits of the ``cropdust`` command. Invalid input raises ``cropdust.Error`` with the CLI's message.
 """
 
 import os
@@ -25,6 +25,13 @@ LANDING_COLUMNS: Final[tuple[str, ...]]
 
 FATES: Final[tuple[str, ...]]
 """How a parcel's flight ends: "landed", "lost", "truncated", "step_limited"."""
+
+LOG_COLUMNS: Final[tuple[str, ...]]
+"""The columns of a flight log (``replay``; host/FORMATS.md): timestamp_us, n, e, d, vn, ve,
+vd, heading_deg, p, q, r, wind_n, wind_e, wind_d."""
+
+TICK_COLUMNS: Final[tuple[str, ...]]
+"""The keys of ``replay``'s arrays (the columns of ``cropdust replay``'s ticks.csv)."""
 
 Precision = Literal["f32", "f64"]
 """``"f32"``: the production precision; ``"f64"``: the cross-check precision."""
@@ -128,6 +135,82 @@ class OptimizeResult(TypedDict):
     threads: int
     stopped_early: bool
 
+class Work(TypedDict):
+    """A decision's worst-case work, known before its search starts: the ``work`` object of
+    ``cropdust release-timing --json``."""
+
+    units: int
+    windows: int
+    parcels: int
+    parcels_integrated: int
+    hit_tests: int
+    parcel_steps_bound: int
+
+class Plan(TypedDict):
+    """A finished search's valve commands and prediction (MODEL.md 11): the ``plan`` object of
+    ``cropdust release-timing --json``. Times in microseconds on the flight stack's clock,
+    ``T_i``/``T_f`` in seconds after ``t0_us``, positions NED (m)."""
+
+    t0_us: int
+    open_us: int
+    close_us: int
+    T_i: float
+    T_f: float
+    start_distance_m: float
+    end_distance_m: float
+    start_ned: list[float]
+    end_ned: list[float]
+    pi: float
+    pi_bits: str
+    targets_hit: int
+    parcels_on_target: int
+    parcels_released: int
+    method: Literal["shortcut", "full"]
+    evaluations: int
+    steps: int
+
+class ReleaseTiming(Plan):
+    """What ``release_timing`` returns: the plan and the search's worst-case work."""
+
+    work: Work
+
+class Ticks(TypedDict):
+    """One row per log row: the columns of ``cropdust replay``'s ticks.csv. The plan columns
+    are the commands in force; before the first search finishes ``method`` is ``""``, the
+    integers 0 and the reals NaN."""
+
+    timestamp_us: npt.NDArray[np.uint64]
+    started: npt.NDArray[np.bool_]
+    done: npt.NDArray[np.bool_]
+    evaluations: npt.NDArray[np.uint32]
+    method: npt.NDArray[np.str_]
+    open_us: npt.NDArray[np.uint64]
+    close_us: npt.NDArray[np.uint64]
+    T_i: npt.NDArray[np.float64]
+    T_f: npt.NDArray[np.float64]
+    pi: npt.NDArray[np.float64]
+    targets_hit: npt.NDArray[np.uint32]
+    start_n: npt.NDArray[np.float64]
+    start_e: npt.NDArray[np.float64]
+    end_n: npt.NDArray[np.float64]
+    end_e: npt.NDArray[np.float64]
+
+Vec3 = Union[Sequence[float], npt.NDArray[np.floating[Any]]]
+"""Three numbers: a tuple, list or NumPy array."""
+
+class FlightState(TypedDict, total=False):
+    """A flight-stack state (MODEL.md 11), as ``Planner.start`` takes it; ``release_timing``'s
+    keywords of the same names. Defaults: the built-in pass flown north."""
+
+    timestamp_us: int
+    position_ned: Vec3
+    velocity_ned: Vec3
+    heading_deg: float
+    rates_frd: Vec3
+    wind_ned: Vec3
+    wind_speed: float
+    wind_from_deg: float
+
 class Scenario:
     """A scenario: the physics, wind, target field, cost weights, integrator and horizon that
     designs are evaluated on (MODEL.md 1-7; TOML keys in host/FORMATS.md).
@@ -229,3 +312,84 @@ def optimize(
     the same bits for any ``threads``, 0: one per core). ``callback`` runs after each
     generation; an exception it raises stops the run and propagates, except
     ``StopOptimization``, which returns the result so far."""
+
+def release_timing(
+    scenario: Optional[Scenario] = None,
+    /,
+    *,
+    timestamp_us: int = 0,
+    position_ned: Vec3 = (-40.0, 125.0, -150.0),
+    velocity_ned: Vec3 = (70.0, 0.0, 0.0),
+    heading_deg: float = 0.0,
+    rates_frd: Vec3 = (0.0, 0.0, 0.0),
+    wind_ned: Optional[Vec3] = None,
+    wind_speed: Optional[float] = None,
+    wind_from_deg: Optional[float] = None,
+    delay_on: float = 0.0,
+    delay_off: float = 0.0,
+    ground_down: float = 0.0,
+    budget: Optional[int] = None,
+) -> ReleaseTiming:
+    """The on-board release-window decision from a flight-stack state (MODEL.md 11): the
+    ``plan`` and ``work`` of ``cropdust release-timing --json`` with the same options, the same
+    bits. The wind is ``wind_ned`` (blowing to) or ``wind_speed`` with ``wind_from_deg`` (a
+    meteorological report). ``budget``: the parcel budget (default: the scenario's, else 96).
+    Raises ``Error`` naming the argument (not finite, below the ground, delays longer than the
+    pass, wrong shapes)."""
+
+def replay(
+    log: Union[str, os.PathLike[str], npt.ArrayLike, Mapping[str, npt.ArrayLike]],
+    evals_per_tick: int = 10,
+    *,
+    scenario: Optional[Scenario] = None,
+    delay_on: float = 0.0,
+    delay_off: float = 0.0,
+    ground_down: float = 0.0,
+) -> Ticks:
+    """Re-plans a flight log tick by tick (``cropdust replay``, the same bits): a CSV path, an
+    ``(n, 14)`` array or rows in ``LOG_COLUMNS`` order, or a mapping of those columns (or a
+    structured array with those fields). At most ``evals_per_tick`` units of work per row."""
+
+class Planner:
+    """The on-board planner as a bounded-step search (MODEL.md 11): ``start(state)``, then
+    ``step(n)`` until it returns ``True``; ``plan`` is the last finished plan. Any split of the
+    steps gives ``release_timing``'s plan; ``warm=True`` starts from the last plan's window
+    shifted by the elapsed time, as ``cropdust replay`` re-plans."""
+
+    def __init__(
+        self,
+        scenario: Optional[Scenario] = None,
+        /,
+        *,
+        delay_on: float = 0.0,
+        delay_off: float = 0.0,
+        ground_down: float = 0.0,
+        budget: Optional[int] = None,
+    ) -> None: ...
+    def start(
+        self,
+        state: Optional[FlightState] = None,
+        /,
+        *,
+        warm: bool = True,
+        **fields: Any,
+    ) -> Work:
+        """Starts a new search from a state (a mapping and/or keywords; keywords win),
+        dropping one in progress. Returns its worst-case work."""
+    def step(self, max_evaluations: int) -> bool:
+        """At most ``max_evaluations`` (>= 1) units of work; ``True`` when the search is done."""
+    @property
+    def plan(self) -> Optional[Plan]:
+        """The last finished plan, or ``None``."""
+    @property
+    def done(self) -> bool:
+        """``True`` when a search was started and is done."""
+    @property
+    def evaluations(self) -> int:
+        """Units of work the current search has done."""
+    @property
+    def best(self) -> Optional[dict[str, float]]:
+        """The current search's best window so far: ``T_i``, ``T_f``, ``pi``."""
+    @property
+    def work(self) -> Optional[Work]:
+        """The current search's worst-case work."""

@@ -565,7 +565,10 @@ trait OneDesign {
     /// The computation's result in precision `R`.
     type Out<R: Prec>: Send;
     /// Evaluates `d` on `ev`.
-    fn compute<R: Prec>(ev: &mut HostEvaluator<R>, d: &Design<f64>) -> Result<Self::Out<R>, CliError>;
+    fn compute<R: Prec>(
+        ev: &mut HostEvaluator<R>,
+        d: &Design<f64>,
+    ) -> Result<Self::Out<R>, CliError>;
     /// The result as Python.
     fn to_py<'py, R: Prec>(py: Python<'py>, out: &Self::Out<R>) -> PyResult<Bound<'py, PyDict>>;
 }
@@ -575,7 +578,10 @@ struct OutcomeJob;
 
 impl OneDesign for OutcomeJob {
     type Out<R: Prec> = Outcome<R>;
-    fn compute<R: Prec>(ev: &mut HostEvaluator<R>, d: &Design<f64>) -> Result<Outcome<R>, CliError> {
+    fn compute<R: Prec>(
+        ev: &mut HostEvaluator<R>,
+        d: &Design<f64>,
+    ) -> Result<Outcome<R>, CliError> {
         evaluation::evaluate(ev, d)
     }
     fn to_py<'py, R: Prec>(py: Python<'py>, out: &Outcome<R>) -> PyResult<Bound<'py, PyDict>> {

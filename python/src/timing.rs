@@ -37,6 +37,19 @@ fn repr(v: &Bound<'_, PyAny>) -> String {
     r.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
+/// A number as Python prints it (`5.0`, `nan`, `inf`), for messages about Python values.
+fn py_float(x: f64) -> String {
+    if x.is_nan() {
+        "nan".into()
+    } else if x.is_infinite() {
+        if x > 0.0 { "inf".into() } else { "-inf".into() }
+    } else if x.fract() == 0.0 && x.abs() < 1e16 {
+        format!("{x:.1}")
+    } else {
+        format!("{x:?}")
+    }
+}
+
 /// A finite number (`int`, `float`, NumPy scalar; not `bool` or `str`) named `name`.
 fn number(v: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
     if v.is_instance_of::<PyBool>() || v.is_instance_of::<PyString>() {
@@ -46,7 +59,10 @@ fn number(v: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
         .extract()
         .map_err(|_| input_err(format!("{name} = {}: not a number", repr(v))))?;
     if !x.is_finite() {
-        return Err(input_err(format!("{name} = {x}: not a finite number")));
+        return Err(input_err(format!(
+            "{name} = {}: not a finite number",
+            py_float(x)
+        )));
     }
     Ok(x)
 }
@@ -87,6 +103,9 @@ fn whole(v: &Bound<'_, PyAny>, name: &str, what: &str, max: u64) -> PyResult<u64
     let x: i128 = v.extract().map_err(|_| bad())?;
     u64::try_from(x).ok().filter(|x| *x <= max).ok_or_else(bad)
 }
+
+/// A scenario's explicit target points (field frame), if it lists them.
+type Points = Option<Vec<[f32; 2]>>;
 
 /// An optional argument given and not `None`.
 fn given<'a, 'py>(v: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'py, PyAny>> {
@@ -153,7 +172,12 @@ impl StateIn {
         let v3 = |v: Option<&Bound<'_, PyAny>>, name: &str, what: &str, default: [f64; 3]| {
             given(v).map_or(Ok(default), |v| vec3(v, name, what))
         };
-        let position = v3(position_ned, "position_ned", "north, east, down, m", DEFAULT_POSITION)?;
+        let position = v3(
+            position_ned,
+            "position_ned",
+            "north, east, down, m",
+            DEFAULT_POSITION,
+        )?;
         let velocity = v3(
             velocity_ned,
             "velocity_ned",
@@ -169,7 +193,8 @@ impl StateIn {
                 let s = number(s, "wind_speed")?;
                 if s < 0.0 {
                     return Err(input_err(format!(
-                        "wind_speed = {s}: a speed must not be negative"
+                        "wind_speed = {}: a speed must not be negative",
+                        py_float(s)
                     )));
                 }
                 WindIn::Report(s, number(f, "wind_from_deg")?)
@@ -313,7 +338,8 @@ fn delay(v: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<f64> {
     let x = number(v, name)?;
     if x < 0.0 {
         return Err(input_err(format!(
-            "{name} = {x}: a valve delay is a number of seconds >= 0"
+            "{name} = {}: a valve delay is a number of seconds >= 0",
+            py_float(x)
         )));
     }
     Ok(x)
@@ -328,22 +354,26 @@ fn flight_base(
     delay_on: f64,
     delay_off: f64,
     budget: Option<&Bound<'_, PyAny>>,
-) -> PyResult<(Pass<f32>, Option<Vec<[f32; 2]>>)> {
+) -> PyResult<(Pass<f32>, Points)> {
     let (mut base, points, _) = base_pass_of(scenario.map(|s| &s.get().h));
     if let Some(b) = budget.filter(|b| !b.is_none()) {
-        base.scenario.parcel_budget = Some(whole(
-            b,
-            "budget",
-            "the parcel budget is a whole number from 1 to 4294967295",
-            u64::from(u32::MAX),
-        )
-        .and_then(|b| {
-            if b == 0 {
-                Err(input_err("budget = 0: the parcel budget must be at least 1"))
-            } else {
-                Ok(b as u32)
-            }
-        })?);
+        base.scenario.parcel_budget = Some(
+            whole(
+                b,
+                "budget",
+                "the parcel budget is a whole number from 1 to 4294967295",
+                u64::from(u32::MAX),
+            )
+            .and_then(|b| {
+                if b == 0 {
+                    Err(input_err(
+                        "budget = 0: the parcel budget must be at least 1",
+                    ))
+                } else {
+                    Ok(b as u32)
+                }
+            })?,
+        );
     }
     base.valve = FlightArgs {
         delay_on: Some(delay_on),
@@ -355,12 +385,14 @@ fn flight_base(
     let t = base.scenario.t_total;
     if base.valve.delay_on >= t {
         return Err(input_err(format!(
-            "delay_on = {delay_on}: the valve must open before the pass ends (T = {t} s)"
+            "delay_on = {}: the valve must open before the pass ends (T = {t} s)",
+            py_float(delay_on)
         )));
     }
     if base.valve.delay_off > t {
         return Err(input_err(format!(
-            "delay_off = {delay_off}: longer than the pass (T = {t} s)"
+            "delay_off = {}: longer than the pass (T = {t} s)",
+            py_float(delay_off)
         )));
     }
     // A flight stack's ground velocity and yaw rate describe an arc: the velocity turns with
@@ -370,7 +402,7 @@ fn flight_base(
 }
 
 /// A host planner with its field laid out for `pass` (the scenario's points, else its disk).
-fn planner_for(pass: &Pass<f32>, points: &Option<Vec<[f32; 2]>>) -> Result<Box<Host>, CliError> {
+fn planner_for(pass: &Pass<f32>, points: &Points) -> Result<Box<Host>, CliError> {
     let mut planner = Box::new(Host::EMPTY);
     match points {
         Some(p) => planner.init_with_targets(pass, p)?,
@@ -649,7 +681,11 @@ impl PyPlanner {
         let what = match &self.running {
             None => "no search".to_string(),
             Some(r) if r.state.is_done() => "search done".to_string(),
-            Some(r) => format!("search at {} of {} units", r.state.evaluations(), r.work.units),
+            Some(r) => format!(
+                "search at {} of {} units",
+                r.state.evaluations(),
+                r.work.units
+            ),
         };
         format!(
             "<cropdust.Planner: {what}, {} plan>",
@@ -694,7 +730,10 @@ fn cell_timestamp(v: &Bound<'_, PyAny>, at: &str) -> PyResult<u64> {
 
 fn cell_number(v: &Bound<'_, PyAny>, at: &str, name: &str) -> PyResult<f64> {
     if v.is_instance_of::<PyBool>() || v.is_instance_of::<PyString>() {
-        return Err(input_err(format!("{at}: {name} = {}: not a number", repr(v))));
+        return Err(input_err(format!(
+            "{at}: {name} = {}: not a number",
+            repr(v)
+        )));
     }
     v.extract()
         .map_err(|_| input_err(format!("{at}: {name} = {}: not a number", repr(v))))
@@ -966,10 +1005,7 @@ pub fn replay<'py>(
 /// Registers the planner's functions, class and column names in the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
-    m.add(
-        "LOG_COLUMNS",
-        pyo3::types::PyTuple::new(py, log_columns())?,
-    )?;
+    m.add("LOG_COLUMNS", pyo3::types::PyTuple::new(py, log_columns())?)?;
     m.add(
         "TICK_COLUMNS",
         pyo3::types::PyTuple::new(py, tick_columns())?,

@@ -39,7 +39,7 @@ def cli_flags(case: dict) -> list:
             text = str(v)
         else:
             text = repr(float(v))
-        out += [names[k], text]
+        out.append(f"{names[k]}={text}")
     return out
 
 
@@ -106,7 +106,7 @@ def test_methods_and_valve_commands():
 
 def test_scenario_and_budget_equal_the_cli(cli, tmp_path):
     f = tmp_path / "windy.toml"
-    f.write_text("parcel_budget = 48\n[wind]\nconstant = [1.0, -0.5, 0.0]\n")
+    f.write_text("parcel_budget = 48\n[wind]\nx = 1.0\ny = -0.5\n")
     s = cropdust.Scenario.from_file(f)
     case = {"heading_deg": 10.0, "delay_on": 0.1}
     expected = plan_of(cli.json("release-timing", "--json", "--scenario", f, *cli_flags(case)))
@@ -114,7 +114,7 @@ def test_scenario_and_budget_equal_the_cli(cli, tmp_path):
     assert got == expected and got["work"]["parcels"] == 48
     # The explicit budget wins over the scenario's.
     expected = plan_of(
-        cli.json("release-timing", "--json", "--scenario", f, "--budget", "20", *cli_flags(case))
+        cli.json("release-timing", "--json", "--scenario", f, "--budget=20", *cli_flags(case))
     )
     assert cropdust.release_timing(s, budget=20, **case) == expected
 
@@ -148,8 +148,9 @@ def test_planner_steps_give_the_plan_of_release_timing(name):
         while not p.step(step):
             calls += 1
             assert p.evaluations == calls * step
-            assert p.best is not None and p.plan is None
+            assert p.plan is None
         assert p.done and p.evaluations == whole["evaluations"]
+        assert p.best["T_i"] == whole["T_i"] and p.best["T_f"] == whole["T_f"]
         assert p.plan == {k: v for k, v in whole.items() if k != "work"}
         assert p.step(5) is True and p.plan["evaluations"] == whole["evaluations"]
     # Keywords and a mapping give the same state.
@@ -209,7 +210,8 @@ def test_replay_equals_the_cli(cli, tmp_path, log, per_tick):
         ),
     ]:
         for k in got:
-            assert np.array_equal(got[k], same[k], equal_nan=True), k
+            nan = got[k].dtype.kind == "f"
+            assert np.array_equal(got[k], same[k], equal_nan=nan), k
 
 
 def test_replay_options_equal_the_cli(cli, tmp_path):

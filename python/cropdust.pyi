@@ -348,7 +348,9 @@ def replay(
 ) -> Ticks:
     """Re-plans a flight log tick by tick (``cropdust replay``, the same bits): a CSV path, an
     ``(n, 14)`` array or rows in ``LOG_COLUMNS`` order, or a mapping of those columns (or a
-    structured array with those fields). At most ``evals_per_tick`` units of work per row."""
+    structured array with those fields). At most ``evals_per_tick`` units of work per row. A
+    row's state is checked only when a search starts from it (rows that arrive while a search
+    runs are not used), as in ``cropdust replay``."""
 
 class Planner:
     """The on-board planner as a bounded-step search (MODEL.md 11): ``start(state)``, then

@@ -904,6 +904,10 @@ fn method_text(p: &Option<Plan<f32>>) -> PyFixedUnicode<METHOD_LEN> {
 /// warm-started from the last plan, and every row resumes it for at most ``evals_per_tick``
 /// units of work.
 ///
+/// As in ``cropdust replay``, a row's state is converted (and checked: finite, above the
+/// ground) only when a search starts from it; the rows that arrive while a search runs are
+/// read but not used, so a bad value there raises nothing.
+///
 /// ``log``: a CSV file (path; host/FORMATS.md), an ``(n, 14)`` array or a sequence of rows in
 /// the columns of ``cropdust.LOG_COLUMNS`` (``timestamp_us, n, e, d, vn, ve, vd, heading_deg,
 /// p, q, r, wind_n, wind_e, wind_d``), or a mapping of those columns (or a NumPy structured

@@ -377,3 +377,39 @@ def test_replay_errors(tmp_path):
     # The CLI's message for the same file.
     f.write_text((EXAMPLES / "turning.csv").read_text().replace("-150.0000", "nan", 1))
     one_line_error(cropdust.replay, f, match="row 1: position.d is not a finite number")
+
+
+def test_scenario_limits_are_errors(cli, tmp_path):
+    big = tmp_path / "big.toml"
+    big.write_text("[targets]\ncount = 5000\n")
+    s = cropdust.Scenario.from_file(big)
+    expected = cli.error("release-timing", "--scenario", big, "--heading=3")
+    for f in [lambda: cropdust.release_timing(s, heading_deg=3.0), lambda: cropdust.Planner(s)]:
+        with pytest.raises(cropdust.Error) as e:
+            f()
+        assert str(e.value) == expected == "5000 targets exceed the capacity of 1024"
+    # The pass's T comes from the scenario: delays are checked against it.
+    short = tmp_path / "short.toml"
+    short.write_text("T = 0.5\n")
+    s = cropdust.Scenario.from_file(short)
+    r = cropdust.release_timing(s, delay_on=0.4, delay_off=0.5, heading_deg=0.0)
+    assert r["T_i"] >= np.float32(0.4) and r["T_f"] <= np.float32(0.5)
+    assert r == plan_of(
+        cli.json("release-timing", "--json", "--scenario", short, "--delay-on=0.4",
+                 "--delay-off=0.5", "--heading=0")
+    )
+    one_line_error(cropdust.release_timing, s, delay_on=0.5, match="(T = 0.5 s)")
+    one_line_error(cropdust.Planner, s, delay_off=0.6, match="delay_off = 0.6: longer")
+
+
+def test_threads_give_the_same_plans():
+    from concurrent.futures import ThreadPoolExecutor
+
+    case = CASES["turning, full method"]
+    first = cropdust.release_timing(**case)
+    with ThreadPoolExecutor(4) as ex:
+        outs = list(ex.map(lambda _: cropdust.release_timing(**case), range(4)))
+        ticks = list(ex.map(lambda _: cropdust.replay(EXAMPLES / "turning.csv"), range(3)))
+    assert all(o == first for o in outs)
+    for t in ticks[1:]:
+        assert all(np.array_equal(t[k], ticks[0][k], equal_nan=t[k].dtype.kind == "f") for k in t)

@@ -326,6 +326,10 @@ fn pass_err(ctx: &str, e: CoreError) -> PyErr {
         CoreError::OutOfRange("position.d") => input_err(format!(
             "{ctx}: position_ned is below the ground (down > ground_down)"
         )),
+        CoreError::OutOfRange("timestamp_us") => input_err(format!(
+            "{ctx}: timestamp_us: the valve commands (t0 + T_i - delay_on and t0 + T_f - \
+             delay_off, microseconds) do not fit in 64 bits"
+        )),
         e => input_err(format!("{ctx}: {e}")),
     }
 }
@@ -485,19 +489,24 @@ pub fn release_timing<'py>(
         .map_err(|e| pass_err("release_timing: flight state", e))?;
     pass.validate(HOST_GENES)
         .map_err(|e| pass_err("release_timing", e))?;
-    let (plan, w) = py
-        .detach(|| -> Result<(Plan<f32>, Work), CliError> {
-            let mut planner = planner_for(&pass, &points)?;
-            let w = work(&pass, HOST_GENES)?;
-            let mut fan = vec![[0.0_f32; 2]; w.parcels as usize];
-            let mut st = SearchState::<f32, HOST_GENES>::new(&pass, fs.timestamp_us, None)?;
-            while !planner.step_with(&mut st, &mut fan, u32::MAX)?.done {}
-            let p = *st
-                .plan()
-                .ok_or_else(|| CliError::failed("release_timing: the search made no plan"))?;
-            Ok((p, w))
-        })
-        .map_err(py_err)?;
+    let (plan, w) = py.detach(|| -> PyResult<(Plan<f32>, Work)> {
+        let planner = planner_for(&pass, &points).map_err(py_err);
+        let mut planner = planner?;
+        let core = |e| pass_err("release_timing", e);
+        let w = work(&pass, HOST_GENES).map_err(core)?;
+        let mut fan = vec![[0.0_f32; 2]; w.parcels as usize];
+        let mut st =
+            SearchState::<f32, HOST_GENES>::new(&pass, fs.timestamp_us, None).map_err(core)?;
+        while !planner
+            .step_with(&mut st, &mut fan, u32::MAX)
+            .map_err(core)?
+            .done
+        {}
+        let p = *st
+            .plan()
+            .ok_or_else(|| py_err(CliError::failed("release_timing: the search made no plan")))?;
+        Ok((p, w))
+    })?;
     let d = plan_dict(py, &plan)?.cast_into::<PyDict>()?;
     d.set_item("work", py_json(py, &work_json(&w))?)?;
     Ok(d)

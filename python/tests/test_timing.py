@@ -283,6 +283,7 @@ STATE_ERRORS = [
     ({"timestamp_us": -1}, "timestamp_us = -1: a timestamp is a whole number"),
     ({"timestamp_us": 1.5e6}, "timestamp_us = 1500000.0: a timestamp is a whole number"),
     ({"timestamp_us": 2**64}, "timestamp_us = 18446744073709551616"),
+    ({"timestamp_us": 2**64 - 1_000_000}, "timestamp_us: the valve commands"),
     ({"wind_speed": 3.0}, "wind_speed and wind_from_deg go together"),
     ({"wind_ned": (1, 0, 0), "wind_speed": 3.0, "wind_from_deg": 0}, "give the wind one way"),
     ({"wind_speed": -3.0, "wind_from_deg": 0}, "wind_speed = -3.0: a speed must not be negative"),
@@ -313,6 +314,17 @@ def test_planner_start_errors_name_the_input(kw, match):
         return  # a planner's ground is its constructor's (tested below)
     kw = dict(kw)
     p = cropdust.Planner(ground_down=kw.pop("ground_down", 0.0))
+    if "valve commands" in match:
+        # Known only when the plan is made: the last step raises.
+        p.start(kw)
+
+        def run():
+            while not p.step(7):
+                pass
+
+        one_line_error(run, match="Planner.step: " + match)
+        assert p.plan is None
+        return
     one_line_error(p.start, kw, match=match)
     assert p.work is None and p.plan is None
 

@@ -841,10 +841,13 @@ mod tests {
         assert_eq!(pass.bounds(), [(0.35, 2.5); 2]);
     }
 
+    /// A change to a pass.
+    type Edit = fn(&mut Pass<f32>);
+
     #[test]
     fn new_errors_are_reached() {
         let base = Pass::<f32>::builtin();
-        let cases: [(fn(&mut Pass<f32>), Error); 6] = [
+        let cases: [(Edit, Error); 8] = [
             (
                 |p| p.valve.delay_on = 2.5,
                 Error::OutOfRange("valve.delay_on"),
@@ -868,6 +871,15 @@ mod tests {
             (
                 |p| p.frame.ground_down = f32::NAN,
                 Error::NonFinite("ground_down"),
+            ),
+            // Beyond the plausible speeds (MAX_SPEED forward or sideways, MAX_CLIMB vertical).
+            (
+                |p| p.state.velocity = [0.0, 300.5, 0.0],
+                Error::OutOfRange("state.velocity"),
+            ),
+            (
+                |p| p.state.velocity = [0.0, 70.0, -50.5],
+                Error::OutOfRange("state.velocity"),
             ),
         ];
         for (f, e) in cases {

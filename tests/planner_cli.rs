@@ -138,3 +138,40 @@ fn replay_writes_one_row_per_tick_and_a_plot() {
         assert!(std::fs::metadata(out.join("track.png")).unwrap().len() > 1000);
     }
 }
+
+#[test]
+fn a_geodetic_position_gives_the_ned_one() {
+    use cropdust_core::geodetic::{Geodetic, LocalFrame};
+    // The NED default position as WGS84 about a reference point (the core's inverse), fed back
+    // through `--geodetic`: the same state and plan as `--ned-position`.
+    let reference = Geodetic::new(47.3769, 8.5417, 408.0).unwrap();
+    let g = LocalFrame::new(reference)
+        .unwrap()
+        .geodetic([-40.0, 125.0, -150.0])
+        .unwrap();
+    let geo = format!("{},{},{}", g.lat, g.lon, g.alt);
+    let r = format!("{},{},{}", reference.lat, reference.lon, reference.alt);
+    let by_geo = ok(&[
+        "release-timing",
+        "--geodetic",
+        &geo,
+        "--reference",
+        &r,
+        "--json",
+    ]);
+    let by_ned = ok(&["release-timing", "--ned-position", "-40,125,-150", "--json"]);
+    let a: serde_json::Value = serde_json::from_str(&by_geo).unwrap();
+    let b: serde_json::Value = serde_json::from_str(&by_ned).unwrap();
+    assert_eq!(a["flight_state"], b["flight_state"]);
+    assert_eq!(a["plan"], b["plan"]);
+    bad(
+        &[
+            "release-timing",
+            "--geodetic",
+            "95,8.5,400",
+            "--reference",
+            &r,
+        ],
+        "--geodetic 95,8.5,400",
+    );
+}

@@ -209,26 +209,14 @@ pub fn cold_decision(planner: &mut Planner, ticker: &mut Ticker) -> Result<Plan<
 pub fn turned_pass() -> (Pass<R>, FlightState<R>) {
     let mut base = Pass::<R>::builtin();
     // The field's centre (scenario frame: x east, y north), turned by 137 degrees.
-    base.scenario.targets.centre = [lit(-6.169_417_694_583_984), lit(-176.669_007_710_208_63)];
+    base.scenario.targets.centre = [lit(-6.169418), lit(-176.669)];
     let state = FlightState {
         timestamp_us: 0,
-        position: [
-            lit(-55.995_646_943_045_51),
-            lit(-118.699_147_104_896_26),
-            lit(-150.0),
-        ],
-        velocity: [
-            lit(-51.194_759_113_341_93),
-            lit(47.739_885_204_374_9),
-            R::ZERO,
-        ],
-        heading: lit(2.319_793_610_446_941),
+        position: [lit(-55.995647), lit(-118.69915), lit(-150.0)],
+        velocity: [lit(-51.19476), lit(47.739883), R::ZERO],
+        heading: lit(2.3197937),
         rates: [R::ZERO; 3],
-        wind: [
-            lit(-3.409_991_800_312_493),
-            lit(-3.656_768_508_095_852),
-            R::ZERO,
-        ],
+        wind: [lit(-3.4099917), lit(-3.6567686), R::ZERO],
         ground_down: R::ZERO,
     };
     (base, state)

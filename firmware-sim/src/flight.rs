@@ -27,6 +27,7 @@ mod app {
     use crate::board;
     use crate::clock::{self, Calibration, Mono};
     use crate::decision::{self, Commands, LOGS, Planner, Ticker};
+    use core::mem::MaybeUninit;
     use rtic_monotonics::systick::prelude::*;
 
     #[shared]
@@ -44,8 +45,13 @@ mod app {
     }
 
     // The planner (the target field and its grid, 27 KB in f32): all zeros, so in `.bss`. The
-    // re-planning loop's state (the search in progress, its fan, the last plan) beside it.
-    #[init(local = [planner_memory: Planner = Planner::EMPTY, ticker_memory: Ticker = Ticker::NEW])]
+    // re-planning loop's state (the search in progress, its fan, the last plan, 3 KB) beside
+    // it, uninitialised memory (`.bss`) written in `init`: as a constant initialiser it would
+    // be `.data`, its 3 KB image copied from flash (its `None`s are not all-zero bytes).
+    #[init(local = [
+        planner_memory: Planner = Planner::EMPTY,
+        ticker_memory: MaybeUninit<Ticker> = MaybeUninit::uninit(),
+    ])]
     fn init(mut cx: init::Context) -> (Shared, Local) {
         let calibration = Calibration::measure(&mut cx.core.SYST).unwrap_or_else(|| {
             crate::fail("SysTick does not count (run QEMU with -icount shift=0)")
@@ -89,7 +95,7 @@ mod app {
             Shared { commands: None },
             Local {
                 planner,
-                ticker: cx.local.ticker_memory,
+                ticker: cx.local.ticker_memory.write(Ticker::NEW),
                 calibration,
                 setup_instructions,
             },

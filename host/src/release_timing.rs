@@ -17,6 +17,7 @@ use std::time::Instant;
 
 use cropdust_core::Scenario;
 use cropdust_core::ga::Settings;
+use cropdust_core::geodetic::{Geodetic, LocalFrame};
 use cropdust_core::timing::{
     Decision, FlightState, Method, ONBOARD_BUDGET, Onboard, Pass, Plan, Planner, REFERENCE_BUDGET,
     REFERENCE_SEARCH, SearchState, Valve, Work, onboard_decision, wind_from_meteorological, work,
@@ -123,9 +124,14 @@ pub struct FlightArgs {
     /// The flat ground's NED down-coordinate, m.
     #[arg(allow_hyphen_values = true, long = "ground-down", value_name = "D")]
     pub ground_down: Option<f64>,
-    // GEODETIC INPUT GOES HERE: `--lat/--lon/--alt` with a reference point, converted to the
-    // NED position above by the core's geodetic module (core/src/geodetic.rs, WGS84 -> ECEF ->
-    // local NED), which another part of the project provides; not written here.
+    /// Position as WGS84 `lat,lon,alt` (degrees, degrees, metres above the ellipsoid) instead of
+    /// `--ned-position`: converted to local NED about `--reference` by the core's geodetic
+    /// module (WGS84 to ECEF to the local tangent plane, f64; MODEL.md 11).
+    #[arg(allow_hyphen_values = true, long, value_name = "LAT,LON,ALT", value_parser = parse_vec3, conflicts_with = "ned_position", requires = "reference")]
+    pub geodetic: Option<[f64; 3]>,
+    /// The NED frame's reference point for `--geodetic`, WGS84 `lat,lon,alt`.
+    #[arg(allow_hyphen_values = true, long, value_name = "LAT,LON,ALT", value_parser = parse_vec3, requires = "geodetic")]
+    pub reference: Option<[f64; 3]>,
 }
 
 impl FlightArgs {
@@ -141,6 +147,23 @@ impl FlightArgs {
             || self.delay_off.is_some()
             || self.timestamp_us.is_some()
             || self.ground_down.is_some()
+            || self.geodetic.is_some()
+    }
+
+    /// The NED position: `--ned-position`, or `--geodetic` about `--reference`, or the default.
+    fn ned_position(&self) -> Result<[f64; 3], CliError> {
+        let (Some(g), Some(r)) = (self.geodetic, self.reference) else {
+            return Ok(self.ned_position.unwrap_or([-40.0, 125.0, -150.0]));
+        };
+        let point = |v: [f64; 3], name: &str| {
+            Geodetic::new(v[0], v[1], v[2])
+                .map_err(|e| CliError::input(format!("--{name} {},{},{}: {e}", v[0], v[1], v[2])))
+        };
+        let frame = LocalFrame::new(point(r, "reference")?)
+            .map_err(|e| CliError::input(format!("--reference: {e}")))?;
+        frame
+            .ned(&point(g, "geodetic")?)
+            .map_err(|e| CliError::input(format!("--geodetic: {e}")))
     }
 
     /// The valve of these options (an ideal one by default).
@@ -188,10 +211,7 @@ impl FlightArgs {
         };
         Ok(FlightState {
             timestamp_us: self.timestamp_us.unwrap_or(0),
-            position: self
-                .ned_position
-                .unwrap_or([-40.0, 125.0, -150.0])
-                .map(|x| x as f32),
+            position: self.ned_position()?.map(|x| x as f32),
             velocity: self
                 .ned_velocity
                 .unwrap_or([70.0, 0.0, 0.0])

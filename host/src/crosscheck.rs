@@ -777,6 +777,7 @@ mod tests {
             flight_time: t,
             fate: Fate::Landed,
             hit,
+            radius: 0.1,
         }
     }
 
@@ -801,6 +802,7 @@ mod tests {
             pi2: 0.0,
             pi: pi_of(th, ph, recs.len()) as f32,
             steps: 20,
+            spray: Default::default(),
         }
     }
 

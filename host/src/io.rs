@@ -6,7 +6,10 @@ use std::path::{Path, PathBuf};
 
 use cropdust_core::geodetic::Geodetic;
 use cropdust_core::scenario::{DragLaw, LogLaw};
-use cropdust_core::{Design, Horizon, NVARS, Noise, Nozzles, Scenario, Scheme, VAR_NAMES};
+use cropdust_core::spectrum::Classes;
+use cropdust_core::{
+    Design, Horizon, NVARS, Noise, Nozzles, Scenario, Scheme, Spectrum, VAR_NAMES, Waste,
+};
 use serde::Deserialize;
 
 use crate::cli_error::CliError;
@@ -237,6 +240,31 @@ enum NozzlesName {
     All,
 }
 
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "lowercase")]
+enum SpectrumKind {
+    Mono,
+    Lognormal,
+    Table,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SpectrumFile {
+    kind: SpectrumKind,
+    gsd: Option<f64>,
+    classes: Option<Vec<[f64; 2]>>,
+    #[serde(rename = "scale_with_R")]
+    scale_with_r: Option<bool>,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "lowercase")]
+enum WasteName {
+    Parcels,
+    Volume,
+}
+
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct ScenarioFile {
@@ -254,7 +282,9 @@ struct ScenarioFile {
     noise_seed: Option<u64>,
     parcel_budget: Option<u32>,
     max_steps_per_parcel: Option<u32>,
+    waste: Option<WasteName>,
     physics: Option<PhysicsFile>,
+    spectrum: Option<SpectrumFile>,
     wind: Option<WindFile>,
     targets: Option<TargetsFile>,
     reference: Option<ReferenceFile>,
@@ -336,6 +366,15 @@ pub fn parse_scenario(text: &str, p: &Path) -> Result<HostScenario, CliError> {
     }
     if let Some(m) = f.max_steps_per_parcel {
         s.max_steps_per_parcel = m;
+    }
+    if let Some(w) = f.waste {
+        s.waste = match w {
+            WasteName::Parcels => Waste::Parcels,
+            WasteName::Volume => Waste::Volume,
+        };
+    }
+    if let Some(sp) = f.spectrum {
+        s.spectrum = spectrum_from_file(sp).map_err(bad)?;
     }
     if let Some(ph) = f.physics {
         set(&mut s.physics.g, ph.g);
@@ -578,6 +617,52 @@ pub fn parse_scenario(text: &str, p: &Path) -> Result<HostScenario, CliError> {
     })
 }
 
+/// The `[spectrum]` section (MODEL.md 10); an error names the key.
+fn spectrum_from_file(sp: SpectrumFile) -> Result<Spectrum<f64>, String> {
+    let not = |key: &str, kind: &str| {
+        format!("spectrum.{key} is not a setting of spectrum kind \"{kind}\"")
+    };
+    match sp.kind {
+        SpectrumKind::Mono => {
+            for (k, g) in [
+                ("gsd", sp.gsd.is_some()),
+                ("classes", sp.classes.is_some()),
+                ("scale_with_R", sp.scale_with_r.is_some()),
+            ] {
+                if g {
+                    return Err(not(k, "mono"));
+                }
+            }
+            Ok(Spectrum::Mono)
+        }
+        SpectrumKind::Lognormal => {
+            if sp.classes.is_some() {
+                return Err(not("classes", "lognormal"));
+            }
+            if sp.scale_with_r.is_some() {
+                return Err(not("scale_with_R", "lognormal"));
+            }
+            let gsd = sp
+                .gsd
+                .ok_or_else(|| "spectrum kind \"lognormal\" needs spectrum.gsd".to_string())?;
+            Ok(Spectrum::LogNormal { gsd })
+        }
+        SpectrumKind::Table => {
+            if sp.gsd.is_some() {
+                return Err(not("gsd", "table"));
+            }
+            let c = sp
+                .classes
+                .ok_or_else(|| "spectrum kind \"table\" needs spectrum.classes".to_string())?;
+            let classes = Classes::new(&c).map_err(|e| format!("spectrum.classes: {e}"))?;
+            Ok(Spectrum::Table {
+                classes,
+                scale_with_r: sp.scale_with_r.unwrap_or(false),
+            })
+        }
+    }
+}
+
 /// Reads target points from CSV with columns `x_m`, `y_m` (or `x`, `y`); other columns (such as
 /// `index`) are ignored. The output of `cropdust scenario targets` is such a file.
 pub fn read_points_csv(p: &Path) -> Result<Vec<[f64; 2]>, CliError> {
@@ -675,6 +760,14 @@ pub fn scenario_toml(h: &HostScenario) -> String {
     o.push_str(&format!(
         "max_steps_per_parcel = {}\n",
         s.max_steps_per_parcel
+    ));
+    o.push_str("# Cost's waste term: \"parcels\" (1 - P_h/P_tot, the seed) or \"volume\" (1 - V_hit/V_released).\n");
+    o.push_str(&format!(
+        "waste = \"{}\"\n",
+        match s.waste {
+            Waste::Parcels => "parcels",
+            Waste::Volume => "volume",
+        }
     ));
     let p = &s.physics;
     o.push_str("\n[physics]\n# Gravity m/s^2 (along -z), air and parcel density kg/m^3, air viscosity Pa s.\n");
@@ -775,6 +868,23 @@ pub fn scenario_toml(h: &HostScenario) -> String {
             f(dt_init),
             f(dt_max)
         )),
+    }
+    o.push_str("\n[spectrum]\n# Parcel radii (MODEL.md 10): \"mono\" (every parcel R), \"lognormal\" (gsd > 1; R the volume\n# median radius), or \"table\" (classes = [[radius m, volume fraction], ...] by increasing radius,\n# fractions summing to 1; scale_with_R = true scales the table's volume median to R).\n");
+    match &s.spectrum {
+        Spectrum::Mono => o.push_str("kind = \"mono\"\n"),
+        Spectrum::LogNormal { gsd } => {
+            o.push_str(&format!("kind = \"lognormal\"\ngsd = {}\n", f(*gsd)))
+        }
+        Spectrum::Table {
+            classes,
+            scale_with_r,
+        } => {
+            o.push_str("kind = \"table\"\nclasses = [\n");
+            for [r, v] in classes.iter() {
+                o.push_str(&format!("  [{}, {}],\n", f(r), f(v)));
+            }
+            o.push_str(&format!("]\nscale_with_R = {scale_with_r}\n"));
+        }
     }
     o
 }
@@ -1049,6 +1159,29 @@ mod tests {
         };
         let back = parse(&scenario_toml(&h)).unwrap();
         assert_eq!(back.scenario, s);
+        for (sp, waste) in [
+            (Spectrum::LogNormal { gsd: 1.5 }, Waste::Volume),
+            (
+                Spectrum::Table {
+                    classes: Classes::new(&[[5e-5, 0.25], [1e-4, 0.5], [2e-4, 0.25]]).unwrap(),
+                    scale_with_r: true,
+                },
+                Waste::Parcels,
+            ),
+        ] {
+            let sc = Scenario {
+                spectrum: sp,
+                waste,
+                ..s
+            };
+            let h = HostScenario {
+                source: "t".into(),
+                scenario: sc,
+                points: None,
+                geo: None,
+            };
+            assert_eq!(parse(&scenario_toml(&h)).unwrap().scenario, sc);
+        }
         let h = HostScenario {
             points: Some(vec![[1.0, 2.0], [3.5, -4.25]]),
             scenario: Scenario {
@@ -1097,6 +1230,30 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("stokes") && e.contains("sphere"), "{e}");
+        for (text, key) in [
+            (
+                "[spectrum]\nkind = \"lognormal\"\ngsd = 1.0\n",
+                "spectrum.gsd",
+            ),
+            ("[spectrum]\nkind = \"lognormal\"\n", "spectrum.gsd"),
+            ("[spectrum]\nkind = \"mono\"\ngsd = 1.5\n", "spectrum.gsd"),
+            (
+                "[spectrum]\nkind = \"table\"\nclasses = []\n",
+                "spectrum.classes",
+            ),
+            (
+                "[spectrum]\nkind = \"table\"\nclasses = [[1e-4, 0.5]]\n",
+                "spectrum.classes",
+            ),
+            (
+                "[spectrum]\nkind = \"table\"\nclasses = [[-1e-4, 1.0]]\n",
+                "spectrum.classes radius",
+            ),
+            ("waste = \"mass\"\n", "waste"),
+        ] {
+            let e = parse(text).unwrap_err().to_string();
+            assert!(e.contains(key), "{text}: {e}");
+        }
         let e = parse("noise = \"gaussian\"\n").unwrap_err().to_string();
         assert!(e.contains("gaussian") && e.contains("isotropic"), "{e}");
         let e = parse("[targets]\nkind = \"points\"\npoints = []\n")

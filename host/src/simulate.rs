@@ -162,9 +162,10 @@ fn run_typed<R: Real>(
         for i in 0..arr.len() {
             println!("  {:<8} = {:>12.6} {}", VAR_NAMES[i], arr[i], VAR_UNITS[i]);
         }
-        let outside = io::outside_bounds(d, s);
+        let outside = io::outside_bounds(d, h);
         if !outside.is_empty() {
-            println!("  note: outside the seed bounds: {}", outside.join(", "));
+            let which = if h.source == "drone" { "drone" } else { "seed" };
+            println!("  note: outside the {which} bounds: {}", outside.join(", "));
         }
         println!("precision {}", R::NAME);
         if out.weighted() {
@@ -266,11 +267,14 @@ pub fn draw<R: Real>(
     // The centre nozzle's tip stands for the spray bar in the pictures.
     let spray_tip = NOZZLE_TIPS[1];
     let (targets, target_hit) = targets_and_hits(ev);
-    let landings: Vec<[f64; 2]> = recs
-        .iter()
-        .filter(|r| matches!(r.fate, Fate::Landed | Fate::Truncated))
-        .map(|r| r.landing.map(|c| c.to_f64()))
-        .collect();
+    let scored = || {
+        recs.iter()
+            .filter(|r| matches!(r.fate, Fate::Landed | Fate::Truncated))
+    };
+    let landings: Vec<[f64; 2]> = scored().map(|r| r.landing.map(|c| c.to_f64())).collect();
+    // Coloured by radius when the spectrum is not mono (MODEL.md 10).
+    let landing_radii =
+        (!s.spectrum.is_mono()).then(|| scored().map(|r| r.radius.to_f64()).collect());
     let t_end = s.t_total.to_f64().max(d.t_f);
     let track = (0..=200)
         .map(|i| kin.centre(t_end * i as f64 / 200.0))
@@ -300,6 +304,7 @@ pub fn draw<R: Real>(
         targets,
         target_hit,
         landings,
+        landing_radii,
         track,
         release_track,
         trajectories: paths,
@@ -325,7 +330,7 @@ pub fn plot_design<R: Real>(
 /// Runs `cropdust simulate`.
 pub fn run(a: SimulateArgs) -> Result<(), CliError> {
     let h = a.scenario.load()?;
-    let (d, source) = a.design.load(&h.scenario)?;
+    let (d, source) = a.design.load_host(&h)?;
     if let Some(p) = &a.animate
         && !p.extension().is_some_and(|e| e.eq_ignore_ascii_case("gif"))
     {

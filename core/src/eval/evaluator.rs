@@ -8,7 +8,7 @@ use super::{RELEASE_AHEAD, RETIRE_AHEAD, VECTOR_LOOPS};
 use crate::aircraft::Kinematics;
 use crate::drag::DragModel;
 use crate::error::Error;
-use crate::integrate::{Dynamics, Stepper, attempt, event, land};
+use crate::integrate::{Dynamics, Stepper, attempt_auto, event, land, stiff};
 use crate::isa::VectorIsa;
 use crate::real::Real;
 use crate::release::noise_direction;
@@ -284,7 +284,9 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
     ) -> Result<Outcome<R>, Error> {
         let mut run = self.prepare(design)?;
         let s = self.scenario;
-        let per_lane = !run.sizes.is_mono();
+        // Per-lane drag for a spectrum, and for stiff mono parcels (the exponential step,
+        // `integrate::stiff`; never the seed's): the mono sweep keeps its code and bits.
+        let per_lane = !run.sizes.is_mono() || stiff(&s.scheme, &run.dynamics.drag);
         // The grid is built for the largest parcel's hit distance; a smaller parcel tests its own
         // (`beta R_k + R_t`, MODEL.md 10).
         let h = s.beta * run.sizes.range().1 + s.target_radius;
@@ -330,7 +332,9 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
                 self.lanes.meta[active] = rel;
                 self.lanes.steps[active] = 0;
                 if per_lane {
-                    self.lanes.drag[active] = self.drag_for(rel.radius);
+                    let drag = self.drag_for(rel.radius);
+                    self.lanes.drag[active] = drag;
+                    self.lanes.stiff[active] = stiff(&s.scheme, &drag);
                 }
                 active += 1;
             }
@@ -518,9 +522,10 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
         }
         let mut lane = run.stepper.start(&run.dynamics, rel.pos, rel.vel, tmax);
         let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
+        let is_stiff = stiff(&self.scenario.scheme, &run.dynamics.drag);
         for _ in 0..self.scenario.max_steps_per_parcel {
             let tau0 = lane.tau;
-            match attempt(&run.stepper, &run.dynamics, &mut lane, &mut prev) {
+            match attempt_auto(&run.stepper, &run.dynamics, &mut lane, &mut prev, is_stiff) {
                 event::LAND => {
                     let (x, y, th) = land(prev.0, prev.1, lane.r, lane.v, lane.dt);
                     rec.landing = [x, y];

@@ -46,6 +46,9 @@ pub(super) struct Lanes<R, const B: usize> {
     /// Each lane's drag law, for its own radius: set and read only when the spectrum is not
     /// mono ([`Lanes::sweep_per_lane`]); the mono sweep uses the design's.
     pub(super) drag: [DragModel<R>; B],
+    /// Whether each lane takes the exponential step ([`integrate::stiff`]): set and read with
+    /// `drag`.
+    pub(super) stiff: [bool; B],
     /// The lanes that finished in the last sweep, in retirement order (when
     /// [`Lanes::BATCHED`]).
     pub(super) out: Retired<R, RETIRE_AHEAD>,
@@ -83,6 +86,7 @@ impl<R: Real, const B: usize> Lanes<R, B> {
             done: [false; B],
             meta: [Release::default(); B],
             drag: [DragModel::new(R::ONE, R::ONE, R::ONE, R::ONE); B],
+            stiff: [false; B],
             out: Retired::new(),
             landings: Landings::new(),
             hot: [0; B],
@@ -145,8 +149,9 @@ impl<R: Real, const B: usize> Lanes<R, B> {
     }
 
     /// The sweep when every lane has its own radius (a spectrum that is not mono, MODEL.md
-    /// 10): each lane's first-stage acceleration and attempt with its own drag law
-    /// (`self.drag`), lane by lane on the scalar path ([`integrate::attempt`]), then the same
+    /// 10), or when the parcels are stiff ([`integrate::stiff`]): each lane's first-stage
+    /// acceleration and attempt with its own drag law (`self.drag`), lane by lane on the scalar
+    /// path ([`integrate::attempt_auto`]: the exponential step for stiff lanes), then the same
     /// retirement as the mono sweep. A separate path, chosen per evaluation, so that the mono
     /// sweep keeps its code (and its bits and speed); the same bits on every instruction set.
     pub(super) fn sweep_per_lane<const CH: usize>(
@@ -168,7 +173,7 @@ impl<R: Real, const B: usize> Lanes<R, B> {
                 l.a = di.accel(l.r[2], l.v);
             }
             let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
-            let e = integrate::attempt(st, &di, &mut l, &mut prev);
+            let e = integrate::attempt_auto(st, &di, &mut l, &mut prev, self.stiff[i]);
             self.store(i, &l);
             (self.px[i], self.py[i], self.pz[i]) = (prev.0[0], prev.0[1], prev.0[2]);
             (self.pvx[i], self.pvy[i], self.pvz[i]) = (prev.1[0], prev.1[1], prev.1[2]);
@@ -409,5 +414,6 @@ impl<R: Real, const B: usize> Lanes<R, B> {
         self.done[to] = self.done[from];
         self.meta[to] = self.meta[from];
         self.drag[to] = self.drag[from];
+        self.stiff[to] = self.stiff[from];
     }
 }

@@ -535,18 +535,34 @@ pub fn attempt_dp54_scan<R: Real, D: Accel<R>, const SCAN: u8>(
 /// Dormand-Prince 5(4)'s stability limit on the negative real axis: `h lambda` up to about 3.3.
 pub const DP54_STABILITY: f32 = 3.3;
 
+/// How far below `dt_max` Dormand-Prince's stable step must be before a parcel in a log-law
+/// wind profile takes the exponential step (see [`stiff`]).
+pub const STIFF_MARGIN_PROFILE: f32 = 16.0;
+
 /// Whether a parcel with drag law `drag` takes the exponential step ([`attempt_exp`]) rather
 /// than Dormand-Prince: only under the adaptive scheme, and only when the parcel's slowest
 /// drag relaxation (the Stokes rate `lambda_s = f(0) = 9 mu_f / (2 rho_p R^2)`, the smallest
-/// drag factor: `Cd Re >= 24` in both laws) holds the explicit step below the step the accuracy
-/// rule allows in smooth flight: `DP54_STABILITY / lambda_s < dt_max`. With the default
-/// `dt_max = 0.5 s` that is a Stokes relaxation time `2 rho_p R^2 / (9 mu_f)` below 0.15 s,
-/// water droplets below about 110 um in radius; the seed's parcels (R >= 0.05 m, relaxation times of hours) never are.
+/// drag factor: `Cd Re >= 24` in both laws) holds the explicit step below what the accuracy
+/// rule allows in smooth flight: `DP54_STABILITY / lambda_s < dt_max`, and with a wind
+/// profile (`profile`) below `dt_max / STIFF_MARGIN_PROFILE`. With the default `dt_max` of
+/// 0.5 s that is water droplets below about 110 um in radius in a uniform wind and below about
+/// 28 um in a log-law profile; the seed's parcels (R >= 0.05 m, relaxation times of hours)
+/// never are. Why the margin: a parcel that follows a sheared wind down to the ground needs
+/// accuracy steps that Dormand-Prince (fifth order) takes longer than the exponential step
+/// (second order). Measured on the drone's release (attempts per parcel, Dormand-Prince /
+/// exponential): still air 10 um 15,523 / 165, 20 um 2,178 / 112, 50 um 118 / 62, 100 um
+/// 49 / 51; log-law wind 10 um 19,310 / 243, 20 um 2,453 / 784, 30 um 643 / 504, 50 um 189 /
+/// 248, 100 um 71 / 114.
 #[inline]
-pub fn stiff<R: Real>(scheme: &Scheme<R>, drag: &DragModel<R>) -> bool {
+pub fn stiff<R: Real>(scheme: &Scheme<R>, drag: &DragModel<R>, profile: bool) -> bool {
     match *scheme {
         Scheme::Dp54 { dt_max, .. } => {
-            drag.factor(R::ZERO) * dt_max > R::lit(DP54_STABILITY, DP54_STABILITY as f64)
+            let margin = if profile {
+                R::lit(STIFF_MARGIN_PROFILE, STIFF_MARGIN_PROFILE as f64)
+            } else {
+                R::ONE
+            };
+            drag.factor(R::ZERO) * dt_max > R::lit(DP54_STABILITY, DP54_STABILITY as f64) * margin
         }
         _ => false,
     }
@@ -951,13 +967,15 @@ mod tests {
                 (d.factor(0.0) / stokes(r) - 1.0).abs() < 1e-12,
                 "Stokes rate at {r}"
             );
-            assert!(stiff(&dp, &d), "{r}");
-            assert!(!stiff(&Scheme::Rk4 { dt: 1e-4 }, &d));
+            assert!(stiff(&dp, &d, false), "{r}");
+            assert_eq!(stiff(&dp, &d, true), r < 28e-6, "{r}");
+            assert!(!stiff(&Scheme::Rk4 { dt: 1e-4 }, &d, false));
         }
+        assert!(stiff(&dp, &droplet::<f64>(20e-6).drag, true));
         for r in [120e-6, 200e-6, 0.05, 0.2] {
-            assert!(!stiff(&dp, &droplet::<f64>(r).drag), "{r}");
+            assert!(!stiff(&dp, &droplet::<f64>(r).drag, false), "{r}");
             let dp32 = Scheme::<f32>::default_adaptive();
-            assert!(!stiff(&dp32, &droplet::<f32>(r).drag), "{r}");
+            assert!(!stiff(&dp32, &droplet::<f32>(r).drag, false), "{r}");
         }
     }
 

@@ -286,7 +286,8 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
         let s = self.scenario;
         // Per-lane drag for a spectrum, and for stiff mono parcels (the exponential step,
         // `integrate::stiff`; never the seed's): the mono sweep keeps its code and bits.
-        let per_lane = !run.sizes.is_mono() || stiff(&s.scheme, &run.dynamics.drag);
+        let profile = run.dynamics.wind.profile;
+        let per_lane = !run.sizes.is_mono() || stiff(&s.scheme, &run.dynamics.drag, profile);
         // The grid is built for the largest parcel's hit distance; a smaller parcel tests its own
         // (`beta R_k + R_t`, MODEL.md 10).
         let h = s.beta * run.sizes.range().1 + s.target_radius;
@@ -334,7 +335,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
                 if per_lane {
                     let drag = self.drag_for(rel.radius);
                     self.lanes.drag[active] = drag;
-                    self.lanes.stiff[active] = stiff(&s.scheme, &drag);
+                    self.lanes.stiff[active] = stiff(&s.scheme, &drag, profile);
                 }
                 active += 1;
             }
@@ -522,7 +523,11 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
         }
         let mut lane = run.stepper.start(&run.dynamics, rel.pos, rel.vel, tmax);
         let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
-        let is_stiff = stiff(&self.scenario.scheme, &run.dynamics.drag);
+        let is_stiff = stiff(
+            &self.scenario.scheme,
+            &run.dynamics.drag,
+            run.dynamics.wind.profile,
+        );
         for _ in 0..self.scenario.max_steps_per_parcel {
             let tau0 = lane.tau;
             match attempt_auto(&run.stepper, &run.dynamics, &mut lane, &mut prev, is_stiff) {

@@ -2,24 +2,10 @@
 //! with a flight-stack state and `replay` of the example flight logs.
 
 use std::path::Path;
-use std::process::{Command, Output};
 
-fn cropdust(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cropdust"))
-        .args(args)
-        .output()
-        .expect("run cropdust")
-}
+mod cli_support;
 
-fn ok(args: &[&str]) -> String {
-    let o = cropdust(args);
-    assert!(
-        o.status.success(),
-        "cropdust {args:?} failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8(o.stdout).expect("utf-8 output")
-}
+use cli_support::{cropdust, ok};
 
 /// Exit code 2 and one line on stderr containing `needle`.
 fn bad(args: &[&str], needle: &str) {

@@ -49,7 +49,9 @@ fn simulate_landings_csv() {
     let mut rd = csv::Reader::from_path(&csv).unwrap();
     let h = rd.headers().unwrap().clone();
     assert_eq!(&h[0], "index");
-    assert_eq!(&h[h.len() - 1], "hit");
+    assert_eq!(&h[13], "hit");
+    // The parcel's own radius last (MODEL.md 10): the design's R for the seed's mono spectrum.
+    assert_eq!(&h[h.len() - 1], "radius_m");
     let rows: Vec<csv::StringRecord> = rd.records().map(|r| r.unwrap()).collect();
     assert_eq!(
         rows.len() as u64,
@@ -57,6 +59,14 @@ fn simulate_landings_csv() {
     );
     for (i, r) in rows.iter().enumerate() {
         assert_eq!(r[0].parse::<usize>().unwrap(), i, "rows in index order");
+    }
+    let r0 = j["design"]["R"].as_f64().unwrap();
+    for r in &rows {
+        let radius: f64 = r[14].parse().unwrap();
+        assert!(
+            (radius / r0 - 1.0).abs() < 1e-6,
+            "radius {radius} vs R {r0}"
+        );
     }
     let hits = rows.iter().filter(|r| &r[13] == "1").count() as u64;
     assert_eq!(hits, j["outcome"]["parcels_hit"].as_u64().unwrap());

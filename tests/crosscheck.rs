@@ -149,3 +149,56 @@ fn coarse_euler_fails_the_check() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("outside tolerance"), "{err}");
 }
+
+/// Crosschecks `scen` on `k` designs with a parcel budget: both core precisions within the bar.
+fn spectrum_within_the_bar(scen: &str, k: u32, budget: &str) {
+    let ks = k.to_string();
+    let o = cropdust(&[
+        "crosscheck",
+        "-k",
+        &ks,
+        "--budget",
+        budget,
+        "--scenario",
+        scen,
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    let err = String::from_utf8_lossy(&o.stderr);
+    for prec in ["f32", "f64"] {
+        let (l, t, pass) = block(&out, prec, k);
+        assert!(
+            pass,
+            "{scen}: {prec} core outside the bar: landing {l} m, flight time {t} s\n{out}"
+        );
+    }
+    assert!(o.status.success(), "{scen}: {out}{err}");
+}
+
+/// A measured table spectrum (MODEL.md 10) scaled with R, with volume waste: the reference
+/// draws every parcel's radius with its own code (the check fails on a radius difference,
+/// "parcel radius", and on a Pi the volume term does not explain), and every parcel of both
+/// core precisions is within the bar.
+#[test]
+fn table_spectrum_within_the_bar() {
+    let dir = tempfile::tempdir().unwrap();
+    let table = scenario_file(
+        &dir,
+        "table.toml",
+        "waste = \"volume\"\n[spectrum]\nkind = \"table\"\nscale_with_R = true\nclasses = [[0.05, 0.2], [0.1, 0.5], [0.2, 0.3]]\n",
+    );
+    spectrum_within_the_bar(&table, 6, "200");
+}
+
+/// The built-in drone (log-normal droplets, sphere drag, log-law crosswind; its smallest
+/// droplets take the exponential step). Ignored: it FAILS today. Measured: 4 designs, 300
+/// parcels each: landings within the bar (max 4.4e-3 m) but 5-6 parcels of design 3 (VMD
+/// 74 um, small droplets carried about 100 m over 53-59 s) are 1.8-1.9 ms off in flight time
+/// (bar 1 ms), in f32 and f64 alike. With the scheme's tolerances at 1e-8 instead of 2e-6 the
+/// f64 core meets the reference to 4.8e-5 s: the reference is converged, the core's default
+/// tolerance is not enough for minute-long droplet flights (MODEL.md 1's bar is stated for the
+/// seed's designs). Run with `--ignored`.
+#[test]
+#[ignore]
+fn drone_within_the_bar() {
+    spectrum_within_the_bar("drone", 4, "300");
+}

@@ -532,6 +532,203 @@ pub fn attempt_dp54_scan<R: Real, D: Accel<R>, const SCAN: u8>(
     (e, maybe)
 }
 
+/// Dormand-Prince 5(4)'s stability limit on the negative real axis: `h lambda` up to about 3.3.
+pub const DP54_STABILITY: f32 = 3.3;
+
+/// How far below `dt_max` Dormand-Prince's stable step must be before a parcel in a log-law
+/// wind profile takes the exponential step (see [`stiff`]).
+pub const STIFF_MARGIN_PROFILE: f32 = 16.0;
+
+/// Whether a parcel with drag law `drag` takes the exponential step ([`attempt_exp`]) rather
+/// than Dormand-Prince: only under the adaptive scheme, and only when the parcel's slowest
+/// drag relaxation (the Stokes rate `lambda_s = f(0) = 9 mu_f / (2 rho_p R^2)`, the smallest
+/// drag factor: `Cd Re >= 24` in both laws) holds the explicit step below what the accuracy
+/// rule allows in smooth flight: `DP54_STABILITY / lambda_s < dt_max`, and with a wind
+/// profile (`profile`) below `dt_max / STIFF_MARGIN_PROFILE`. With the default `dt_max` of
+/// 0.5 s that is water droplets below about 110 um in radius in a uniform wind and below about
+/// 28 um in a log-law profile; the seed's parcels (R >= 0.05 m, relaxation times of hours)
+/// never are. Why the margin: a parcel that follows a sheared wind down to the ground needs
+/// accuracy steps that Dormand-Prince (fifth order) takes longer than the exponential step
+/// (second order). Measured on the drone's release (attempts per parcel, Dormand-Prince /
+/// exponential): still air 10 um 15,523 / 165, 20 um 2,178 / 112, 50 um 118 / 62, 100 um
+/// 49 / 51; log-law wind 10 um 19,310 / 243, 20 um 2,453 / 784, 30 um 643 / 504, 50 um 189 /
+/// 248, 100 um 71 / 114.
+#[inline]
+pub fn stiff<R: Real>(scheme: &Scheme<R>, drag: &DragModel<R>, profile: bool) -> bool {
+    match *scheme {
+        Scheme::Dp54 { dt_max, .. } => {
+            let margin = if profile {
+                R::lit(STIFF_MARGIN_PROFILE, STIFF_MARGIN_PROFILE as f64)
+            } else {
+                R::ONE
+            };
+            drag.factor(R::ZERO) * dt_max > R::lit(DP54_STABILITY, DP54_STABILITY as f64) * margin
+        }
+        _ => false,
+    }
+}
+
+/// `phi_1(x) = (e^x - 1) / x`, `phi_2(x) = (e^x - 1 - x) / x^2` and
+/// `phi_3(x) = (e^x - 1 - x - x^2 / 2) / x^3` for `x <= 0`. For `|x| < 1`, `phi_3` by its
+/// Taylor series (`sum_j x^j / (j + 3)!`, 12 terms, nested: truncation below 1e-12 relative),
+/// then `phi_2 = 1/2 + x phi_3` and `phi_1 = 1 + x phi_2` (no cancellation); otherwise the
+/// closed forms by the same recurrence backwards (`phi_(k+1) = (phi_k - 1/k!) / x`, whose
+/// rounding does not grow when `|x| >= 1`).
+#[inline]
+pub fn phis<R: Real>(x: R) -> (R, R, R) {
+    if x.abs() < R::ONE {
+        let mut acc = R::ONE;
+        for m in (4..=14u32).rev() {
+            acc = R::ONE + x * acc / R::from_u32(m);
+        }
+        let p3 = acc / k!(6.0);
+        let p2 = k!(0.5) + x * p3;
+        (R::ONE + x * p2, p2, p3)
+    } else {
+        let ex = R::lit(core::f32::consts::E, core::f64::consts::E).powf(x);
+        let p1 = (ex - R::ONE) / x;
+        let p2 = (p1 - R::ONE) / x;
+        let p3 = (p2 - k!(0.5)) / x;
+        (p1, p2, p3)
+    }
+}
+
+/// An exponential Rosenbrock attempt for a parcel whose drag relaxes faster than
+/// Dormand-Prince's stable step ([`stiff`]). The velocity equation is linearised at the start
+/// of the step in the drag's own Jacobian, `dv/dt = J v + N(z, v)`,
+/// `J = -(f I + (lambda - f) u_hat u_hat^T)`: `f = f(|u|^2)` the drag factor across the
+/// relative velocity `u`, `lambda = d(f s)/ds` along it (`f + 2 |u|^2 f'`, by a difference
+/// quotient over 1/64 of `|u|^2`), and `N = a - J v` the rest (gravity, the wind's pull and
+/// shear, drag's curvature). `J`'s exponential and phi functions are those of the two rates on
+/// the two subspaces ([`phis`] of `-f h` and `-lambda h`). With them:
+///
+/// * predictor (exponential Rosenbrock-Euler, second order; exact when `N` is constant):
+///   `v_a = v + h phi_1(hJ) a_0`, `r_a = r + h v + h^2 phi_2(hJ) a_0`;
+/// * corrector (`N` linear in time): `dN = N(r_a, v_a) - N(r, v)`,
+///   `v_1 = v_a + h phi_2(hJ) dN`, `r_1 = r_a + h^2 phi_3(hJ) dN`.
+///
+/// The error estimate is how far `N` at the end of the step departs from the value at the
+/// predictor that the corrector used (`delta = N(r_1, v_1) - N(r_a, v_a)`, weighted as the
+/// correction: `h phi_2(hJ) delta` and `h^2 phi_3(hJ) delta`), with step control
+/// `0.9 err^(-1/3)` within [0.2, 5], the scheme's tolerances and `dt_max`; the ground event is
+/// located as in [`attempt_dp54`] (a crossing before 80 % of the step is retried shorter).
+/// Stable whatever the relaxation time: the step follows accuracy, not stiffness.
+#[inline]
+pub fn attempt_exp<R: Real>(
+    d: &Dynamics<R>,
+    lane: &mut Lane<R>,
+    prev: &mut ([R; 3], [R; 3]),
+    inv_atol_pos: R,
+    inv_atol_vel: R,
+    dt_max: R,
+    dt_min: R,
+) -> u8 {
+    let (r, v) = (lane.r, lane.v);
+    *prev = (r, v);
+    let remaining = lane.tmax - lane.tau;
+    let h = lane.dt.min(remaining);
+    let to_horizon = lane.dt >= remaining;
+    let a0 = lane.a;
+    let w0 = d.wind.at(r[2]);
+    let u0 = [w0[0] - v[0], w0[1] - v[1], w0[2] - v[2]];
+    let s2 = u0[0] * u0[0] + u0[1] * u0[1] + u0[2] * u0[2];
+    let f = d.drag.factor(s2);
+    let eps = k!(0.015625);
+    let lam = (f + k!(2.0) * (d.drag.factor(s2 * (R::ONE + eps)) - f) / eps).max(f);
+    let s = s2.sqrt();
+    let uh: [R; 3] = if s > R::ZERO {
+        core::array::from_fn(|i| u0[i] / s)
+    } else {
+        [R::ZERO; 3]
+    };
+    let dot = |a: [R; 3], b: [R; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let (f1, f2, f3) = phis(-f * h);
+    let (l1, l2, l3) = phis(-lam * h);
+    // phi_k(hJ) w = phi_k(-f h) w + (phi_k(-lambda h) - phi_k(-f h)) (w . u_hat) u_hat.
+    let apply = |pf: R, pl: R, w: [R; 3]| -> [R; 3] {
+        let c = (pl - pf) * dot(w, uh);
+        core::array::from_fn(|i| pf * w[i] + c * uh[i])
+    };
+    let hh = h * h;
+    let p1a = apply(f1, l1, a0);
+    let p2a = apply(f2, l2, a0);
+    let va: [R; 3] = core::array::from_fn(|i| v[i] + h * p1a[i]);
+    let ra: [R; 3] = core::array::from_fn(|i| r[i] + h * v[i] + hh * p2a[i]);
+    let aa = d.accel(ra[2], va);
+    // dN = (a_a - a_0) - J (v_a - v).
+    let dvel: [R; 3] = core::array::from_fn(|i| va[i] - v[i]);
+    let c = (lam - f) * dot(dvel, uh);
+    let dn: [R; 3] = core::array::from_fn(|i| (aa[i] - a0[i]) + f * dvel[i] + c * uh[i]);
+    let p2n = apply(f2, l2, dn);
+    let p3n = apply(f3, l3, dn);
+    let dv: [R; 3] = core::array::from_fn(|i| h * p2n[i]);
+    let dr: [R; 3] = core::array::from_fn(|i| hh * p3n[i]);
+    let vn: [R; 3] = core::array::from_fn(|i| va[i] + dv[i]);
+    let rn: [R; 3] = core::array::from_fn(|i| ra[i] + dr[i]);
+    let an = d.accel(rn[2], vn);
+    // Error estimate: how far N at the end departs from the predictor's value that the
+    // corrector extrapolated, `delta = N(r_1, v_1) - N(r_a, v_a)`, weighted as the correction.
+    let dvel: [R; 3] = core::array::from_fn(|i| vn[i] - va[i]);
+    let c = (lam - f) * dot(dvel, uh);
+    let delta: [R; 3] = core::array::from_fn(|i| (an[i] - aa[i]) + f * dvel[i] + c * uh[i]);
+    let ev = apply(f2, l2, delta);
+    let er = apply(f3, l3, delta);
+    let mut err = R::ZERO;
+    for i in 0..3 {
+        err = err.max((hh * er[i]).abs() * inv_atol_pos);
+        err = err.max((h * ev[i]).abs() * inv_atol_vel);
+    }
+    let err = if err.is_finite() { err } else { k!(1e12) };
+    let forced = h <= dt_min;
+    let ok = err <= R::ONE || forced;
+    let fac = (k!(0.9) * err.clamp_to(k!(1e-12), k!(1e12)).powf(k!(-1.0) / k!(3.0)))
+        .clamp_to(k!(0.2), k!(5.0));
+    let next = (h * fac).min(dt_max).max(dt_min);
+    let crosses = rn[2] <= R::ZERO;
+    let theta = r[2] / (r[2] - rn[2]);
+    let early = crosses && ok && !forced && theta < k!(0.8);
+    let retry = (h * theta.clamp_to(R::ZERO, R::ONE) * k!(1.05)).max(dt_min);
+    let next = if early { retry } else { next };
+    finish_attempt(
+        lane,
+        (r, v),
+        (rn, vn, an),
+        h,
+        to_horizon,
+        ok && !early,
+        next,
+    )
+}
+
+/// One attempt of a parcel flagged by [`stiff`] ([`attempt_exp`] with the adaptive scheme's
+/// settings), or of any other with [`attempt`].
+#[inline]
+pub fn attempt_auto<R: Real>(
+    st: &Stepper<R>,
+    d: &Dynamics<R>,
+    lane: &mut Lane<R>,
+    prev: &mut ([R; 3], [R; 3]),
+    stiff: bool,
+) -> u8 {
+    match st.scheme {
+        Scheme::Dp54 {
+            atol_pos,
+            atol_vel,
+            dt_max,
+            ..
+        } if stiff => attempt_exp(
+            d,
+            lane,
+            prev,
+            R::ONE / atol_pos,
+            R::ONE / atol_vel,
+            dt_max,
+            st.dt_min,
+        ),
+        _ => attempt(st, d, lane, prev),
+    }
+}
+
 /// Landing inside a step of length `h` from `(r0, v0)` to `(r1, v1)` with `z0 > 0 >= z1`: the
 /// root of the cubic Hermite interpolant of `z` (Newton from the linear estimate, safeguarded
 /// to `[0, 1]`), and the interpolated `(x, y)`. Returns `(x, y, theta)`, the landing time being
@@ -723,6 +920,169 @@ mod tests {
             }
         }
         panic!("no landing");
+    }
+
+    /// Flies one parcel with [`attempt_auto`] (`stiff` as given) until it lands or reaches
+    /// `tmax`: `(attempts, flight time, vz at the end, landed)`.
+    fn fly_auto<R: Real>(
+        st: &Stepper<R>,
+        d: &Dynamics<R>,
+        z0: R,
+        tmax: R,
+        stiff: bool,
+    ) -> (u32, f64, f64, bool) {
+        let mut lane = st.start(d, [R::ZERO, R::ZERO, z0], [R::ZERO; 3], tmax);
+        let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
+        for n in 1..10_000_000 {
+            match attempt_auto(st, d, &mut lane, &mut prev, stiff) {
+                event::LAND => {
+                    let (_, _, th) = land(prev.0, prev.1, lane.r, lane.v, lane.dt);
+                    let t = lane.tau.to_f64() + th.to_f64() * lane.dt.to_f64();
+                    return (n, t, lane.v[2].to_f64(), true);
+                }
+                event::HORIZON => return (n, lane.tau.to_f64(), lane.v[2].to_f64(), false),
+                _ => {}
+            }
+        }
+        panic!("no end");
+    }
+
+    fn droplet<R: Real>(radius: f64) -> Dynamics<R> {
+        let c = R::from_f64;
+        Dynamics {
+            g: c(9.81),
+            drag: DragModel::new(c(radius), c(1000.0), c(1.225), c(1.8e-5)),
+            wind: WindModel::new(&Wind::default()),
+        }
+    }
+
+    /// Which parcels are stiff: small droplets under the adaptive scheme only, never the seed's.
+    #[test]
+    fn stiffness_rule() {
+        let dp = Scheme::<f64>::default_adaptive();
+        let stokes = |r: f64| 9.0 * 1.8e-5 / (2.0 * 1000.0 * r * r);
+        for r in [10e-6, 50e-6, 100e-6] {
+            let d = droplet::<f64>(r).drag;
+            assert!(
+                (d.factor(0.0) / stokes(r) - 1.0).abs() < 1e-12,
+                "Stokes rate at {r}"
+            );
+            assert!(stiff(&dp, &d, false), "{r}");
+            assert_eq!(stiff(&dp, &d, true), r < 28e-6, "{r}");
+            assert!(!stiff(&Scheme::Rk4 { dt: 1e-4 }, &d, false));
+        }
+        assert!(stiff(&dp, &droplet::<f64>(20e-6).drag, true));
+        for r in [120e-6, 200e-6, 0.05, 0.2] {
+            assert!(!stiff(&dp, &droplet::<f64>(r).drag, false), "{r}");
+            let dp32 = Scheme::<f32>::default_adaptive();
+            assert!(!stiff(&dp32, &droplet::<f32>(r).drag, false), "{r}");
+        }
+    }
+
+    /// A 30 um droplet (Re 0.45: Chow's law is Stokes drag exactly) dropped from rest at 3 m in
+    /// still air: the closed form is `z(t) = z0 - v_t (t - tau (1 - e^(-t / tau)))`,
+    /// `v_t = g tau`, `tau = 2 rho_p R^2 / (9 mu_f)`. The exponential step reaches the ground in
+    /// tens of attempts with the terminal speed and the fall time of the closed form, in `f64`
+    /// and `f32`; Dormand-Prince needs hundreds (its step held at 3.3 tau).
+    #[test]
+    fn stokes_fall_closed_form() {
+        let r = 30e-6;
+        let tau = 2.0 * 1000.0 * r * r / (9.0 * 1.8e-5);
+        let vt = 9.81 * tau;
+        // The fall time: t = z0 / v_t + tau (1 - e^(-t / tau)), by fixed point.
+        let mut t: f64 = 3.0 / vt;
+        for _ in 0..50 {
+            t = 3.0 / vt + tau * (1.0 - libm::exp(-t / tau));
+        }
+        let st = Stepper::new(Scheme::<f64>::default_adaptive());
+        let (n, tl, vz, landed) = fly_auto(&st, &droplet::<f64>(r), 3.0, 60.0, true);
+        assert!(landed);
+        assert!(n < 60, "{n} attempts");
+        assert!((vz + vt).abs() < 1e-9 * vt, "terminal {vz} vs {}", -vt);
+        assert!((tl - t).abs() < 1e-6, "fall time {tl} vs {t}");
+        let (n_dp, tl_dp, _, _) = fly_auto(&st, &droplet::<f64>(r), 3.0, 60.0, false);
+        assert!(n_dp > 10 * n, "Dormand-Prince {n_dp} vs exponential {n}");
+        assert!(
+            (tl_dp - t).abs() < 1e-3,
+            "Dormand-Prince fall time {tl_dp} vs {t}"
+        );
+        let st32 = Stepper::new(Scheme::<f32>::default_adaptive());
+        let (n32, tl32, vz32, landed) = fly_auto(&st32, &droplet::<f32>(r), 3.0, 60.0, true);
+        assert!(landed && n32 < 60, "{n32}");
+        assert!((vz32 + vt).abs() < 1e-5 * vt, "f32 terminal {vz32}");
+        assert!((tl32 - t).abs() < 1e-3, "f32 fall time {tl32} vs {t}");
+    }
+
+    /// The 50 um droplet from rest at 3 m (Re about 2: Chow's middle branch): the exponential
+    /// step lands in tens of attempts (measured: 64, of which 25 at `dt_max` in the steady fall)
+    /// where Dormand-Prince takes 213, at the same time within 1 ms (the accuracy bar), and
+    /// halving the tolerances moves it by less than that.
+    #[test]
+    fn fifty_micron_droplet_in_tens_of_steps() {
+        let d = droplet::<f64>(50e-6);
+        let st = Stepper::new(Scheme::<f64>::default_adaptive());
+        let (n, tl, vz, _) = fly_auto(&st, &d, 3.0, 60.0, true);
+        let (n_dp, tl_dp, _, _) = fly_auto(&st, &d, 3.0, 60.0, false);
+        assert!(
+            n < 100 && 3 * n < n_dp,
+            "exponential {n}, Dormand-Prince {n_dp}"
+        );
+        assert!((tl - tl_dp).abs() < 1e-3, "{tl} vs {tl_dp}");
+        assert!((vz + d.drag.terminal_speed(9.81)).abs() < 1e-6, "{vz}");
+        let half = Stepper::new(Scheme::Dp54 {
+            atol_pos: 1e-6,
+            atol_vel: 1e-6,
+            dt_init: 0.02,
+            dt_max: 0.5,
+        });
+        let (_, tl_half, _, _) = fly_auto(&half, &d, 3.0, 60.0, true);
+        assert!((tl - tl_half).abs() < 1e-3, "{tl} vs {tl_half}");
+    }
+
+    /// A 10 um droplet settles at 1.2 cm/s: from 3 m it would take about 250 s, past the
+    /// 60 s horizon. It is handled: it reaches the horizon in a handful of attempts, airborne
+    /// at the closed-form height.
+    #[test]
+    fn ten_micron_droplet_reaches_the_horizon() {
+        let r = 10e-6;
+        let tau = 2.0 * 1000.0 * r * r / (9.0 * 1.8e-5);
+        let vt = 9.81 * tau;
+        let st = Stepper::new(Scheme::<f64>::default_adaptive());
+        let d = droplet::<f64>(r);
+        let mut lane = st.start(&d, [0.0, 0.0, 3.0], [0.0; 3], 60.0);
+        let mut prev = ([0.0; 3], [0.0; 3]);
+        let mut n = 0;
+        while attempt_auto(&st, &d, &mut lane, &mut prev, true) != event::HORIZON {
+            n += 1;
+            assert!(n < 1000, "no horizon");
+        }
+        assert!(n < 200, "{n} attempts");
+        assert_eq!(lane.tau, 60.0);
+        let z = 3.0 - vt * (60.0 - tau * (1.0 - libm::exp(-60.0 / tau)));
+        assert!((lane.r[2] - z).abs() < 1e-6, "{} vs {z}", lane.r[2]);
+    }
+
+    #[test]
+    fn phi_functions_are_continuous_and_exact() {
+        for x in [-1e-8, -0.3, -0.999_999, -1.0, -1.000_001, -2.5, -40.0, -1e4] {
+            let (p1, p2, p3) = phis::<f64>(x);
+            let e = libm::exp(x);
+            let want1 = if x.abs() < 1e-3 {
+                1.0 + x / 2.0
+            } else {
+                (e - 1.0) / x
+            };
+            assert!(
+                (p1 / want1 - 1.0).abs() < 1e-9,
+                "phi1({x}) = {p1} vs {want1}"
+            );
+            assert!(p1 > 0.0 && p2 > 0.0 && p3 > 0.0 && p1 <= 1.0 && p2 <= 0.5 && p3 <= 1.0 / 6.0);
+        }
+        // Both sides of the switch at |x| = 1 agree.
+        let (a, b) = (phis::<f64>(-0.999_999_9), phis::<f64>(-1.0));
+        assert!((a.0 - b.0).abs() < 1e-6 && (a.1 - b.1).abs() < 1e-6 && (a.2 - b.2).abs() < 1e-6);
+        let (a, b) = (phis::<f32>(-0.999_999), phis::<f32>(-1.0));
+        assert!((a.2 - b.2).abs() < 1e-5, "{a:?} {b:?}");
     }
 
     fn tight() -> Scheme<f64> {

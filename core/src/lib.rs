@@ -29,13 +29,17 @@ pub mod real;
 pub mod release;
 pub mod rng;
 pub mod scenario;
+pub mod spectrum;
 pub mod targets;
 pub mod wind;
 
 pub use error::Error;
 pub use eval::{Evaluator, Fate, NoSink, Outcome, ParcelRecord, ParcelSink, SeedEvaluator};
 pub use real::Real;
-pub use scenario::{Design, Horizon, NVARS, Noise, Nozzles, Scenario, Scheme, VAR_NAMES, Wind};
+pub use scenario::{
+    Design, Horizon, NVARS, Noise, Nozzles, Scenario, Scheme, VAR_NAMES, Waste, Wind,
+};
+pub use spectrum::Spectrum;
 
 pub mod ga;
 pub mod timing;

@@ -6,6 +6,7 @@ use crate::isa::VectorIsa;
 use crate::real::{Real, k};
 use crate::rng::{Stream, uniform};
 use crate::scenario::{Design, Noise, Nozzles, Scenario};
+use crate::spectrum::Sizes;
 use rand_core::Rng;
 
 /// Largest number of physical parcels an evaluation accepts without a parcel budget: `2^24`,
@@ -34,7 +35,8 @@ impl<R: Real> Count<R> {
     }
 }
 
-/// `N = floor(zeta (T_f - T_i) / V)`, `V = 4/3 pi R^3`, and the schedule. `T_f <= T_i` or
+/// `N = floor(zeta (T_f - T_i) / V)`, `V = 4/3 pi R^3` (or the spectrum's count-mean volume,
+/// MODEL.md 10), and the schedule. `T_f <= T_i` or
 /// `N = 0` releases nothing. More than [`MAX_PARCELS`] without a budget is
 /// [`Error::Capacity`] (nothing is silently dropped). Assumes a validated design.
 pub fn parcel_count<R: Real>(d: &Design<R>, s: &Scenario<R>) -> Result<Count<R>, Error> {
@@ -50,9 +52,15 @@ pub fn parcel_count<R: Real>(d: &Design<R>, s: &Scenario<R>) -> Result<Count<R>,
     }
     // zeta (T_f - T_i) / (4/3 pi R^3), divided by R one factor at a time so that no
     // intermediate underflows in narrow types (R^3 of a 0.1 mm droplet is 1e-12: zero in the
-    // fixed-point type's 2.3e-10 resolution).
-    let n =
-        (d.zeta * window / (k!(4.0) / k!(3.0) * R::pi() * d.radius) / d.radius / d.radius).floor();
+    // fixed-point type's 2.3e-10 resolution). Other spectra divide by their count-mean volume
+    // (MODEL.md 10, [`Sizes::count`]).
+    let n = if s.spectrum.is_mono() {
+        (d.zeta * window / (k!(4.0) / k!(3.0) * R::pi() * d.radius) / d.radius / d.radius).floor()
+    } else {
+        Sizes::new(&s.spectrum, d.radius, s.noise_seed)
+            .count(d.zeta * window)
+            .floor()
+    };
     if !n.is_finite() || n >= k!(1.8e19) {
         return Err(Error::Capacity {
             what: "parcels",
@@ -139,6 +147,12 @@ pub struct Release<R> {
     pub pos: [R; 3],
     /// Velocity, m/s.
     pub vel: [R; 3],
+    /// Parcel radius `R_k`, m: the design's `R` as released; the evaluator sets the parcel's
+    /// own when the spectrum is not mono (MODEL.md 10).
+    pub radius: R,
+    /// Size class of the radius (the released-spectrum histogram's bin,
+    /// [`crate::spectrum::VolumeHistogram`]); 0 for mono.
+    pub class: u8,
 }
 
 /// The state of computational parcel `index` released at `time`, with noise `xi`:
@@ -171,6 +185,8 @@ pub fn release<R: Real>(
         time,
         pos,
         vel: core::array::from_fn(|i| vt[i] + d.v_drop * n[i]),
+        radius: d.radius,
+        class: 0,
     }
 }
 
@@ -192,6 +208,8 @@ pub struct ReleaseBlock<R, const N: usize> {
     pub pos: [[R; N]; 3],
     /// Velocity components `[vx, vy, vz]`, each over the entries, m/s.
     pub vel: [[R; N]; 3],
+    /// The design's radius `R`, every entry's as released.
+    pub radius: R,
 }
 
 impl<R: Real, const N: usize> ReleaseBlock<R, N> {
@@ -204,6 +222,7 @@ impl<R: Real, const N: usize> ReleaseBlock<R, N> {
             time: [R::ZERO; N],
             pos: [[R::ZERO; N]; 3],
             vel: [[R::ZERO; N]; 3],
+            radius: R::ZERO,
         }
     }
 
@@ -222,6 +241,8 @@ impl<R: Real, const N: usize> ReleaseBlock<R, N> {
             time: *self.time.get(i)?,
             pos: c(&self.pos)?,
             vel: c(&self.vel)?,
+            radius: self.radius,
+            class: 0,
         })
     }
 
@@ -274,6 +295,7 @@ pub fn release_block<R: Real, const N: usize>(
     let left = count.simulated.saturating_sub(first) as usize;
     let len = n.min(N).min(left);
     out.len = len;
+    out.radius = d.radius;
     // The random words, in the scalar sequence's order (parcel by parcel).
     let mut bits = [[0u32; N]; 3];
     let [b0, b1, b2] = &mut bits;

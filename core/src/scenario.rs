@@ -7,6 +7,7 @@
 pub use crate::drag::DragLaw;
 use crate::error::{Error, finite, non_negative, positive};
 use crate::real::{Real, k};
+use crate::spectrum::Spectrum;
 
 /// Number of design variables.
 pub const NVARS: usize = 13;
@@ -230,6 +231,17 @@ pub enum Nozzles {
     All,
 }
 
+/// What the wasted-material term `pi2` of the cost counts (MODEL.md 10).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Waste {
+    /// `1 - P_h / P_tot`, parcels counted (the seed, MODEL.md 4).
+    #[default]
+    Parcels,
+    /// `1 - V_hit / V_released`, the volume that hit over the volume released.
+    Volume,
+}
+
 /// How long parcels are followed (MODEL.md 1).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -341,6 +353,10 @@ pub struct Scenario<R> {
     /// Attempted steps after which a parcel is abandoned (counted as step-limited, hits
     /// nothing). A guard against pathological inputs; never reached in the seed's bounds.
     pub max_steps_per_parcel: u32,
+    /// The parcel radius spectrum (MODEL.md 10; `Mono`, the seed's, by default).
+    pub spectrum: Spectrum<R>,
+    /// What the cost's wasted-material term counts (MODEL.md 10; parcels by default).
+    pub waste: Waste,
 }
 
 impl<R: Real> Scenario<R> {
@@ -370,6 +386,8 @@ impl<R: Real> Scenario<R> {
             noise_seed: 2,
             parcel_budget: None,
             max_steps_per_parcel: 100_000,
+            spectrum: Spectrum::Mono,
+            waste: Waste::Parcels,
         }
     }
 
@@ -434,7 +452,7 @@ impl<R: Real> Scenario<R> {
         if self.max_steps_per_parcel == 0 {
             return Err(Error::OutOfRange("max_steps_per_parcel"));
         }
-        Ok(())
+        self.spectrum.validate()
     }
 
     /// The same scenario in another precision (through `f64`).
@@ -494,6 +512,8 @@ impl<R: Real> Scenario<R> {
             noise_seed: self.noise_seed,
             parcel_budget: self.parcel_budget,
             max_steps_per_parcel: self.max_steps_per_parcel,
+            spectrum: self.spectrum.cast(),
+            waste: self.waste,
         }
     }
 }

@@ -354,7 +354,24 @@ impl<R: Real, const C: usize, const G: usize, I: TargetIndex> TargetField<R, C, 
     /// at least one. Call [`index`](Self::index) first.
     #[inline]
     pub fn hit(&mut self, x: R, y: R) -> bool {
-        if self.nx == 0 || !(x.is_finite() && y.is_finite()) || self.h2 < R::ZERO {
+        self.hit_h2(x, y, self.h2)
+    }
+
+    /// [`hit`](Self::hit) for a parcel of its own hit distance `h`, at most the one the index
+    /// was built for (a larger `h` is capped to it; a radius spectrum, MODEL.md 10).
+    #[inline]
+    pub fn hit_within(&mut self, x: R, y: R, h: R) -> bool {
+        let h2 = if h >= R::ZERO && self.h2 >= R::ZERO {
+            (h * h).min(self.h2)
+        } else {
+            -R::ONE
+        };
+        self.hit_h2(x, y, h2)
+    }
+
+    #[inline]
+    fn hit_h2(&mut self, x: R, y: R, h2: R) -> bool {
+        if self.nx == 0 || !(x.is_finite() && y.is_finite()) || h2 < R::ZERO {
             return false;
         }
         let fx0 = ((x - self.h - self.x0) * self.inv_cell).floor_i32();
@@ -379,13 +396,13 @@ impl<R: Real, const C: usize, const G: usize, I: TargetIndex> TargetField<R, C, 
                 continue; // a >= b: an empty run
             };
             if BRANCH_FREE {
-                any |= Self::mark_run(&mut self.hits, self.h2, a, rx, ry, x, y);
+                any |= Self::mark_run(&mut self.hits, h2, a, rx, ry, x, y);
                 continue;
             }
             for (j, (&tx, &ty)) in rx.iter().zip(ry).enumerate() {
                 let (dx, dy) = (tx - x, ty - y);
                 let j = a + j;
-                if dx * dx + dy * dy <= self.h2 {
+                if dx * dx + dy * dy <= h2 {
                     // Cortex-M: no branch predictor to miss, and the branch skips the work
                     // (17 % fewer instructions per on-board decision, measured under QEMU).
                     if let Some(w) = self.hits.get_mut(j / 32) {

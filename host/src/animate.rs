@@ -111,6 +111,7 @@ mod tests {
             flight_time: 1.0,
             fate: Fate::Landed,
             hit,
+            radius: 0.1,
         };
         let targets = [[0.0, 0.0], [10.0, 0.0], [100.0, 0.0]];
         let recs = [

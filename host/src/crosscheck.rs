@@ -33,6 +33,11 @@ pub const TOL_RELEASE_TIME: f64 = 2e-6;
 /// release (about 700 m/s: aircraft, spin and drop velocity together). Measured on the
 /// 50-design check: 3.8e-4 m/s (f32), 7.8e-13 m/s (f64).
 pub const TOL_RELEASE_VEL: f64 = 2e-3;
+/// Relative radius tolerance of the pairing (MODEL.md 10): a log-normal radius is
+/// `R_c gsd^z`, a few `f32` roundings of `ln`, `sqrt`, `cos` and `powf` (about 1e-6); a table
+/// radius is a class's, exact. A parcel drawn into another class or another `z` is off by
+/// percents.
+pub const TOL_RADIUS: f64 = 1e-5;
 /// Allowed rounding of `Pi` beyond what the `T_h` and `P_h` differences explain, relative to
 /// `w1 + w2`: `Pi` is three roundings of values below `w1 + w2`, 3.6e-7 relative in `f32`.
 /// Measured on the 50-design check: 6.2e-8 (f32), 0 (f64).
@@ -158,6 +163,9 @@ pub struct Comparison {
     pub release_vel: f64,
     /// Parcels paired with a different nozzle (a pairing failure).
     pub nozzle_mismatch: u32,
+    /// Largest relative difference of a parcel's radius (the pairing check of the radius
+    /// spectrum, MODEL.md 10: the reference draws every parcel's radius with its own code).
+    pub radius: f64,
     /// Parcels whose landing or flight time is outside the bar.
     pub over_bar: u32,
     /// Slowest drag-crisis crossing (`|d ln Re/dt|`, 1/s) among the parcels outside the bar.
@@ -196,6 +204,7 @@ impl Comparison {
             (self.max_time() <= TOL_TIME, "flight time"),
             (self.fate_mismatch == 0, "fate"),
             (self.nozzle_mismatch == 0, "nozzle"),
+            (self.radius <= TOL_RADIUS, "parcel radius"),
             (self.release_time <= TOL_RELEASE_TIME, "release time"),
             (self.release_pos <= TOL_LANDING, "release position"),
             (self.release_vel <= TOL_RELEASE_VEL, "release velocity"),
@@ -265,6 +274,7 @@ pub fn compare<R: Real>(
         c.release_pos = c.release_pos.max(dist(p.release_pos, q.release_pos));
         c.release_vel = c.release_vel.max(dist(p.release_vel, q.release_vel));
         c.nozzle_mismatch += (p.nozzle != q.nozzle) as u32;
+        c.radius = c.radius.max((p.radius.to_f64() / q.radius - 1.0).abs());
         if !fate_eq(p.fate, q.fate) {
             c.fate_mismatch += 1;
             continue;
@@ -563,9 +573,9 @@ pub fn run(a: CrosscheckArgs) -> Result<(), CliError> {
     }
     let single = a.design.design.is_some() || !a.design.set.is_empty();
     let designs = if single {
-        vec![a.design.load(&h.scenario)?.0]
+        vec![a.design.load_host(&h)?.0]
     } else {
-        draw_designs(&h.scenario.bounds(), a.seed, a.designs)
+        draw_designs(&io::scenario_bounds(&h), a.seed, a.designs)
     };
     let t0 = Instant::now();
     let checks = check_all(&h, &designs, a.threads, a.fixed)?;
@@ -752,6 +762,7 @@ mod tests {
             landing,
             flight_time: t,
             fate: RefFate::Landed,
+            radius: 0.1,
             hit,
             boundary_margin: margin,
             steps: 10,
@@ -777,6 +788,7 @@ mod tests {
             flight_time: t,
             fate: Fate::Landed,
             hit,
+            radius: 0.1,
         }
     }
 
@@ -801,6 +813,7 @@ mod tests {
             pi2: 0.0,
             pi: pi_of(th, ph, recs.len()) as f32,
             steps: 20,
+            spray: Default::default(),
         }
     }
 

@@ -6,21 +6,28 @@ use std::path::{Path, PathBuf};
 
 use cropdust_core::geodetic::Geodetic;
 use cropdust_core::scenario::{DragLaw, LogLaw};
-use cropdust_core::{Design, Horizon, NVARS, Noise, Nozzles, Scenario, Scheme, VAR_NAMES};
+use cropdust_core::spectrum::Classes;
+use cropdust_core::{
+    Design, Horizon, NVARS, Noise, Nozzles, Scenario, Scheme, Spectrum, VAR_NAMES, Waste,
+};
 use serde::Deserialize;
 
 use crate::cli_error::CliError;
 
 /// The built-in scenarios: name and one-line description.
-pub const BUILTIN: [(&str, &str); 2] = [
+pub const BUILTIN: [(&str, &str); 3] = [
     ("seed", "MODEL.md sections 1-7 as written (the default)"),
     (
         "script",
         "the seed's MATLAB script choices: octant spray noise, everything stops at T (truncate)",
     ),
+    (
+        "drone",
+        "a small spray drone over crop rows (MODEL.md 8): log-normal droplets, log-law crosswind, sphere drag",
+    ),
 ];
 
-/// A built-in scenario by name.
+/// A built-in scenario by name (the core's settings; [`builtin_host`] adds the drone's plants).
 pub fn builtin(name: &str) -> Option<Scenario<f64>> {
     match name {
         "seed" => Some(Scenario::seed()),
@@ -29,7 +36,108 @@ pub fn builtin(name: &str) -> Option<Scenario<f64>> {
             horizon: Horizon::Truncate,
             ..Scenario::seed()
         }),
+        "drone" => Some(drone_scenario()),
         _ => None,
+    }
+}
+
+/// A built-in scenario by name with its explicit target points (the drone's plant grid).
+pub fn builtin_host(name: &str) -> Option<HostScenario> {
+    let scenario = builtin(name)?;
+    let points = (name == "drone").then(drone_plants);
+    Some(HostScenario {
+        source: name.to_string(),
+        scenario: Scenario {
+            targets: cropdust_core::scenario::DiskTargets {
+                count: points
+                    .as_ref()
+                    .map_or(scenario.targets.count, |p| p.len() as u32),
+                ..scenario.targets
+            },
+            ..scenario
+        },
+        points,
+        geo: None,
+    })
+}
+
+/// The drone's plant grid (MODEL.md 8): rows 0.75 m apart across the track (x from -6 to 6 m),
+/// plants 0.5 m apart along them (y from 0 to 30 m): 17 rows of 61, 1037 plants, filling the
+/// 12 m x 30 m rectangle ahead of the drone's start positions.
+pub const DRONE_FIELD: ([f64; 2], [f64; 2], [f64; 2]) = ([-6.0, 0.0], [6.0, 30.0], [0.75, 0.5]);
+
+/// The points of [`DRONE_FIELD`], row by row.
+pub fn drone_plants() -> Vec<[f64; 2]> {
+    let ([x0, y0], [x1, y1], [dx, dy]) = DRONE_FIELD;
+    let nx = ((x1 - x0) / dx).round() as usize + 1;
+    let ny = ((y1 - y0) / dy).round() as usize + 1;
+    (0..nx)
+        .flat_map(|i| (0..ny).map(move |j| [x0 + i as f64 * dx, y0 + j as f64 * dy]))
+        .collect()
+}
+
+/// The built-in `drone` (MODEL.md 8): a small spray drone of the DJI Agras class. T = 5 s;
+/// droplets log-normal with gsd 1.5 (the design's R the volume median radius, MODEL.md 10);
+/// sphere drag (MODEL.md 12); a log-law crosswind u_star = 0.3 m/s, z0 = 0.05 m towards +x
+/// (across the track, which is +y), no constant wind; plants of radius 0.15 m ([`drone_plants`]);
+/// splatter beta 40 as in the seed; a budget of 4000 weighted parcels (the physical count is
+/// about 1e8 droplets). The nozzle geometry is the seed's centre nozzle (one nozzle 2 m below the
+/// centre, spraying down): the core's body geometry is fixed (MODEL.md 2's scenario geometry,
+/// the 4-nozzle boom, is not built yet). Bounds: [`drone_bounds`].
+pub fn drone_scenario() -> Scenario<f64> {
+    let seed = Scenario::<f64>::seed();
+    Scenario {
+        physics: cropdust_core::scenario::Physics {
+            drag: DragLaw::Sphere,
+            ..seed.physics
+        },
+        wind: cropdust_core::scenario::Wind {
+            constant: [0.0; 3],
+            log_law: Some(LogLaw {
+                u_star: 0.3,
+                z0: 0.05,
+                direction: 0.0,
+            }),
+        },
+        target_radius: 0.15,
+        t_total: 5.0,
+        nozzles: Nozzles::Centre,
+        parcel_budget: Some(4000),
+        spectrum: Spectrum::LogNormal { gsd: 1.5 },
+        ..seed
+    }
+}
+
+/// The drone's design bounds (MODEL.md 8), in `Design::from_array` order: v_plane 2-10 m/s,
+/// omega -0.2..0.2 rad/s, start x -6..6 m and y -15..0 m (the pass crosses the field: at 2-10
+/// m/s for 5 s it flies 10-50 m from there), r_z 2-5 m, R 50-250 um, A 0-0.5, T_i 0..T/4,
+/// T_f T/4..T, zeta 1e-5..5e-4 m^3/s, v_drop 5-30 m/s.
+pub fn drone_bounds(t_total: f64) -> [(f64, f64); NVARS] {
+    let q = 0.25 * t_total;
+    [
+        (2.0, 10.0),
+        (-0.2, 0.2),
+        (-0.2, 0.2),
+        (-0.2, 0.2),
+        (-6.0, 6.0),
+        (-15.0, 0.0),
+        (2.0, 5.0),
+        (50.0e-6, 250.0e-6),
+        (0.0, 0.5),
+        (0.0, q),
+        (q, t_total),
+        (1.0e-5, 5.0e-4),
+        (5.0, 30.0),
+    ]
+}
+
+/// The design bounds of a host scenario: the drone's for the built-in `drone`, the seed bounds
+/// for its T otherwise (a scenario file has the seed bounds; `optimize --bound` overrides).
+pub fn scenario_bounds(h: &HostScenario) -> [(f64, f64); NVARS] {
+    if h.source == "drone" {
+        drone_bounds(h.scenario.t_total)
+    } else {
+        h.scenario.bounds()
     }
 }
 
@@ -86,14 +194,9 @@ pub fn load_host_scenario(name_or_file: Option<&Path>) -> Result<HostScenario, C
         });
     };
     if !p.exists()
-        && let Some(s) = p.to_str().and_then(builtin)
+        && let Some(h) = p.to_str().and_then(builtin_host)
     {
-        return Ok(HostScenario {
-            source: p.display().to_string(),
-            scenario: s,
-            points: None,
-            geo: None,
-        });
+        return Ok(h);
     }
     let text = read_text(p, "scenario file")?;
     parse_scenario(&text, p)
@@ -237,6 +340,31 @@ enum NozzlesName {
     All,
 }
 
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "lowercase")]
+enum SpectrumKind {
+    Mono,
+    Lognormal,
+    Table,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SpectrumFile {
+    kind: SpectrumKind,
+    gsd: Option<f64>,
+    classes: Option<Vec<[f64; 2]>>,
+    #[serde(rename = "scale_with_R")]
+    scale_with_r: Option<bool>,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "lowercase")]
+enum WasteName {
+    Parcels,
+    Volume,
+}
+
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct ScenarioFile {
@@ -254,7 +382,9 @@ struct ScenarioFile {
     noise_seed: Option<u64>,
     parcel_budget: Option<u32>,
     max_steps_per_parcel: Option<u32>,
+    waste: Option<WasteName>,
     physics: Option<PhysicsFile>,
+    spectrum: Option<SpectrumFile>,
     wind: Option<WindFile>,
     targets: Option<TargetsFile>,
     reference: Option<ReferenceFile>,
@@ -336,6 +466,15 @@ pub fn parse_scenario(text: &str, p: &Path) -> Result<HostScenario, CliError> {
     }
     if let Some(m) = f.max_steps_per_parcel {
         s.max_steps_per_parcel = m;
+    }
+    if let Some(w) = f.waste {
+        s.waste = match w {
+            WasteName::Parcels => Waste::Parcels,
+            WasteName::Volume => Waste::Volume,
+        };
+    }
+    if let Some(sp) = f.spectrum {
+        s.spectrum = spectrum_from_file(sp).map_err(bad)?;
     }
     if let Some(ph) = f.physics {
         set(&mut s.physics.g, ph.g);
@@ -578,6 +717,52 @@ pub fn parse_scenario(text: &str, p: &Path) -> Result<HostScenario, CliError> {
     })
 }
 
+/// The `[spectrum]` section (MODEL.md 10); an error names the key.
+fn spectrum_from_file(sp: SpectrumFile) -> Result<Spectrum<f64>, String> {
+    let not = |key: &str, kind: &str| {
+        format!("spectrum.{key} is not a setting of spectrum kind \"{kind}\"")
+    };
+    match sp.kind {
+        SpectrumKind::Mono => {
+            for (k, g) in [
+                ("gsd", sp.gsd.is_some()),
+                ("classes", sp.classes.is_some()),
+                ("scale_with_R", sp.scale_with_r.is_some()),
+            ] {
+                if g {
+                    return Err(not(k, "mono"));
+                }
+            }
+            Ok(Spectrum::Mono)
+        }
+        SpectrumKind::Lognormal => {
+            if sp.classes.is_some() {
+                return Err(not("classes", "lognormal"));
+            }
+            if sp.scale_with_r.is_some() {
+                return Err(not("scale_with_R", "lognormal"));
+            }
+            let gsd = sp
+                .gsd
+                .ok_or_else(|| "spectrum kind \"lognormal\" needs spectrum.gsd".to_string())?;
+            Ok(Spectrum::LogNormal { gsd })
+        }
+        SpectrumKind::Table => {
+            if sp.gsd.is_some() {
+                return Err(not("gsd", "table"));
+            }
+            let c = sp
+                .classes
+                .ok_or_else(|| "spectrum kind \"table\" needs spectrum.classes".to_string())?;
+            let classes = Classes::new(&c).map_err(|e| format!("spectrum.classes: {e}"))?;
+            Ok(Spectrum::Table {
+                classes,
+                scale_with_r: sp.scale_with_r.unwrap_or(false),
+            })
+        }
+    }
+}
+
 /// Reads target points from CSV with columns `x_m`, `y_m` (or `x`, `y`); other columns (such as
 /// `index`) are ignored. The output of `cropdust scenario targets` is such a file.
 pub fn read_points_csv(p: &Path) -> Result<Vec<[f64; 2]>, CliError> {
@@ -675,6 +860,14 @@ pub fn scenario_toml(h: &HostScenario) -> String {
     o.push_str(&format!(
         "max_steps_per_parcel = {}\n",
         s.max_steps_per_parcel
+    ));
+    o.push_str("# Cost's waste term: \"parcels\" (1 - P_h/P_tot, the seed) or \"volume\" (1 - V_hit/V_released).\n");
+    o.push_str(&format!(
+        "waste = \"{}\"\n",
+        match s.waste {
+            Waste::Parcels => "parcels",
+            Waste::Volume => "volume",
+        }
     ));
     let p = &s.physics;
     o.push_str("\n[physics]\n# Gravity m/s^2 (along -z), air and parcel density kg/m^3, air viscosity Pa s.\n");
@@ -775,6 +968,23 @@ pub fn scenario_toml(h: &HostScenario) -> String {
             f(dt_init),
             f(dt_max)
         )),
+    }
+    o.push_str("\n[spectrum]\n# Parcel radii (MODEL.md 10): \"mono\" (every parcel R), \"lognormal\" (gsd > 1; R the volume\n# median radius), or \"table\" (classes = [[radius m, volume fraction], ...] by increasing radius,\n# fractions summing to 1; scale_with_R = true scales the table's volume median to R).\n");
+    match &s.spectrum {
+        Spectrum::Mono => o.push_str("kind = \"mono\"\n"),
+        Spectrum::LogNormal { gsd } => {
+            o.push_str(&format!("kind = \"lognormal\"\ngsd = {}\n", f(*gsd)))
+        }
+        Spectrum::Table {
+            classes,
+            scale_with_r,
+        } => {
+            o.push_str("kind = \"table\"\nclasses = [\n");
+            for [r, v] in classes.iter() {
+                o.push_str(&format!("  [{}, {}],\n", f(r), f(v)));
+            }
+            o.push_str(&format!("]\nscale_with_R = {scale_with_r}\n"));
+        }
     }
     o
 }
@@ -916,15 +1126,31 @@ pub fn check_design(d: &Design<f64>, ctx: &str) -> Result<(), CliError> {
 }
 
 impl DesignArgs {
-    /// The design and a description of where it came from.
+    /// The design and a description of where it came from; without a file the design starts
+    /// from the centre of the seed bounds.
     pub fn load(&self, scenario: &Scenario<f64>) -> Result<(Design<f64>, String), CliError> {
+        let start = Design::seed_midpoint(scenario.t_total).to_array();
+        self.load_from(start, "centre of the seed bounds")
+    }
+
+    /// [`Self::load`] for a host scenario: without a file the design starts from the centre of
+    /// the scenario's own bounds ([`scenario_bounds`]: the drone's for `drone`).
+    pub fn load_host(&self, h: &HostScenario) -> Result<(Design<f64>, String), CliError> {
+        if h.source != "drone" {
+            return self.load(&h.scenario);
+        }
+        let start = scenario_bounds(h).map(|(lo, hi)| 0.5 * (lo + hi));
+        self.load_from(start, "centre of the drone bounds")
+    }
+
+    fn load_from(
+        &self,
+        start: [f64; NVARS],
+        start_name: &str,
+    ) -> Result<(Design<f64>, String), CliError> {
         let (mut vals, mut source, file_given) = match &self.design {
             Some(p) => (design_values(p)?, p.display().to_string(), true),
-            None => (
-                Design::seed_midpoint(scenario.t_total).to_array().map(Some),
-                "centre of the seed bounds".to_string(),
-                false,
-            ),
+            None => (start.map(Some), start_name.to_string(), false),
         };
         for s in &self.set {
             let (i, x) = parse_set(s)?;
@@ -970,10 +1196,11 @@ pub fn design_json(d: &Design<f64>) -> serde_json::Value {
     serde_json::Value::Object(m)
 }
 
-/// The variables of a design outside the scenario's (seed) bounds, for a note in reports.
-pub fn outside_bounds(d: &Design<f64>, s: &Scenario<f64>) -> Vec<&'static str> {
+/// The variables of a design outside the scenario's bounds ([`scenario_bounds`]), for a note
+/// in reports.
+pub fn outside_bounds(d: &Design<f64>, h: &HostScenario) -> Vec<&'static str> {
     let a = d.to_array();
-    s.bounds()
+    scenario_bounds(h)
         .iter()
         .enumerate()
         .filter(|(i, (lo, hi))| a[*i] < *lo || a[*i] > *hi)
@@ -1005,8 +1232,40 @@ mod tests {
             let text = scenario_toml(&h);
             let back = parse(&text).unwrap();
             assert_eq!(back.scenario, h.scenario, "{name}:\n{text}");
-            assert!(back.points.is_none());
+            assert_eq!(back.points, h.points, "{name}");
         }
+    }
+
+    /// The built-in drone (MODEL.md 8): its settings, its plant grid and its bounds.
+    #[test]
+    fn drone_is_the_model_drone() {
+        let h = load_host_scenario(Some(Path::new("drone"))).unwrap();
+        let s = &h.scenario;
+        s.validate().unwrap();
+        assert_eq!(s.physics.drag, DragLaw::Sphere);
+        assert_eq!(s.spectrum, Spectrum::LogNormal { gsd: 1.5 });
+        assert_eq!(s.t_total, 5.0);
+        assert_eq!(s.wind.constant, [0.0; 3]);
+        let l = s.wind.log_law.unwrap();
+        assert_eq!((l.u_star, l.z0, l.direction), (0.3, 0.05, 0.0));
+        assert_eq!((s.target_radius, s.beta), (0.15, 40.0));
+        assert_eq!(s.parcel_budget, Some(4000));
+        let p = h.points.as_ref().unwrap();
+        assert_eq!((p.len(), s.targets.count), (17 * 61, 17 * 61));
+        assert!(p.contains(&[-6.0, 0.0]) && p.contains(&[6.0, 30.0]) && p.contains(&[0.75, 0.5]));
+        let b = scenario_bounds(&h);
+        assert_eq!(b[7], (50.0e-6, 250.0e-6));
+        assert_eq!((b[9], b[10]), ((0.0, 1.25), (1.25, 5.0)));
+        // Every corner of the bounds is a valid design, and the default start is their centre.
+        Design::from_array(b.map(|x| x.0)).validate().unwrap();
+        Design::from_array(b.map(|x| x.1)).validate().unwrap();
+        let (d, src) = DesignArgs::default().load_host(&h).unwrap();
+        assert!((d.radius / 150.0e-6 - 1.0).abs() < 1e-12, "{}", d.radius);
+        assert!(src.contains("drone bounds"), "{src}");
+        assert!(outside_bounds(&d, &h).is_empty());
+        // The seed keeps the seed bounds.
+        let seed = load_host_scenario(None).unwrap();
+        assert_eq!(scenario_bounds(&seed), Scenario::<f64>::seed().bounds());
     }
 
     #[test]
@@ -1049,6 +1308,29 @@ mod tests {
         };
         let back = parse(&scenario_toml(&h)).unwrap();
         assert_eq!(back.scenario, s);
+        for (sp, waste) in [
+            (Spectrum::LogNormal { gsd: 1.5 }, Waste::Volume),
+            (
+                Spectrum::Table {
+                    classes: Classes::new(&[[5e-5, 0.25], [1e-4, 0.5], [2e-4, 0.25]]).unwrap(),
+                    scale_with_r: true,
+                },
+                Waste::Parcels,
+            ),
+        ] {
+            let sc = Scenario {
+                spectrum: sp,
+                waste,
+                ..s
+            };
+            let h = HostScenario {
+                source: "t".into(),
+                scenario: sc,
+                points: None,
+                geo: None,
+            };
+            assert_eq!(parse(&scenario_toml(&h)).unwrap().scenario, sc);
+        }
         let h = HostScenario {
             points: Some(vec![[1.0, 2.0], [3.5, -4.25]]),
             scenario: Scenario {
@@ -1097,6 +1379,30 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("stokes") && e.contains("sphere"), "{e}");
+        for (text, key) in [
+            (
+                "[spectrum]\nkind = \"lognormal\"\ngsd = 1.0\n",
+                "spectrum.gsd",
+            ),
+            ("[spectrum]\nkind = \"lognormal\"\n", "spectrum.gsd"),
+            ("[spectrum]\nkind = \"mono\"\ngsd = 1.5\n", "spectrum.gsd"),
+            (
+                "[spectrum]\nkind = \"table\"\nclasses = []\n",
+                "spectrum.classes",
+            ),
+            (
+                "[spectrum]\nkind = \"table\"\nclasses = [[1e-4, 0.5]]\n",
+                "spectrum.classes",
+            ),
+            (
+                "[spectrum]\nkind = \"table\"\nclasses = [[-1e-4, 1.0]]\n",
+                "spectrum.classes radius",
+            ),
+            ("waste = \"mass\"\n", "waste"),
+        ] {
+            let e = parse(text).unwrap_err().to_string();
+            assert!(e.contains(key), "{text}: {e}");
+        }
         let e = parse("noise = \"gaussian\"\n").unwrap_err().to_string();
         assert!(e.contains("gaussian") && e.contains("isotropic"), "{e}");
         let e = parse("[targets]\nkind = \"points\"\npoints = []\n")

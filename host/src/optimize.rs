@@ -133,7 +133,13 @@ impl GaArgs {
 
     /// The seed bounds for `t_total`, with the `--bound` overrides applied.
     pub fn bounds(&self, t_total: f32) -> Result<[(f32, f32); NVARS], CliError> {
-        let mut b = seed_bounds::<f32>(t_total);
+        self.bounds_from(seed_bounds::<f32>(t_total))
+    }
+
+    /// The bounds `base` (a scenario's own, `io::scenario_bounds`), with the `--bound`
+    /// overrides applied.
+    pub fn bounds_from(&self, base: [(f32, f32); NVARS]) -> Result<[(f32, f32); NVARS], CliError> {
+        let mut b = base;
         for spec in &self.bounds {
             let bad = || CliError::input(format!("--bound {spec:?}: expected NAME=LOWER:UPPER"));
             let (name, range) = spec.split_once('=').ok_or_else(bad)?;
@@ -546,7 +552,11 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
     let mut host = a.scenario.load()?;
     host.scenario = scenario(&host.scenario, &a.cost)?;
     let scenario = host.scenario.cast::<f32>();
-    let bounds = a.ga.bounds(scenario.t_total)?;
+    let bounds = if host.source == "drone" {
+        a.ga.bounds_from(crate::io::scenario_bounds(&host).map(|(lo, hi)| (lo as f32, hi as f32)))?
+    } else {
+        a.ga.bounds(scenario.t_total)?
+    };
     let settings = a.ga.settings(a.generations, a.seed);
     let mut ga = HostGa::new_named(&bounds, &VAR_NAMES, &settings).map_err(ga_error)?;
     check_designs(&bounds)?;

@@ -145,6 +145,9 @@ pub struct SimPlot {
     pub target_hit: Vec<bool>,
     /// Landing points (x, y) of scored parcels, m.
     pub landings: Vec<[f64; 2]>,
+    /// Each landing's parcel radius, m, when the spectrum is not mono (MODEL.md 10): the
+    /// landings are then coloured by radius ([`radius_colours`]); `None` (mono): one colour.
+    pub landing_radii: Option<Vec<f64>>,
     /// Aircraft centre (x, y, z) over the pass, m.
     pub track: Vec<[f64; 3]>,
     /// Spraying nozzle tip (x, y, z) over the release window, m.
@@ -204,14 +207,34 @@ impl Draw for SimPlot {
             .filter(|(_, h)| !**h)
             .map(|(p, _)| *p)
             .collect();
-        c.draw_series(
-            self.landings
-                .iter()
-                .step_by(step)
-                .map(|p| Circle::new((p[0], p[1]), 1, LANDING.mix(0.5).filled())),
-        )?
-        .label(format!("landing points ({})", self.landings.len()))
-        .legend(|(x, y)| Circle::new((x, y), 3, LANDING.filled()));
+        match radius_colours(self.landing_radii.as_deref(), self.landings.len()) {
+            Some((colours, (r0, r1))) => {
+                c.draw_series(
+                    self.landings
+                        .iter()
+                        .zip(&colours)
+                        .step_by(step)
+                        .map(|(p, col)| Circle::new((p[0], p[1]), 1, col.mix(0.7).filled())),
+                )?
+                .label(format!(
+                    "landing points ({}), radius {:.0} um (dark) to {:.0} um (yellow)",
+                    self.landings.len(),
+                    r0 * 1e6,
+                    r1 * 1e6
+                ))
+                .legend(|(x, y)| Circle::new((x, y), 3, ramp(0.5).filled()));
+            }
+            None => {
+                c.draw_series(
+                    self.landings
+                        .iter()
+                        .step_by(step)
+                        .map(|p| Circle::new((p[0], p[1]), 1, LANDING.mix(0.5).filled())),
+                )?
+                .label(format!("landing points ({})", self.landings.len()))
+                .legend(|(x, y)| Circle::new((x, y), 3, LANDING.filled()));
+            }
+        }
         c.draw_series(
             missed
                 .iter()
@@ -398,6 +421,24 @@ pub struct Sweep2Plot {
     pub ys: Vec<f64>,
     /// Pi, T_h/T_tot, P_h/P_tot, row-major: index `iy * xs.len() + ix`.
     pub scores: [Vec<f64>; 3],
+}
+
+/// The landing colours by radius (MODEL.md 10): [`ramp`] over `ln r` from the smallest radius
+/// (dark) to the largest (yellow), and that range. `None` (one colour) without radii, when
+/// their number is not `n`, or when every radius is the same (mono).
+pub fn radius_colours(radii: Option<&[f64]>, n: usize) -> Option<(Vec<RGBColor>, (f64, f64))> {
+    let r = radii.filter(|r| r.len() == n && !r.is_empty())?;
+    let finite = r.iter().copied().filter(|x| x.is_finite() && *x > 0.0);
+    let lo = finite.clone().fold(f64::INFINITY, f64::min);
+    let hi = finite.fold(0.0, f64::max);
+    if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
+        return None;
+    }
+    let (l0, span) = (lo.ln(), hi.ln() - lo.ln());
+    Some((
+        r.iter().map(|x| ramp((x.ln() - l0) / span)).collect(),
+        (lo, hi),
+    ))
 }
 
 /// A perceptual-ish colour ramp (dark blue, teal, yellow) for `t` in [0, 1].
@@ -681,6 +722,18 @@ impl Animation {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn landings_coloured_by_radius_unless_mono() {
+        let (c, range) = radius_colours(Some(&[1e-4, 4e-4, 2e-4]), 3).unwrap();
+        assert_eq!(range, (1e-4, 4e-4));
+        assert_eq!((c[0], c[1]), (ramp(0.0), ramp(1.0)));
+        // 2e-4 is half-way in ln r.
+        assert_eq!(c[2], ramp(0.5));
+        assert!(radius_colours(Some(&[1e-4; 4]), 4).is_none());
+        assert!(radius_colours(None, 4).is_none());
+        assert!(radius_colours(Some(&[1e-4, 2e-4]), 3).is_none());
+    }
 
     #[test]
     fn ramp_ends_and_edges() {

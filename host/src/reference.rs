@@ -10,7 +10,7 @@
 //! sub-steps, and a brute-force hit test over every (parcel, target) pair.
 
 use cropdust_core::scenario::{DiskTargets, DragLaw};
-use cropdust_core::{Design, Horizon, Noise, Nozzles, Real, Scenario};
+use cropdust_core::{Design, Horizon, Noise, Nozzles, Real, Scenario, Spectrum, Waste};
 use rand_core::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro128PlusPlus;
 use rayon::prelude::*;
@@ -243,6 +243,8 @@ pub struct RefParcel {
     /// How the flight ended.
     pub fate: RefFate,
     /// Hit at least one target.
+    /// The parcel's radius, m (its own draw when the spectrum is not mono, MODEL.md 10).
+    pub radius: f64,
     pub hit: bool,
     /// Distance of the landing point to the nearest hit boundary `|d - reach|` over all targets,
     /// m (infinite for lost parcels or an empty field).
@@ -549,12 +551,128 @@ pub fn fall_from_rest(
     landed.then(|| (t, norm([y[3], y[4], y[5]])))
 }
 
-/// The parcel count `N = floor(zeta (T_f - T_i) / V)` (0 when `T_f <= T_i`).
-pub fn parcel_count(d: &Design<f64>) -> Result<u64, RefError> {
+/// The reference's radius spectrum (MODEL.md 10), its own code: the per-parcel radius stream
+/// follows the core's stream rules (seed `noise_seed ^ RADIUS_STREAM`, two words per parcel
+/// for the log-normal, Box-Muller with the cosine, z clamped to [-3, 3]; one word for the
+/// table, the first class whose cumulative count probability exceeds it), and the count-mean
+/// volume is computed independently: for the log-normal by composite Simpson quadrature of
+/// `phi(z) gsd^(3 z)` on [-3, 3] (20,000 intervals) plus the clamped tails `Q (gsd^9 +
+/// gsd^-9)`, `Q = 1 - Phi(3)` by Simpson on [3, 12] (the core uses Gauss-Legendre).
+#[derive(Clone, Debug)]
+pub struct RefSizes {
+    kind: RefKind,
+    rng: Xoshiro128PlusPlus,
+    /// Count-mean parcel volume, m^3.
+    pub v_mean: f64,
+}
+
+#[derive(Clone, Debug)]
+enum RefKind {
+    Mono(f64),
+    LogNormal { rc: f64, gsd: f64 },
+    Table { radii: Vec<f64>, cum: Vec<f64> },
+}
+
+fn simpson(f: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
+    let h = (b - a) / n as f64;
+    let mut s = f(a) + f(b);
+    for i in 1..n {
+        s += f(a + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 };
+    }
+    s * h / 3.0
+}
+
+impl RefSizes {
+    /// The sizes of design `d` in scenario `sc`.
+    pub fn new(sc: &Scenario<f64>, d: &Design<f64>) -> Self {
+        let vol = |r: f64| 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+        let rng = Xoshiro128PlusPlus::seed_from_u64(
+            sc.noise_seed ^ cropdust_core::spectrum::RADIUS_STREAM,
+        );
+        let (kind, v_mean) = match sc.spectrum {
+            Spectrum::Mono => (RefKind::Mono(d.radius), vol(d.radius)),
+            Spectrum::LogNormal { gsd } => {
+                let l = gsd.ln();
+                let rc = d.radius * (-3.0 * l * l).exp();
+                let phi = |z: f64| (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt();
+                let central = simpson(|z| phi(z) * (3.0 * l * z).exp(), -3.0, 3.0, 20_000);
+                let q = simpson(phi, 3.0, 12.0, 20_000);
+                let m3 = central + q * ((9.0 * l).exp() + (-9.0 * l).exp());
+                (RefKind::LogNormal { rc, gsd }, vol(rc) * m3)
+            }
+            Spectrum::Table {
+                classes,
+                scale_with_r,
+            } => {
+                let c: Vec<[f64; 2]> = classes.iter().collect();
+                let total: f64 = c.iter().map(|x| x[1]).sum();
+                let mut scale = 1.0;
+                if scale_with_r {
+                    let mut acc = 0.0;
+                    let r50 = c
+                        .iter()
+                        .find(|x| {
+                            acc += x[1];
+                            acc >= 0.5 * total
+                        })
+                        .map_or(c[c.len() - 1][0], |x| x[0]);
+                    scale = d.radius / r50;
+                }
+                let radii: Vec<f64> = c.iter().map(|x| x[0] * scale).collect();
+                // By count: f_i / V_i, normalised.
+                let w: Vec<f64> = c
+                    .iter()
+                    .zip(&radii)
+                    .map(|(x, &r)| x[1] / total / vol(r))
+                    .collect();
+                let sum: f64 = w.iter().sum();
+                let mut acc = 0.0;
+                let mut cum: Vec<f64> = w
+                    .iter()
+                    .map(|x| {
+                        acc += x / sum;
+                        acc
+                    })
+                    .collect();
+                if let Some(last) = cum.last_mut() {
+                    *last = 1.0;
+                }
+                (RefKind::Table { radii, cum }, 1.0 / sum)
+            }
+        };
+        RefSizes { kind, rng, v_mean }
+    }
+
+    /// The next parcel's radius, m.
+    pub fn draw(&mut self) -> f64 {
+        match &self.kind {
+            RefKind::Mono(r) => *r,
+            RefKind::LogNormal { rc, gsd } => {
+                let u1 = uniform(&mut self.rng);
+                let u2 = uniform(&mut self.rng);
+                let z = (-2.0 * (1.0 - u1).ln()).max(0.0).sqrt()
+                    * (2.0 * std::f64::consts::PI * u2).cos();
+                rc * gsd.powf(z.clamp(-3.0, 3.0))
+            }
+            RefKind::Table { radii, cum } => {
+                let u = uniform(&mut self.rng);
+                let i = cum.iter().position(|&c| u < c).unwrap_or(radii.len() - 1);
+                radii[i]
+            }
+        }
+    }
+}
+
+/// The parcel count `N = floor(zeta (T_f - T_i) / V)` (0 when `T_f <= T_i`), `V` the count-mean
+/// volume of the scenario's spectrum ([`RefSizes`]; `4/3 pi R^3` for mono).
+pub fn parcel_count(sc: &Scenario<f64>, d: &Design<f64>) -> Result<u64, RefError> {
     if d.t_f <= d.t_i {
         return Ok(0);
     }
-    let v = 4.0 / 3.0 * std::f64::consts::PI * d.radius.powi(3);
+    let v = match sc.spectrum {
+        Spectrum::Mono => 4.0 / 3.0 * std::f64::consts::PI * d.radius.powi(3),
+        _ => RefSizes::new(sc, d).v_mean,
+    };
     let n = (d.zeta * (d.t_f - d.t_i) / v).floor();
     if !(n >= 0.0 && n < u32::MAX as f64) {
         return Err(RefError::TooManyParcels(n));
@@ -562,12 +680,14 @@ pub fn parcel_count(d: &Design<f64>) -> Result<u64, RefError> {
     Ok(n as u64)
 }
 
-/// One parcel's release: (index, nozzle, time, position, velocity).
-pub type RefRelease = (u32, u8, f64, V3, V3);
+/// One parcel's release: (index, nozzle, time, position, velocity, radius).
+pub type RefRelease = (u32, u8, f64, V3, V3, f64);
 
-/// The physical parcel count and the releases in index order.
+/// The physical parcel count and the releases in index order, each with its own radius
+/// ([`RefSizes`]).
 pub fn releases(sc: &Scenario<f64>, d: &Design<f64>) -> Result<(u64, Vec<RefRelease>), RefError> {
-    let n = parcel_count(d)?;
+    let n = parcel_count(sc, d)?;
+    let mut sizes = RefSizes::new(sc, d);
     let m = match sc.parcel_budget {
         Some(b) if (b as u64) < n => b as u64,
         _ => n,
@@ -607,7 +727,7 @@ pub fn releases(sc: &Scenario<f64>, d: &Design<f64>) -> Result<(u64, Vec<RefRele
         let tip = NOZZLE_TIP[nozzle as usize];
         let pos = kin.point(tip, t);
         let vel = add(kin.point_velocity(tip, t), scale(dir, d.v_drop));
-        out.push((k as u32, nozzle, t, pos, vel));
+        out.push((k as u32, nozzle, t, pos, vel, sizes.draw()));
     }
     Ok((n, out))
 }
@@ -623,11 +743,12 @@ pub fn run(
         return Err(RefError::EmptyField);
     }
     let (n, rel) = releases(sc, d)?;
-    let parcel = Parcel::new(sc, d.radius);
-    let reach = sc.beta * d.radius + sc.target_radius;
     let flown: Vec<(RefParcel, Vec<u32>, Vec<u32>)> = rel
         .par_iter()
-        .map(|&(index, nozzle, t, pos, vel)| {
+        .map(|&(index, nozzle, t, pos, vel, radius)| {
+            // Each parcel its own radius: mass, area, Re, drag and splatter (MODEL.md 10).
+            let parcel = Parcel::new(sc, radius);
+            let reach = sc.beta * radius + sc.target_radius;
             let (tau_max, airborne_fate) = match sc.horizon {
                 Horizon::Follow { max_flight_time } => (max_flight_time, RefFate::Lost),
                 Horizon::Truncate => ((sc.t_total - t).max(0.0), RefFate::Truncated),
@@ -670,6 +791,7 @@ pub fn run(
                     landing,
                     flight_time,
                     fate,
+                    radius,
                     hit: !hits.is_empty(),
                     boundary_margin: margin,
                     steps,
@@ -697,8 +819,19 @@ pub fn run(
     let targets_hit = hit_targets.iter().filter(|&&h| h).count() as u32;
     let simulated = parcels.len() as u32;
     let th = targets_hit as f64 / targets.len() as f64;
+    // The wasted-material term (MODEL.md 10): parcels counted, or volume (r^3) on target over
+    // volume released.
     let ph = if simulated == 0 {
         0.0
+    } else if sc.waste == Waste::Volume {
+        let v = |hit_only: bool| {
+            parcels
+                .iter()
+                .filter(|p| p.hit || !hit_only)
+                .map(|p| p.radius.powi(3))
+                .sum::<f64>()
+        };
+        v(true) / v(false)
     } else {
         parcels_hit as f64 / simulated as f64
     };

@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use cropdust_core::aircraft::{Kinematics, NOZZLE_TIPS};
 use cropdust_core::scenario::VAR_UNITS;
-use cropdust_core::{Design, Fate, Outcome, ParcelRecord, Real, VAR_NAMES};
+use cropdust_core::{Design, Fate, Outcome, ParcelRecord, Real, VAR_NAMES, Waste};
 
 use crate::cli_error::CliError;
 pub use crate::evaluation::{HostEvaluator, evaluate_records, evaluator};
@@ -50,8 +50,43 @@ pub struct SimulateArgs {
     animate_parcels: u32,
 }
 
+/// The spray outputs (MODEL.md 10) as a JSON object: the volumes (m^3) released, on target,
+/// off target and lost, their fractions, and the released spectrum's D_V0.1/0.5/0.9 (m).
+pub fn spray_json<R: Real>(o: &Outcome<R>) -> serde_json::Value {
+    let v = &o.spray;
+    let fr = v.fractions();
+    serde_json::json!({
+        "volume_released_m3": v.released.to_f64(),
+        "volume_on_target_m3": v.on_target.to_f64(),
+        "volume_off_target_m3": v.off_target.to_f64(),
+        "volume_lost_m3": v.lost.to_f64(),
+        "fraction_on_target": fr[0].to_f64(),
+        "fraction_off_target": fr[1].to_f64(),
+        "fraction_lost": fr[2].to_f64(),
+        "dv01_m": v.dv[0].to_f64(),
+        "dv05_m": v.dv[1].to_f64(),
+        "dv09_m": v.dv[2].to_f64(),
+    })
+}
+
+/// The name of a spectrum setting, for reports.
+pub fn spectrum_name<R: Real>(s: &cropdust_core::Spectrum<R>) -> String {
+    match s {
+        cropdust_core::Spectrum::Mono => "mono".into(),
+        cropdust_core::Spectrum::LogNormal { gsd } => format!("lognormal (gsd {})", gsd.to_f64()),
+        cropdust_core::Spectrum::Table {
+            classes,
+            scale_with_r,
+        } => format!(
+            "table ({} classes{})",
+            classes.len(),
+            if *scale_with_r { ", scaled with R" } else { "" }
+        ),
+    }
+}
+
 /// Columns of the landing table.
-pub const LANDING_COLUMNS: [&str; 14] = [
+pub const LANDING_COLUMNS: [&str; 15] = [
     "index",
     "nozzle",
     "release_time_s",
@@ -66,6 +101,7 @@ pub const LANDING_COLUMNS: [&str; 14] = [
     "flight_time_s",
     "fate",
     "hit",
+    "radius_m",
 ];
 
 fn write_landings<R: Real>(p: &std::path::Path, recs: &[ParcelRecord<R>]) -> Result<(), CliError> {
@@ -89,6 +125,7 @@ fn write_landings<R: Real>(p: &std::path::Path, recs: &[ParcelRecord<R>]) -> Res
             f(r.flight_time),
             fate_name(r.fate).to_string(),
             (r.hit as u8).to_string(),
+            f(r.radius),
         ])
         .map_err(fail)?;
     }
@@ -114,6 +151,8 @@ fn run_typed<R: Real>(
             "design_source": source,
             "design": io::design_json(d),
             "outcome": outcome_json(&out),
+            "spectrum": spectrum_name(&s.spectrum),
+            "spray": spray_json(&out),
         });
         println!("{}", serde_json::to_string_pretty(&j).unwrap_or_default());
     } else {
@@ -123,9 +162,10 @@ fn run_typed<R: Real>(
         for i in 0..arr.len() {
             println!("  {:<8} = {:>12.6} {}", VAR_NAMES[i], arr[i], VAR_UNITS[i]);
         }
-        let outside = io::outside_bounds(d, s);
+        let outside = io::outside_bounds(d, h);
         if !outside.is_empty() {
-            println!("  note: outside the seed bounds: {}", outside.join(", "));
+            let which = if h.source == "drone" { "drone" } else { "seed" };
+            println!("  note: outside the {which} bounds: {}", outside.join(", "));
         }
         println!("precision {}", R::NAME);
         if out.weighted() {
@@ -154,12 +194,32 @@ fn run_typed<R: Real>(
             out.parcels_hit, out.simulated
         );
         println!("cost      Pi1 = 1 - T_h/T_tot = {:.6}", out.pi1.to_f64());
-        println!("          Pi2 = 1 - P_h/P_tot = {:.6}", out.pi2.to_f64());
+        if s.waste == Waste::Volume {
+            println!("          Pi2 = 1 - V_hit/V_rel = {:.6}", out.pi2.to_f64());
+        } else {
+            println!("          Pi2 = 1 - P_h/P_tot = {:.6}", out.pi2.to_f64());
+        }
         println!(
             "          Pi  = w1 Pi1 + w2 Pi2 = {:.6}   (w1 = {}, w2 = {})",
             out.pi.to_f64(),
             s.w1,
             s.w2
+        );
+        let v = &out.spray;
+        let fr = v.fractions();
+        println!("spectrum  {}", spectrum_name(&s.spectrum));
+        println!(
+            "          D_V0.1 = {:.6e} m, D_V0.5 = {:.6e} m, D_V0.9 = {:.6e} m (released, as simulated)",
+            v.dv[0].to_f64(),
+            v.dv[1].to_f64(),
+            v.dv[2].to_f64()
+        );
+        println!(
+            "volume    released {:.6e} m^3: on target {:.4}, off target {:.4}, lost {:.4}",
+            v.released.to_f64(),
+            fr[0].to_f64(),
+            fr[1].to_f64(),
+            fr[2].to_f64()
         );
         println!(
             "work      {} step attempts ({:.1} per parcel), {:.1} ms",
@@ -207,11 +267,14 @@ pub fn draw<R: Real>(
     // The centre nozzle's tip stands for the spray bar in the pictures.
     let spray_tip = NOZZLE_TIPS[1];
     let (targets, target_hit) = targets_and_hits(ev);
-    let landings: Vec<[f64; 2]> = recs
-        .iter()
-        .filter(|r| matches!(r.fate, Fate::Landed | Fate::Truncated))
-        .map(|r| r.landing.map(|c| c.to_f64()))
-        .collect();
+    let scored = || {
+        recs.iter()
+            .filter(|r| matches!(r.fate, Fate::Landed | Fate::Truncated))
+    };
+    let landings: Vec<[f64; 2]> = scored().map(|r| r.landing.map(|c| c.to_f64())).collect();
+    // Coloured by radius when the spectrum is not mono (MODEL.md 10).
+    let landing_radii =
+        (!s.spectrum.is_mono()).then(|| scored().map(|r| r.radius.to_f64()).collect());
     let t_end = s.t_total.to_f64().max(d.t_f);
     let track = (0..=200)
         .map(|i| kin.centre(t_end * i as f64 / 200.0))
@@ -241,6 +304,7 @@ pub fn draw<R: Real>(
         targets,
         target_hit,
         landings,
+        landing_radii,
         track,
         release_track,
         trajectories: paths,
@@ -266,7 +330,7 @@ pub fn plot_design<R: Real>(
 /// Runs `cropdust simulate`.
 pub fn run(a: SimulateArgs) -> Result<(), CliError> {
     let h = a.scenario.load()?;
-    let (d, source) = a.design.load(&h.scenario)?;
+    let (d, source) = a.design.load_host(&h)?;
     if let Some(p) = &a.animate
         && !p.extension().is_some_and(|e| e.eq_ignore_ascii_case("gif"))
     {

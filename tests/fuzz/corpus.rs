@@ -74,6 +74,7 @@ fn broken_invariants_panic() {
         pi2: 1.0,
         pi: 2.0,
         steps: 0,
+        spray: Default::default(),
     };
     // Fate counts (1) do not add up to the parcels simulated (2).
     assert!(catch_unwind(|| cropdust_fuzz::check_outcome(&s, &o, &[], 1000)).is_err());

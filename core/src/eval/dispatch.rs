@@ -14,7 +14,8 @@ impl<R: Real, const B: usize> Lanes<R, B> {
     /// [`Lanes::BATCHED`] the finished lanes also move to `self.out` (landings interpolated) and
     /// the others close up. Returns the number of lanes still active, lanes `0..` that.
     /// On x86-64 the sweep is compiled three times (SSE2, AVX2, AVX-512) and the widest one the
-    /// CPU has and `isa` allows is run (see [`VectorIsa`]).
+    /// CPU has and `isa` allows is run (see [`VectorIsa`]). With `per_lane` (a radius spectrum)
+    /// each lane steps with its own drag law instead ([`Lanes::sweep_per_lane`]).
     #[inline(never)]
     pub(super) fn sweep(
         &mut self,
@@ -23,8 +24,12 @@ impl<R: Real, const B: usize> Lanes<R, B> {
         d: &Dynamics<R>,
         isa: VectorIsa,
         max_steps: u32,
+        per_lane: bool,
     ) -> usize {
         let (fresh, n) = (lanes.start, lanes.end);
+        if per_lane {
+            return self.sweep_per_lane::<CHUNK>(fresh, n, st, d, max_steps);
+        }
         #[cfg(target_arch = "x86_64")]
         match isa {
             VectorIsa::Auto | VectorIsa::Avx512 => {

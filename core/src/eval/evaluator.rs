@@ -3,18 +3,19 @@
 //! path.
 
 use super::lanes::Lanes;
-use super::outcome::{Fate, Outcome, ParcelRecord, ParcelSink};
+use super::outcome::{Fate, Outcome, ParcelRecord, ParcelSink, Spray};
 use super::{RELEASE_AHEAD, RETIRE_AHEAD, VECTOR_LOOPS};
 use crate::aircraft::Kinematics;
 use crate::drag::DragModel;
 use crate::error::Error;
-use crate::integrate::{Dynamics, Stepper, attempt, event, land};
+use crate::integrate::{Dynamics, Stepper, attempt_auto, event, land, stiff};
 use crate::isa::VectorIsa;
 use crate::real::Real;
 use crate::release::noise_direction;
 use crate::release::{Count, Release, ReleaseBlock, parcel_count, release, release_block_isa};
 use crate::rng::{Stream, stream};
-use crate::scenario::{Design, Horizon, Scenario, Scheme};
+use crate::scenario::{Design, Horizon, Scenario, Scheme, Waste};
+use crate::spectrum::{Sizes, VolumeHistogram};
 use crate::targets::{TargetField, TargetIndex};
 use crate::wind::WindModel;
 
@@ -91,6 +92,9 @@ struct Run<R> {
     kin: Kinematics<R>,
     count: Count<R>,
     noise: Stream,
+    /// The design's radius spectrum and the released volume per size class.
+    sizes: Sizes<R>,
+    hist: VolumeHistogram<R>,
     /// The next parcel to release.
     next: u32,
     /// Parcels released ahead ([`release_block_isa`], hosts), `block.get(cursor)` the next.
@@ -167,23 +171,51 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
     fn prepare(&self, design: &Design<R>) -> Result<Run<R>, Error> {
         design.validate()?;
         let s = &self.scenario;
-        let p = &s.physics;
+        let sizes = Sizes::new(&s.spectrum, design.radius, s.noise_seed);
         let dynamics = Dynamics {
-            g: p.g,
-            drag: DragModel::for_physics(p, design.radius),
+            g: s.physics.g,
+            drag: self.drag_for(design.radius),
             wind: WindModel::new(&s.wind),
         };
-        check_stability(s, design, &dynamics)?;
+        // The stiffest parcel is the smallest.
+        let smallest = Dynamics {
+            drag: self.drag_for(sizes.range().0),
+            ..dynamics
+        };
+        check_stability(s, design, &smallest)?;
         Ok(Run {
             dynamics,
             stepper: Stepper::new(s.scheme),
             kin: Kinematics::new(design, s.coordinated),
             count: parcel_count(design, s)?,
             noise: stream(s.noise_seed),
+            sizes,
+            hist: VolumeHistogram::default(),
             next: 0,
             block: ReleaseBlock::new(),
             cursor: 0,
         })
+    }
+
+    /// The drag kernel of parcels of radius `radius` in this scenario's physics (its drag law,
+    /// MODEL.md 12; its densities and viscosity).
+    fn drag_for(&self, radius: R) -> DragModel<R> {
+        DragModel::for_physics(&self.scenario.physics, radius)
+    }
+
+    /// The next parcel with its own radius and size class, drawn from the radius stream when
+    /// the spectrum is not mono (MODEL.md 10; in index order, whatever the path).
+    #[inline]
+    fn next_parcel(&self, run: &mut Run<R>, design: &Design<R>, scalar: bool) -> Release<R> {
+        let mut rel = if scalar {
+            self.next_release_scalar(run, design)
+        } else {
+            self.next_release(run, design)
+        };
+        if !run.sizes.is_mono() {
+            (rel.radius, rel.class) = run.sizes.draw();
+        }
+        rel
     }
 
     /// The next parcel of the schedule. On hosts the parcels are released 64 at a time by
@@ -254,7 +286,13 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
     ) -> Result<Outcome<R>, Error> {
         let mut run = self.prepare(design)?;
         let s = self.scenario;
-        let h = s.beta * design.radius + s.target_radius;
+        // Per-lane drag for a spectrum, and for stiff mono parcels (the exponential step,
+        // `integrate::stiff`; never the seed's): the mono sweep keeps its code and bits.
+        let profile = run.dynamics.wind.profile;
+        let per_lane = !run.sizes.is_mono() || stiff(&s.scheme, &run.dynamics.drag, profile);
+        // The grid is built for the largest parcel's hit distance; a smaller parcel tests its own
+        // (`beta R_k + R_t`, MODEL.md 10).
+        let h = s.beta * run.sizes.range().1 + s.target_radius;
         self.field.index(h);
         let mut out = Outcome {
             n_physical: run.count.physical,
@@ -270,6 +308,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
             pi2: R::ZERO,
             pi: R::ZERO,
             steps: 0,
+            spray: Spray::default(),
         };
         let total = run.count.simulated;
         let mut active = 0usize;
@@ -280,7 +319,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
             // Fill free lanes; parcels released on or below the ground, or with no time left,
             // are scored at once.
             while active < B && run.next < total {
-                let rel = self.next_release(&mut run, design);
+                let rel = self.next_parcel(&mut run, design, false);
                 let tmax = self.horizon(rel.time);
                 if rel.pos[2] <= R::ZERO || tmax <= R::ZERO {
                     let fate = if rel.pos[2] <= R::ZERO {
@@ -288,13 +327,18 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
                     } else {
                         Fate::Truncated
                     };
-                    self.finish(&mut out, sink, &rel, rel.pos, R::ZERO, fate);
+                    self.finish(&mut out, &mut run, sink, &rel, rel.pos, R::ZERO, fate);
                     continue;
                 }
                 let lane = run.stepper.start_unprimed(rel.pos, rel.vel, tmax);
                 self.lanes.store(active, &lane);
                 self.lanes.meta[active] = rel;
                 self.lanes.steps[active] = 0;
+                if per_lane {
+                    let drag = self.drag_for(rel.radius);
+                    self.lanes.drag[active] = drag;
+                    self.lanes.stiff[active] = stiff(&s.scheme, &drag, profile);
+                }
                 active += 1;
             }
             if active == 0 {
@@ -309,6 +353,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
                 &run.dynamics,
                 self.isa,
                 s.max_steps_per_parcel,
+                per_lane,
             );
             if Lanes::<R, B>::BATCHED {
                 let done = self.lanes.out.n.min(RETIRE_AHEAD);
@@ -320,7 +365,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
                         break; // unreachable: k < n <= RETIRE_AHEAD
                     };
                     let (x, y, t) = (o.x[k], o.y[k], o.time[k]);
-                    self.score(&mut out, sink, m, e, over, [x, y, R::ZERO], t);
+                    self.score(&mut out, &mut run, sink, m, e, over, [x, y, R::ZERO], t);
                 }
             } else {
                 // Retire the finished lanes one by one (swap-remove: the moved lane is examined
@@ -335,7 +380,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
                     let (m, e) = (l.meta[i], l.ev[i]);
                     let over = l.steps[i] >= s.max_steps_per_parcel;
                     let (x, y, t) = l.scored_at(i);
-                    self.score(&mut out, sink, m, e, over, [x, y, R::ZERO], t);
+                    self.score(&mut out, &mut run, sink, m, e, over, [x, y, R::ZERO], t);
                     active -= 1;
                     if i != active {
                         self.lanes.move_lane(active, i);
@@ -346,11 +391,18 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
         out.targets_hit = self.field.hit_count();
         let t_tot = R::from_u32(out.targets_total);
         out.pi1 = R::ONE - R::from_u32(out.targets_hit) / t_tot;
+        // Relative volumes (in the unit radius's volume) for the ratio; physical volumes below.
+        let v = out.spray;
         out.pi2 = if total == 0 {
+            R::ONE
+        } else if s.waste == Waste::Volume && v.released > R::ZERO {
+            R::ONE - v.on_target / v.released
+        } else if s.waste == Waste::Volume {
             R::ONE
         } else {
             R::ONE - R::from_u32(out.parcels_hit) / R::from_u32(total)
         };
+        out.spray = v.finish(&run.sizes, &run.hist, &run.count);
         out.pi = s.w1 * out.pi1 + s.w2 * out.pi2;
         Ok(out)
     }
@@ -361,6 +413,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
     fn score<S: ParcelSink<R>>(
         &mut self,
         out: &mut Outcome<R>,
+        run: &mut Run<R>,
         sink: &mut S,
         rel: Release<R>,
         e: u8,
@@ -377,12 +430,14 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
         } else {
             Fate::Lost
         };
-        self.finish(out, sink, &rel, at, flight_time, fate);
+        self.finish(out, run, sink, &rel, at, flight_time, fate);
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn finish<S: ParcelSink<R>>(
         &mut self,
         out: &mut Outcome<R>,
+        run: &mut Run<R>,
         sink: &mut S,
         rel: &Release<R>,
         at: [R; 3],
@@ -394,7 +449,16 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
         let finite = at[0].is_finite() && at[1].is_finite() && flight_time.is_finite();
         let fate = if finite { fate } else { Fate::StepLimited };
         let scored = matches!(fate, Fate::Landed | Fate::Truncated);
-        let hit = scored && self.field.hit(at[0], at[1]);
+        let hit = scored
+            && if run.sizes.is_mono() {
+                self.field.hit(at[0], at[1])
+            } else {
+                let h = self.scenario.beta * rel.radius + self.scenario.target_radius;
+                self.field.hit_within(at[0], at[1], h)
+            };
+        let v = run.sizes.relative_volume(rel.radius);
+        run.hist.add(rel.class, v);
+        out.spray.add(v, fate, hit);
         match fate {
             Fate::Landed => out.landed += 1,
             Fate::Lost => out.lost += 1,
@@ -412,6 +476,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
             flight_time,
             fate,
             hit,
+            radius: rel.radius,
         });
     }
 
@@ -429,9 +494,12 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
         if parcel >= run.count.simulated {
             return Ok(None);
         }
-        let mut rel = self.next_release_scalar(&mut run, design);
+        let mut rel = self.next_parcel(&mut run, design, true);
         while rel.index < parcel {
-            rel = self.next_release_scalar(&mut run, design);
+            rel = self.next_parcel(&mut run, design, true);
+        }
+        if !run.sizes.is_mono() {
+            run.dynamics.drag = self.drag_for(rel.radius);
         }
         let tmax = self.horizon(rel.time);
         let mut rec = ParcelRecord {
@@ -444,6 +512,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
             flight_time: R::ZERO,
             fate: Fate::Landed,
             hit: false,
+            radius: rel.radius,
         };
         f(R::ZERO, rel.pos);
         if rel.pos[2] <= R::ZERO || tmax <= R::ZERO {
@@ -456,9 +525,14 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
         }
         let mut lane = run.stepper.start(&run.dynamics, rel.pos, rel.vel, tmax);
         let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
+        let is_stiff = stiff(
+            &self.scenario.scheme,
+            &run.dynamics.drag,
+            run.dynamics.wind.profile,
+        );
         for _ in 0..self.scenario.max_steps_per_parcel {
             let tau0 = lane.tau;
-            match attempt(&run.stepper, &run.dynamics, &mut lane, &mut prev) {
+            match attempt_auto(&run.stepper, &run.dynamics, &mut lane, &mut prev, is_stiff) {
                 event::LAND => {
                     let (x, y, th) = land(prev.0, prev.1, lane.r, lane.v, lane.dt);
                     rec.landing = [x, y];

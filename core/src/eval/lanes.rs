@@ -5,6 +5,7 @@
 use super::kernel::{Chunk, Dp54Step, FixedStep, LaneStep};
 use super::landings::{Landings, Retired, landing};
 use super::{LAND_AHEAD, RETIRE_AHEAD, VECTOR_LOOPS};
+use crate::drag::DragModel;
 use crate::integrate::{self, Accel, Dynamics, Lane, Stepper, event};
 use crate::real::Real;
 use crate::release::Release;
@@ -42,6 +43,12 @@ pub(super) struct Lanes<R, const B: usize> {
     pub(super) done: [bool; B],
     /// Each lane's parcel as released (the kernel does not touch it).
     pub(super) meta: [Release<R>; B],
+    /// Each lane's drag law, for its own radius: set and read only when the spectrum is not
+    /// mono ([`Lanes::sweep_per_lane`]); the mono sweep uses the design's.
+    pub(super) drag: [DragModel<R>; B],
+    /// Whether each lane takes the exponential step ([`integrate::stiff`]): set and read with
+    /// `drag`.
+    pub(super) stiff: [bool; B],
     /// The lanes that finished in the last sweep, in retirement order (when
     /// [`Lanes::BATCHED`]).
     pub(super) out: Retired<R, RETIRE_AHEAD>,
@@ -78,6 +85,8 @@ impl<R: Real, const B: usize> Lanes<R, B> {
             steps: [0; B],
             done: [false; B],
             meta: [Release::default(); B],
+            drag: [DragModel::new(R::ONE, R::ONE, R::ONE, R::ONE); B],
+            stiff: [false; B],
             out: Retired::new(),
             landings: Landings::new(),
             hot: [0; B],
@@ -124,12 +133,53 @@ impl<R: Real, const B: usize> Lanes<R, B> {
             self.prime(fresh, n, &u);
             self.sweep_scheme::<_, CH>(n, st, &u)
         }
+        self.close::<CH>(n, max_steps)
+    }
+
+    /// The end of a sweep: the attempts counted and the finished lanes retired (see
+    /// [`Lanes::BATCHED`]). Returns the lanes left.
+    #[inline(always)]
+    fn close<const CH: usize>(&mut self, n: usize, max_steps: u32) -> usize {
         if Self::BATCHED {
             self.retire::<CH>(n, max_steps)
         } else {
             self.count(n, max_steps);
             n
         }
+    }
+
+    /// The sweep when every lane has its own radius (a spectrum that is not mono, MODEL.md
+    /// 10), or when the parcels are stiff ([`integrate::stiff`]): each lane's first-stage
+    /// acceleration and attempt with its own drag law (`self.drag`), lane by lane on the scalar
+    /// path ([`integrate::attempt_auto`]: the exponential step for stiff lanes), then the same
+    /// retirement as the mono sweep. A separate path, chosen per evaluation, so that the mono
+    /// sweep keeps its code (and its bits and speed); the same bits on every instruction set.
+    pub(super) fn sweep_per_lane<const CH: usize>(
+        &mut self,
+        fresh: usize,
+        n: usize,
+        st: &Stepper<R>,
+        d: &Dynamics<R>,
+        max_steps: u32,
+    ) -> usize {
+        let n = n.min(B);
+        for i in 0..n {
+            let di = Dynamics {
+                drag: self.drag[i],
+                ..*d
+            };
+            let mut l = self.load(i);
+            if i >= fresh {
+                l.a = di.accel(l.r[2], l.v);
+            }
+            let mut prev = ([R::ZERO; 3], [R::ZERO; 3]);
+            let e = integrate::attempt_auto(st, &di, &mut l, &mut prev, self.stiff[i]);
+            self.store(i, &l);
+            (self.px[i], self.py[i], self.pz[i]) = (prev.0[0], prev.0[1], prev.0[2]);
+            (self.pvx[i], self.pvy[i], self.pvz[i]) = (prev.1[0], prev.1[1], prev.1[2]);
+            self.ev[i] = e;
+        }
+        self.close::<CH>(n, max_steps)
     }
 
     /// Whether a sweep retires its finished lanes itself (into `self.out`, landings
@@ -363,5 +413,7 @@ impl<R: Real, const B: usize> Lanes<R, B> {
         self.steps[to] = self.steps[from];
         self.done[to] = self.done[from];
         self.meta[to] = self.meta[from];
+        self.drag[to] = self.drag[from];
+        self.stiff[to] = self.stiff[from];
     }
 }

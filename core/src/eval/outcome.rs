@@ -1,7 +1,9 @@
 //! What an evaluation reports: each parcel's [`ParcelRecord`] (with its [`Fate`]) to a
 //! [`ParcelSink`], and the design's scores in an [`Outcome`] (MODEL.md 4).
 
-use crate::real::Real;
+use crate::real::{Real, k};
+use crate::release::Count;
+use crate::spectrum::{Sizes, VolumeHistogram};
 
 /// How a parcel's flight ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -40,6 +42,8 @@ pub struct ParcelRecord<R> {
     pub fate: Fate,
     /// Whether it hit at least one target.
     pub hit: bool,
+    /// Parcel radius `R_k`, m (the design's `R` for the mono spectrum; MODEL.md 10).
+    pub radius: R,
 }
 
 /// Receives every parcel's record, in completion order (not index order).
@@ -94,6 +98,90 @@ pub struct Outcome<R> {
     pub pi: R,
     /// Step attempts made, all parcels together.
     pub steps: u64,
+    /// Volume bookkeeping and the released spectrum (MODEL.md 10).
+    pub spray: Spray<R>,
+}
+
+/// Where the released volume went, and the released spectrum (MODEL.md 10). Volumes are
+/// physical (m^3): each computational parcel's own volume `4/3 pi R_k^3` times the physical
+/// parcels it stands for. `released = on_target + off_target + lost` (to rounding).
+///
+/// With a spectrum other than mono the volumes are summed in completion order, which is the
+/// same on every machine and instruction set for one evaluator type but depends on its lane
+/// count `B` (the last bits of the volumes, and of `pi2` under `waste = "volume"`; the counts and
+/// the parcel-based cost do not). With mono every parcel books exactly 1 unit: no rounding.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Spray<R> {
+    /// Volume released, m^3.
+    pub released: R,
+    /// Volume of the parcels that hit at least one target, m^3.
+    pub on_target: R,
+    /// Volume that landed (or was scored at its ground projection, `Truncate`) off every
+    /// target, m^3.
+    pub off_target: R,
+    /// Volume lost to drift or abandoned at the step limit (hits nothing), m^3.
+    pub lost: R,
+    /// The released spectrum's D_V0.1, D_V0.5 and D_V0.9 (diameters, m) as simulated: from the
+    /// volume histogram of the released parcels ([`crate::spectrum`] documents its
+    /// resolution); 0 when nothing is released.
+    pub dv: [R; 3],
+}
+
+impl<R: Real> Spray<R> {
+    /// Books one parcel of relative volume `v`.
+    #[inline]
+    pub(super) fn add(&mut self, v: R, fate: Fate, hit: bool) {
+        self.released += v;
+        if hit {
+            self.on_target += v;
+        } else if matches!(fate, Fate::Landed | Fate::Truncated) {
+            self.off_target += v;
+        } else {
+            self.lost += v;
+        }
+    }
+
+    /// The relative volumes booked so far converted to m^3, with the spectrum's quantiles.
+    pub(super) fn finish(
+        self,
+        sizes: &Sizes<R>,
+        hist: &VolumeHistogram<R>,
+        count: &Count<R>,
+    ) -> Self {
+        let r = sizes.unit_radius();
+        let weight = if count.simulated == 0 {
+            R::ZERO
+        } else {
+            u64_to_real::<R>(count.physical) / R::from_u32(count.simulated)
+        };
+        let unit = k!(4.0) / k!(3.0) * R::pi() * r * r * r * weight;
+        let q = |p: R| sizes.volume_quantile_diameter(hist, p);
+        Spray {
+            released: self.released * unit,
+            on_target: self.on_target * unit,
+            off_target: self.off_target * unit,
+            lost: self.lost * unit,
+            dv: [q(k!(0.1)), q(k!(0.5)), q(k!(0.9))],
+        }
+    }
+
+    /// The fractions of the released volume that hit, landed off target and were lost (zeros
+    /// when nothing is released).
+    pub fn fractions(&self) -> [R; 3] {
+        if self.released > R::ZERO {
+            [self.on_target, self.off_target, self.lost].map(|v| v / self.released)
+        } else {
+            [R::ZERO; 3]
+        }
+    }
+}
+
+/// `n` as a real, from 32-bit pieces (no `f64` in the `f32` path).
+fn u64_to_real<R: Real>(n: u64) -> R {
+    let hi = R::from_u32((n >> 32) as u32);
+    let lo = R::from_u32(n as u32);
+    hi * k!(4_294_967_296.0) + lo
 }
 
 impl<R: Real> Outcome<R> {

@@ -344,3 +344,114 @@ fn bad_input_is_an_error() {
         })
     ));
 }
+
+/// The seed scenario with a log-normal spectrum (large parcels: quick).
+fn lognormal_seed<R: Real>(gsd: f64) -> Scenario<R> {
+    Scenario {
+        spectrum: crate::spectrum::Spectrum::LogNormal { gsd },
+        ..Scenario::<f64>::seed()
+    }
+    .cast()
+}
+
+#[test]
+fn spectrum_parcels_have_their_own_radii_and_volumes_add_up() {
+    let scen = lognormal_seed::<f64>(1.5);
+    let mut s = stream(31);
+    for _ in 0..3 {
+        let d = random_design(&mut s);
+        let (o, recs) = records::<f64, 64>(&scen, &d);
+        assert_eq!(o.simulated as usize, recs.len());
+        assert_eq!(
+            o.landed + o.lost + o.truncated + o.step_limited,
+            o.simulated
+        );
+        // The count from the count-mean volume (MODEL.md 10).
+        let g = 1.5_f64;
+        let rc = d.radius * (-3.0 * g.ln() * g.ln()).exp();
+        let vmean = 4.0 / 3.0 * core::f64::consts::PI * rc.powi(3) * crate::spectrum::m3(g);
+        let n = (d.zeta * (d.t_f - d.t_i) / vmean).floor();
+        assert!(
+            (o.n_physical as f64 - n).abs() <= 1.0,
+            "{} vs {n}",
+            o.n_physical
+        );
+        let (lo, hi) = (rc * g.powi(-3), rc * g.powi(3));
+        assert!(
+            recs.iter()
+                .all(|r| r.radius >= lo * 0.999_999 && r.radius <= hi * 1.000_001)
+        );
+        assert!(recs.windows(2).any(|w| w[0].radius != w[1].radius));
+        // Volumes: the records' own volumes, booked by fate.
+        let v = |r: &ParcelRecord<f64>| 4.0 / 3.0 * core::f64::consts::PI * r.radius.powi(3);
+        let total: f64 = recs.iter().map(v).sum();
+        let hit: f64 = recs.iter().filter(|r| r.hit).map(v).sum();
+        let sp = o.spray;
+        assert!((sp.released / total - 1.0).abs() < 1e-9);
+        assert!((sp.on_target - hit).abs() <= 1e-9 * total);
+        assert!((sp.on_target + sp.off_target + sp.lost) / sp.released - 1.0 < 1e-12);
+        assert!(sp.dv[0] < sp.dv[1] && sp.dv[1] < sp.dv[2]);
+        // A parcel hits a target within its own splatter distance, and only then.
+        let mut ev = Evaluator::<f64, 64, 32, 4096>::new(&scen).unwrap();
+        ev.evaluate(&d, &mut NoSink).unwrap();
+        let pts: std::vec::Vec<[f64; 2]> = (0..ev.field().len())
+            .filter_map(|i| ev.field().point(i))
+            .collect();
+        for r in recs.iter().filter(|r| r.fate == Fate::Landed).take(200) {
+            let h = scen.beta * r.radius + scen.target_radius;
+            let near = pts.iter().any(|p| {
+                let (dx, dy) = (p[0] - r.landing[0], p[1] - r.landing[1]);
+                dx * dx + dy * dy <= h * h
+            });
+            assert_eq!(near, r.hit);
+        }
+    }
+}
+
+#[test]
+fn spectrum_results_are_the_same_on_every_path() {
+    let mut s = stream(41);
+    let d = random_design(&mut s);
+    let scen = lognormal_seed::<f32>(1.8);
+    let a = records_isa::<f32, 64>(&scen, &d.cast(), VectorIsa::Baseline);
+    let b = records_isa::<f32, 64>(&scen, &d.cast(), VectorIsa::Auto);
+    let c = records::<f32, 8>(&scen, &d.cast());
+    assert_eq!(a, b);
+    // Another lane count: the same records and counts; the volume sums are booked in
+    // completion order, which depends on the lane count (last bits only).
+    assert_eq!(a.1, c.1);
+    assert_eq!(
+        (a.0.pi, a.0.parcels_hit, a.0.targets_hit),
+        (c.0.pi, c.0.parcels_hit, c.0.targets_hit)
+    );
+    let rel = |x: f32, y: f32| ((x - y) / y).abs();
+    assert!(rel(a.0.spray.released, c.0.spray.released) < 1e-5);
+    // The trace follows the same parcel with its own radius.
+    let ev = Evaluator::<f32, 64, 32, 4096>::new(&scen).unwrap();
+    let k = a.1.len() as u32 / 2;
+    let t = ev.trace(&d.cast(), k, |_, _| {}).unwrap().unwrap();
+    let r = a.1[k as usize];
+    assert_eq!(
+        (t.radius, t.landing, t.flight_time),
+        (r.radius, r.landing, r.flight_time)
+    );
+}
+
+#[test]
+fn volume_waste_counts_volume() {
+    let mut scen = lognormal_seed::<f64>(1.5);
+    scen.waste = crate::scenario::Waste::Volume;
+    let mut s = stream(51);
+    let d = random_design(&mut s);
+    let (o, _) = records::<f64, 64>(&scen, &d);
+    let want = 1.0 - o.spray.on_target / o.spray.released;
+    assert!((o.pi2 - want).abs() < 1e-12, "{} vs {want}", o.pi2);
+    // Mono: the volume fractions are the parcel fractions, D_V all 2 R.
+    let scen = Scenario::<f64>::seed();
+    let (o, _) = records::<f64, 64>(&scen, &d);
+    let f = o.spray.fractions();
+    assert!((f[0] - o.parcels_hit as f64 / o.simulated as f64).abs() < 1e-12);
+    assert_eq!(o.spray.dv, [2.0 * d.radius; 3]);
+    let v = 4.0 / 3.0 * core::f64::consts::PI * d.radius.powi(3) * o.n_physical as f64;
+    assert!((o.spray.released / v - 1.0).abs() < 1e-12);
+}

@@ -190,15 +190,12 @@ fn table_spectrum_within_the_bar() {
 }
 
 /// The built-in drone (log-normal droplets, sphere drag, log-law crosswind; its smallest
-/// droplets take the exponential step). Ignored: it FAILS today. Measured: 4 designs, 300
-/// parcels each: landings within the bar (max 4.4e-3 m) but 5-6 parcels of design 3 (VMD
-/// 74 um, small droplets carried about 100 m over 53-59 s) are 1.8-1.9 ms off in flight time
-/// (bar 1 ms), in f32 and f64 alike. With the scheme's tolerances at 1e-8 instead of 2e-6 the
-/// f64 core meets the reference to 4.8e-5 s: the reference is converged, the core's default
-/// tolerance is not enough for minute-long droplet flights (MODEL.md 1's bar is stated for the
-/// seed's designs). Run with `--ignored`.
+/// droplets take the exponential step), on its own bounds: every parcel of both core
+/// precisions within the bar. Its small droplets fly up to a minute, and at the seed's
+/// tolerance (2e-6) 2 of 12 designs had parcels 1.8-1.9 ms off in flight time; the drone's
+/// scheme is tighter (`io::DRONE_ATOL`, 2e-7: 1.55x the step attempts), measured within
+/// 5.1e-4 s (f32) and 2.9e-4 s (f64) over 12 designs of 300 parcels.
 #[test]
-#[ignore]
 fn drone_within_the_bar() {
     spectrum_within_the_bar("drone", 4, "300");
 }

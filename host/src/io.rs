@@ -47,6 +47,7 @@ pub fn builtin_host(name: &str) -> Option<HostScenario> {
     let points = (name == "drone").then(drone_plants);
     Some(HostScenario {
         source: name.to_string(),
+        base: name.to_string(),
         scenario: Scenario {
             targets: cropdust_core::scenario::DiskTargets {
                 count: points
@@ -81,7 +82,8 @@ pub fn drone_plants() -> Vec<[f64; 2]> {
 /// sphere drag (MODEL.md 12); a log-law crosswind u_star = 0.3 m/s, z0 = 0.05 m towards +x
 /// (across the track, which is +y), no constant wind; plants of radius 0.15 m ([`drone_plants`]);
 /// splatter beta 40 as in the seed; a budget of 4000 weighted parcels (the physical count is
-/// about 1e8 droplets). The nozzle geometry is the seed's centre nozzle (one nozzle 2 m below the
+/// about 1e8 droplets); the adaptive scheme with the tolerances [`DRONE_ATOL`]. The nozzle
+/// geometry is the seed's centre nozzle (one nozzle 2 m below the
 /// centre, spraying down): the core's body geometry is fixed (MODEL.md 2's scenario geometry,
 /// the 4-nozzle boom, is not built yet). Bounds: [`drone_bounds`].
 pub fn drone_scenario() -> Scenario<f64> {
@@ -104,9 +106,23 @@ pub fn drone_scenario() -> Scenario<f64> {
         nozzles: Nozzles::Centre,
         parcel_budget: Some(4000),
         spectrum: Spectrum::LogNormal { gsd: 1.5 },
+        scheme: Scheme::Dp54 {
+            atol_pos: DRONE_ATOL,
+            atol_vel: DRONE_ATOL,
+            dt_init: 0.02,
+            dt_max: 0.5,
+        },
         ..seed
     }
 }
+
+/// The drone's integration tolerances `atol_pos` (m) and `atol_vel` (m/s), tighter than the
+/// seed's 2e-6: its smallest droplets fly for up to a minute, and at 2e-6 some of them ended
+/// 1.8-1.9 ms off the f64 reference's flight time (MODEL.md 1's bar is 1 ms). At 2e-7 the
+/// crosscheck over 12 designs is within 5.1e-4 s (f32 core) and 2.9e-4 s (f64 core), for 1.55x
+/// the step attempts of the seed's tolerance (measured on the design at the centre of the
+/// bounds: 152 against 98 per parcel).
+pub const DRONE_ATOL: f64 = 2e-7;
 
 /// The drone's design bounds (MODEL.md 8), in `Design::from_array` order: v_plane 2-10 m/s,
 /// omega -0.2..0.2 rad/s, start x -6..6 m and y -15..0 m (the pass crosses the field: at 2-10
@@ -134,7 +150,7 @@ pub fn drone_bounds(t_total: f64) -> [(f64, f64); NVARS] {
 /// The design bounds of a host scenario: the drone's for the built-in `drone`, the seed bounds
 /// for its T otherwise (a scenario file has the seed bounds; `optimize --bound` overrides).
 pub fn scenario_bounds(h: &HostScenario) -> [(f64, f64); NVARS] {
-    if h.source == "drone" {
+    if h.base == "drone" {
         drone_bounds(h.scenario.t_total)
     } else {
         h.scenario.bounds()
@@ -147,6 +163,9 @@ pub fn scenario_bounds(h: &HostScenario) -> [(f64, f64); NVARS] {
 pub struct HostScenario {
     /// Where it came from (`seed`, or the file name), for reports.
     pub source: String,
+    /// The built-in it is based on (its own name, a file's `base`, `seed` by default): the
+    /// design bounds are that built-in's ([`scenario_bounds`]).
+    pub base: String,
     /// The core's settings.
     pub scenario: Scenario<f64>,
     /// Explicit target points (x, y), m; `None`: the disk field of `scenario.targets`.
@@ -188,6 +207,7 @@ pub fn load_host_scenario(name_or_file: Option<&Path>) -> Result<HostScenario, C
     let Some(p) = name_or_file else {
         return Ok(HostScenario {
             source: "seed".into(),
+            base: "seed".into(),
             scenario: Scenario::seed(),
             points: None,
             geo: None,
@@ -424,15 +444,21 @@ pub fn parse_scenario(text: &str, p: &Path) -> Result<HostScenario, CliError> {
     let f: ScenarioFile = toml::from_str(text).map_err(|e| toml_error(p, text, &e))?;
     let src = p.display().to_string();
     let bad = |m: String| CliError::input(format!("{src}: {m}"));
-    let mut s = match f.base.as_deref() {
-        None => Scenario::seed(),
-        Some(b) => builtin(b).ok_or_else(|| {
-            bad(format!(
-                "base = {b:?} is not a built-in scenario (expected one of: {})",
-                BUILTIN.map(|b| b.0).join(", ")
-            ))
-        })?,
-    };
+    // The base built-in with its target points (the drone's plants) and design bounds: a file
+    // that leaves the targets out keeps the base's.
+    let base = match f.base.as_deref() {
+        None => builtin_host("seed"),
+        Some(b) => builtin_host(b),
+    }
+    .ok_or_else(|| {
+        bad(format!(
+            "base = {:?} is not a built-in scenario (expected one of: {})",
+            f.base.as_deref().unwrap_or_default(),
+            BUILTIN.map(|b| b.0).join(", ")
+        ))
+    })?;
+    let base_disk = builtin(&base.base).map(|b| b.targets);
+    let mut s = base.scenario;
     let set = |dst: &mut f64, v: Option<f64>| {
         if let Some(v) = v {
             *dst = v;
@@ -571,7 +597,7 @@ pub fn parse_scenario(text: &str, p: &Path) -> Result<HostScenario, CliError> {
             }
         };
     }
-    let mut points = None;
+    let mut points = base.points;
     let mut geo = match f.reference {
         None => None,
         Some(r) => Some(GeoSource {
@@ -648,6 +674,10 @@ pub fn parse_scenario(text: &str, p: &Path) -> Result<HostScenario, CliError> {
                             .into(),
                     ));
                 }
+                if points.take().is_some() {
+                    // From a base with target points to a disk: the base's own disk settings.
+                    s.targets = base_disk.unwrap_or(s.targets);
+                }
                 let d = &mut s.targets;
                 if let Some(c) = t.count {
                     d.count = c;
@@ -711,6 +741,7 @@ pub fn parse_scenario(text: &str, p: &Path) -> Result<HostScenario, CliError> {
     }
     Ok(HostScenario {
         source: src,
+        base: base.base,
         scenario: s,
         points,
         geo,
@@ -819,6 +850,15 @@ pub fn scenario_toml(h: &HostScenario) -> String {
          # the value of `base` (default \"seed\"). host/FORMATS.md describes every key.\n\n",
         h.source
     ));
+    if h.base != "seed" {
+        // Every key below is written out; the base carries the design bounds (and the plants
+        // when the targets are left out).
+        o.push_str(&format!(
+            "# The built-in this scenario is based on: its design bounds apply.
+base = \"{}\"\n\n",
+            h.base
+        ));
+    }
     o.push_str("# Duration of the pass, s: the design bounds T_i <= T/4 <= T_f <= T, and the truncate horizon.\n");
     o.push_str(&format!("T = {}\n", f(s.t_total)));
     o.push_str("# Target radius R_t, m.\n");
@@ -1136,7 +1176,7 @@ impl DesignArgs {
     /// [`Self::load`] for a host scenario: without a file the design starts from the centre of
     /// the scenario's own bounds ([`scenario_bounds`]: the drone's for `drone`).
     pub fn load_host(&self, h: &HostScenario) -> Result<(Design<f64>, String), CliError> {
-        if h.source != "drone" {
+        if h.base != "drone" {
             return self.load(&h.scenario);
         }
         let start = scenario_bounds(h).map(|(lo, hi)| 0.5 * (lo + hi));
@@ -1302,6 +1342,7 @@ mod tests {
         s.max_steps_per_parcel = 777;
         let h = HostScenario {
             source: "t".into(),
+            base: "seed".into(),
             scenario: s,
             points: None,
             geo: None,
@@ -1325,6 +1366,7 @@ mod tests {
             };
             let h = HostScenario {
                 source: "t".into(),
+                base: "seed".into(),
                 scenario: sc,
                 points: None,
                 geo: None,
@@ -1339,6 +1381,7 @@ mod tests {
                 ..s
             },
             source: "t".into(),
+            base: "seed".into(),
             geo: None,
         };
         let back = parse(&scenario_toml(&h)).unwrap();
@@ -1418,6 +1461,34 @@ mod tests {
         assert_eq!(h.scenario.beta, 10.0);
         assert_eq!(h.scenario.horizon, Horizon::Truncate);
         assert_eq!(h.scenario.noise, Noise::Octant);
+    }
+
+    /// A file based on the drone keeps the drone's plants and design bounds unless it sets its
+    /// own targets; switching to a disk gives the base's disk settings, not the plant count.
+    #[test]
+    fn drone_based_file_keeps_plants_and_bounds() {
+        let drone = builtin_host("drone").unwrap();
+        let h = parse("base = \"drone\"\nbeta = 20\n").unwrap();
+        assert_eq!(h.base, "drone");
+        assert_eq!(h.points, drone.points);
+        assert_eq!(h.scenario.targets, drone.scenario.targets);
+        assert_eq!(scenario_bounds(&h), drone_bounds(drone.scenario.t_total));
+        let (start, _) = DesignArgs::default().load_host(&h).unwrap();
+        assert_eq!(start, DesignArgs::default().load_host(&drone).unwrap().0);
+        let shown = parse(&scenario_toml(&drone)).unwrap();
+        assert_eq!(
+            (shown.base.as_str(), &shown.points),
+            ("drone", &drone.points)
+        );
+        assert_eq!(shown.scenario, drone.scenario);
+        let d = parse("base = \"drone\"\n[targets]\nkind = \"disk\"\n").unwrap();
+        assert_eq!(d.points, None);
+        assert_eq!(d.scenario.targets, builtin("drone").unwrap().targets);
+        let p = parse("base = \"drone\"\n[targets]\npoints = [[1.0, 2.0]]\n").unwrap();
+        assert_eq!(p.points, Some(vec![[1.0, 2.0]]));
+        let s = parse("beta = 20\n").unwrap();
+        assert_eq!((s.base.as_str(), &s.points), ("seed", &None));
+        assert_eq!(scenario_bounds(&s), Scenario::<f64>::seed().bounds());
     }
 
     #[test]

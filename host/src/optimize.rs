@@ -552,7 +552,7 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
     let mut host = a.scenario.load()?;
     host.scenario = scenario(&host.scenario, &a.cost)?;
     let scenario = host.scenario.cast::<f32>();
-    let bounds = if host.source == "drone" {
+    let bounds = if host.base == "drone" {
         a.ga.bounds_from(crate::io::scenario_bounds(&host).map(|(lo, hi)| (lo as f32, hi as f32)))?
     } else {
         a.ga.bounds(scenario.t_total)?

@@ -164,7 +164,7 @@ fn run_typed<R: Real>(
         }
         let outside = io::outside_bounds(d, h);
         if !outside.is_empty() {
-            let which = if h.source == "drone" { "drone" } else { "seed" };
+            let which = if h.base == "drone" { "drone" } else { "seed" };
             println!("  note: outside the {which} bounds: {}", outside.join(", "));
         }
         println!("precision {}", R::NAME);

@@ -171,19 +171,15 @@ impl Scenario {
     #[new]
     #[pyo3(signature = (name = "seed"))]
     fn new(name: &str) -> PyResult<Self> {
-        let s = io::builtin(name).ok_or_else(|| {
+        // With the built-in's own target points (the drone's plants).
+        let h = io::builtin_host(name).ok_or_else(|| {
             input_err(format!(
                 "scenario {name:?} is not a built-in scenario (expected one of: {}; \
                  Scenario.from_file reads a TOML file)",
                 io::BUILTIN.map(|b| b.0).join(", ")
             ))
         })?;
-        Self::wrap(HostScenario {
-            source: name.to_string(),
-            scenario: s,
-            points: None,
-            geo: None,
-        })
+        Self::wrap(h)
     }
 
     /// What ``--scenario NAME|FILE`` selects: a built-in name that is not an existing file, or

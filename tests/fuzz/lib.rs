@@ -280,6 +280,7 @@ pub fn design(data: &[u8]) {
     let dir = sandbox();
     let h = HostScenario {
         source: "seed".into(),
+        base: "seed".into(),
         scenario: bounded(&Scenario::seed()),
         points: None,
         geo: None,

@@ -1,7 +1,7 @@
 //! Criterion benches of the core's kernels. Run: `cargo bench -p cropdust-core`.
 //!
-//! Figures printed: one drag evaluation; one batch step of 64 lanes (throughput in
-//! parcel-steps, so criterion prints parcel-steps per second; ns per parcel-step is its
+//! Figures printed: one drag evaluation; one batch step of 64 lanes, Chow's and the sphere drag
+//! law (throughput in parcel-steps, so criterion prints parcel-steps per second; ns per parcel-step is its
 //! inverse); full evaluations of seed designs (throughput in parcels; the step count per parcel
 //! is printed once up front so ns per parcel-step of a full evaluation can be derived); the hit
 //! test against the 1000-target seed field (throughput in landed parcels); releasing the
@@ -10,7 +10,7 @@
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use cropdust_core::drag::DragModel;
 use cropdust_core::rng::{stream, uniform};
-use cropdust_core::scenario::{Scheme, seed_bounds};
+use cropdust_core::scenario::{DragLaw, Scheme, seed_bounds};
 use cropdust_core::targets::TargetField;
 use cropdust_core::{Design, NoSink, Scenario, SeedEvaluator};
 use std::hint::black_box;
@@ -43,13 +43,21 @@ fn bench_step(c: &mut Criterion) {
     let d = designs()[2];
     let mut g = c.benchmark_group("batch steps (evaluator loop)");
     g.sample_size(10);
-    for (name, scheme) in [
-        ("dp54 default", Scheme::default_adaptive()),
-        ("rk4 dt=0.01", Scheme::Rk4 { dt: 0.01 }),
-        ("euler dt=0.001", Scheme::Euler { dt: 1e-3 }),
+    // The same design under the sphere drag law (MODEL.md 12): what its branches cost the batch
+    // loop against Chow's, measured side by side.
+    for (name, scheme, law) in [
+        ("dp54 default", Scheme::default_adaptive(), DragLaw::Chow),
+        (
+            "dp54 default, sphere drag",
+            Scheme::default_adaptive(),
+            DragLaw::Sphere,
+        ),
+        ("rk4 dt=0.01", Scheme::Rk4 { dt: 0.01 }, DragLaw::Chow),
+        ("euler dt=0.001", Scheme::Euler { dt: 1e-3 }, DragLaw::Chow),
     ] {
         let mut scen = Scenario::<f32>::seed();
         scen.scheme = scheme;
+        scen.physics.drag = law;
         scen.parcel_budget = Some(512);
         let mut ev = SeedEvaluator::<f32>::new(&scen).unwrap();
         let o = ev.evaluate(&d, &mut NoSink).unwrap();

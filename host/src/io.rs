@@ -1032,7 +1032,7 @@ base = \"{}\"\n\n",
 /// Scenario selection, shared by every subcommand (`#[command(flatten)]`).
 #[derive(clap::Args, Clone, Debug, Default)]
 pub struct ScenarioArgs {
-    /// Scenario: a built-in name (seed, script) or a TOML file (host/FORMATS.md). Default: seed.
+    /// Scenario: a built-in name (seed, script, drone) or a TOML file (host/FORMATS.md). Default: seed.
     #[arg(long, value_name = "NAME|FILE")]
     pub scenario: Option<PathBuf>,
 }

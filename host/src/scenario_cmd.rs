@@ -18,7 +18,7 @@ pub struct ScenarioCmdArgs {
 enum ScenarioCmd {
     /// Print a scenario (built-in name or TOML file; default seed) as complete, commented TOML.
     Show {
-        /// Built-in name (seed, script) or TOML file.
+        /// Built-in name (seed, script, drone) or TOML file.
         #[arg(value_name = "NAME|FILE")]
         name: Option<PathBuf>,
         /// Write to this file instead of standard output.

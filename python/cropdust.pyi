@@ -14,11 +14,18 @@ import numpy.typing as npt
 __version__: Final[str]
 
 VAR_NAMES: Final[tuple[str, ...]]
-"""The 13 design variables of MODEL.md 4, in array-column order: v_plane, omega_x, omega_y,
+"""The 13 design variables of MODEL.md 5, in array-column order: v_plane, omega_x, omega_y,
 omega_z, r_x, r_y, r_z, R, A, T_i, T_f, zeta, v_drop."""
 
 OUTCOME_FIELDS: Final[tuple[str, ...]]
-"""The keys of an outcome (``evaluate``) and of ``evaluate_many``'s arrays."""
+"""The first keys of an outcome (``evaluate``) and of ``evaluate_many``'s arrays: the
+``outcome`` object of ``cropdust simulate --json`` (the outcome columns of ``cropdust batch``)."""
+
+SPRAY_FIELDS: Final[tuple[str, ...]]
+"""The keys that follow ``OUTCOME_FIELDS`` in an outcome and in ``evaluate_many``'s arrays: the
+``spray`` object of ``cropdust simulate --json`` (MODEL.md 10): volume_released_m3,
+volume_on_target_m3, volume_off_target_m3, volume_lost_m3, fraction_on_target,
+fraction_off_target, fraction_lost, dv01_m, dv05_m, dv09_m."""
 
 LANDING_COLUMNS: Final[tuple[str, ...]]
 """The keys of ``landings``' arrays (the columns of ``cropdust simulate --landings``)."""
@@ -37,7 +44,7 @@ Precision = Literal["f32", "f64"]
 """``"f32"``: the production precision; ``"f64"``: the cross-check precision."""
 
 Design = Mapping[str, float]
-"""A design: variables by name (``VAR_NAMES``); variables left out take the values of
+"""A design: variables by name (``VAR_NAMES``, MODEL.md 5); variables left out take the values of
 ``Scenario.default_design()``. A mapping with a ``design`` key holding such a mapping (the JSON
 of ``cropdust simulate --json`` or ``best.json``) is read from that key."""
 
@@ -50,8 +57,9 @@ class StopOptimization(Exception):
     ``optimize`` then returns the result so far instead of raising."""
 
 class Outcome(TypedDict):
-    """One evaluation's outcome (MODEL.md 5, 7): the ``outcome`` object of
-    ``cropdust simulate --json``."""
+    """One evaluation's outcome (MODEL.md 4, 10): the ``outcome`` object of
+    ``cropdust simulate --json`` (``OUTCOME_FIELDS``), then its ``spray`` object
+    (``SPRAY_FIELDS``): volumes in m^3, fractions of the released volume, diameters in m."""
 
     n_physical: int
     simulated: int
@@ -67,6 +75,16 @@ class Outcome(TypedDict):
     pi2: float
     pi: float
     steps: int
+    volume_released_m3: float
+    volume_on_target_m3: float
+    volume_off_target_m3: float
+    volume_lost_m3: float
+    fraction_on_target: float
+    fraction_off_target: float
+    fraction_lost: float
+    dv01_m: float
+    dv05_m: float
+    dv09_m: float
 
 class Outcomes(TypedDict):
     """Many evaluations' outcomes, one array element per design."""
@@ -85,6 +103,16 @@ class Outcomes(TypedDict):
     pi2: npt.NDArray[np.float64]
     pi: npt.NDArray[np.float64]
     steps: npt.NDArray[np.uint64]
+    volume_released_m3: npt.NDArray[np.float64]
+    volume_on_target_m3: npt.NDArray[np.float64]
+    volume_off_target_m3: npt.NDArray[np.float64]
+    volume_lost_m3: npt.NDArray[np.float64]
+    fraction_on_target: npt.NDArray[np.float64]
+    fraction_off_target: npt.NDArray[np.float64]
+    fraction_lost: npt.NDArray[np.float64]
+    dv01_m: npt.NDArray[np.float64]
+    dv05_m: npt.NDArray[np.float64]
+    dv09_m: npt.NDArray[np.float64]
 
 class Landings(TypedDict):
     """One row per computational parcel, in index order (host/FORMATS.md, landing table)."""
@@ -103,6 +131,8 @@ class Landings(TypedDict):
     flight_time_s: npt.NDArray[np.float64]
     fate: npt.NDArray[np.str_]
     hit: npt.NDArray[np.bool_]
+    radius_m: npt.NDArray[np.float64]
+    """The parcel's radius ``R_k`` (MODEL.md 10; the design's ``R`` for ``mono``)."""
 
 class Targets(TypedDict):
     """Target points, m."""
@@ -222,7 +252,8 @@ class Scenario:
     """
 
     def __init__(self, name: str = "seed") -> None:
-        """The built-in scenario ``name`` (see ``Scenario.builtins()``)."""
+        """The built-in scenario ``name`` (see ``Scenario.builtins()``), with its target points
+        where it lists them (the ``drone``'s plant grid), as ``--scenario NAME``."""
     @staticmethod
     def load(name_or_path: Union[str, os.PathLike[str]]) -> "Scenario":
         """What ``--scenario NAME|FILE`` selects: a built-in name that is not an existing file,
@@ -246,10 +277,16 @@ class Scenario:
     @property
     def t_total(self) -> float:
         """The duration of the pass ``T``, s."""
+    @property
+    def spectrum(self) -> str:
+        """The radius spectrum's name (MODEL.md 10), ``cropdust simulate --json``'s
+        ``spectrum``: ``"mono"``, ``"lognormal (gsd 1.5)"``, ``"table (N classes)"``."""
     def bounds(self) -> dict[str, tuple[float, float]]:
-        """The seed bounds of MODEL.md 4 for this scenario's ``T``: variable -> (lower, upper)."""
+        """The design bounds, variable -> (lower, upper): the drone's (MODEL.md 8) for the
+        built-in ``drone``, the seed bounds of MODEL.md 5 for this scenario's ``T`` otherwise
+        (what ``cropdust optimize`` searches without ``--bound``)."""
     def default_design(self) -> dict[str, float]:
-        """The centre of the seed bounds: the CLI's design without ``--design``."""
+        """The centre of ``bounds()``: ``cropdust simulate``'s design without ``--design``."""
     def targets(self, *, precision: Precision = "f32") -> Targets:
         """The target field as the evaluator lays it out (``cropdust scenario targets``)."""
 
@@ -262,7 +299,8 @@ def evaluate(
     **variables: float,
 ) -> Outcome:
     """Evaluates one design (a mapping and/or keyword arguments; keywords win) and returns its
-    outcome. Raises ``Error`` on an invalid design."""
+    outcome: ``cropdust simulate --json``'s ``outcome`` and ``spray`` objects in one dict.
+    Raises ``Error`` on an invalid design."""
 
 def landings(
     scenario: Scenario,
@@ -272,8 +310,8 @@ def landings(
     precision: Precision = "f32",
     **variables: float,
 ) -> Landings:
-    """Evaluates one design and returns per-parcel arrays, the values of
-    ``cropdust simulate --landings``."""
+    """Evaluates one design and returns per-parcel arrays (``LANDING_COLUMNS``, the parcel's
+    radius included), the values of ``cropdust simulate --landings``."""
 
 def evaluate_many(
     scenario: Scenario,
@@ -285,7 +323,8 @@ def evaluate_many(
     progress: bool = False,
 ) -> Outcomes:
     """Evaluates an ``(n, 13)`` array (columns in ``VAR_NAMES`` order) or a sequence of design
-    mappings in parallel, the interpreter detached; the bits of ``cropdust batch`` for any
+    mappings in parallel, the interpreter detached; arrays keyed by ``OUTCOME_FIELDS`` and
+    ``SPRAY_FIELDS`` with ``evaluate``'s values, the bits of ``cropdust batch`` for any
     ``threads`` (default: one per core)."""
 
 def optimize(
@@ -329,13 +368,20 @@ def release_timing(
     delay_off: float = 0.0,
     ground_down: float = 0.0,
     budget: Optional[int] = None,
+    R: float = 0.1,
+    A: float = 0.25,
+    zeta: float = 35.0,
+    v_drop: float = 250.0,
 ) -> ReleaseTiming:
     """The on-board release-window decision from a flight-stack state (MODEL.md 11): the
     ``plan`` and ``work`` of ``cropdust release-timing --json`` with the same options, the same
     bits. The wind is ``wind_ned`` (blowing to) or ``wind_speed`` with ``wind_from_deg`` (a
     meteorological report). ``budget``: the parcel budget (default: the scenario's, else 96).
-    Raises ``Error`` naming the argument (not finite, below the ground, delays longer than the
-    pass, wrong shapes)."""
+    The sprayer (MODEL.md 3): ``R`` (parcel radius, m, > 0), ``A`` (amplitude, >= 0), ``zeta``
+    (drop rate, m^3/s, >= 0), ``v_drop`` (drop velocity, m/s, >= 0): the CLI's ``--radius``,
+    ``--amplitude``, ``--zeta``, ``--v-drop``, in ``f32``. Raises ``Error`` naming the argument
+    (not finite, below the ground, delays longer than the pass, a sprayer value out of range,
+    wrong shapes)."""
 
 def replay(
     log: Union[str, os.PathLike[str], npt.ArrayLike, Mapping[str, npt.ArrayLike]],
@@ -367,7 +413,13 @@ class Planner:
         delay_off: float = 0.0,
         ground_down: float = 0.0,
         budget: Optional[int] = None,
-    ) -> None: ...
+        R: float = 0.1,
+        A: float = 0.25,
+        zeta: float = 35.0,
+        v_drop: float = 250.0,
+    ) -> None:
+        """A planner for the built-in pass (or ``scenario``'s) with the valve, ground, budget
+        and sprayer given, as for ``release_timing``; no search yet."""
     def start(
         self,
         state: Optional[FlightState] = None,

@@ -13,9 +13,14 @@
 //! Python objects.
 //!
 //! Choices the model leaves to the bindings:
-//! * A design is a mapping of the 13 variables of MODEL.md 4 by name (`cropdust.VAR_NAMES`);
-//!   a variable left out takes its value from the centre of the seed bounds for the scenario's
-//!   `T`, the design the CLI starts from without `--design`.
+//! * A design is a mapping of the 13 variables of MODEL.md 5 by name (`cropdust.VAR_NAMES`);
+//!   a variable left out takes its value from the centre of the scenario's bounds (the seed
+//!   bounds for its `T`; the drone's for `drone`), the design `simulate` starts from without
+//!   `--design`.
+//! * An outcome is the `outcome` object of `simulate --json` followed by the fields of its
+//!   `spray` object (MODEL.md 10: volumes, volume fractions, D_V0.1/0.5/0.9), one flat dict
+//!   (`cropdust.OUTCOME_FIELDS` then `cropdust.SPRAY_FIELDS`); `evaluate_many` gives the same
+//!   keys as arrays.
 //! * Real-valued results are `float64` (the `f32` values converted exactly, as the CLI prints
 //!   them); counters keep their width (`uint32`, `uint64`), flags are `bool` and fates are
 //!   strings (`<U12`, one of `cropdust.FATES`).
@@ -31,7 +36,7 @@ use cropdust_host::cli_error::CliError;
 use cropdust_host::evaluation::{self, HostEvaluator, OUTCOME_FIELDS};
 use cropdust_host::io::{self, HostScenario};
 use cropdust_host::optimize::{self as host_optimize, HostRecord};
-use cropdust_host::simulate::LANDING_COLUMNS;
+use cropdust_host::simulate::{LANDING_COLUMNS, spectrum_name, spray_json};
 
 mod timing;
 use numpy::{PyArray1, PyFixedUnicode, PyReadonlyArray2};
@@ -150,9 +155,13 @@ impl Scenario {
         }
     }
 
-    /// The centre of the seed bounds for this scenario's `T`.
-    fn base_design(&self) -> [f64; NVARS] {
-        Design::seed_midpoint(self.h.scenario.t_total).to_array()
+    /// The design `cropdust simulate` starts from without `--design`: the centre of the
+    /// scenario's own bounds (the drone's for `drone`, the seed's for this `T` otherwise).
+    fn base_design(&self) -> PyResult<[f64; NVARS]> {
+        let (d, _) = io::DesignArgs::default()
+            .load_host(&self.h)
+            .map_err(py_err)?;
+        Ok(d.to_array())
     }
 }
 
@@ -167,23 +176,20 @@ fn design_dict<'py>(py: Python<'py>, a: &[f64; NVARS]) -> PyResult<Bound<'py, Py
 
 #[pymethods]
 impl Scenario {
-    /// The built-in scenario ``name`` (default ``"seed"``; see ``Scenario.builtins()``).
+    /// The built-in scenario ``name`` (default ``"seed"``; see ``Scenario.builtins()``), with
+    /// its explicit target points where it has them (the ``drone``'s plant grid), as
+    /// ``--scenario NAME`` selects it.
     #[new]
     #[pyo3(signature = (name = "seed"))]
     fn new(name: &str) -> PyResult<Self> {
-        let s = io::builtin(name).ok_or_else(|| {
+        let h = io::builtin_host(name).ok_or_else(|| {
             input_err(format!(
                 "scenario {name:?} is not a built-in scenario (expected one of: {}; \
                  Scenario.from_file reads a TOML file)",
                 io::BUILTIN.map(|b| b.0).join(", ")
             ))
         })?;
-        Self::wrap(HostScenario {
-            source: name.to_string(),
-            scenario: s,
-            points: None,
-            geo: None,
-        })
+        Self::wrap(h)
     }
 
     /// What ``--scenario NAME|FILE`` selects: a built-in name that is not an existing file, or
@@ -237,19 +243,28 @@ impl Scenario {
         self.h.scenario.t_total
     }
 
-    /// The seed bounds of MODEL.md 4 for this scenario's ``T``: variable -> (lower, upper).
+    /// The scenario's design bounds: variable -> (lower, upper). The drone's of MODEL.md 8
+    /// for the built-in ``drone``, the seed bounds of MODEL.md 5 for this scenario's ``T``
+    /// otherwise (what ``cropdust optimize`` searches without ``--bound``).
     fn bounds<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        for (n, b) in VAR_NAMES.iter().zip(self.h.scenario.bounds()) {
+        for (n, b) in VAR_NAMES.iter().zip(io::scenario_bounds(&self.h)) {
             d.set_item(n, b)?;
         }
         Ok(d)
     }
 
-    /// The design the CLI starts from without ``--design``: the centre of the seed bounds.
-    /// Variables a design leaves out take these values.
+    /// The design ``cropdust simulate`` starts from without ``--design``: the centre of
+    /// ``bounds()``. Variables a design leaves out take these values.
     fn default_design<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        design_dict(py, &self.base_design())
+        design_dict(py, &self.base_design()?)
+    }
+
+    /// The radius spectrum's name as ``cropdust simulate --json`` gives it (``spectrum``):
+    /// ``"mono"``, ``"lognormal (gsd 1.5)"``, ``"table (N classes)"`` (MODEL.md 10).
+    #[getter]
+    fn spectrum(&self) -> String {
+        spectrum_name(&self.h.scenario.spectrum)
     }
 
     /// The target field as the evaluator lays it out (``cropdust scenario targets``):
@@ -350,7 +365,7 @@ fn read_design(
     variables: Option<&Bound<'_, PyDict>>,
     ctx: &str,
 ) -> PyResult<Design<f64>> {
-    let mut a = s.base_design();
+    let mut a = s.base_design()?;
     if let Some(obj) = design {
         apply_mapping(&mut a, obj, ctx)?;
     }
@@ -455,18 +470,47 @@ pub(crate) fn py_json<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<B
     })
 }
 
-/// An outcome as the dict of `cropdust simulate --json`'s `outcome` object, keys in the order
-/// of [`OUTCOME_FIELDS`].
+/// The fields of `cropdust simulate --json`'s `spray` object (MODEL.md 10, host/FORMATS.md),
+/// in the order of FORMATS.md's table: the volumes released, on target, off target and lost
+/// (m^3), their fractions of the released volume, and the released spectrum's D_V0.1, D_V0.5
+/// and D_V0.9 (m).
+pub const SPRAY_FIELDS: [&str; 10] = [
+    "volume_released_m3",
+    "volume_on_target_m3",
+    "volume_off_target_m3",
+    "volume_lost_m3",
+    "fraction_on_target",
+    "fraction_off_target",
+    "fraction_lost",
+    "dv01_m",
+    "dv05_m",
+    "dv09_m",
+];
+
+/// An outcome as one dict: the fields of `cropdust simulate --json`'s `outcome` object in the
+/// order of [`OUTCOME_FIELDS`], then those of its `spray` object in the order of
+/// [`SPRAY_FIELDS`] (the CLI's own JSON functions give the values).
 fn outcome_dict<'py, R: Real>(py: Python<'py>, o: &Outcome<R>) -> PyResult<Bound<'py, PyDict>> {
-    let j = evaluation::outcome_json(o);
     let d = PyDict::new(py);
-    for name in OUTCOME_FIELDS {
-        let v = j.get(name).ok_or_else(|| {
-            PyRuntimeError::new_err(format!(
-                "outcome field {name} is not in the outcome's JSON (a bug in the bindings)"
-            ))
-        })?;
-        d.set_item(name, py_json(py, v)?)?;
+    for (json, names, what) in [
+        (evaluation::outcome_json(o), &OUTCOME_FIELDS[..], "outcome"),
+        (spray_json(o), &SPRAY_FIELDS[..], "spray"),
+    ] {
+        let n = json.as_object().map_or(0, |m| m.len());
+        if n != names.len() {
+            return Err(PyRuntimeError::new_err(format!(
+                "the {what} JSON has {n} fields, the bindings know {} (a bug in the bindings)",
+                names.len()
+            )));
+        }
+        for name in names {
+            let v = json.get(name).ok_or_else(|| {
+                PyRuntimeError::new_err(format!(
+                    "{what} field {name} is not in the {what}'s JSON (a bug in the bindings)"
+                ))
+            })?;
+            d.set_item(name, py_json(py, v)?)?;
+        }
     }
     Ok(d)
 }
@@ -479,7 +523,8 @@ pub(crate) fn column<'py, T: numpy::Element, X>(
     PyArray1::from_iter(py, xs.iter().map(f)).into_any()
 }
 
-/// The outcome fields of many evaluations as arrays, keyed by [`OUTCOME_FIELDS`].
+/// The outcome fields of many evaluations as arrays, keyed by [`OUTCOME_FIELDS`] and then
+/// [`SPRAY_FIELDS`] (the values of [`outcome_dict`], element by element).
 fn outcome_columns<'py, R: Real>(
     py: Python<'py>,
     outs: &[Outcome<R>],
@@ -504,6 +549,26 @@ fn outcome_columns<'py, R: Real>(
             other => {
                 return Err(PyRuntimeError::new_err(format!(
                     "outcome field {other} has no column (a bug in the bindings)"
+                )));
+            }
+        };
+        d.set_item(name, a)?;
+    }
+    for name in SPRAY_FIELDS {
+        let a = match name {
+            "volume_released_m3" => column(py, outs, |o| o.spray.released.to_f64()),
+            "volume_on_target_m3" => column(py, outs, |o| o.spray.on_target.to_f64()),
+            "volume_off_target_m3" => column(py, outs, |o| o.spray.off_target.to_f64()),
+            "volume_lost_m3" => column(py, outs, |o| o.spray.lost.to_f64()),
+            "fraction_on_target" => column(py, outs, |o| o.spray.fractions()[0].to_f64()),
+            "fraction_off_target" => column(py, outs, |o| o.spray.fractions()[1].to_f64()),
+            "fraction_lost" => column(py, outs, |o| o.spray.fractions()[2].to_f64()),
+            "dv01_m" => column(py, outs, |o| o.spray.dv[0].to_f64()),
+            "dv05_m" => column(py, outs, |o| o.spray.dv[1].to_f64()),
+            "dv09_m" => column(py, outs, |o| o.spray.dv[2].to_f64()),
+            other => {
+                return Err(PyRuntimeError::new_err(format!(
+                    "spray field {other} has no column (a bug in the bindings)"
                 )));
             }
         };
@@ -548,6 +613,7 @@ fn landing_columns<'py, R: Real>(
             "flight_time_s" => column(py, recs, |r| r.flight_time.to_f64()),
             "fate" => column(py, recs, |r| fate_text(r.fate)),
             "hit" => column(py, recs, |r| r.hit),
+            "radius_m" => column(py, recs, |r| r.radius.to_f64()),
             other => {
                 return Err(PyRuntimeError::new_err(format!(
                     "landing column {other} has no array (a bug in the bindings)"
@@ -634,8 +700,10 @@ fn run_one<'py, J: OneDesign, R: Prec>(
     J::to_py(py, &out)
 }
 
-/// Evaluates one design and returns its outcome (MODEL.md 5, 7) as a dict with the keys of
-/// ``cropdust.OUTCOME_FIELDS``, the ``outcome`` object of ``cropdust simulate --json``.
+/// Evaluates one design and returns its outcome (MODEL.md 4, 10) as a dict: the keys of
+/// ``cropdust.OUTCOME_FIELDS`` (the ``outcome`` object of ``cropdust simulate --json``), then
+/// those of ``cropdust.SPRAY_FIELDS`` (its ``spray`` object: volumes released, on target, off
+/// target and lost, their fractions, and the released D_V0.1, D_V0.5, D_V0.9).
 ///
 /// The design is a mapping of variables by name and/or keyword arguments (keywords win);
 /// variables left out take the values of ``scenario.default_design()``. ``precision`` is
@@ -668,8 +736,9 @@ fn landings<'py>(
 }
 
 /// Evaluates many designs in parallel (``cropdust batch``'s code path, the interpreter
-/// detached) and returns a dict of arrays keyed by ``cropdust.OUTCOME_FIELDS``, row ``i`` for
-/// design ``i``. The same bits as ``cropdust batch`` for any ``threads``.
+/// detached) and returns a dict of arrays keyed by ``cropdust.OUTCOME_FIELDS`` and then
+/// ``cropdust.SPRAY_FIELDS``, element ``i`` for design ``i``: ``evaluate``'s values. The same
+/// bits as ``cropdust batch`` (which prints the outcome fields) for any ``threads``.
 ///
 /// ``designs`` is an ``(n, 13)`` array (columns in the order of ``cropdust.VAR_NAMES``) or a
 /// sequence of design mappings (variables left out take ``scenario.default_design()``'s
@@ -856,9 +925,14 @@ fn optimize<'py>(
     // The set-up of `cropdust optimize`, step by step.
     let mut host = s.h.clone();
     host.scenario = host_optimize::scenario(&host.scenario, &cost).map_err(py_err)?;
-    let bounds = ga_args
-        .bounds(host.scenario.cast::<f32>().t_total)
-        .map_err(py_err)?;
+    // The search bounds as `cropdust optimize` takes them: the drone's own for `drone`, the
+    // seed bounds for the scenario's `T` otherwise, with the `--bound` overrides.
+    let bounds = if host.source == "drone" {
+        ga_args.bounds_from(io::scenario_bounds(&host).map(|(lo, hi)| (lo as f32, hi as f32)))
+    } else {
+        ga_args.bounds(host.scenario.cast::<f32>().t_total)
+    }
+    .map_err(py_err)?;
     let settings = ga_args.settings(generations, seed);
     let mut ga = host_optimize::HostGa::new_named(&bounds, &VAR_NAMES, &settings)
         .map_err(|e| py_err(host_optimize::ga_error(e)))?;
@@ -942,6 +1016,7 @@ fn cropdust(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("StopOptimization", py.get_type::<StopOptimization>())?;
     m.add("VAR_NAMES", PyTuple::new(py, VAR_NAMES)?)?;
     m.add("OUTCOME_FIELDS", PyTuple::new(py, OUTCOME_FIELDS)?)?;
+    m.add("SPRAY_FIELDS", PyTuple::new(py, SPRAY_FIELDS)?)?;
     m.add("LANDING_COLUMNS", PyTuple::new(py, LANDING_COLUMNS)?)?;
     m.add("FATES", PyTuple::new(py, FATES.map(evaluation::fate_name))?)?;
     m.add_class::<Scenario>()?;

@@ -349,17 +349,86 @@ fn delay(v: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<f64> {
     Ok(x)
 }
 
+/// The sprayer of the built-in pass with the values given replacing its own (MODEL.md 3, 5):
+/// `cropdust release-timing`'s `--radius`, `--amplitude`, `--zeta` and `--v-drop`, read as the
+/// CLI reads them (a finite number, then its `f32` value) and checked as the core checks them,
+/// with the Python names.
+#[derive(Clone, Copy, Debug, Default)]
+struct SprayerIn {
+    radius: Option<f32>,
+    amplitude: Option<f32>,
+    zeta: Option<f32>,
+    v_drop: Option<f32>,
+}
+
+impl SprayerIn {
+    /// Reads the four optional values (`None`: the built-in pass's).
+    fn read(
+        radius: Option<&Bound<'_, PyAny>>,
+        amplitude: Option<&Bound<'_, PyAny>>,
+        zeta: Option<&Bound<'_, PyAny>>,
+        v_drop: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let one = |v: Option<&Bound<'_, PyAny>>, name: &str, what: &str, zero_ok: bool| {
+            given(v)
+                .map(|v| -> PyResult<f32> {
+                    let x = number(v, name)?;
+                    let x32 = x as f32;
+                    if !x32.is_finite() {
+                        return Err(input_err(format!(
+                            "{name} = {}: too large for the planner's f32 arithmetic",
+                            py_float(x)
+                        )));
+                    }
+                    if x32 < 0.0 || (!zero_ok && x32 <= 0.0) {
+                        let need = if zero_ok { ">= 0" } else { "> 0" };
+                        return Err(input_err(format!(
+                            "{name} = {}: {what} must be {need}",
+                            py_float(x)
+                        )));
+                    }
+                    Ok(x32)
+                })
+                .transpose()
+        };
+        Ok(SprayerIn {
+            radius: one(radius, "R", "the parcel radius (m)", false)?,
+            amplitude: one(amplitude, "A", "the sprayer amplitude", true)?,
+            zeta: one(zeta, "zeta", "the drop rate (m^3/s)", true)?,
+            v_drop: one(v_drop, "v_drop", "the drop velocity (m/s)", true)?,
+        })
+    }
+
+    /// Sets the values given on `pass`'s sprayer.
+    fn apply(&self, pass: &mut Pass<f32>) {
+        let sp = &mut pass.sprayer;
+        for (dst, v) in [
+            (&mut sp.radius, self.radius),
+            (&mut sp.amplitude, self.amplitude),
+            (&mut sp.zeta, self.zeta),
+            (&mut sp.v_drop, self.v_drop),
+        ] {
+            if let Some(v) = v {
+                *dst = v;
+            }
+        }
+    }
+}
+
 /// The base pass of the flight-stack mode, as `cropdust release-timing` and `cropdust replay`
-/// make it: the built-in pass or the scenario ([`base_pass_of`]), the budget, the valve (the
-/// CLI's [`FlightArgs::valve`]), MODEL.md 2's coordinated motion. Delays longer than the pass
-/// are refused here with the Python names; the target points, if the scenario lists them.
+/// make it: the built-in pass or the scenario ([`base_pass_of`]), the sprayer values given
+/// (release-timing's options), the budget, the valve (the CLI's [`FlightArgs::valve`]),
+/// MODEL.md 2's coordinated motion. Delays longer than the pass are refused here with the
+/// Python names; the target points, if the scenario lists them.
 fn flight_base(
     scenario: Option<&Bound<'_, Scenario>>,
+    sprayer: &SprayerIn,
     delay_on: f64,
     delay_off: f64,
     budget: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<(Pass<f32>, Points)> {
     let (mut base, points, _) = base_pass_of(scenario.map(|s| &s.get().h));
+    sprayer.apply(&mut base);
     if let Some(b) = budget.filter(|b| !b.is_none()) {
         base.scenario.parcel_budget = Some(
             whole(
@@ -433,7 +502,10 @@ fn plan_dict<'py>(py: Python<'py>, p: &Plan<f32>) -> PyResult<Bound<'py, PyAny>>
 /// velocity (70, 0, 0)), no rates, no wind. ``delay_on`` / ``delay_off``: the valve's delays,
 /// s; ``ground_down``: the flat ground's NED down-coordinate; ``scenario``: the wind profile,
 /// field and numerics (default: the built-in pass on the seed scenario); ``budget``: the
-/// parcel budget (default: the scenario's, else 96).
+/// parcel budget (default: the scenario's, else 96). The sprayer (MODEL.md 3): ``R`` (parcel
+/// radius, m, > 0; default 0.1), ``A`` (amplitude, >= 0; 0.25), ``zeta`` (drop rate, m^3/s,
+/// >= 0; 35) and ``v_drop`` (drop velocity, m/s, >= 0; 250), the CLI's ``--radius``,
+/// ``--amplitude``, ``--zeta`` and ``--v-drop`` (computed with their ``f32`` values).
 ///
 /// Returns a dict with the keys of the CLI's ``plan`` object (``t0_us``, ``open_us``,
 /// ``close_us``, ``T_i``, ``T_f``, ``start_distance_m``, ``end_distance_m``, ``start_ned``,
@@ -442,12 +514,13 @@ fn plan_dict<'py>(py: Python<'py>, p: &Plan<f32>) -> PyResult<Bound<'py, PyAny>>
 /// ``work`` object (the worst case known before the search: ``units``, ``windows``,
 /// ``parcels``, ``parcels_integrated``, ``hit_tests``, ``parcel_steps_bound``). Raises
 /// ``cropdust.Error`` naming the argument on bad input (not finite, below the ground, delays
-/// longer than the pass, wrong shapes).
+/// longer than the pass, a sprayer value out of its range, wrong shapes).
 #[pyfunction]
 #[pyo3(signature = (
     scenario = None, /, *, timestamp_us = None, position_ned = None, velocity_ned = None,
     heading_deg = None, rates_frd = None, wind_ned = None, wind_speed = None,
-    wind_from_deg = None, delay_on = None, delay_off = None, ground_down = None, budget = None
+    wind_from_deg = None, delay_on = None, delay_off = None, ground_down = None, budget = None,
+    R = None, A = None, zeta = None, v_drop = None
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn release_timing<'py>(
@@ -465,7 +538,12 @@ pub fn release_timing<'py>(
     delay_off: Option<&Bound<'py, PyAny>>,
     ground_down: Option<&Bound<'py, PyAny>>,
     budget: Option<&Bound<'py, PyAny>>,
+    #[allow(non_snake_case)] R: Option<&Bound<'py, PyAny>>,
+    #[allow(non_snake_case)] A: Option<&Bound<'py, PyAny>>,
+    zeta: Option<&Bound<'py, PyAny>>,
+    v_drop: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let sprayer = SprayerIn::read(R, A, zeta, v_drop)?;
     let state = StateIn::read(
         timestamp_us,
         position_ned,
@@ -479,6 +557,7 @@ pub fn release_timing<'py>(
     let ground = ground_level(ground_down)?;
     let (base, points) = flight_base(
         scenario,
+        &sprayer,
         delay(delay_on, "delay_on")?,
         delay(delay_off, "delay_off")?,
         budget,
@@ -546,20 +625,31 @@ pub struct PyPlanner {
 
 #[pymethods]
 impl PyPlanner {
-    /// A planner for the built-in pass (or ``scenario``'s) with the valve, ground and budget
-    /// given; no search yet.
+    /// A planner for the built-in pass (or ``scenario``'s) with the valve, ground, budget and
+    /// sprayer (``R``, ``A``, ``zeta``, ``v_drop``) given, as for ``release_timing``; no
+    /// search yet.
     #[new]
-    #[pyo3(signature = (scenario = None, /, *, delay_on = None, delay_off = None, ground_down = None, budget = None))]
+    #[pyo3(signature = (
+        scenario = None, /, *, delay_on = None, delay_off = None, ground_down = None,
+        budget = None, R = None, A = None, zeta = None, v_drop = None
+    ))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         scenario: Option<&Bound<'_, Scenario>>,
         delay_on: Option<&Bound<'_, PyAny>>,
         delay_off: Option<&Bound<'_, PyAny>>,
         ground_down: Option<&Bound<'_, PyAny>>,
         budget: Option<&Bound<'_, PyAny>>,
+        #[allow(non_snake_case)] R: Option<&Bound<'_, PyAny>>,
+        #[allow(non_snake_case)] A: Option<&Bound<'_, PyAny>>,
+        zeta: Option<&Bound<'_, PyAny>>,
+        v_drop: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let sprayer = SprayerIn::read(R, A, zeta, v_drop)?;
         let ground_down = ground_level(ground_down)?;
         let (base, points) = flight_base(
             scenario,
+            &sprayer,
             delay(delay_on, "delay_on")?,
             delay(delay_off, "delay_off")?,
             budget,
@@ -956,8 +1046,10 @@ pub fn replay<'py>(
         ));
     }
     let ground = ground_level(ground_down)?;
+    // `cropdust replay` has no sprayer options: the built-in pass's sprayer.
     let (base, points) = flight_base(
         scenario,
+        &SprayerIn::default(),
         delay(delay_on, "delay_on")?,
         delay(delay_off, "delay_off")?,
         None,

@@ -18,7 +18,9 @@ DTYPES = {
     "pi1": np.float64,
     "pi2": np.float64,
     "pi": np.float64,
+    **{name: np.float64 for name in cropdust.SPRAY_FIELDS},
 }
+ALL_FIELDS = list(cropdust.OUTCOME_FIELDS) + list(cropdust.SPRAY_FIELDS)
 
 
 @pytest.fixture(scope="module")
@@ -44,10 +46,12 @@ def test_equals_batch_for_any_thread_count(tmp_path, cli, budget_file, precision
     runs.append(cropdust.evaluate_many(s, [as_dict(r) for r in x], precision=precision))
     runs.append(cropdust.evaluate_many(s, x.tolist(), precision=precision))
     for got in runs:
-        assert list(got) == list(cropdust.OUTCOME_FIELDS)
+        assert list(got) == ALL_FIELDS
         for name, a in got.items():
             assert a.shape == (40,)
             assert a.dtype == DTYPES.get(name, np.uint32), name
+            if name in cropdust.SPRAY_FIELDS:
+                continue  # batch prints the outcome fields only: checked against evaluate below
             texts = [r[name] for r in rows]
             if name == "weighted":
                 assert a.tolist() == [t == "true" for t in texts]
@@ -57,8 +61,33 @@ def test_equals_batch_for_any_thread_count(tmp_path, cli, budget_file, precision
                 assert a.tolist() == [real(t) for t in texts], name
             else:
                 assert a.tolist() == [int(t) for t in texts], name
-    single = [cropdust.evaluate(s, as_dict(r), precision=precision)["pi"] for r in x[:5]]
-    assert runs[0]["pi"][:5].tolist() == single
+    single = [cropdust.evaluate(s, as_dict(r), precision=precision) for r in x[:5]]
+    for name in ALL_FIELDS:
+        assert runs[0][name][:5].tolist() == [o[name] for o in single], name
+
+
+TABLE = """parcel_budget = 300
+[spectrum]
+kind = "table"
+classes = [[0.05, 0.2], [0.1, 0.5], [0.2, 0.3]]
+scale_with_R = true
+"""
+
+
+@pytest.mark.parametrize("precision", ["f32", "f64"])
+@pytest.mark.parametrize("which", ["drone", "table"])
+def test_spectrum_columns_equal_evaluate(which, precision):
+    """With a radius spectrum (MODEL.md 10) the spray arrays are `evaluate`'s values."""
+    s = cropdust.Scenario("drone") if which == "drone" else cropdust.Scenario.from_toml(TABLE)
+    x = random_designs(s, 12, 77)
+    got = cropdust.evaluate_many(s, x, precision=precision, threads=2)
+    assert list(got) == ALL_FIELDS
+    for i, row in enumerate(x):
+        o = cropdust.evaluate(s, as_dict(row), precision=precision)
+        assert {k: got[k][i].item() for k in ALL_FIELDS} == o, i
+    assert (got["dv01_m"] < got["dv09_m"]).all()
+    fr = got["fraction_on_target"] + got["fraction_off_target"] + got["fraction_lost"]
+    assert np.allclose(fr[got["volume_released_m3"] > 0], 1.0, atol=1e-5)
 
 
 def test_inputs_and_empty(budget_file):

@@ -72,13 +72,35 @@ def test_equals_cli(cli_run, result):
         f32(best["design"][n]) for n in cropdust.VAR_NAMES
     ]
     assert result["cost"] == f32(best["cost"])
-    assert result["outcome"] == best["outcome"]
+    # best.json's outcome, then the spray fields (evaluate's dict)
+    assert {k: result["outcome"][k] for k in cropdust.OUTCOME_FIELDS} == best["outcome"]
+    assert list(result["outcome"]) == list(cropdust.OUTCOME_FIELDS) + list(cropdust.SPRAY_FIELDS)
     assert result["outcome"]["pi"] == result["cost"]
     assert result["evaluations"] == best["ga"]["evaluations"] == int(rows[-1]["evaluations"])
     assert result["settings"]["population"] == best["ga"]["population"]
     assert result["settings"]["bounds"]["R"] == [f32(0.1), f32(0.2)]
     assert result["stopped_early"] is False
     assert result["threads"] == 1
+
+
+DRONE = dict(generations=3, population=12, parents=2, children=2, new_genes=8, readapt_every=2,
+             seed=3, parcel_budget=120)
+
+
+def test_drone_searches_the_drone_bounds_as_the_cli(cli, tmp_path):
+    """`optimize` on the built-in drone: its own bounds (MODEL.md 8), the CLI's bits."""
+    out = tmp_path / "run"
+    cli.ok("optimize", "--scenario", "drone", *cli_args(DRONE), "--threads", 1, "--out", out,
+           "--quiet")
+    rows = read_csv(out / "history.csv")
+    best = json.loads((out / "best.json").read_text())
+    s = cropdust.Scenario("drone")
+    r = cropdust.optimize(s, **DRONE, threads=2)
+    check_history(r["history"], rows)
+    assert {k: r["outcome"][k] for k in cropdust.OUTCOME_FIELDS} == best["outcome"]
+    b = s.bounds()
+    assert r["settings"]["bounds"]["v_plane"] == [f32(b["v_plane"][0]), f32(b["v_plane"][1])]
+    assert all(f32(b[k][0]) <= v <= f32(b[k][1]) for k, v in r["best"].items()), r["best"]
 
 
 def test_any_thread_count(cli_run):

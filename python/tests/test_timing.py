@@ -2,6 +2,7 @@
 `cropdust release-timing --json` and `cropdust replay`, bit for bit; bad input raises
 cropdust.Error naming it."""
 
+import json
 import math
 
 import numpy as np
@@ -30,6 +31,10 @@ def cli_flags(case: dict) -> list:
         "delay_off": "--delay-off",
         "ground_down": "--ground-down",
         "budget": "--budget",
+        "R": "--radius",
+        "A": "--amplitude",
+        "zeta": "--zeta",
+        "v_drop": "--v-drop",
     }
     out = []
     for k, v in case.items():
@@ -75,7 +80,32 @@ CASES = {
         "budget": 32,
         "delay_off": 0.3,
     },
+    "sprayer, crab": {
+        "timestamp_us": 3_000_000,
+        "position_ned": (-100.0, 120.0, -140.0),
+        "velocity_ned": (70.0, 0.0, 0.0),
+        "heading_deg": -4.0856,
+        "wind_speed": 5.0,
+        "wind_from_deg": 270.0,
+        "delay_on": 0.1,
+        "R": 0.15,
+        "A": 0.1,
+        "zeta": 20.0,
+        "v_drop": 150.0,
+    },
+    "sprayer, turning": {
+        "position_ned": (-110.0, 165.0, -150.0),
+        "velocity_ned": (70.0 * math.cos(PSI), 70.0 * math.sin(PSI), 0.0),
+        "heading_deg": -20.0,
+        "rates_frd": (0.0, 0.0, 0.12),
+        "budget": 24,
+        "R": 0.07,
+        "A": 0.0,
+        "v_drop": 333.3,
+    },
 }
+SPRAYER = ("R", "A", "zeta", "v_drop")
+CONSTRUCTOR = ("delay_on", "delay_off", "ground_down", "budget") + SPRAYER
 
 
 def plan_of(cli_json: dict) -> dict:
@@ -102,6 +132,46 @@ def test_methods_and_valve_commands():
     assert abs(crab["close_us"] - (10_000_000 + (crab["T_f"] - 0.15) * 1e6)) <= 1
     assert cropdust.release_timing(**CASES["turning, full method"])["method"] == "full"
     assert cropdust.release_timing(**CASES["climbing, wind vector, ground"])["method"] == "full"
+
+
+def test_sprayer_changes_the_plan_as_the_cli():
+    """The sprayer options are used: another R, A, zeta or v_drop gives another prediction,
+    and leaving them out is giving the built-in pass's (0.1, 0.25, 35, 250)."""
+    case = {k: v for k, v in CASES["sprayer, crab"].items() if k not in SPRAYER}
+    base = cropdust.release_timing(**case)
+    assert base == cropdust.release_timing(**case, R=0.1, A=0.25, zeta=35, v_drop=250.0)
+    seen = {base["pi_bits"]}
+    for k, v in [("R", 0.2), ("A", 0.5), ("zeta", 5.0), ("v_drop", 100.0)]:
+        other = cropdust.release_timing(**case, **{k: v})
+        assert other != base, k
+        seen.add((other["pi_bits"], other["T_i"], other["T_f"], other["parcels_released"]))
+    assert len(seen) == 5
+
+
+HOSTILE_SPRAYERS = [
+    {"R": 1e-7},
+    {"R": 3e38},
+    {"zeta": 3e38},
+    {"zeta": 0.0},
+    {"v_drop": 3e38},
+    {"v_drop": 0.0, "A": 0.0},
+    {"A": 1e30},
+    {"R": 1e-30, "zeta": 3e38},
+]
+
+
+@pytest.mark.parametrize("kw", HOSTILE_SPRAYERS, ids=repr)
+def test_hostile_sprayers_are_the_clis(cli, kw):
+    """Extreme sprayer values: the CLI's plan, or an error where the CLI has one; no crash."""
+    case = {"heading_deg": 2.0, "budget": 16, **kw}
+    p = cli.run("release-timing", "--json", *cli_flags(case))
+    if p.returncode == 0:
+        assert cropdust.release_timing(**case) == plan_of(json.loads(p.stdout))
+    else:
+        assert p.returncode == 2, p.stderr
+        cli_msg = p.stderr.strip().removeprefix("cropdust: error: release-timing: ")
+        msg = one_line_error(cropdust.release_timing, match="", **case)
+        assert msg.removeprefix("release_timing: ") == cli_msg, (msg, cli_msg)
 
 
 def test_scenario_and_budget_equal_the_cli(cli, tmp_path):
@@ -134,11 +204,13 @@ def test_sequences_and_numpy_values_are_taken():
     assert a == b
 
 
-@pytest.mark.parametrize("name", ["crosswind crab, valve", "turning, full method"])
+@pytest.mark.parametrize(
+    "name", ["crosswind crab, valve", "turning, full method", "sprayer, crab", "sprayer, turning"]
+)
 def test_planner_steps_give_the_plan_of_release_timing(name):
     case = dict(CASES[name])
     whole = cropdust.release_timing(**case)
-    valve = {k: case.pop(k) for k in ("delay_on", "delay_off", "ground_down", "budget") if k in case}
+    valve = {k: case.pop(k) for k in CONSTRUCTOR if k in case}
     for step in [1, 7, 1000]:
         p = cropdust.Planner(**valve)
         assert p.plan is None and p.work is None and not p.done
@@ -300,6 +372,17 @@ PASS_ERRORS = [
     ({"budget": 0}, "budget = 0: the parcel budget must be at least 1"),
     ({"budget": 2**32}, "budget = 4294967296: the parcel budget is a whole number"),
     ({"budget": 3.5}, "budget = 3.5: the parcel budget is a whole number"),
+    ({"R": 0.0}, "R = 0.0: the parcel radius (m) must be > 0"),
+    ({"R": -0.1}, "R = -0.1: the parcel radius (m) must be > 0"),
+    ({"R": 1e-50}, "R = 1e-50: the parcel radius (m) must be > 0"),  # 0 in f32
+    ({"A": -0.5}, "A = -0.5: the sprayer amplitude must be >= 0"),
+    ({"zeta": -1}, "zeta = -1.0: the drop rate (m^3/s) must be >= 0"),
+    ({"zeta": float("nan")}, "zeta = nan: not a finite number"),
+    ({"v_drop": float("-inf")}, "v_drop = -inf: not a finite number"),
+    ({"v_drop": "fast"}, "v_drop = 'fast': not a number"),
+    ({"v_drop": True}, "v_drop = True: not a number"),
+    ({"R": 1e300}, "R = 1e300: too large for the planner's f32 arithmetic"),
+    ({"A": [0.1]}, "A = [0.1]: not a number"),
 ]
 
 

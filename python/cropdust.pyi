@@ -6,7 +6,18 @@ Scenarios (``Scenario``), one evaluation (``evaluate``, ``landings``), many in p
 """
 
 import os
-from typing import Any, Callable, Final, Literal, Mapping, Optional, Sequence, TypedDict, Union
+from typing import (
+    Any,
+    Callable,
+    Final,
+    Literal,
+    Mapping,
+    Optional,
+    Sequence,
+    TypedDict,
+    Union,
+    overload,
+)
 
 import numpy as np
 import numpy.typing as npt
@@ -302,16 +313,29 @@ def evaluate(
     outcome: ``cropdust simulate --json``'s ``outcome`` and ``spray`` objects in one dict.
     Raises ``Error`` on an invalid design."""
 
+@overload
 def landings(
     scenario: Scenario,
     design: Optional[Design] = None,
     /,
     *,
     precision: Precision = "f32",
+    structured: Literal[False] = False,
     **variables: float,
 ) -> Landings:
     """Evaluates one design and returns per-parcel arrays (``LANDING_COLUMNS``, the parcel's
     radius included), the values of ``cropdust simulate --landings``."""
+@overload
+def landings(
+    scenario: Scenario,
+    design: Optional[Design] = None,
+    /,
+    *,
+    precision: Precision = "f32",
+    structured: Literal[True],
+    **variables: float,
+) -> npt.NDArray[np.void]:
+    """The same columns as one structured array (fields ``LANDING_COLUMNS``)."""
 
 def evaluate_many(
     scenario: Scenario,

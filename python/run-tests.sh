@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Builds the Python package (python/) into a virtual environment and runs its pytest suite
 # (python/tests) against the `cropdust` binary. The step of tests/run-all.sh; arguments go to
-# pytest. Installs python3-venv (Debian) if venv cannot be made, and maturin, pytest, numpy
-# into the environment when missing (the package index).
+# pytest. Installs python3-venv (Debian) if venv cannot be made, and maturin, pytest, numpy and
+# matplotlib (the README's landing-map example is a test) into the environment when missing
+# (the package index).
 #
 # Fast on a second run: the extension and the binary are `quick`-profile builds in the
 # workspace's target/ (the python crate is a workspace member: one Cargo.lock, shared
@@ -20,7 +21,7 @@ if [ ! -x "$venv/bin/python" ]; then
   fi
 fi
 missing=()
-for pkg in maturin pytest numpy; do
+for pkg in maturin pytest numpy matplotlib; do
   "$venv/bin/python" -m pip show -q "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
 done
 if [ ${#missing[@]} -gt 0 ]; then

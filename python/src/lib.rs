@@ -722,17 +722,46 @@ fn evaluate<'py>(
 
 /// Evaluates one design and returns one row per computational parcel, in index order, as a
 /// dict of NumPy arrays keyed by ``cropdust.LANDING_COLUMNS``: the values of
-/// ``cropdust simulate --landings`` (host/FORMATS.md). Arguments as for ``evaluate``.
+/// ``cropdust simulate --landings`` (host/FORMATS.md), each parcel's radius ``radius_m``
+/// included. ``structured=True`` returns the same columns as one NumPy structured array (field
+/// names ``LANDING_COLUMNS``, the same dtypes). Other arguments as for ``evaluate``.
 #[pyfunction]
-#[pyo3(signature = (scenario, design = None, /, *, precision = "f32", **variables))]
+#[pyo3(signature = (scenario, design = None, /, *, precision = "f32", structured = false, **variables))]
 fn landings<'py>(
     py: Python<'py>,
     scenario: &Bound<'py, Scenario>,
     design: Option<&Bound<'py, PyAny>>,
     precision: &str,
+    structured: bool,
     variables: Option<&Bound<'py, PyDict>>,
-) -> PyResult<Bound<'py, PyDict>> {
-    one_design::<LandingsJob>(py, scenario.get(), design, precision, variables)
+) -> PyResult<Bound<'py, PyAny>> {
+    let cols = one_design::<LandingsJob>(py, scenario.get(), design, precision, variables)?;
+    if structured {
+        structured_array(py, &cols)
+    } else {
+        Ok(cols.into_any())
+    }
+}
+
+/// Columns of equal length as one NumPy structured array, a field per column (name and dtype
+/// kept, in the dict's order).
+fn structured_array<'py>(
+    py: Python<'py>,
+    cols: &Bound<'py, PyDict>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let np = py.import("numpy")?;
+    let mut fields = Vec::with_capacity(cols.len());
+    let mut n = 0usize;
+    for (k, v) in cols.iter() {
+        n = v.len()?;
+        fields.push(PyTuple::new(py, [k, v.getattr("dtype")?])?);
+    }
+    let dtype = np.getattr("dtype")?.call1((PyList::new(py, fields)?,))?;
+    let out = np.getattr("empty")?.call1((n, dtype))?;
+    for (k, v) in cols.iter() {
+        out.set_item(k, v)?;
+    }
+    Ok(out)
 }
 
 /// Evaluates many designs in parallel (``cropdust batch``'s code path, the interpreter

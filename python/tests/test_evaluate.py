@@ -147,6 +147,11 @@ def test_landings_equal_simulate_csv(tmp_path, cli, budget_file, precision, seed
     got = cropdust.landings(s, d, precision=precision)
     check_landings(got, read_csv(csv_path), cropdust.evaluate(s, d)["simulated"])
     assert (got["radius_m"] == (d["R"] if precision == "f64" else float(np.float32(d["R"])))).all()
+    # The same columns as one structured array.
+    st = cropdust.landings(s, d, precision=precision, structured=True)
+    assert st.dtype.names == cropdust.LANDING_COLUMNS and st.shape == got["index"].shape
+    for name, a in got.items():
+        assert st[name].dtype == a.dtype and st[name].tolist() == a.tolist(), name
 
 
 @pytest.mark.parametrize("ext", ["json", "toml"])

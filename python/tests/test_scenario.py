@@ -45,13 +45,15 @@ def test_explicit_points_and_targets(tmp_path, cli):
     assert [float(r["y_m"]) for r in rows] == t["y_m"].tolist()
 
 
-def test_seed_targets_equal_the_cli(cli):
-    t = cropdust.Scenario().targets()
-    rows = read_csv_text(cli.ok("scenario", "targets"))
+@pytest.mark.parametrize("name", ["seed", "drone"])
+def test_builtin_targets_equal_the_cli(cli, name):
+    """The seed's disk and the drone's plant grid (MODEL.md 8), as the CLI lays them out."""
+    t = cropdust.Scenario(name).targets()
+    rows = read_csv_text(cli.ok("scenario", "targets", "--scenario", name))
     assert len(rows) == len(t["x_m"]) > 0
     assert [float(r["x_m"]) for r in rows] == t["x_m"].tolist()
     assert [float(r["y_m"]) for r in rows] == t["y_m"].tolist()
-    t64 = cropdust.Scenario().targets(precision="f64")
+    t64 = cropdust.Scenario(name).targets(precision="f64")
     assert len(t64["x_m"]) == len(t["x_m"])
 
 

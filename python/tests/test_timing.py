@@ -169,9 +169,10 @@ def test_hostile_sprayers_are_the_clis(cli, kw):
         assert cropdust.release_timing(**case) == plan_of(json.loads(p.stdout))
     else:
         assert p.returncode == 2, p.stderr
-        cli_msg = p.stderr.strip().removeprefix("cropdust: error: release-timing: ")
+        cli_msg = p.stderr.strip().removeprefix("cropdust: error: ")
         msg = one_line_error(cropdust.release_timing, match="", **case)
-        assert msg.removeprefix("release_timing: ") == cli_msg, (msg, cli_msg)
+        # The same message; the CLI's names the subcommand, the binding's the function.
+        assert msg.removeprefix("release_timing: ") == cli_msg.removeprefix("release-timing: ")
 
 
 def test_scenario_and_budget_equal_the_cli(cli, tmp_path):

@@ -17,29 +17,105 @@
 //!
 //! # The fan shortcut, and when it is exact
 //!
-//! In straight, level flight (`omega = 0`: the body does not turn and the centre moves at the
-//! constant `v_c = (v_side, v_plane, 0)`, a crab allowed but no climb) every parcel leaves the same nozzle offset in the same nozzle
-//! direction, with velocity `v_c + v_drop n_j`, where `n_j` depends only on the parcel's index
-//! `j` (its noise draw, MODEL.md 7). If in addition the wind is uniform (no log-law profile, so
-//! the drag depends on the velocity alone) and every parcel is followed until it lands (the
-//! `Follow` horizon; under `Truncate` parcel `j` is stopped at `T - t_j`, which depends on the
-//! window), the trajectory *relative to the release point* does not depend on the release time:
-//! parcel `j` released at `t` lands at `L_j + v_c t` (horizontal part), `L_j` the same for every
+//! The claim: parcel `j`'s landing point *relative to where it was released* does not depend
+//! on its release time `t` whenever (a) every parcel leaves from the same height with the same
+//! velocity whatever `t`, (b) the wind depends on height alone, and (c) every parcel is followed
+//! until it lands.
+//!
+//! Proof. The motion of MODEL.md 1 is `dv/dt = g + D(v_f(z) - v)`, `dr/dt = v`, with `D` the
+//! drag (a function of the relative velocity only) and `v_f` the wind. Under (b) the right-hand
+//! side depends on `v` and `z` only, never on `x`, `y` or the absolute time: the system is
+//! autonomous and invariant under horizontal translation. A uniform wind and MODEL.md 1's
+//! log-law boundary layer `v_f(z) = c + (u_star / 0.41) ln(max(z, z0) / z0) e` both are
+//! (`crate::wind`: `v_f` a function of `z` alone). So `(v(s), z(s))` over the flight time `s`
+//! solves an initial-value problem fixed by `(v(0), z(0))`, and `x(s) - x(0)` (the integral of
+//! `v_x`), likewise `y`, depends only on `(v(0), z(0))`. Under (a) those are the same for every
+//! release time; the landing time (the first `s` with `z(s) = 0`) is therefore the same, and so
+//! is the displacement at landing. (c) is needed because the `Truncate` horizon stops parcel
+//! `j` at `T - t_j`, which depends on the window. (a) holds in straight, level flight
+//! (`omega = 0`: the body does not turn; the centre moves at the constant
+//! `v_c = (v_side, v_plane, 0)`, a crab allowed, no climb): every parcel leaves the same nozzle
+//! offset at the same height in the same nozzle direction, with velocity `v_c + v_drop n_j`,
+//! where `n_j` depends only on the parcel's index `j` (its noise draw, MODEL.md 7). Then parcel
+//! `j` released at `t` lands at `L_j + v_c t` (horizontal part), `L_j` the same for every
 //! window.
 //!
 //! So a decision simulates one fan of parcels ([`Planner::simulate_fan`]: the window `[0, T]`
 //! under the budget, indices `0..M`; a window inside `[0, T]` never holds more parcels, so its
 //! parcels are a prefix of these), stores `L_j`, and then scores each candidate window with one
-//! hit test per parcel and no integration. This is exact in exact arithmetic. In floating point
-//! the only difference from a full evaluation is the rounding of the landing coordinates (the
-//! evaluator adds the same increments to a different starting point), about one ulp of the
-//! coordinates (1e-5 m in `f32` at 100 m), which can flip a hit only for a parcel that close to
-//! the edge of a hit circle; the test `shortcut_matches_full_evaluation` finds the two equal on
-//! every window of a sweep.
+//! hit test per parcel and no integration. This is exact in exact arithmetic.
 //!
-//! When the shortcut is not exact ([`Pass::shortcut_exact`] is false: rotation, a climb or
-//! descent, a log-law wind, or the `Truncate` horizon) every candidate gets a full evaluation ([`Method::Full`]: all `M`
-//! parcels integrated).
+//! In floating point it holds to the rounding of the horizontal coordinates. The integrator
+//! never reads `x` or `y`: its stages, its step-size control (the error estimate is built from
+//! stage velocities times the step, never from positions) and the ground event use `v` and `z`
+//! only, and `z(0)` and `v(0)` have the same bits for every release time (the centre's height
+//! `r_z + 0 t` is exactly `r_z`). So the step sequence, `z(s)` and `v(s)` are bit for bit the
+//! same for every release time, in a uniform and in a log-law wind alike; the only difference
+//! from a full evaluation is that the evaluator adds the same increments to a different
+//! starting point `x(0)`, `y(0)`, which rounds differently: about one ulp of the coordinates
+//! per step (1e-5 m in `f32` at 100 m, a few 1e-5 m over a flight). That can flip a hit only
+//! for a parcel that close to the edge of a hit circle; the tests
+//! `shortcut_matches_full_evaluation` (uniform wind, one and three nozzles) and
+//! `shortcut_is_exact_in_a_log_law_wind` find the two equal on every window of a sweep.
+//!
+//! # Turning and climbing flight: the interpolated method
+//!
+//! When the release state changes with the release time (a rotating body or a climb) the
+//! shortcut does not apply, but parcel `j`'s landing point is still a smooth function
+//! `L_j(t)` of its release time alone: its noise draw, nozzle and radius depend on `j` only
+//! (MODEL.md 7 and 10), its release position and velocity are the rigid motion of MODEL.md 2
+//! at `t`, and under the `Follow` horizon its flight does not depend on the window. The
+//! [`Method::Interpolated`] scoring samples `L_j` at `K` = [`FastPath::knots`] release times
+//! `tau_k = delay_on + k h`, `h = (T - delay_on) / (K - 1)` (one *knot fan* per knot: all `M`
+//! parcels released within `h / 64` after `tau_k`, parcel `j` at `tau_k + delta_j`,
+//! `delta_j = j h / (64 M)`, integrated once by the evaluator), and scores a candidate window
+//! by evaluating, for each of its parcels, the cubic Lagrange interpolant of its own four
+//! nearest samples (spaced by `h`, shifted by `delta_j`) at its release time `t_j`, then one
+//! hit test. No integration per candidate.
+//!
+//! The error of a cubic interpolant is at most `max |d^4 L_j / dt^4| h^4 / 24` (times `9/16`
+//! on inner intervals). `L_j` is dominated by the centre's motion (linear in straight flight,
+//! a circular arc of speed `v` in a coordinated turn, whose fourth derivative is
+//! `v omega^3`) and the turning of the release velocity; for the default of [`ONBOARD_KNOTS`]
+//! knots over the 2.5 s pass and `|omega| <= 0.3 rad/s` at 70 m/s that is centimetres.
+//! Measured against full evaluation (test `interpolated_landings_are_within_the_bound`: every
+//! parcel of a sweep of windows, for turning, rolling and climbing passes, with and without
+//! wind), the landing points agree within [`INTERPOLATION_BOUND`] metres. A window's `Pi` can
+//! then differ from the full method's only by parcels within that distance of the edge of a
+//! hit circle (radius `beta R + R_t`, 5 m for the built-in pass). A parcel that does not land
+//! (lost, step-limited) at one of its four samples is scored as a miss. The `Truncate` horizon
+//! (a parcel's flight depends on the window) and `knots = 0` fall back to full evaluation
+//! ([`Method::Full`]: all `M` parcels integrated per candidate).
+//!
+//! Cost: `K` knot fans (`K M` parcels integrated; each knot fan counts as [`KNOT_UNITS`] units
+//! of bounded work, [`search`]) and per candidate `M` interpolations and hit tests, against `M`
+//! parcels integrated per candidate by the full method.
+//!
+//! # Small rates: the dead-band
+//!
+//! A flight computer never reports rates of exactly zero: a gyro in level flight reads a few
+//! mrad/s. With [`FastPath::rate_dead_band`] (rad/s) and [`FastPath::climb_dead_band`] (m/s),
+//! each component of `omega` whose magnitude is at most the rate dead-band, and a vertical
+//! velocity whose magnitude is at most the climb dead-band, count as zero ([`Pass::snapped`]):
+//! the search plans the snapped pass, so that straight flight with gyro noise takes the exact
+//! shortcut. The price is the landing error of ignoring the rate, measured against full
+//! evaluation of the unsnapped pass (test `dead_band_landing_error`: the built-in pass, every
+//! parcel of the whole pass, the worst landing point):
+//!
+//! | snapped | worst landing error |
+//! |---|---|
+//! | yaw rate 1e-4 / 1e-3 / 1e-2 rad/s | 0.0016 / 0.015 / 0.15 m |
+//! | roll rate 1e-4 / 1e-3 rad/s | 0.044 / 0.44 m |
+//! | pitch rate 1e-4 / 1e-3 rad/s | 0.047 / 0.47 m |
+//! | climb 0.01 / 0.1 m/s | 0.014 / 0.14 m |
+//!
+//! The error grows linearly with the rate; roll and pitch cost 30 times more than yaw (they
+//! tilt the nozzle, and with it the 250 m/s drop velocity). The defaults
+//! ([`FastPath::onboard`]): a rate dead-band of `1e-4` rad/s and a climb dead-band of `0.01`
+//! m/s, the largest round values whose error stays within [`INTERPOLATION_BOUND`] (1 % of the
+//! built-in pass's 5 m hit radius, the interpolated method's own bound). Rates above the band
+//! take the interpolated method, which costs a few knot fans more than the shortcut, so a
+//! wider band would buy little speed for its error.
 //!
 //! # Memory
 //!
@@ -144,6 +220,70 @@ pub struct Pass<R> {
     /// turned from the model frame into the field frame by it. [`Frame::NORTH`] for a pass
     /// given directly in the model frame.
     pub frame: Frame<R>,
+    /// How the planner may score candidates fast (the dead-bands and the interpolated
+    /// method's knots; see the module docs).
+    pub fast: FastPath<R>,
+}
+
+/// The planner's fast-path settings (see the module docs): the dead-bands below which rates and
+/// climb count as zero, and the knots of the interpolated method.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct FastPath<R> {
+    /// Each component of `omega` with magnitude at most this counts as zero, rad/s (finite,
+    /// `>= 0`).
+    pub rate_dead_band: R,
+    /// A vertical velocity with magnitude at most this counts as zero, m/s (finite, `>= 0`).
+    pub climb_dead_band: R,
+    /// Release-time knots of the interpolated method: 0 (never interpolate: the full method
+    /// when the shortcut is not exact) or 4 to [`MAX_KNOTS`].
+    pub knots: u32,
+}
+
+/// The interpolated method's default knot count: with it the interpolated landings stay within
+/// [`INTERPOLATION_BOUND`] of full evaluation for the passes of the module docs.
+pub const ONBOARD_KNOTS: u32 = 5;
+
+/// The most knots [`FastPath::knots`] may ask for.
+pub const MAX_KNOTS: u32 = 8;
+
+/// Units of bounded work one knot fan counts for ([`search`]): it integrates `M` parcels,
+/// about as much work as scoring this many candidate windows by interpolation.
+pub const KNOT_UNITS: u32 = 10;
+
+/// The tested bound of the interpolated method's landing error, m, with [`ONBOARD_KNOTS`]
+/// knots, for the passes of the module docs (test `interpolated_landings_are_within_the_bound`).
+pub const INTERPOLATION_BOUND: f32 = 0.05;
+
+impl<R: Real> FastPath<R> {
+    /// The defaults (see the module docs for the measurements they come from): rate dead-band
+    /// `1e-4` rad/s, climb dead-band `0.01` m/s, [`ONBOARD_KNOTS`] knots.
+    pub fn onboard() -> Self {
+        FastPath {
+            rate_dead_band: k!(1.0e-4),
+            climb_dead_band: k!(0.01),
+            knots: ONBOARD_KNOTS,
+        }
+    }
+
+    /// No dead-band and no interpolation: the shortcut only where it is exact, else full
+    /// evaluation (the host's reference search).
+    pub const EXACT: Self = FastPath {
+        rate_dead_band: R::ZERO,
+        climb_dead_band: R::ZERO,
+        knots: 0,
+    };
+
+    /// Checks the settings: `NonFinite`/`Negative("fast.rate_dead_band")`, likewise
+    /// `"fast.climb_dead_band"`, `OutOfRange("fast.knots")` unless 0 or 4 to [`MAX_KNOTS`].
+    pub fn validate(&self) -> Result<(), Error> {
+        non_negative(self.rate_dead_band, "fast.rate_dead_band")?;
+        non_negative(self.climb_dead_band, "fast.climb_dead_band")?;
+        if self.knots != 0 && !(4..=MAX_KNOTS).contains(&self.knots) {
+            return Err(Error::OutOfRange("fast.knots"));
+        }
+        Ok(())
+    }
 }
 
 /// The GA settings of the on-board decision ([`Pass::builtin`]): 16 genes (4 parents, 4
@@ -203,6 +343,7 @@ impl<R: Real> Pass<R> {
             search: ONBOARD_SEARCH,
             valve: Valve::IDEAL,
             frame: Frame::NORTH,
+            fast: FastPath::onboard(),
         }
     }
 
@@ -268,20 +409,62 @@ impl<R: Real> Pass<R> {
         non_negative(self.sprayer.amplitude, "A")?;
         non_negative(self.sprayer.zeta, "zeta")?;
         non_negative(self.sprayer.v_drop, "v_drop")?;
+        self.fast.validate()?;
         self.search.check(capacity)
     }
 
     /// `true` when the fan shortcut is exact (see the module docs): no rotation, level flight
-    /// (no climb), no log-law profile (or one with `u_star = 0`), and the `Follow` horizon.
+    /// (no climb), a wind that depends on height alone (uniform, or with a log-law profile:
+    /// every wind the scenario can describe), and the `Follow` horizon. The dead-bands are not
+    /// applied here ([`Pass::method`] applies them).
     pub fn shortcut_exact(&self) -> bool {
         let straight =
             self.state.omega.iter().all(|w| *w == R::ZERO) && self.state.velocity[2] == R::ZERO;
-        let uniform = match self.scenario.wind.log_law {
-            None => true,
-            Some(l) => l.u_star == R::ZERO,
-        };
+        // The scenario's wind (crate::scenario::Wind) is a constant vector plus an optional
+        // log-law profile: a function of height alone, whatever its settings.
         let follow = matches!(self.scenario.horizon, Horizon::Follow { .. });
-        straight && uniform && follow
+        straight && follow
+    }
+
+    /// This pass with the dead-bands applied ([`FastPath`]): each component of `omega` with
+    /// `|omega_i| <= rate_dead_band` and a vertical velocity with `|v_z| <= climb_dead_band`
+    /// set to zero. The same bits when nothing is inside a band.
+    pub fn snapped(&self) -> Self {
+        let mut p = *self;
+        let band = self.fast.rate_dead_band;
+        for w in p.state.omega.iter_mut() {
+            if *w != R::ZERO && w.abs() <= band {
+                *w = R::ZERO;
+            }
+        }
+        let v = &mut p.state.velocity[2];
+        if *v != R::ZERO && v.abs() <= self.fast.climb_dead_band {
+            *v = R::ZERO;
+        }
+        p
+    }
+
+    /// The method a decision for this pass uses: [`Method::Shortcut`] when it is exact for
+    /// the snapped pass ([`Pass::snapped`]), else [`Method::Interpolated`] under the `Follow`
+    /// horizon with `fast.knots > 0`, else [`Method::Full`].
+    pub fn method(&self) -> Method {
+        let p = self.snapped();
+        if p.shortcut_exact() {
+            Method::Shortcut
+        } else if p.fast.knots >= 4 && matches!(p.scenario.horizon, Horizon::Follow { .. }) {
+            Method::Interpolated
+        } else {
+            Method::Full
+        }
+    }
+
+    /// The interpolated method's knots: their count `K`, the first release time `tau_0 =
+    /// delay_on`, the spacing `h` and the knot fans' window `w = h / 64`.
+    fn knot_times(&self) -> (u32, R, R, R) {
+        let n = self.fast.knots.max(2);
+        let lo = self.valve.delay_on;
+        let h = (self.scenario.t_total - lo) / R::from_u32(n - 1);
+        (n, lo, h, h / k!(64.0))
     }
 }
 
@@ -293,14 +476,19 @@ pub enum Method {
     Shortcut,
     /// A full evaluation (all `M` parcels integrated) per candidate.
     Full,
+    /// Knot fans at a few release times across the pass, then per candidate each parcel's
+    /// landing interpolated in its release time and a hit test (turning or climbing flight;
+    /// error bound in the module docs).
+    Interpolated,
 }
 
 impl Method {
-    /// The method's name in reports and files: `shortcut` or `full`.
+    /// The method's name in reports and files: `shortcut`, `full` or `interpolated`.
     pub fn name(self) -> &'static str {
         match self {
             Method::Shortcut => "shortcut",
             Method::Full => "full",
+            Method::Interpolated => "interpolated",
         }
     }
 }
@@ -533,6 +721,190 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
         })
     }
 
+    /// Simulates the interpolated method's knot fans of `pass` (see the module docs) into
+    /// `fan`: `fan[k M + j]` is parcel `j`'s landing point (field frame) released at
+    /// `tau_k + delta_j`, infinite for a parcel that never lands. `M = min(budget, N(0, T))`.
+    /// Returns `M` and the step attempts. The knots are `pass.fast.knots` (at least 2 here; the
+    /// method itself needs 4). Errors: `Capacity { what: "fan parcels" }` when `fan` holds
+    /// fewer than `K M` entries.
+    pub fn simulate_knots(
+        &mut self,
+        pass: &Pass<R>,
+        fan: &mut [[R; 2]],
+    ) -> Result<(u32, u64), Error> {
+        self.start(pass)?;
+        let m = Self::fan_parcels(pass)?;
+        let (n, _, _, _) = pass.knot_times();
+        Self::check_fan(fan, n, m)?;
+        let mut steps = 0;
+        for k in 0..n {
+            steps += Self::knot(pass, fan, k, m)?;
+        }
+        Ok((m, steps))
+    }
+
+    /// `M = min(budget, N(0, T))`: the parcels of the whole pass under the budget.
+    fn fan_parcels(pass: &Pass<R>) -> Result<u32, Error> {
+        Ok(parcel_count(&pass.design(R::ZERO, pass.scenario.t_total), &pass.scenario)?.simulated)
+    }
+
+    /// `fan` holds `n` knot fans of `m` parcels.
+    fn check_fan(fan: &[[R; 2]], n: u32, m: u32) -> Result<(), Error> {
+        let need = u64::from(n) * u64::from(m);
+        if (fan.len() as u64) < need {
+            return Err(Error::Capacity {
+                what: "fan parcels",
+                needed: u32::try_from(need).unwrap_or(u32::MAX),
+                capacity: u32::try_from(fan.len()).unwrap_or(u32::MAX),
+            });
+        }
+        Ok(())
+    }
+
+    /// Knot fan `k` of `pass` (`m` parcels) into `fan[k m..(k + 1) m]`; returns its step
+    /// attempts. The knot's design releases the window `[tau_k, tau_k + w]` with the drop rate
+    /// scaled by `2 T / w` (so that it holds at least the `m` parcels of the whole pass: the
+    /// rate changes how many parcels a window holds, never a trajectory) under a budget of `m`.
+    fn knot(pass: &Pass<R>, fan: &mut [[R; 2]], k: u32, m: u32) -> Result<u64, Error> {
+        let lo = (k as usize) * (m as usize);
+        let Some(slot) = fan.get_mut(lo..lo + m as usize) else {
+            return Err(Error::Capacity {
+                what: "fan parcels",
+                needed: u32::try_from(lo + m as usize).unwrap_or(u32::MAX),
+                capacity: u32::try_from(fan.len()).unwrap_or(u32::MAX),
+            });
+        };
+        let never = R::ONE / R::ZERO;
+        slot.fill([never; 2]);
+        if m == 0 {
+            return Ok(0);
+        }
+        let (_, first, h, w) = pass.knot_times();
+        let tau = first + R::from_u32(k) * h;
+        let mut design = pass.design(tau, tau + w);
+        design.zeta = pass.sprayer.zeta * (k!(2.0) * pass.scenario.t_total / w);
+        let mut scenario = pass.scenario;
+        scenario.parcel_budget = Some(m);
+        let mut ev = Integrator::<R, B>::with_targets(&scenario, &[[R::ZERO; 2]])?;
+        let frame = pass.frame;
+        let out = ev.evaluate(&design, &mut |rec: &ParcelRecord<R>| {
+            if rec.fate == Fate::Landed
+                && let Some(l) = slot.get_mut(rec.index as usize)
+            {
+                *l = frame.model_to_field(rec.landing[0], rec.landing[1]);
+            }
+        })?;
+        if out.simulated < m {
+            // Unreachable: the scaled rate gives at least twice the pass's parcels.
+            return Err(Error::Capacity {
+                what: "knot parcels",
+                needed: m,
+                capacity: out.simulated,
+            });
+        }
+        Ok(out.steps)
+    }
+
+    /// Parcel `j`'s landing point (field frame) released at `t`, interpolated from the knot
+    /// fans in `fan` (`n` knots of `m` parcels; see the module docs); infinite (a miss) when
+    /// the parcel does not land at one of the four samples used.
+    #[inline]
+    fn interpolate(knots: (u32, R, R, R), fan: &[[R; 2]], m: u32, j: u32, t: R) -> [R; 2] {
+        let (n, first, h, w) = knots;
+        let never = R::ONE / R::ZERO;
+        let delta = R::from_u32(j) * w / R::from_u32(m.max(1));
+        let u = (t - first - delta) / h;
+        // The four samples i..i+3 around u (the middle interval when there is one).
+        let top = n.saturating_sub(4);
+        let below = u.floor_i32() - 1;
+        let i = if below <= 0 {
+            0
+        } else {
+            (below as u32).min(top)
+        };
+        let x = u - R::from_u32(i);
+        let (x1, x2, x3) = (x - R::ONE, x - k!(2.0), x - k!(3.0));
+        let sixth = R::ONE / k!(6.0);
+        let half = k!(0.5);
+        let l = [
+            R::ZERO - x1 * x2 * x3 * sixth,
+            x * x2 * x3 * half,
+            R::ZERO - x * x1 * x3 * half,
+            x * x1 * x2 * sixth,
+        ];
+        let mut p = [R::ZERO; 2];
+        for (q, lq) in l.iter().enumerate() {
+            let idx = (i as usize + q) * m as usize + j as usize;
+            let Some(s) = fan.get(idx) else {
+                return [never; 2];
+            };
+            if s[0] == never || s[1] == never {
+                return [never; 2];
+            }
+            p[0] += *lq * s[0];
+            p[1] += *lq * s[1];
+        }
+        p
+    }
+
+    /// Parcel `j`'s landing point (field frame) released at `t` by the interpolated method,
+    /// from knot fans made by [`simulate_knots`](Self::simulate_knots) for the same pass
+    /// (`m` their parcel count); infinite when it does not land at a sample used.
+    pub fn interpolated_landing(pass: &Pass<R>, fan: &[[R; 2]], m: u32, j: u32, t: R) -> [R; 2] {
+        Self::interpolate(pass.knot_times(), fan, m, j, t)
+    }
+
+    /// `Pi` of `(t_i, t_f)` by the interpolated method from knot fans made by
+    /// [`simulate_knots`](Self::simulate_knots) for the same pass. Errors:
+    /// `OutOfRange("interpolated")` when the pass's `fast.knots` is below 4 or its horizon is
+    /// `Truncate`; `Capacity` when `fan` is too short.
+    pub fn score_interpolated(
+        &mut self,
+        pass: &Pass<R>,
+        fan: &[[R; 2]],
+        t_i: R,
+        t_f: R,
+    ) -> Result<R, Error> {
+        if pass.fast.knots < 4 || !matches!(pass.scenario.horizon, Horizon::Follow { .. }) {
+            return Err(Error::OutOfRange("interpolated"));
+        }
+        self.start(pass)?;
+        let m = Self::fan_parcels(pass)?;
+        Ok(self.interpolated(pass, fan, m, t_i, t_f)?.pi)
+    }
+
+    /// The interpolated method's score (`m` parcels per knot fan); the field is indexed.
+    fn interpolated(
+        &mut self,
+        pass: &Pass<R>,
+        fan: &[[R; 2]],
+        m: u32,
+        t_i: R,
+        t_f: R,
+    ) -> Result<Score<R>, Error> {
+        let knots = pass.knot_times();
+        Self::check_fan(fan, knots.0, m)?;
+        let count = parcel_count(&pass.design(t_i, t_f), &pass.scenario)?;
+        let n = count.simulated;
+        if n > m {
+            return Err(Error::Capacity {
+                what: "fan parcels",
+                needed: n,
+                capacity: m,
+            });
+        }
+        self.field.clear_hits();
+        let mut parcels_hit = 0u32;
+        for j in 0..n {
+            let l = Self::interpolate(knots, fan, m, j, count.time(j));
+            parcels_hit += u32::from(self.field.hit(l[0], l[1]));
+        }
+        Ok(Score {
+            physical: count.physical,
+            ..self.score(&pass.scenario, parcels_hit, n)
+        })
+    }
+
     /// `Pi` of `(t_i, t_f)` by a full evaluation under the pass's budget: every computational
     /// parcel integrated and scored against the planner's field exactly as
     /// [`Evaluator::evaluate`] scores (same hit test, same formula; landings turned into the
@@ -569,7 +941,8 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
     /// Chooses the release window for `pass` (see the module docs) in one call: the whole
     /// resumable search ([`search`]) run to the end, without the final re-scoring of a
     /// [`Plan`]. `fan` is the shortcut's buffer, one entry per parcel of the budget
-    /// (`min(M, N(0, T))` entries; unused, so it may be empty, when the shortcut is not exact).
+    /// (`M = min(budget, N(0, T))` entries), or the interpolated method's (`K M` entries for
+    /// `K` knots); unused, so it may be empty, by the full method ([`Pass::method`]).
     pub fn decide(&mut self, pass: &Pass<R>, fan: &mut [[R; 2]]) -> Result<Decision<R>, Error> {
         let mut st = SearchState::<R, S>::new(pass, 0, None)?;
         while !st.searched() {
@@ -636,7 +1009,10 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
         search: Settings,
         fan: &mut [[R; 2]],
     ) -> Result<Quality<R>, Error> {
-        let reference = self.decide(&pass.with_search(Some(budget), search), fan)?;
+        // The reference plans the pass as given (no dead-band) and never interpolates.
+        let mut exact = pass.with_search(Some(budget), search);
+        exact.fast = FastPath::EXACT;
+        let reference = self.decide(&exact, fan)?;
         let every = pass.with_search(None, search);
         let (decision_pi, _) = self.score_full(&every, decision.t_i, decision.t_f)?;
         let (reference_pi, _) = self.score_full(&every, reference.t_i, reference.t_f)?;
@@ -665,8 +1041,10 @@ fn window<R: Real>(g: &[R; 2], delay_off: R) -> (R, R) {
     (a, if b < delay_off { delay_off } else { b })
 }
 
-/// The fan buffer size of the on-board decision: [`ONBOARD_BUDGET`] entries.
-pub const ONBOARD_FAN: usize = ONBOARD_BUDGET as usize;
+/// The fan buffer size of the on-board decision: [`ONBOARD_KNOTS`] knot fans of
+/// [`ONBOARD_BUDGET`] parcels (the interpolated method's; the shortcut uses the first
+/// [`ONBOARD_BUDGET`] entries).
+pub const ONBOARD_FAN: usize = (ONBOARD_KNOTS * ONBOARD_BUDGET) as usize;
 
 /// The on-board decision with an initialised [`Onboard`] planner, exactly as the firmware makes
 /// it (fan of [`ONBOARD_FAN`] entries on the stack). The host calls the same function to check
@@ -699,13 +1077,14 @@ mod tests {
         let mut q = p;
         q.scenario.horizon = Horizon::Truncate;
         assert!(!q.shortcut_exact());
+        // A log-law wind depends on height alone: still exact.
         let mut q = p;
         q.scenario.wind.log_law = Some(crate::scenario::LogLaw {
             u_star: 0.3,
             z0: 0.02,
             direction: 0.0,
         });
-        assert!(!q.shortcut_exact());
+        assert!(q.shortcut_exact());
     }
 
     #[test]
@@ -814,9 +1193,331 @@ mod tests {
         assert_eq!(full, a.pi);
     }
 
+    fn log_law(p: &mut Pass<f32>) {
+        p.scenario.wind.log_law = Some(crate::scenario::LogLaw {
+            u_star: 0.3,
+            z0: 0.02,
+            direction: 0.7,
+        });
+    }
+
+    #[test]
+    fn shortcut_is_exact_in_a_log_law_wind() {
+        // A log-law wind depends on height alone: the shortcut applies, and agrees with full
+        // evaluation on every window of a sweep (with and without a constant part, one and
+        // three nozzles).
+        let mut a = Pass::<f32>::builtin();
+        log_law(&mut a);
+        let mut b = a;
+        b.scenario.wind.constant = [2.0, -3.0, 0.0];
+        b.scenario.nozzles = crate::scenario::Nozzles::All;
+        b.state.velocity[0] = 4.0;
+        for p in [a, b] {
+            assert!(p.shortcut_exact());
+            assert_eq!(p.method(), Method::Shortcut);
+            let mut pl = Host::new(&p).unwrap();
+            let mut fan = [[0.0; 2]; ONBOARD_FAN];
+            let (m, _) = pl.simulate_fan(&p, &mut fan).unwrap();
+            assert_eq!(m, ONBOARD_BUDGET);
+            let (mut equal, mut total) = (0, 0);
+            for i in 0..10 {
+                for j in 0..10 {
+                    let (t_i, t_f) = (i as f32 * 0.25, 0.1 + j as f32 * 0.25);
+                    let fast = pl.score_shortcut(&p, &fan, t_i, t_f).unwrap();
+                    let (full, _) = pl.score_full(&p, t_i, t_f).unwrap();
+                    total += 1;
+                    equal += usize::from(fast.to_bits() == full.to_bits());
+                }
+            }
+            assert_eq!(equal, total, "{equal} of {total} windows agree exactly");
+        }
+        // The decision takes the shortcut and reports the window's full-evaluation cost.
+        let d = onboard(&a);
+        assert_eq!(d.method, Method::Shortcut);
+        let mut pl = Host::new(&a).unwrap();
+        assert_eq!(pl.score_full(&a, d.t_i, d.t_f).unwrap().0, d.pi);
+    }
+
+    /// The turning, rolling and climbing passes the interpolated method is checked on.
+    fn non_straight_passes() -> [(&'static str, Pass<f32>); 8] {
+        let base = Pass::<f32>::builtin();
+        let with = |f: &dyn Fn(&mut Pass<f32>)| {
+            let mut p = base;
+            f(&mut p);
+            p
+        };
+        [
+            ("omega_z 0.05", with(&|p| p.state.omega = [0.0, 0.0, 0.05])),
+            ("omega_z 0.3", with(&|p| p.state.omega = [0.0, 0.0, 0.3])),
+            (
+                "omega_z -0.3 coordinated, crosswind",
+                with(&|p| {
+                    p.state.omega = [0.0, 0.0, -0.3];
+                    p.scenario.coordinated = true;
+                    p.scenario.wind.constant = [3.0, -2.0, 0.0];
+                }),
+            ),
+            (
+                "omega (0.1, -0.1, 0.3)",
+                with(&|p| p.state.omega = [0.1, -0.1, 0.3]),
+            ),
+            (
+                "omega (0.1, -0.1, 0.3) coordinated, three nozzles",
+                with(&|p| {
+                    p.state.omega = [0.1, -0.1, 0.3];
+                    p.scenario.coordinated = true;
+                    p.scenario.nozzles = crate::scenario::Nozzles::All;
+                }),
+            ),
+            ("climb 2 m/s", with(&|p| p.state.velocity[2] = 2.0)),
+            (
+                "descent 2 m/s, omega_z 0.1, log-law wind",
+                with(&|p| {
+                    p.state.velocity[2] = -2.0;
+                    p.state.omega[2] = 0.1;
+                    p.scenario.coordinated = true;
+                    log_law(p);
+                }),
+            ),
+            (
+                "omega_z 0.2, valve delays",
+                with(&|p| {
+                    p.state.omega[2] = 0.2;
+                    p.valve = Valve {
+                        delay_on: 0.4,
+                        delay_off: 0.6,
+                    };
+                }),
+            ),
+        ]
+    }
+
+    /// The largest distance between the interpolated and the fully evaluated landing point of
+    /// every parcel of a sweep of windows of `p` (and the count of windows whose `Pi` differ).
+    fn interpolation_error(p: &Pass<f32>) -> (f64, usize, usize) {
+        let mut pl = Host::new(p).unwrap();
+        let mut fan = vec![[0.0_f32; 2]; (p.fast.knots * ONBOARD_BUDGET) as usize];
+        let (m, _) = pl.simulate_knots(p, &mut fan).unwrap();
+        let mut ev = Integrator::<f32, 16>::with_targets(&p.scenario, &[[0.0; 2]]).unwrap();
+        let (lo, t) = (p.valve.delay_on, p.scenario.t_total);
+        let mut worst = 0.0_f64;
+        let (mut differ, mut total) = (0, 0);
+        for i in 0..7 {
+            for j in 0..7 {
+                let a = lo + (t - lo) * i as f32 / 7.0;
+                let b = lo + (t - lo) * (0.1 + j as f32) / 7.0;
+                let (a, b) = if b < a { (b, a) } else { (a, b) };
+                ev.evaluate(&p.design(a, b), &mut |r: &ParcelRecord<f32>| {
+                    if r.fate == Fate::Landed {
+                        let l = Host::interpolated_landing(p, &fan, m, r.index, r.release_time);
+                        let f = p.frame.model_to_field(r.landing[0], r.landing[1]);
+                        let d = f64::from(l[0] - f[0]).hypot(f64::from(l[1] - f[1]));
+                        worst = worst.max(if d.is_finite() { d } else { f64::INFINITY });
+                    }
+                })
+                .unwrap();
+                let fast = pl.score_interpolated(p, &fan, a, b).unwrap();
+                let (full, _) = pl.score_full(p, a, b).unwrap();
+                total += 1;
+                differ += usize::from(fast != full);
+            }
+        }
+        (worst, differ, total)
+    }
+
+    #[test]
+    fn interpolated_landings_are_within_the_bound() {
+        for (name, p) in non_straight_passes() {
+            assert_eq!(p.method(), Method::Interpolated, "{name}");
+            let (worst, differ, total) = interpolation_error(&p);
+            std::println!(
+                "{name}: {} knots, worst landing error {worst:.4} m, {differ} of {total} windows' Pi differ",
+                p.fast.knots
+            );
+            assert!(
+                worst <= f64::from(INTERPOLATION_BOUND),
+                "{name}: {worst} m"
+            );
+        }
+    }
+
+    #[test]
+    #[ignore = "a report: the interpolated method's error against the knot count"]
+    fn interpolation_error_by_knots() {
+        for knots in 4..=MAX_KNOTS {
+            let mut w = 0.0_f64;
+            for (_, mut p) in non_straight_passes() {
+                p.fast.knots = knots;
+                w = w.max(interpolation_error(&p).0);
+            }
+            std::println!("{knots} knots: worst landing error {w:.4} m");
+        }
+    }
+
+    /// The worst landing-point distance, over every parcel of the whole pass, between the
+    /// shortcut planned for `p` snapped to straight level flight and full evaluation of `p`.
+    fn snapping_error(p: &Pass<f32>) -> f64 {
+        let mut flat = *p;
+        flat.state.omega = [0.0; 3];
+        flat.state.velocity[2] = 0.0;
+        let mut pl = Host::new(&flat).unwrap();
+        let mut fan = [[0.0; 2]; ONBOARD_BUDGET as usize];
+        pl.simulate_fan(&flat, &mut fan).unwrap();
+        let v = flat.frame.model_to_field(flat.state.velocity[0], flat.state.velocity[1]);
+        let mut ev = Integrator::<f32, 16>::with_targets(&p.scenario, &[[0.0; 2]]).unwrap();
+        let mut worst = 0.0_f64;
+        ev.evaluate(&p.design(0.0, p.scenario.t_total), &mut |r: &ParcelRecord<f32>| {
+            if let (Fate::Landed, Some(l)) = (r.fate, fan.get(r.index as usize)) {
+                let t = r.release_time;
+                let s = [l[0] + v[0] * t, l[1] + v[1] * t];
+                let f = p.frame.model_to_field(r.landing[0], r.landing[1]);
+                worst = worst.max(f64::from(s[0] - f[0]).hypot(f64::from(s[1] - f[1])));
+            }
+        })
+        .unwrap();
+        worst
+    }
+
+    #[test]
+    fn dead_band_landing_error() {
+        // The landing error of planning a pass with small rates (or a small climb) as straight
+        // level flight, measured: the module docs' table and the defaults come from it.
+        let base = Pass::<f32>::builtin();
+        let band = FastPath::<f32>::onboard();
+        for (what, x, set) in [
+            ("yaw rate", 1e-4_f32, 0usize),
+            ("yaw rate", 1e-3, 0),
+            ("yaw rate", 1e-2, 0),
+            ("roll rate", 1e-4, 1),
+            ("roll rate", 1e-3, 1),
+            ("pitch rate", 1e-4, 2),
+            ("pitch rate", 1e-3, 2),
+            ("climb", 0.01, 3),
+            ("climb", 0.1, 3),
+        ] {
+            let mut p = base;
+            match set {
+                0 => p.state.omega[2] = x,
+                1 => p.state.omega[1] = x,
+                2 => p.state.omega[0] = x,
+                _ => p.state.velocity[2] = x,
+            }
+            let e = snapping_error(&p);
+            std::println!("{what} {x}: worst landing error {e:.4} m");
+            let inside = if set == 3 {
+                x <= band.climb_dead_band
+            } else {
+                x <= band.rate_dead_band
+            };
+            if inside {
+                // The defaults keep the error of snapping within the interpolated method's
+                // bound.
+                assert!(e <= f64::from(INTERPOLATION_BOUND), "{what} {x}: {e} m");
+                assert_eq!(p.method(), Method::Shortcut);
+            } else {
+                assert_ne!(p.method(), Method::Shortcut);
+            }
+        }
+    }
+
+    #[test]
+    fn methods_are_chosen_by_the_pass() {
+        let p = Pass::<f32>::builtin();
+        assert_eq!(p.method(), Method::Shortcut);
+        let mut q = p;
+        q.state.omega[2] = 0.05;
+        assert_eq!(q.method(), Method::Interpolated);
+        q.fast.knots = 0;
+        assert_eq!(q.method(), Method::Full);
+        let mut q = p;
+        q.state.omega[2] = 0.05;
+        q.scenario.horizon = Horizon::Truncate;
+        assert_eq!(q.method(), Method::Full);
+        // Inside the dead-band: the snapped pass, the shortcut.
+        let mut q = p;
+        q.state.omega = [-5e-5, 1e-4, 2e-5];
+        q.state.velocity[2] = -0.01;
+        assert!(!q.shortcut_exact());
+        assert_eq!(q.method(), Method::Shortcut);
+        assert_eq!(q.snapped().state, p.state);
+        q.fast = FastPath::EXACT;
+        assert_eq!(q.method(), Method::Full);
+        // Bad settings are named.
+        for (f, e) in [
+            (
+                FastPath {
+                    knots: 3,
+                    ..FastPath::onboard()
+                },
+                Error::OutOfRange("fast.knots"),
+            ),
+            (
+                FastPath {
+                    knots: MAX_KNOTS + 1,
+                    ..FastPath::onboard()
+                },
+                Error::OutOfRange("fast.knots"),
+            ),
+            (
+                FastPath {
+                    rate_dead_band: -1.0,
+                    ..FastPath::onboard()
+                },
+                Error::Negative("fast.rate_dead_band"),
+            ),
+            (
+                FastPath {
+                    climb_dead_band: f32::NAN,
+                    ..FastPath::onboard()
+                },
+                Error::NonFinite("fast.climb_dead_band"),
+            ),
+        ] {
+            let mut q = p;
+            q.fast = f;
+            assert_eq!(q.validate(16), Err(e));
+        }
+        // The interpolated scoring refuses passes it is not for; short buffers are errors.
+        let mut q = p;
+        q.state.omega[2] = 0.1;
+        let mut pl = Host::new(&q).unwrap();
+        let mut fan = [[0.0; 2]; 100];
+        assert!(matches!(
+            pl.simulate_knots(&q, &mut fan),
+            Err(Error::Capacity {
+                what: "fan parcels",
+                needed: 480,
+                capacity: 100
+            })
+        ));
+        q.scenario.horizon = Horizon::Truncate;
+        assert_eq!(
+            pl.score_interpolated(&q, &fan, 0.0, 1.0),
+            Err(Error::OutOfRange("interpolated"))
+        );
+    }
+
+    #[test]
+    fn interpolated_decision_reports_its_window_and_is_deterministic() {
+        let mut p = Pass::<f32>::builtin();
+        p.state.omega = [0.0, 0.0, 0.1];
+        let a = onboard(&p);
+        assert_eq!(a, onboard(&p));
+        assert_eq!(a.method, Method::Interpolated);
+        assert_eq!(a.evaluations, 88);
+        let mut pl = Host::new(&p).unwrap();
+        let mut fan = [[0.0; 2]; ONBOARD_FAN];
+        let (m, steps) = pl.simulate_knots(&p, &mut fan).unwrap();
+        assert_eq!((m, steps), (a.parcels, a.steps));
+        assert_eq!(pl.score_interpolated(&p, &fan, a.t_i, a.t_f).unwrap(), a.pi);
+        let (whole, _) = pl.score_full(&p, 0.0, p.scenario.t_total).unwrap();
+        assert!(a.pi < whole, "decision {} vs whole pass {whole}", a.pi);
+    }
+
     #[test]
     fn full_method_is_used_when_the_aircraft_turns() {
         let mut p = Pass::<f32>::builtin();
+        p.fast.knots = 0;
         p.state.omega = [0.0, 0.0, 0.05];
         p.scenario.parcel_budget = Some(16);
         p.search = Settings {

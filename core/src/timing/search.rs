@@ -7,9 +7,17 @@
 //! done. A unit is one of:
 //!
 //! * the fan (shortcut only, first): `M` parcels integrated once, about one full evaluation;
-//! * one candidate window scored (a hit test per parcel by the shortcut, or `M` parcels
-//!   integrated by the full method);
+//! * a knot fan (interpolated method only, first, one per knot): `M` parcels integrated once,
+//!   counted as [`KNOT_UNITS`] units (about the work of that many candidates scored by
+//!   interpolation), so that a per-call budget bounds the work whatever the method;
+//! * one candidate window scored (a hit test per parcel by the shortcut, an interpolation and a
+//!   hit test per parcel by the interpolated method, or `M` parcels integrated by the full
+//!   method);
 //! * the final re-scoring of the chosen window for its counts (targets and parcels on target).
+//!
+//! A call does at most `max_evaluations` units, except that it always makes progress: a knot
+//! fan (the only item of more than one unit) is done in a call with a smaller budget when it is
+//! that call's first item, and then ends the call.
 //!
 //! Every unit is a pure function of the pass and the GA's state, so the result after the whole
 //! search is the same however its work was split (test `split_invariance`). [`work`] gives the
@@ -19,7 +27,7 @@
 //! A new state warm-starts from the previous [`Plan`]: the old window shifted by the time
 //! elapsed between the two states' timestamps becomes the first gene of the first generation.
 
-use super::{Decision, FlightState, Method, Pass, Planner, Score, window};
+use super::{Decision, FlightState, KNOT_UNITS, Method, Pass, Planner, Score, window};
 use crate::aircraft::Kinematics;
 use crate::error::Error;
 use crate::ga::Ga;
@@ -105,8 +113,8 @@ pub struct Work {
     pub windows: u64,
     /// Computational parcels per evaluation, `M = min(budget, N(0, T))`.
     pub parcels: u32,
-    /// Parcels integrated over the decision: `M` (the fan) for the shortcut, `(windows + 1) M`
-    /// for the full method.
+    /// Parcels integrated over the decision: `M` (the fan) for the shortcut, `K M` (the knot
+    /// fans) for the interpolated method, `(windows + 1) M` for the full method.
     pub parcels_integrated: u64,
     /// Hit tests against the field: `(windows + 1) M` (every method).
     pub hit_tests: u64,
@@ -116,11 +124,13 @@ pub struct Work {
 
 /// The worst case of a decision for `pass` (validated as [`Pass::validate`] with capacity `S`).
 /// Per method: the shortcut integrates `M` parcels once and makes `M` hit tests per window;
-/// the full method integrates `M` parcels per window. The measured step attempts are in
-/// [`Plan::steps`]; the bound uses the scenario's `max_steps_per_parcel`.
+/// the interpolated method integrates `M` parcels per knot and makes `M` interpolations and
+/// hit tests per window; the full method integrates `M` parcels per window. The measured step
+/// attempts are in [`Plan::steps`]; the bound uses the scenario's `max_steps_per_parcel`.
 pub fn work<R: Real>(pass: &Pass<R>, capacity: usize) -> Result<Work, Error> {
     pass.validate(capacity)?;
-    let method = method_of(pass);
+    let pass = &pass.snapped();
+    let method = pass.method();
     let d = pass.design(R::ZERO, pass.scenario.t_total);
     let m = parcel_count(&d, &pass.scenario)?.simulated;
     let windows = pass.search.evaluations();
@@ -131,6 +141,15 @@ pub fn work<R: Real>(pass: &Pass<R>, capacity: usize) -> Result<Work, Error> {
             windows.saturating_add(1),
             windows.saturating_add(1).saturating_mul(mm),
         ),
+        Method::Interpolated => {
+            let knots = u64::from(pass.fast.knots);
+            (
+                windows
+                    .saturating_add(1)
+                    .saturating_add(knots.saturating_mul(u64::from(KNOT_UNITS))),
+                knots.saturating_mul(mm),
+            )
+        }
     };
     Ok(Work {
         method,
@@ -144,20 +163,14 @@ pub fn work<R: Real>(pass: &Pass<R>, capacity: usize) -> Result<Work, Error> {
     })
 }
 
-fn method_of<R: Real>(pass: &Pass<R>) -> Method {
-    if pass.shortcut_exact() {
-        Method::Shortcut
-    } else {
-        Method::Full
-    }
-}
-
 /// Where a search stands.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 enum Phase {
     /// The fan is next (shortcut).
     Fan,
+    /// The knot fans are next (interpolated method): the next one is [`SearchState::knot`].
+    Knots,
     /// GA candidates are next.
     Genes,
     /// The chosen window's re-scoring is next.
@@ -175,6 +188,8 @@ pub struct SearchState<R, const S: usize> {
     ga: Ga<R, 2, S>,
     method: Method,
     phase: Phase,
+    /// The next knot fan (interpolated method).
+    knot: u32,
     /// `M`: parcels of the fan (shortcut) or per candidate (full).
     parcels: u32,
     /// Next pending gene of the current generation to score.
@@ -213,13 +228,16 @@ fn seconds<R: Real>(us: u64) -> R {
 
 impl<R: Real, const S: usize> SearchState<R, S> {
     /// A search for `pass` from a state at `t0_us` (validated against capacity `S`; the
-    /// planner's [`Planner::step_with`] checks the field). `warm`: the previous decision, whose
+    /// planner's [`Planner::step_with`] checks the field). The search plans the pass with its
+    /// dead-bands applied ([`Pass::snapped`]; [`pass`](Self::pass) returns it) by
+    /// [`Pass::method`]. `warm`: the previous decision, whose
     /// window shifted by `t0_us - warm.t0_us` becomes the first gene (clamped into the search
     /// box). Errors: those of [`Pass::validate`]; `OutOfRange("timestamp_us")` when `t0_us` is
     /// before the warm plan's.
     pub fn new(pass: &Pass<R>, t0_us: u64, warm: Option<&Plan<R>>) -> Result<Self, Error> {
         pass.validate(S)?;
-        let method = method_of(pass);
+        let pass = &pass.snapped();
+        let method = pass.method();
         let d = pass.design(R::ZERO, pass.scenario.t_total);
         let parcels = parcel_count(&d, &pass.scenario)?.simulated;
         let mut ga: Ga<R, 2, S> = Ga::new_named(&pass.bounds(), &["T_i", "T_f"], &pass.search)?;
@@ -237,8 +255,10 @@ impl<R: Real, const S: usize> SearchState<R, S> {
             method,
             phase: match method {
                 Method::Shortcut => Phase::Fan,
+                Method::Interpolated => Phase::Knots,
                 Method::Full => Phase::Genes,
             },
+            knot: 0,
             parcels,
             next: 0,
             costs: [R::ZERO; S],
@@ -249,7 +269,7 @@ impl<R: Real, const S: usize> SearchState<R, S> {
         })
     }
 
-    /// The pass searched.
+    /// The pass searched (with its dead-bands applied, [`Pass::snapped`]).
     pub fn pass(&self) -> &Pass<R> {
         &self.pass
     }
@@ -364,9 +384,10 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
     Planner<R, B, C, G, S>
 {
     /// Resumes `search` for at most `max_evaluations` units of work (see the module docs);
-    /// `fan` is the shortcut's buffer, the same one on every call of one search (at least `M`
-    /// entries for the shortcut; unused by the full method). A call on a finished search does
-    /// nothing. Errors: those of the pass and the field (`EmptyField`), and a `fan` too short.
+    /// `fan` is the shortcut's or the interpolated method's buffer, the same one on every call
+    /// of one search (at least `M` entries for the shortcut, `K M` for the interpolated method
+    /// with `K` knots; unused by the full method). A call on a finished search does nothing.
+    /// Errors: those of the pass and the field (`EmptyField`), and a `fan` too short.
     pub fn step_with(
         &mut self,
         st: &mut SearchState<R, S>,
@@ -403,6 +424,25 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
                     st.steps += steps;
                     st.phase = Phase::Genes;
                 }
+                Phase::Knots => {
+                    // A knot fan counts KNOT_UNITS units: it starts a call or waits for the
+                    // next one when the units left are fewer.
+                    let cost = KNOT_UNITS;
+                    if done_now > 0 && done_now.saturating_add(cost) > max_evaluations {
+                        break;
+                    }
+                    if st.knot == 0 {
+                        Self::check_fan(fan, pass.fast.knots, st.parcels)?;
+                    }
+                    st.steps += Self::knot(&pass, fan, st.knot, st.parcels)?;
+                    st.knot += 1;
+                    if st.knot >= pass.fast.knots {
+                        st.phase = Phase::Genes;
+                    }
+                    st.units += u64::from(cost);
+                    done_now = done_now.saturating_add(cost);
+                    continue;
+                }
                 Phase::Genes => {
                     let lands: &[[R; 2]] = fan.get(..st.parcels as usize).unwrap_or(&[]);
                     let pending = st.ga.pending();
@@ -412,6 +452,9 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
                     let (a, b) = window(g, delay_off);
                     let cost = match st.method {
                         Method::Shortcut => self.shortcut(&pass, lands, a, b)?.pi,
+                        Method::Interpolated => {
+                            self.interpolated(&pass, fan, st.parcels, a, b)?.pi
+                        }
                         Method::Full => {
                             let s = self.full(&mut ev, &pass, a, b)?;
                             st.steps += s.steps;
@@ -451,6 +494,9 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
                     let lands: &[[R; 2]] = fan.get(..st.parcels as usize).unwrap_or(&[]);
                     let s = match st.method {
                         Method::Shortcut => self.shortcut(&pass, lands, d.t_i, d.t_f)?,
+                        Method::Interpolated => {
+                            self.interpolated(&pass, fan, st.parcels, d.t_i, d.t_f)?
+                        }
                         Method::Full => self.full(&mut ev, &pass, d.t_i, d.t_f)?,
                     };
                     st.steps += s.steps;
@@ -533,6 +579,13 @@ pub struct Tick<R> {
 /// ([`Pass::at`]), warm-started from the last plan; then resume it for at most
 /// `evaluations_per_tick` units. A finished search's plan becomes the commands in force and
 /// the next tick starts a new search from its own (newer) state.
+///
+/// Every state is checked, also one that arrives while a search runs (its values are used
+/// only by the next search, but a non-finite or impossible state is a fault the caller must
+/// hear of at once): the errors of [`Pass::at`] and [`Pass::validate`] (`NonFinite` naming the
+/// value, `OutOfRange("state.velocity")`, ...), and `OutOfRange("timestamp_us")` for a
+/// timestamp before that of the search in progress. A failed tick does no work and leaves the
+/// search and the commands in force as they were.
 pub fn tick<
     R: Real,
     const B: usize,
@@ -547,9 +600,15 @@ pub fn tick<
     state: &FlightState<R>,
     evaluations_per_tick: u32,
 ) -> Result<Tick<R>, Error> {
+    let pass = base.at(state)?;
+    pass.validate(S)?;
+    if let Some(s) = ticker.search.as_ref()
+        && state.timestamp_us < s.state.t0_us
+    {
+        return Err(Error::OutOfRange("timestamp_us"));
+    }
     let started = ticker.search.is_none();
     if started {
-        let pass = base.at(state)?;
         ticker.search = Some(Search::new(
             &pass,
             state.timestamp_us,
@@ -715,12 +774,13 @@ mod tests {
     }
 
     fn plan_of(pl: &mut Host, pass: &Pass<f32>, t0: u64, split: u32) -> (Plan<f32>, u32) {
-        let mut s = Search::<f32, 16, 96>::new(pass, t0, None).unwrap();
+        let mut s = Search::<f32, 16, 480>::new(pass, t0, None).unwrap();
         let mut calls = 0;
         loop {
             let p = pl.step(&mut s, split).unwrap();
             calls += 1;
-            assert!(p.evaluations <= split);
+            // A knot fan (KNOT_UNITS) is done alone by a call with a smaller budget.
+            assert!(p.evaluations <= split.max(KNOT_UNITS));
             if p.done {
                 break;
             }
@@ -753,26 +813,40 @@ mod tests {
             readapt_every: 2,
             seed: 1,
         };
-        for pass in [Pass::<f32>::builtin(), crosswind_137().0, full] {
+        full.fast.knots = 0;
+        let mut interpolated = full;
+        interpolated.fast.knots = 5;
+        for pass in [Pass::<f32>::builtin(), crosswind_137().0, full, interpolated] {
             let mut pl = Host::new(&pass).unwrap();
             let (whole, calls) = plan_of(&mut pl, &pass, 7, u32::MAX);
             assert_eq!(calls, 1);
             let w = work(&pass, 16).unwrap();
+            assert_eq!(whole.method, w.method);
             assert_eq!(whole.evaluations, w.units);
             assert!(whole.steps <= w.parcel_steps_bound);
-            for split in [1, 2, 3, 7, 10, 64] {
+            for split in [1, 2, 3, 7, 10, 11, 64] {
                 let (p, calls) = plan_of(&mut pl, &pass, 7, split);
                 assert_eq!(p, whole, "split {split}");
-                assert_eq!(u64::from(calls), w.units.div_ceil(u64::from(split)));
+                let calls = u64::from(calls);
+                if w.method == Method::Interpolated {
+                    // Knot fans are not split (a call with fewer units left does one alone or
+                    // waits): at most one call more per knot than an even split, at least the
+                    // calls of the other units.
+                    let even = w.units.div_ceil(u64::from(split));
+                    let rest = (w.units - 5 * u64::from(KNOT_UNITS)).div_ceil(u64::from(split));
+                    assert!(calls >= rest && calls <= even + 5, "split {split}: {calls}");
+                } else {
+                    assert_eq!(calls, w.units.div_ceil(u64::from(split)));
+                }
             }
             // The one-call decision is the same window.
-            let d = pl.decide(&pass, &mut [[0.0; 2]; 96]).unwrap();
+            let d = pl.decide(&pass, &mut [[0.0; 2]; 480]).unwrap();
             assert_eq!((d.t_i, d.t_f, d.pi), (whole.t_i, whole.t_f, whole.pi));
             // Without the final re-scoring, which integrates only for the full method.
-            if pass.shortcut_exact() {
-                assert_eq!(d.steps, whole.steps);
-            } else {
+            if w.method == Method::Full {
                 assert!(d.steps < whole.steps);
+            } else {
+                assert_eq!(d.steps, whole.steps);
             }
         }
     }
@@ -787,8 +861,18 @@ mod tests {
         let mut q = p;
         q.state.velocity[2] = 2.0;
         let w = work(&q, 16).unwrap();
+        assert_eq!(w.method, Method::Interpolated);
+        // 5 knot fans of 10 units each, 88 windows, the final re-scoring.
+        assert_eq!((w.units, w.parcels_integrated), (50 + 89, 5 * 96));
+        assert_eq!(w.hit_tests, 89 * 96);
+        q.fast.knots = 0;
+        let w = work(&q, 16).unwrap();
         assert_eq!(w.method, Method::Full);
         assert_eq!((w.units, w.parcels_integrated), (89, 89 * 96));
+        // Inside the dead-band: the shortcut's work.
+        q.state.velocity[2] = 0.005;
+        q.state.omega = [0.0, 5e-5, 0.0];
+        assert_eq!(work(&q, 16).unwrap(), work(&p, 16).unwrap());
     }
 
     #[test]
@@ -942,6 +1026,68 @@ mod tests {
             s.position[0] += 1.4;
         }
         assert_eq!(finished, 2);
+    }
+
+    #[test]
+    fn every_tick_state_is_validated() {
+        // A bad row arriving while a search runs is a typed error, the search and the commands
+        // in force untouched: the next good row resumes it as if the bad one had not come.
+        let pass = Pass::<f32>::builtin();
+        let mut pl = Host::new(&pass).unwrap();
+        let run = |pl: &mut Host, bad: Option<(u32, FlightState<f32>, Error)>| {
+            let mut ticker = Ticker::<f32, 16, 96>::NEW;
+            let mut s = north::<f32>();
+            let mut log = std::vec::Vec::new();
+            for t in 0..12u32 {
+                if let Some((at, b, e)) = &bad
+                    && *at == t
+                {
+                    let before = ticker.clone();
+                    assert_eq!(tick(pl, &mut ticker, &pass, b, 10), Err(*e), "tick {t}");
+                    assert_eq!(ticker.last(), before.last());
+                    assert_eq!(
+                        ticker.search.as_ref().map(|x| x.state.evaluations()),
+                        before.search.as_ref().map(|x| x.state.evaluations())
+                    );
+                }
+                log.push(tick(pl, &mut ticker, &pass, &s, 10).unwrap());
+                s.timestamp_us += 20_000;
+                s.position[0] += 1.4;
+            }
+            log
+        };
+        let good = run(&mut pl, None);
+        let at_ts = |f: &dyn Fn(&mut FlightState<f32>)| {
+            let mut s = north::<f32>();
+            s.timestamp_us += 3 * 20_000;
+            s.position[0] += 3.0 * 1.4;
+            f(&mut s);
+            s
+        };
+        let cases: [(FlightState<f32>, Error); 5] = [
+            (
+                at_ts(&|s| s.velocity[1] = f32::NAN),
+                Error::NonFinite("velocity.e"),
+            ),
+            (
+                at_ts(&|s| s.rates[2] = f32::INFINITY),
+                Error::NonFinite("rates.r"),
+            ),
+            (at_ts(&|s| s.position[2] = 5.0), Error::OutOfRange("position.d")),
+            (
+                at_ts(&|s| s.velocity = [70.0, 0.0, 80.0]),
+                Error::OutOfRange("state.velocity"),
+            ),
+            (
+                at_ts(&|s| s.timestamp_us = 4_000_000),
+                Error::OutOfRange("timestamp_us"),
+            ),
+        ];
+        for (b, e) in cases {
+            // Tick 3 is in the middle of the first search (it starts at tick 0 and takes 9).
+            assert_eq!(run(&mut pl, Some((3, b, e))), good);
+        }
+        assert!(!good[3].started && !good[3].done);
     }
 
     #[test]

@@ -19,8 +19,9 @@ use cropdust_core::Scenario;
 use cropdust_core::ga::Settings;
 use cropdust_core::geodetic::{Geodetic, LocalFrame};
 use cropdust_core::timing::{
-    Decision, FlightState, Method, ONBOARD_BUDGET, Onboard, Pass, Plan, Planner, REFERENCE_BUDGET,
-    REFERENCE_SEARCH, SearchState, Valve, Work, onboard_decision, wind_from_meteorological, work,
+    Decision, FastPath, FlightState, MAX_KNOTS, ONBOARD_BUDGET, Onboard, Pass, Plan, Planner,
+    REFERENCE_BUDGET, REFERENCE_SEARCH, SearchState, Valve, Work, onboard_decision,
+    wind_from_meteorological, work,
 };
 
 use crate::cli_error::CliError;
@@ -74,6 +75,56 @@ pub struct ReleaseTimingArgs {
     json: bool,
     #[command(flatten)]
     flight: FlightArgs,
+    #[command(flatten)]
+    fast: FastArgs,
+}
+
+/// The planner's fast-path settings (the timing module's docs, MODEL.md 11): the dead-bands
+/// below which rates and climb count as zero, and the interpolated method's knots. Defaults:
+/// the on-board ones (`FastPath::onboard`).
+#[derive(clap::Args, Debug, Default)]
+pub struct FastArgs {
+    /// Rates (each component of omega) of at most this magnitude count as zero, rad/s.
+    /// Default 1e-4 (its landing error is measured in the planner's docs).
+    #[arg(allow_hyphen_values = true, long = "rate-dead-band", value_name = "RAD_S")]
+    pub rate_dead_band: Option<f64>,
+    /// A climb or descent rate of at most this magnitude counts as zero, m/s. Default 0.01.
+    #[arg(allow_hyphen_values = true, long = "climb-dead-band", value_name = "M_S")]
+    pub climb_dead_band: Option<f64>,
+    /// Release-time knots of the interpolated method for turning or climbing flight: 4 to 8,
+    /// or 0 to evaluate every candidate in full instead. Default 5.
+    #[arg(allow_hyphen_values = true, long, value_name = "K")]
+    pub knots: Option<u32>,
+}
+
+impl FastArgs {
+    /// The settings of these options over the on-board defaults.
+    pub fn settings(&self) -> Result<FastPath<f32>, CliError> {
+        let mut f = FastPath::<f32>::onboard();
+        let band = |v: Option<f64>, name: &str, dst: &mut f32| -> Result<(), CliError> {
+            match v {
+                None => Ok(()),
+                Some(x) if x.is_finite() && x >= 0.0 => {
+                    *dst = x as f32;
+                    Ok(())
+                }
+                Some(x) => Err(CliError::input(format!(
+                    "--{name} {x}: a dead-band is a finite number >= 0"
+                ))),
+            }
+        };
+        band(self.rate_dead_band, "rate-dead-band", &mut f.rate_dead_band)?;
+        band(self.climb_dead_band, "climb-dead-band", &mut f.climb_dead_band)?;
+        if let Some(k) = self.knots {
+            if k != 0 && !(4..=MAX_KNOTS).contains(&k) {
+                return Err(CliError::input(format!(
+                    "--knots {k}: 0 (no interpolation) or 4 to {MAX_KNOTS}"
+                )));
+            }
+            f.knots = k;
+        }
+        Ok(f)
+    }
 }
 
 /// The flight-stack state of `cropdust release-timing` (MODEL.md 11). Defaults: the built-in
@@ -238,9 +289,24 @@ pub fn plan_json(p: &Plan<f32>) -> serde_json::Value {
     })
 }
 
+/// The fan buffer a decision for `pass` with `parcels` parcels needs: one knot fan per knot
+/// of the interpolated method (at least one fan, the shortcut's).
+pub fn fan_len(pass: &Pass<f32>, parcels: u32) -> usize {
+    parcels as usize * pass.fast.knots.max(1) as usize
+}
+
+/// The fast-path settings as JSON.
+pub fn fast_json(f: &FastPath<f32>) -> serde_json::Value {
+    serde_json::json!({
+        "rate_dead_band": f.rate_dead_band, "climb_dead_band": f.climb_dead_band,
+        "knots": f.knots,
+    })
+}
+
 /// A decision's worst-case work ([`work`]) as JSON.
 pub fn work_json(w: &Work) -> serde_json::Value {
     serde_json::json!({
+        "method": w.method.name(),
         "units": w.units, "windows": w.windows, "parcels": w.parcels,
         "parcels_integrated": w.parcels_integrated, "hit_tests": w.hit_tests,
         "parcel_steps_bound": w.parcel_steps_bound,
@@ -277,7 +343,7 @@ fn run_flight(a: &ReleaseTimingArgs) -> Result<(), CliError> {
         None => planner.init(&pass)?,
     }
     let w = work(&pass, HOST_GENES)?;
-    let mut fan = vec![[0.0_f32; 2]; w.parcels as usize];
+    let mut fan = vec![[0.0_f32; 2]; fan_len(&pass, w.parcels)];
     let t0 = Instant::now();
     let mut st = SearchState::<f32, HOST_GENES>::new(&pass, state.timestamp_us, None)?;
     while !planner.step_with(&mut st, &mut fan, u32::MAX)?.done {}
@@ -297,6 +363,7 @@ fn run_flight(a: &ReleaseTimingArgs) -> Result<(), CliError> {
             "model_state": {"position": pass.state.position, "velocity": pass.state.velocity,
                             "omega": pass.state.omega, "wind": pass.scenario.wind.constant},
             "valve": {"delay_on": pass.valve.delay_on, "delay_off": pass.valve.delay_off},
+            "fast_path": fast_json(&pass.fast),
             "targets": targets,
             "plan": plan_json(&p),
             "work": work_json(&w),
@@ -433,6 +500,7 @@ pub fn pass_from(a: &ReleaseTimingArgs) -> Result<Inputs, CliError> {
     set(&mut pass.sprayer.amplitude, a.amplitude, "A")?;
     set(&mut pass.sprayer.zeta, a.zeta, "zeta")?;
     set(&mut pass.sprayer.v_drop, a.v_drop, "v-drop")?;
+    pass.fast = a.fast.settings()?;
     if let Some(b) = a.budget {
         if b == 0 {
             return Err(CliError::input(
@@ -458,14 +526,17 @@ pub fn run(a: ReleaseTimingArgs) -> Result<(), CliError> {
         None => planner.init(&pass)?,
     }
     let budget = pass.scenario.parcel_budget.unwrap_or(ONBOARD_BUDGET);
-    let fan_len = budget.max(REFERENCE_BUDGET) as usize;
+    let fan_len = fan_len(&pass, budget).max(REFERENCE_BUDGET as usize);
     let mut fan = vec![[0.0_f32; 2]; fan_len];
 
     // The decision: for the built-in field, with the firmware's own planner type and function,
     // so the bits are the firmware's; otherwise with the host planner (same code, larger
     // capacities; capacities change no result).
     let t0 = Instant::now();
-    let decision = if points.is_none() && budget == ONBOARD_BUDGET {
+    let decision = if points.is_none()
+        && budget == ONBOARD_BUDGET
+        && pass.fast.knots <= FastPath::<f32>::onboard().knots
+    {
         let mut ob = Box::new(Onboard::EMPTY);
         ob.init(&pass)?;
         onboard_decision(&mut ob, &pass)?
@@ -510,10 +581,7 @@ pub fn run(a: ReleaseTimingArgs) -> Result<(), CliError> {
         quality = Some(q);
     }
 
-    let method = |d: &Decision<f32>| match d.method {
-        Method::Shortcut => "shortcut",
-        Method::Full => "full",
-    };
+    let method = |d: &Decision<f32>| d.method.name();
     if a.json {
         let mut v = serde_json::json!({
             "source": source,
@@ -522,6 +590,7 @@ pub fn run(a: ReleaseTimingArgs) -> Result<(), CliError> {
             "sprayer": {"R": pass.sprayer.radius, "A": pass.sprayer.amplitude,
                         "zeta": pass.sprayer.zeta, "v_drop": pass.sprayer.v_drop},
             "parcel_budget": budget,
+            "fast_path": fast_json(&pass.fast),
             "decision": {"T_i": decision.t_i, "T_f": decision.t_f, "pi": decision.pi,
                          "T_i_bits": format!("{:#010x}", decision.t_i.to_bits()),
                          "T_f_bits": format!("{:#010x}", decision.t_f.to_bits()),
@@ -535,7 +604,8 @@ pub fn run(a: ReleaseTimingArgs) -> Result<(), CliError> {
                 "decision_pi_every_parcel": q.decision_pi,
                 "reference": {"T_i": q.reference.t_i, "T_f": q.reference.t_f,
                               "pi_budget": q.reference.pi, "budget": REFERENCE_BUDGET,
-                              "evaluations": q.reference.evaluations},
+                              "evaluations": q.reference.evaluations,
+                              "method": q.reference.method.name()},
                 "reference_pi_every_parcel": q.reference_pi,
                 "gap": q.gap, "tolerance": 0.02, "met": q.gap <= 0.02,
                 "seeds": spread.iter().map(|(s, d, g)| serde_json::json!(
@@ -571,8 +641,12 @@ pub fn run(a: ReleaseTimingArgs) -> Result<(), CliError> {
                 q.decision_pi
             );
             println!(
-                "reference (budget {REFERENCE_BUDGET}, {} windows): T_i={} T_f={}, every-parcel Pi {}",
-                q.reference.evaluations, q.reference.t_i, q.reference.t_f, q.reference_pi
+                "reference (budget {REFERENCE_BUDGET}, {} windows by the {} method): T_i={} T_f={}, every-parcel Pi {}",
+                q.reference.evaluations,
+                q.reference.method.name(),
+                q.reference.t_i,
+                q.reference.t_f,
+                q.reference_pi
             );
             println!(
                 "quality gap: {:.4} (goal <= 0.02: {})",

@@ -24,9 +24,10 @@ use plotters::prelude::*;
 use crate::cli_error::CliError;
 use crate::io::ScenarioArgs;
 use crate::plot::{Draw, render};
-use crate::release_timing::{FlightArgs, HOST_GENES, base_pass};
+use crate::release_timing::{FastArgs, FlightArgs, HOST_GENES, base_pass};
 
-/// Fan capacity of the replay's searches (the largest parcel budget it takes).
+/// Fan capacity of the replay's searches: the parcel budget times the interpolated method's
+/// knots (`--knots`) it takes at most (8192 parcels for the shortcut, 1638 with 5 knots).
 pub const FAN: usize = 8192;
 
 /// Arguments of `cropdust replay`.
@@ -58,6 +59,8 @@ pub struct ReplayArgs {
         default_value_t = 0.0
     )]
     ground_down: f64,
+    #[command(flatten)]
+    fast: FastArgs,
     /// Output directory: `ticks.csv` and `track.png`.
     #[arg(
         allow_hyphen_values = true,
@@ -257,6 +260,7 @@ pub fn run(a: ReplayArgs) -> Result<(), CliError> {
         ..FlightArgs::default()
     }
     .valve()?;
+    base.fast = a.fast.settings()?;
     let mut planner = Box::new(Planner::<f32, 64, 32, 4096, HOST_GENES>::EMPTY);
     match &points {
         Some(p) => planner.init_with_targets(&base, p)?,

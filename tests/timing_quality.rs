@@ -1,11 +1,14 @@
 //! The on-board release timing's quality goal (MODEL.md 11), on the host: the on-board
 //! decision's window (budget `ONBOARD_BUDGET`, GA `ONBOARD_SEARCH`, exactly what the firmware computes), evaluated with
 //! every parcel, scores within 0.02 of the best window the host finds with a large budget
-//! (`REFERENCE_BUDGET` parcels, GA `REFERENCE_SEARCH`), also evaluated with every parcel.
-//! `cropdust release-timing --quality` prints the same figures.
+//! (`REFERENCE_BUDGET` parcels, GA `REFERENCE_SEARCH`, no dead-band and no interpolation:
+//! the exact shortcut or full evaluation), also evaluated with every parcel.
+//! `cropdust release-timing --quality --seeds 20` prints the same figures.
 
+use cropdust_core::ga::Settings;
 use cropdust_core::timing::{
-    Method, Onboard, Pass, Planner, REFERENCE_BUDGET, REFERENCE_SEARCH, onboard_decision,
+    Method, ONBOARD_SEARCH, Onboard, Pass, Planner, REFERENCE_BUDGET, REFERENCE_SEARCH,
+    onboard_decision,
 };
 
 type Host = Planner<f32, 64, 32, 4096, 64>;
@@ -33,4 +36,94 @@ fn onboard_window_is_within_0_02_of_the_host_reference() {
     // of the decision is above its every-parcel Pi; the check is on the every-parcel values.
     assert!(q.decision_pi <= d.pi);
     assert!(q.reference_pi >= 0.0 && q.reference_pi <= 2.0);
+}
+
+/// Median, worst and count within 0.02 of `gaps`.
+fn spread(gaps: &mut [f32]) -> (f32, f32, usize) {
+    gaps.sort_by(f32::total_cmp);
+    let within = gaps.iter().filter(|g| **g <= 0.02).count();
+    (gaps[gaps.len() / 2], gaps[gaps.len() - 1], within)
+}
+
+/// The gaps over GA seeds 1..=20 of the on-board decision for `pass` against the host's
+/// reference, both windows evaluated with every parcel: by the pass's own method (checked to
+/// be `method`) and by full evaluation of every candidate (`knots = 0`). Returns the medians.
+fn gaps_over_seeds(name: &str, pass: &Pass<f32>, method: Method) -> (f32, f32) {
+    let mut onboard = Box::new(Onboard::EMPTY);
+    onboard.init(pass).unwrap();
+    let mut host = Box::new(Host::EMPTY);
+    host.init(pass).unwrap();
+    let mut fan = vec![[0.0_f32; 2]; REFERENCE_BUDGET as usize];
+    let first = onboard_decision(&mut onboard, pass).unwrap();
+    assert_eq!(first.method, method, "{name}");
+    let t = std::time::Instant::now();
+    let q = host
+        .quality(pass, &first, REFERENCE_BUDGET, REFERENCE_SEARCH, &mut fan)
+        .unwrap();
+    let every = pass.with_search(None, pass.search);
+    let mut full_pass = *pass;
+    full_pass.fast.knots = 0;
+    let (mut fast, mut full) = (Vec::new(), Vec::new());
+    for seed in 1..=20 {
+        let s = Settings {
+            seed,
+            ..ONBOARD_SEARCH
+        };
+        for (p, out) in [(pass, &mut fast), (&full_pass, &mut full)] {
+            let d = onboard_decision(&mut onboard, &p.with_search(p.scenario.parcel_budget, s))
+                .unwrap();
+            let (pi, _) = host.score_full(&every, d.t_i, d.t_f).unwrap();
+            out.push(pi - q.reference_pi);
+        }
+    }
+    let (m, w, n) = spread(&mut fast);
+    let (fm, fw, fnn) = spread(&mut full);
+    println!(
+        "{name}: reference by the {} method ({}, {}), every-parcel Pi {}; GA seeds 1..=20, gap median / max / within 0.02: {} method {m:.4} / {w:.4} / {n}, full method {fm:.4} / {fw:.4} / {fnn} ({:.1?})",
+        q.reference.method.name(),
+        q.reference.t_i,
+        q.reference.t_f,
+        q.reference_pi,
+        method.name(),
+        t.elapsed()
+    );
+    (m, fm)
+}
+
+#[test]
+fn turning_and_climbing_passes_keep_the_quality_bar() {
+    // The bar as `release-timing --quality --seeds 20` reports it: the median gap over GA seeds
+    // 1..=20 within 0.02 (a few seeds' searches miss the best window by any method: the GA's
+    // spread, not the scoring's), and the interpolated method no worse than full evaluation
+    // of every candidate (to 0.005: a parcel flipped by rounding moves a seed's search).
+    let base = Pass::<f32>::builtin();
+    let with = |f: &dyn Fn(&mut Pass<f32>)| {
+        let mut p = base;
+        f(&mut p);
+        p
+    };
+    let passes = [
+        ("omega_z 0.05", with(&|p| p.state.omega = [0.0, 0.0, 0.05])),
+        ("omega_z 0.3", with(&|p| p.state.omega = [0.0, 0.0, 0.3])),
+        (
+            "omega_z -0.3, coordinated",
+            with(&|p| {
+                p.state.omega = [0.0, 0.0, -0.3];
+                p.scenario.coordinated = true;
+            }),
+        ),
+        (
+            "omega (0.1, -0.1, 0.3)",
+            with(&|p| p.state.omega = [0.1, -0.1, 0.3]),
+        ),
+        ("climb 2 m/s", with(&|p| p.state.velocity[2] = 2.0)),
+    ];
+    let mut failed = Vec::new();
+    for (name, p) in passes {
+        let (m, full) = gaps_over_seeds(name, &p, Method::Interpolated);
+        if m > 0.02 || m > full + 0.005 {
+            failed.push((name, m, full));
+        }
+    }
+    assert!(failed.is_empty(), "(pass, median gap, full method's): {failed:?}");
 }

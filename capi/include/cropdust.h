@@ -15,13 +15,13 @@
  * Version of this interface (the structs, the statuses and the functions). It changes whenever
  * any of them changes; compare it with [`cropdust_abi_version`] at start-up.
  */
-#define CROPDUST_ABI_VERSION 1
+#define CROPDUST_ABI_VERSION 2
 
 /**
  * Bytes the caller provides for the workspace (at least the planner's real size on every
  * target: a compile-time assertion checks it).
  */
-#define CROPDUST_WORKSPACE_SIZE 29696
+#define CROPDUST_WORKSPACE_SIZE 32768
 
 /**
  * Alignment, in bytes, of the workspace's address.
@@ -29,9 +29,21 @@
 #define CROPDUST_WORKSPACE_ALIGN 8
 
 /**
- * Largest parcel budget `M` (the planner's fan buffer: computational parcels per evaluation).
+ * Largest parcel budget `M` (computational parcels per evaluation; the planner's fan buffer
+ * holds [`CROPDUST_MAX_KNOTS`] knot fans of this many).
  */
 #define CROPDUST_MAX_PARCELS 96
+
+/**
+ * Units of work one knot fan of the interpolated method counts for (it integrates the
+ * budget's parcels once; a candidate window is one unit).
+ */
+#define CROPDUST_KNOT_UNITS 10
+
+/**
+ * Largest [`CropdustConfig::knots`] (the interpolated method's release-time knots).
+ */
+#define CROPDUST_MAX_KNOTS 5
 
 /**
  * Largest number of explicit targets.
@@ -143,9 +155,15 @@ enum CropdustMethod
    */
   CROPDUST_METHOD_SHORTCUT = 0,
   /**
-   * Every candidate fully evaluated (turning, climbing or descending flight).
+   * Every candidate fully evaluated (the `Truncate` horizon, or `knots` 0).
    */
   CROPDUST_METHOD_FULL = 1,
+  /**
+   * Turning, climbing or descending flight: fans of parcels simulated at a few release
+   * times, then each parcel's landing interpolated in its release time and a hit test per
+   * parcel per window (landing error bound in the planner's module docs).
+   */
+  CROPDUST_METHOD_INTERPOLATED = 2,
 };
 #ifndef __cplusplus
 #if __STDC_VERSION__ >= 202311L
@@ -299,6 +317,20 @@ typedef struct CropdustConfig {
    */
   uint32_t coordinated;
   /**
+   * Body rates of at most this magnitude count as zero, rad/s (>= 0; 1e-4): straight flight
+   * with gyro noise takes the exact shortcut (its landing error: the planner's module docs).
+   */
+  float rate_dead_band;
+  /**
+   * A climb or descent rate of at most this magnitude counts as zero, m/s (>= 0; 0.01).
+   */
+  float climb_dead_band;
+  /**
+   * Release-time knots of the interpolated method for turning or climbing flight: 4 to
+   * [`CROPDUST_MAX_KNOTS`] (5), or 0 to evaluate every candidate in full instead.
+   */
+  uint32_t knots;
+  /**
    * Seed of the GA's random stream (1).
    */
   uint64_t ga_seed;
@@ -359,7 +391,9 @@ typedef struct CropdustProgress {
    */
   uint32_t done;
   /**
-   * Units of work this call did (at most its `max_evaluations`).
+   * Units of work this call did: at most its `max_evaluations`, except that a knot fan of
+   * the interpolated method ([`CROPDUST_KNOT_UNITS`] units) is done alone by a call with a
+   * smaller budget.
    */
   uint32_t evaluations;
   /**

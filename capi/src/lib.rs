@@ -33,22 +33,31 @@ use core::ptr::{self, addr_of, addr_of_mut};
 use cropdust_core::Error;
 use cropdust_core::scenario::Nozzles;
 use cropdust_core::timing::{
-    FlightState, Method, ONBOARD_BUDGET, ONBOARD_FAN, Onboard, Pass, Plan, Search, Valve, work,
+    FlightState, Method, ONBOARD_BUDGET, ONBOARD_FAN, ONBOARD_KNOTS, Onboard, Pass, Plan, Search,
+    Valve, work,
 };
 
 /// Version of this interface (the structs, the statuses and the functions). It changes whenever
 /// any of them changes; compare it with [`cropdust_abi_version`] at start-up.
-pub const CROPDUST_ABI_VERSION: u32 = 1;
+pub const CROPDUST_ABI_VERSION: u32 = 2;
 
 /// Bytes the caller provides for the workspace (at least the planner's real size on every
 /// target: a compile-time assertion checks it).
-pub const CROPDUST_WORKSPACE_SIZE: usize = 29696;
+pub const CROPDUST_WORKSPACE_SIZE: usize = 32768;
 
 /// Alignment, in bytes, of the workspace's address.
 pub const CROPDUST_WORKSPACE_ALIGN: usize = 8;
 
-/// Largest parcel budget `M` (the planner's fan buffer: computational parcels per evaluation).
+/// Largest parcel budget `M` (computational parcels per evaluation; the planner's fan buffer
+/// holds [`CROPDUST_MAX_KNOTS`] knot fans of this many).
 pub const CROPDUST_MAX_PARCELS: u32 = 96;
+
+/// Units of work one knot fan of the interpolated method counts for (it integrates the
+/// budget's parcels once; a candidate window is one unit).
+pub const CROPDUST_KNOT_UNITS: u32 = 10;
+
+/// Largest [`CropdustConfig::knots`] (the interpolated method's release-time knots).
+pub const CROPDUST_MAX_KNOTS: u32 = 5;
 
 /// Largest number of explicit targets.
 pub const CROPDUST_MAX_TARGETS: u32 = 1024;
@@ -66,7 +75,9 @@ const _: () = {
     assert!(size_of::<Workspace>() <= CROPDUST_WORKSPACE_SIZE);
     assert!(align_of::<Workspace>() <= CROPDUST_WORKSPACE_ALIGN);
     assert!(CROPDUST_WORKSPACE_ALIGN.is_power_of_two());
-    assert!(CROPDUST_MAX_PARCELS as usize == ONBOARD_FAN);
+    assert!(CROPDUST_MAX_PARCELS as usize * CROPDUST_MAX_KNOTS as usize == ONBOARD_FAN);
+    assert!(CROPDUST_MAX_KNOTS == ONBOARD_KNOTS);
+    assert!(CROPDUST_KNOT_UNITS == cropdust_core::timing::KNOT_UNITS);
     assert!(CROPDUST_MAX_PARCELS == ONBOARD_BUDGET);
     assert!(CROPDUST_MAX_TARGETS as usize == 32 * 32);
     assert!(size_of::<CropdustTarget>() == size_of::<[f32; 2]>());
@@ -123,8 +134,12 @@ pub enum CropdustMethod {
     /// Straight, level flight in a uniform wind: one fan of parcels simulated, then a hit test
     /// per parcel per window (exact; the planner's module docs).
     Shortcut = 0,
-    /// Every candidate fully evaluated (turning, climbing or descending flight).
+    /// Every candidate fully evaluated (the `Truncate` horizon, or `knots` 0).
     Full = 1,
+    /// Turning, climbing or descending flight: fans of parcels simulated at a few release
+    /// times, then each parcel's landing interpolated in its release time and a hit test per
+    /// parcel per window (landing error bound in the planner's module docs).
+    Interpolated = 2,
 }
 
 /// Values of [`CropdustConfig::nozzles`].
@@ -213,6 +228,14 @@ pub struct CropdustConfig {
     /// 1: the centre velocity turns with the body (MODEL.md 2's `coordinated` motion: what a
     /// flight stack's ground velocity and yaw rate describe); 0: the seed's constant velocity.
     pub coordinated: u32,
+    /// Body rates of at most this magnitude count as zero, rad/s (>= 0; 1e-4): straight flight
+    /// with gyro noise takes the exact shortcut (its landing error: the planner's module docs).
+    pub rate_dead_band: f32,
+    /// A climb or descent rate of at most this magnitude counts as zero, m/s (>= 0; 0.01).
+    pub climb_dead_band: f32,
+    /// Release-time knots of the interpolated method for turning or climbing flight: 4 to
+    /// [`CROPDUST_MAX_KNOTS`] (5), or 0 to evaluate every candidate in full instead.
+    pub knots: u32,
     /// Seed of the GA's random stream (1).
     pub ga_seed: u64,
     /// `target_count` targets, or NULL with `target_count` 0 for the seed's field (1000 targets
@@ -251,7 +274,9 @@ pub struct CropdustFlightState {
 pub struct CropdustProgress {
     /// 1 when the decision is finished ([`cropdust_commands`] has its commands), else 0.
     pub done: u32,
-    /// Units of work this call did (at most its `max_evaluations`).
+    /// Units of work this call did: at most its `max_evaluations`, except that a knot fan of
+    /// the interpolated method ([`CROPDUST_KNOT_UNITS`] units) is done alone by a call with a
+    /// smaller budget.
     pub evaluations: u32,
     /// Units of work the decision has done so far.
     pub units_done: u64,
@@ -625,6 +650,7 @@ impl Workspace {
             method: match p.method {
                 Method::Shortcut => CropdustMethod::Shortcut,
                 Method::Full => CropdustMethod::Full,
+                Method::Interpolated => CropdustMethod::Interpolated,
             },
             current: u32::from(self.last_current),
             evaluations: p.evaluations,
@@ -673,6 +699,16 @@ fn base_pass(c: &CropdustConfig) -> Result<Pass<f32>, Failure> {
         _ => return Err(Failure::Core(Error::OutOfRange("coordinated"))),
     };
     p.search.seed = c.ga_seed;
+    if c.knots > CROPDUST_MAX_KNOTS {
+        return Err(Failure::Core(Error::Capacity {
+            what: "knots",
+            needed: c.knots,
+            capacity: CROPDUST_MAX_KNOTS,
+        }));
+    }
+    p.fast.rate_dead_band = c.rate_dead_band;
+    p.fast.climb_dead_band = c.climb_dead_band;
+    p.fast.knots = c.knots;
     p.validate(GENES)?;
     Ok(p)
 }
@@ -807,6 +843,9 @@ pub unsafe extern "C" fn cropdust_default_config(config: *mut CropdustConfig) ->
         parcel_budget: ONBOARD_BUDGET,
         nozzles: CropdustNozzles::Centre as u32,
         coordinated: 1,
+        rate_dead_band: p.fast.rate_dead_band,
+        climb_dead_band: p.fast.climb_dead_band,
+        knots: p.fast.knots,
         ga_seed: p.search.seed,
         targets: ptr::null(),
         target_count: 0,

@@ -216,7 +216,7 @@ fn expected() -> Vec<String> {
     let mut turn = north();
     turn.rates[2] = 0.05;
     let (l, p) = replan("D", &d, &[], &[("D", turn, 5)]);
-    assert_eq!(p[0].method, Method::Full);
+    assert_eq!(p[0].method, Method::Interpolated);
     lines.extend(l);
     lines
 }

@@ -1,7 +1,7 @@
 /*
  * Drives the whole cropdust C interface: four decisions (straight flight on the seed field, a
  * warm-started re-plan, a crabbed pass at 137 degrees over explicit targets with valve delays,
- * a turn that takes the full method) and every status path. Prints the inputs and the commands
+ * a turn that takes the interpolated method) and every status path. Prints the inputs and the commands
  * with every float as its IEEE 754 bits in hex ("input", "config", "plan" and "work" lines),
  * which tests/c_program.rs compares with the core's decision computed in Rust and
  * run-tests.sh compares between the host and the Cortex-M4F under QEMU.
@@ -135,7 +135,8 @@ static void print_commands(const char *label, const CropdustCommands *c) {
     printf(" parcels_on_target=%" PRIu64 " parcels_released=%" PRIu64 " method=%s current=%" PRIu32
            " evaluations=%" PRIu64 " steps=%" PRIu64 "\n",
            c->parcels_on_target, c->parcels_released,
-           c->method == CROPDUST_METHOD_SHORTCUT ? "shortcut" : "full", c->current,
+           c->method == CROPDUST_METHOD_SHORTCUT ? "shortcut"
+           : c->method == CROPDUST_METHOD_INTERPOLATED ? "interpolated" : "full", c->current,
            c->evaluations, c->steps);
 }
 
@@ -158,7 +159,10 @@ static void decide(void *ws, const char *label, const CropdustFlightState *s, ui
         max_call = t1 > max_call ? t1 : max_call;
         calls++;
         check("step", st, CROPDUST_STATUS_OK);
-        check_true("step within its budget", p.evaluations <= per_call && p.evaluations > 0);
+        /* A knot fan (CROPDUST_KNOT_UNITS) is done alone by a call with a smaller budget. */
+        check_true("step within its budget",
+                   p.evaluations <= (per_call > CROPDUST_KNOT_UNITS ? per_call : CROPDUST_KNOT_UNITS) &&
+                       p.evaluations > 0);
     } while (st == CROPDUST_STATUS_OK && !p.done && calls < 100000u);
     printf("work %s: per_call=%" PRIu32 " calls=%" PRIu32 " units=%" PRIu64 "/%" PRIu64 "\n",
            label, per_call, calls, p.units_done, p.units_total);
@@ -231,7 +235,7 @@ static void decisions(void *ws) {
     s.ground_down = 3.0f;
     decide(ws, "C", &s, 0, 16);
 
-    /* D: a turn (yaw rate 0.05 rad/s): every candidate fully evaluated, budget 16. */
+    /* D: a turn (yaw rate 0.05 rad/s): the interpolated method, budget 16. */
     check("default config", cropdust_default_config(&cfg), CROPDUST_STATUS_OK);
     cfg.parcel_budget = 16;
     print_config("D", &cfg);

@@ -129,7 +129,10 @@ fn interpolated_method_keeps_the_full_methods_quality() {
             failed.push((name, m, full));
         }
     }
-    assert!(failed.is_empty(), "(pass, median gap, full method's): {failed:?}");
+    assert!(
+        failed.is_empty(),
+        "(pass, median gap, full method's): {failed:?}"
+    );
 }
 
 #[test]

@@ -154,7 +154,8 @@ pub struct Log {
 /// [`Ticker`], as `cropdust replay` does. The per-tick budgets keep a tick within the 20 ms of
 /// a 5 Hz task's share on a 168 MHz flight controller (run.sh prints the figures): the straight
 /// pass uses the fan shortcut (a unit is one window's hit tests, the fan itself one unit), the
-/// turning pass the full method (a unit integrates the window's parcels).
+/// turning pass the interpolated method (a unit is one window's interpolations and hit tests, a
+/// knot fan ten units, done alone in a tick).
 pub const LOGS: [Log; 2] = [
     Log {
         name: "straight_crosswind",
@@ -171,7 +172,7 @@ pub const LOGS: [Log; 2] = [
 /// Units per tick on the straight log.
 pub const STRAIGHT_EVALS_PER_TICK: u32 = 10;
 /// Units per tick on the turning log.
-pub const TURNING_EVALS_PER_TICK: u32 = 2;
+pub const TURNING_EVALS_PER_TICK: u32 = 10;
 
 /// The base pass of the log replays: the built-in pass's scenario, sprayer, search and an
 /// ideal valve, with MODEL.md 2's coordinated motion (the velocity turns with the body), as
@@ -292,6 +293,7 @@ fn method_name(m: Method) -> &'static str {
     match m {
         Method::Shortcut => "the fan shortcut",
         Method::Full => "full evaluation",
+        Method::Interpolated => "interpolated knot fans",
     }
 }
 

@@ -86,10 +86,18 @@ pub struct ReleaseTimingArgs {
 pub struct FastArgs {
     /// Rates (each component of omega) of at most this magnitude count as zero, rad/s.
     /// Default 1e-4 (its landing error is measured in the planner's docs).
-    #[arg(allow_hyphen_values = true, long = "rate-dead-band", value_name = "RAD_S")]
+    #[arg(
+        allow_hyphen_values = true,
+        long = "rate-dead-band",
+        value_name = "RAD_S"
+    )]
     pub rate_dead_band: Option<f64>,
     /// A climb or descent rate of at most this magnitude counts as zero, m/s. Default 0.01.
-    #[arg(allow_hyphen_values = true, long = "climb-dead-band", value_name = "M_S")]
+    #[arg(
+        allow_hyphen_values = true,
+        long = "climb-dead-band",
+        value_name = "M_S"
+    )]
     pub climb_dead_band: Option<f64>,
     /// Release-time knots of the interpolated method for turning or climbing flight: 4 to 8,
     /// or 0 to evaluate every candidate in full instead. Default 5.
@@ -114,7 +122,11 @@ impl FastArgs {
             }
         };
         band(self.rate_dead_band, "rate-dead-band", &mut f.rate_dead_band)?;
-        band(self.climb_dead_band, "climb-dead-band", &mut f.climb_dead_band)?;
+        band(
+            self.climb_dead_band,
+            "climb-dead-band",
+            &mut f.climb_dead_band,
+        )?;
         if let Some(k) = self.knots {
             if k != 0 && !(4..=MAX_KNOTS).contains(&k) {
                 return Err(CliError::input(format!(

@@ -664,16 +664,29 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
         let v = Self::field_velocity(pass);
         let frame = pass.frame;
         fan.fill([never; 2]);
-        let out = ev.evaluate(&design, &mut |rec: &ParcelRecord<R>| {
+        let out = Self::fan_into(ev, &design, frame, v, fan)?;
+        Ok((m, out.steps))
+    }
+
+    /// Evaluates `design`, storing parcel `j`'s landing point (field frame) minus `v t_j` in
+    /// `slot[j]` (landed parcels only). The one sink of the shortcut's fan and the knot fans
+    /// (`v = 0`: `f - 0 t` is `f` exactly), so that the evaluator is compiled once for both.
+    fn fan_into(
+        ev: &mut Integrator<R, B>,
+        design: &Design<R>,
+        frame: Frame<R>,
+        v: [R; 2],
+        slot: &mut [[R; 2]],
+    ) -> Result<crate::eval::Outcome<R>, Error> {
+        ev.evaluate(design, &mut |rec: &ParcelRecord<R>| {
             if rec.fate == Fate::Landed
-                && let Some(l) = fan.get_mut(rec.index as usize)
+                && let Some(l) = slot.get_mut(rec.index as usize)
             {
                 let f = frame.model_to_field(rec.landing[0], rec.landing[1]);
                 let t = rec.release_time;
                 *l = [f[0] - v[0] * t, f[1] - v[1] * t];
             }
-        })?;
-        Ok((m, out.steps))
+        })
     }
 
     /// `Pi` of `(t_i, t_f)` by the shortcut from a fan made by
@@ -786,29 +799,14 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
         let mut scenario = pass.scenario;
         scenario.parcel_budget = Some(m);
         let mut ev = Integrator::<R, B>::with_targets(&scenario, &[[R::ZERO; 2]])?;
-        let frame = pass.frame;
-        let out = ev.evaluate(&design, &mut |rec: &ParcelRecord<R>| {
-            if rec.fate == Fate::Landed
-                && let Some(l) = slot.get_mut(rec.index as usize)
-            {
-                *l = frame.model_to_field(rec.landing[0], rec.landing[1]);
-            }
-        })?;
-        if out.simulated < m {
-            // Unreachable: the scaled rate gives at least twice the pass's parcels.
-            return Err(Error::Capacity {
-                what: "knot parcels",
-                needed: m,
-                capacity: out.simulated,
-            });
-        }
+        // The scaled rate gives at least twice the pass's parcels: all `m` are simulated.
+        let out = Self::fan_into(&mut ev, &design, pass.frame, [R::ZERO; 2], slot)?;
         Ok(out.steps)
     }
 
     /// Parcel `j`'s landing point (field frame) released at `t`, interpolated from the knot
     /// fans in `fan` (`n` knots of `m` parcels; see the module docs); infinite (a miss) when
     /// the parcel does not land at one of the four samples used.
-    #[inline]
     fn interpolate(knots: (u32, R, R, R), fan: &[[R; 2]], m: u32, j: u32, t: R) -> [R; 2] {
         let (n, first, h, w) = knots;
         let never = R::ONE / R::ZERO;
@@ -1334,10 +1332,7 @@ mod tests {
                 "{name}: {} knots, worst landing error {worst:.4} m, {differ} of {total} windows' Pi differ",
                 p.fast.knots
             );
-            assert!(
-                worst <= f64::from(INTERPOLATION_BOUND),
-                "{name}: {worst} m"
-            );
+            assert!(worst <= f64::from(INTERPOLATION_BOUND), "{name}: {worst} m");
         }
     }
 
@@ -1363,17 +1358,22 @@ mod tests {
         let mut pl = Host::new(&flat).unwrap();
         let mut fan = [[0.0; 2]; ONBOARD_BUDGET as usize];
         pl.simulate_fan(&flat, &mut fan).unwrap();
-        let v = flat.frame.model_to_field(flat.state.velocity[0], flat.state.velocity[1]);
+        let v = flat
+            .frame
+            .model_to_field(flat.state.velocity[0], flat.state.velocity[1]);
         let mut ev = Integrator::<f32, 16>::with_targets(&p.scenario, &[[0.0; 2]]).unwrap();
         let mut worst = 0.0_f64;
-        ev.evaluate(&p.design(0.0, p.scenario.t_total), &mut |r: &ParcelRecord<f32>| {
-            if let (Fate::Landed, Some(l)) = (r.fate, fan.get(r.index as usize)) {
-                let t = r.release_time;
-                let s = [l[0] + v[0] * t, l[1] + v[1] * t];
-                let f = p.frame.model_to_field(r.landing[0], r.landing[1]);
-                worst = worst.max(f64::from(s[0] - f[0]).hypot(f64::from(s[1] - f[1])));
-            }
-        })
+        ev.evaluate(
+            &p.design(0.0, p.scenario.t_total),
+            &mut |r: &ParcelRecord<f32>| {
+                if let (Fate::Landed, Some(l)) = (r.fate, fan.get(r.index as usize)) {
+                    let t = r.release_time;
+                    let s = [l[0] + v[0] * t, l[1] + v[1] * t];
+                    let f = p.frame.model_to_field(r.landing[0], r.landing[1]);
+                    worst = worst.max(f64::from(s[0] - f[0]).hypot(f64::from(s[1] - f[1])));
+                }
+            },
+        )
         .unwrap();
         worst
     }

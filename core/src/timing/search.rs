@@ -452,9 +452,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
                     let (a, b) = window(g, delay_off);
                     let cost = match st.method {
                         Method::Shortcut => self.shortcut(&pass, lands, a, b)?.pi,
-                        Method::Interpolated => {
-                            self.interpolated(&pass, fan, st.parcels, a, b)?.pi
-                        }
+                        Method::Interpolated => self.interpolated(&pass, fan, st.parcels, a, b)?.pi,
                         Method::Full => {
                             let s = self.full(&mut ev, &pass, a, b)?;
                             st.steps += s.steps;
@@ -816,7 +814,12 @@ mod tests {
         full.fast.knots = 0;
         let mut interpolated = full;
         interpolated.fast.knots = 5;
-        for pass in [Pass::<f32>::builtin(), crosswind_137().0, full, interpolated] {
+        for pass in [
+            Pass::<f32>::builtin(),
+            crosswind_137().0,
+            full,
+            interpolated,
+        ] {
             let mut pl = Host::new(&pass).unwrap();
             let (whole, calls) = plan_of(&mut pl, &pass, 7, u32::MAX);
             assert_eq!(calls, 1);
@@ -1073,7 +1076,10 @@ mod tests {
                 at_ts(&|s| s.rates[2] = f32::INFINITY),
                 Error::NonFinite("rates.r"),
             ),
-            (at_ts(&|s| s.position[2] = 5.0), Error::OutOfRange("position.d")),
+            (
+                at_ts(&|s| s.position[2] = 5.0),
+                Error::OutOfRange("position.d"),
+            ),
             (
                 at_ts(&|s| s.velocity = [70.0, 0.0, 80.0]),
                 Error::OutOfRange("state.velocity"),

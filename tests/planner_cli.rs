@@ -88,6 +88,15 @@ fn bad_flight_states_are_one_line_errors() {
         "cannot be combined",
     );
     bad(&["replay", "/nonexistent/flight.csv"], "flight.csv");
+    bad(&["release-timing", "--knots", "3"], "--knots 3");
+    bad(
+        &["release-timing", "--rate-dead-band", "-1"],
+        "rate-dead-band",
+    );
+    bad(
+        &["release-timing", "--climb-dead-band", "nan"],
+        "climb-dead-band",
+    );
 }
 
 #[test]
@@ -116,7 +125,7 @@ fn replay_writes_one_row_per_tick_and_a_plot() {
         }));
         assert!(rows.iter().any(|r| r.split(',').nth(2) == Some("1")));
         let method = if name == "turning.csv" {
-            "full"
+            "interpolated"
         } else {
             "shortcut"
         };

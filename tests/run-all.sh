@@ -34,6 +34,12 @@ step "core cross-builds (Cortex-M4F, Cortex-M0)"
 cargo build -p cropdust-core --release --target thumbv7em-none-eabihf
 cargo build -p cropdust-core --release --target thumbv6m-none-eabi
 
+step "core features: without the per-lane droplets path (the firmware's build), with defmt; its docs with warnings denied"
+cargo build -p cropdust-core --release --target thumbv7em-none-eabihf --no-default-features
+cargo build -p cropdust-core --release --target thumbv7em-none-eabihf --features defmt
+cargo test -p cropdust-core --no-default-features --lib droplets_feature
+RUSTDOCFLAGS="-D warnings" cargo doc -p cropdust-core --no-deps
+
 step "firmware: format and lints (its own workspace)"
 (cd firmware-sim && cargo fmt --check \
   && cargo clippy --release -- -D warnings \

@@ -132,6 +132,11 @@ enum CropdustStatus
    * The decision is already finished: the step did nothing (start a new one).
    */
   CROPDUST_STATUS_DONE = 15,
+  /**
+   * The input needs a part of the core this library was built without (the error info names
+   * it: `droplets`, radius spectra and stiff droplets).
+   */
+  CROPDUST_STATUS_UNSUPPORTED = 16,
 };
 #ifndef __cplusplus
 #if __STDC_VERSION__ >= 202311L

@@ -125,6 +125,9 @@ pub enum CropdustStatus {
     NotDone = 14,
     /// The decision is already finished: the step did nothing (start a new one).
     Done = 15,
+    /// The input needs a part of the core this library was built without (the error info names
+    /// it: `droplets`, radius spectra and stiff droplets).
+    Unsupported = 16,
 }
 
 /// How the planner scored the candidate windows.
@@ -430,6 +433,7 @@ impl Failure {
                 Error::InvertedBounds(_) => CropdustStatus::InvertedBounds,
                 Error::EmptyField => CropdustStatus::EmptyField,
                 Error::Capacity { .. } => CropdustStatus::Capacity,
+                Error::Unsupported(_) => CropdustStatus::Unsupported,
             },
         }
     }
@@ -442,7 +446,8 @@ impl Failure {
                 | Error::NotPositive(w)
                 | Error::Negative(w)
                 | Error::OutOfRange(w)
-                | Error::InvertedBounds(w) => (w, 0, 0),
+                | Error::InvertedBounds(w)
+                | Error::Unsupported(w) => (w, 0, 0),
                 Error::EmptyField => ("targets", 0, 0),
                 Error::Capacity {
                     what,
@@ -1008,6 +1013,7 @@ pub unsafe extern "C" fn cropdust_last_error(
         13 => CropdustStatus::NotStarted,
         14 => CropdustStatus::NotDone,
         15 => CropdustStatus::Done,
+        16 => CropdustStatus::Unsupported,
         _ => return CropdustStatus::NotInitialised,
     };
     let out = CropdustErrorInfo {

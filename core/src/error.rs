@@ -28,6 +28,10 @@ pub enum Error {
         /// How many fit.
         capacity: u32,
     },
+    /// The input needs a part of the core that this build was compiled without: `"droplets"`
+    /// (a radius spectrum other than `mono`, or droplets small enough to take the exponential
+    /// step; the `droplets` feature, on by default).
+    Unsupported(&'static str),
 }
 
 impl core::fmt::Display for Error {
@@ -45,6 +49,12 @@ impl core::fmt::Display for Error {
                 capacity,
             } => {
                 write!(f, "{needed} {what} exceed the capacity of {capacity}")
+            }
+            Error::Unsupported(n) => {
+                write!(
+                    f,
+                    "this scenario or design needs the core's `{n}` feature, which this build lacks"
+                )
             }
         }
     }

@@ -330,15 +330,19 @@ impl<R: Real> Sizes<R> {
                 s.inv_mean = classes.inverse_mean();
                 let total = classes.total();
                 // Count probability of class i: (f_i / V_i) / sum_j (f_j / V_j).
+                // Zipped and `last_mut`, not indexed: no bounds check (and no panic path) is
+                // linked into flight builds.
                 let mut acc = R::ZERO;
-                for (i, [r, f]) in classes.iter().enumerate() {
+                for (([r, f], radius), cum) in
+                    classes.iter().zip(s.radii.iter_mut()).zip(s.cum.iter_mut())
+                {
                     let q = rm / r;
                     acc += f * q * q * q / total;
-                    s.radii[i] = r * scale;
-                    s.cum[i] = acc / s.inv_mean;
+                    *radius = r * scale;
+                    *cum = acc / s.inv_mean;
                 }
-                if s.len > 0 {
-                    s.cum[s.len - 1] = R::ONE;
+                if let Some(last) = s.cum[..s.len.min(MAX_CLASSES)].last_mut() {
+                    *last = R::ONE;
                 }
                 s.kind = Kind::Table;
             }
@@ -380,7 +384,7 @@ impl<R: Real> Sizes<R> {
                     .iter()
                     .position(|&c| u < c)
                     .unwrap_or(n.max(1) - 1);
-                (self.radii[i], i as u8)
+                (self.radii.get(i).copied().unwrap_or(self.base), i as u8)
             }
         }
     }

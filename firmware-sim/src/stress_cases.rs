@@ -50,7 +50,7 @@ pub type Decide<R> = fn(&mut Board<R>, &Pass<R>) -> Result<Decision<R>, Error>;
 pub const MUTATIONS: u32 = 66;
 
 /// The error variants, in the order of [`Tally::errors`].
-pub const ERROR_NAMES: [&str; 7] = [
+pub const ERROR_NAMES: [&str; 8] = [
     "NonFinite",
     "NotPositive",
     "Negative",
@@ -58,6 +58,7 @@ pub const ERROR_NAMES: [&str; 7] = [
     "InvertedBounds",
     "EmptyField",
     "Capacity",
+    "Unsupported",
 ];
 
 /// What a stress case asks for.
@@ -87,7 +88,7 @@ pub struct Tally {
     /// Explicit windows scored.
     pub windows: u32,
     /// Calls that returned each error variant (order of [`ERROR_NAMES`]).
-    pub errors: [u32; 7],
+    pub errors: [u32; 8],
     /// Results that are neither an error nor finite and in range.
     pub violations: u32,
     /// Index of the first violating case (`u32::MAX`: none).
@@ -106,7 +107,7 @@ impl Tally {
             shortcut: 0,
             full: 0,
             windows: 0,
-            errors: [0; 7],
+            errors: [0; 8],
             violations: 0,
             first_violation: u32::MAX,
             digest: 0xcbf2_9ce4_8422_2325,
@@ -136,6 +137,7 @@ impl Tally {
                 needed,
                 capacity,
             } => (6, what, needed, capacity),
+            Error::Unsupported(n) => (7, n, 0, 0),
         };
         if let Some(c) = self.errors.get_mut(tag) {
             *c += 1;

@@ -27,9 +27,12 @@ impl<R: Real, const B: usize> Lanes<R, B> {
         per_lane: bool,
     ) -> usize {
         let (fresh, n) = (lanes.start, lanes.end);
+        // Without the `droplets` feature the evaluator refuses such parcels before a sweep.
+        #[cfg(feature = "droplets")]
         if per_lane {
             return self.sweep_per_lane::<CHUNK>(fresh, n, st, d, max_steps);
         }
+        let _ = per_lane;
         #[cfg(target_arch = "x86_64")]
         match isa {
             VectorIsa::Auto | VectorIsa::Avx512 => {

@@ -290,6 +290,9 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
         // `integrate::stiff`; never the seed's): the mono sweep keeps its code and bits.
         let profile = run.dynamics.wind.profile;
         let per_lane = !run.sizes.is_mono() || stiff(&s.scheme, &run.dynamics.drag, profile);
+        if per_lane && !cfg!(feature = "droplets") {
+            return Err(Error::Unsupported("droplets"));
+        }
         // The grid is built for the largest parcel's hit distance; a smaller parcel tests its own
         // (`beta R_k + R_t`, MODEL.md 10).
         let h = s.beta * run.sizes.range().1 + s.target_radius;
@@ -530,6 +533,10 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
             &run.dynamics.drag,
             run.dynamics.wind.profile,
         );
+        // The same parcels the evaluation refuses without the `droplets` feature.
+        if (is_stiff || !run.sizes.is_mono()) && !cfg!(feature = "droplets") {
+            return Err(Error::Unsupported("droplets"));
+        }
         for _ in 0..self.scenario.max_steps_per_parcel {
             let tau0 = lane.tau;
             match attempt_auto(&run.stepper, &run.dynamics, &mut lane, &mut prev, is_stiff) {

@@ -154,6 +154,7 @@ impl<R: Real, const B: usize> Lanes<R, B> {
     /// path ([`integrate::attempt_auto`]: the exponential step for stiff lanes), then the same
     /// retirement as the mono sweep. A separate path, chosen per evaluation, so that the mono
     /// sweep keeps its code (and its bits and speed); the same bits on every instruction set.
+    #[cfg(feature = "droplets")]
     pub(super) fn sweep_per_lane<const CH: usize>(
         &mut self,
         fresh: usize,

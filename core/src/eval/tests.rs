@@ -455,3 +455,32 @@ fn volume_waste_counts_volume() {
     let v = 4.0 / 3.0 * core::f64::consts::PI * d.radius.powi(3) * o.n_physical as f64;
     assert!((o.spray.released / v - 1.0).abs() < 1e-12);
 }
+
+/// The `droplets` feature (on by default) holds the per-lane path: a log-normal spectrum and a
+/// stiff mono droplet (30 um under the adaptive scheme) are evaluated with it and refused with
+/// `Error::Unsupported("droplets")` without it (the firmware's build; run with
+/// `cargo test -p cropdust-core --no-default-features --lib droplets_feature`), in the batch
+/// evaluation and the single-parcel trace alike; the seed's parcels never need it.
+#[test]
+fn droplets_feature_gates_the_per_lane_path() {
+    let mut s = stream(7);
+    let d = random_design(&mut s).cast::<f32>();
+    let mut spectrum = lognormal_seed::<f32>(1.5);
+    spectrum.parcel_budget = Some(64);
+    let mut mono = Scenario::<f32>::seed();
+    mono.parcel_budget = Some(64);
+    let droplet = Design { radius: 30e-6, ..d };
+    for (scen, design) in [(spectrum, d), (mono, droplet)] {
+        let mut ev = SeedEvaluator::<f32>::new(&scen).unwrap();
+        let out = ev.evaluate(&design, &mut NoSink);
+        let one = ev.trace(&design, 0, |_, _| {});
+        if cfg!(feature = "droplets") {
+            assert!(out.is_ok() && one.is_ok(), "{out:?} {one:?}");
+        } else {
+            assert_eq!(out.err(), Some(Error::Unsupported("droplets")));
+            assert_eq!(one.err(), Some(Error::Unsupported("droplets")));
+        }
+    }
+    let mut ev = SeedEvaluator::<f32>::new(&Scenario::seed()).unwrap();
+    assert!(ev.evaluate(&d, &mut NoSink).is_ok());
+}

@@ -8,7 +8,7 @@
 //! some case here.
 
 use cropdust_core::release::MAX_PARCELS;
-use cropdust_core::scenario::{Horizon, NVARS, Noise, Nozzles, Scheme, seed_bounds};
+use cropdust_core::scenario::{Geometry, Horizon, NVARS, Noise, Nozzles, Scheme, seed_bounds};
 use cropdust_core::{Design, Error, Evaluator, ParcelRecord, Scenario, VAR_NAMES};
 use proptest::prelude::*;
 
@@ -71,7 +71,7 @@ fn scenario() -> impl Strategy<Value = Scenario<f64>> {
                 } else {
                     Noise::Isotropic
                 };
-                s.nozzles = if all { Nozzles::All } else { Nozzles::Centre };
+                s.geometry = Geometry::seed(if all { Nozzles::All } else { Nozzles::Centre });
                 s.coordinated = coordinated;
                 s.wind.constant = [wind, -wind / 2.0, 0.0];
                 // Bounded work per case: at most `budget` computational parcels.

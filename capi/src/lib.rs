@@ -31,14 +31,15 @@ use core::mem::{align_of, size_of};
 use core::ptr::{self, addr_of, addr_of_mut};
 
 use cropdust_core::Error;
-use cropdust_core::scenario::Nozzles;
+use cropdust_core::aircraft::{MAX_NOZZLES, MAX_SHARE_CYCLE};
+use cropdust_core::scenario::{Geometry, Nozzle, Nozzles};
 use cropdust_core::timing::{
     FlightState, Method, ONBOARD_BUDGET, ONBOARD_FAN, Onboard, Pass, Plan, Search, Valve, work,
 };
 
 /// Version of this interface (the structs, the statuses and the functions). It changes whenever
 /// any of them changes; compare it with [`cropdust_abi_version`] at start-up.
-pub const CROPDUST_ABI_VERSION: u32 = 1;
+pub const CROPDUST_ABI_VERSION: u32 = 2;
 
 /// Bytes the caller provides for the workspace (at least the planner's real size on every
 /// target: a compile-time assertion checks it).
@@ -52,6 +53,9 @@ pub const CROPDUST_MAX_PARCELS: u32 = 96;
 
 /// Largest number of explicit targets.
 pub const CROPDUST_MAX_TARGETS: u32 = 1024;
+
+/// Largest number of nozzles of [`CropdustConfig::nozzle_list`] (the core's geometry capacity).
+pub const CROPDUST_MAX_NOZZLES: u32 = 8;
 
 /// Bytes of [`CropdustErrorInfo::what`], the terminating NUL included.
 pub const CROPDUST_WHAT_LEN: usize = 40;
@@ -69,6 +73,7 @@ const _: () = {
     assert!(CROPDUST_MAX_PARCELS as usize == ONBOARD_FAN);
     assert!(CROPDUST_MAX_PARCELS == ONBOARD_BUDGET);
     assert!(CROPDUST_MAX_TARGETS as usize == 32 * 32);
+    assert!(CROPDUST_MAX_NOZZLES as usize == MAX_NOZZLES);
     assert!(size_of::<CropdustTarget>() == size_of::<[f32; 2]>());
     assert!(align_of::<CropdustTarget>() == align_of::<[f32; 2]>());
 };
@@ -127,7 +132,8 @@ pub enum CropdustMethod {
     Full = 1,
 }
 
-/// Values of [`CropdustConfig::nozzles`].
+/// Values of [`CropdustConfig::nozzles`]: which of the seed aircraft's three nozzles spray
+/// (when no [`CropdustConfig::nozzle_list`] is given).
 #[repr(u32)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CropdustNozzles {
@@ -135,6 +141,23 @@ pub enum CropdustNozzles {
     Centre = 0,
     /// All three nozzles share the flow.
     All = 1,
+}
+
+/// One nozzle of the aircraft's geometry (MODEL.md 2, 3): offsets from the aircraft's centre
+/// in the body frame (x right, y forward along the nose, z up; metres). Parcels leave the tip
+/// along `unit(tip - root)`, turned with the body.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CropdustNozzle {
+    /// Root offset (right, forward, up), m; each component within 1000 m.
+    pub root: [f32; 3],
+    /// Tip offset (right, forward, up), m: at least 1 mm from the root.
+    pub tip: [f32; 3],
+    /// 1: the nozzle sprays; 0: it does not (at least one must).
+    pub spray: u32,
+    /// Share of the flow in integer parts (1 to 256; the spraying nozzles' shares sum to at
+    /// most 256): nozzle `i` releases `share_i` of every `sum(share)` parcels.
+    pub share: u32,
 }
 
 /// Physical constants (MODEL.md 1).
@@ -208,7 +231,8 @@ pub struct CropdustConfig {
     pub target_radius: f32,
     /// Parcel budget `M`: computational parcels per evaluation, 1 to [`CROPDUST_MAX_PARCELS`].
     pub parcel_budget: u32,
-    /// Which nozzles spray: a [`CropdustNozzles`] value.
+    /// Which of the seed aircraft's nozzles spray: a [`CropdustNozzles`] value (checked, and
+    /// used when `nozzle_list` is NULL).
     pub nozzles: u32,
     /// 1: the centre velocity turns with the body (MODEL.md 2's `coordinated` motion: what a
     /// flight stack's ground velocity and yaw rate describe); 0: the seed's constant velocity.
@@ -221,6 +245,12 @@ pub struct CropdustConfig {
     pub targets: *const CropdustTarget,
     /// Number of `targets`, at most [`CROPDUST_MAX_TARGETS`].
     pub target_count: u32,
+    /// The aircraft's own nozzles (`nozzle_count` of them, a boom of a drone or a duster), or
+    /// NULL with `nozzle_count` 0 for the seed aircraft's three chosen by `nozzles`. Read during
+    /// [`cropdust_init`] only.
+    pub nozzle_list: *const CropdustNozzle,
+    /// Number of `nozzle_list`, 1 to [`CROPDUST_MAX_NOZZLES`] (0 with NULL).
+    pub nozzle_count: u32,
 }
 
 /// The flight stack's state at a timestamp (MODEL.md 11), as PX4 and MAVLink give it.
@@ -662,11 +692,14 @@ fn base_pass(c: &CropdustConfig) -> Result<Pass<f32>, Failure> {
     }
     // 0 is the core's `OutOfRange("parcel_budget")`.
     p.scenario.parcel_budget = Some(c.parcel_budget);
-    p.scenario.nozzles = match c.nozzles {
+    p.scenario.geometry = Geometry::seed(match c.nozzles {
         0 => Nozzles::Centre,
         1 => Nozzles::All,
         _ => return Err(Failure::Core(Error::OutOfRange("nozzles"))),
-    };
+    });
+    if let Some(g) = nozzle_geometry(c)? {
+        p.scenario.geometry = g;
+    }
     p.scenario.coordinated = match c.coordinated {
         0 => false,
         1 => true,
@@ -675,6 +708,58 @@ fn base_pass(c: &CropdustConfig) -> Result<Pass<f32>, Failure> {
     p.search.seed = c.ga_seed;
     p.validate(GENES)?;
     Ok(p)
+}
+
+/// The geometry of the config's `nozzle_list` (no body points: C callers draw nothing), or
+/// `None` for the seed aircraft's. The values are checked by the scenario's validation.
+fn nozzle_geometry(c: &CropdustConfig) -> Result<Option<Geometry<f32>>, Failure> {
+    let (list, n) = (c.nozzle_list, c.nozzle_count);
+    if list.is_null() {
+        return match n {
+            0 => Ok(None),
+            _ => Err(api(CropdustStatus::NullPointer, "nozzle_list")),
+        };
+    }
+    if n == 0 {
+        return Err(Failure::Core(Error::OutOfRange("aircraft.nozzle")));
+    }
+    if !list.addr().is_multiple_of(align_of::<CropdustNozzle>()) {
+        return Err(api(CropdustStatus::ArgumentMisaligned, "nozzle_list"));
+    }
+    if n > CROPDUST_MAX_NOZZLES {
+        return Err(Failure::Core(Error::Capacity {
+            what: "nozzles",
+            needed: n,
+            capacity: CROPDUST_MAX_NOZZLES,
+        }));
+    }
+    let mut nozzles = [Nozzle::<f32>::default(); MAX_NOZZLES];
+    for (i, z) in nozzles.iter_mut().enumerate().take(n as usize) {
+        // SAFETY: not NULL, aligned, `i < n <= CROPDUST_MAX_NOZZLES` elements the caller
+        // provides (plain data: every bit pattern valid).
+        let cz = unsafe { list.add(i).read() };
+        let spray = match cz.spray {
+            0 => false,
+            1 => true,
+            _ => return Err(Failure::Core(Error::OutOfRange("aircraft.nozzle.spray"))),
+        };
+        if cz.share > MAX_SHARE_CYCLE {
+            return Err(Failure::Core(Error::Capacity {
+                what: "nozzle shares",
+                needed: cz.share,
+                capacity: MAX_SHARE_CYCLE,
+            }));
+        }
+        *z = Nozzle {
+            root: cz.root,
+            tip: cz.tip,
+            spray,
+            // At most 256 (checked above): fits.
+            share: cz.share as u16,
+        };
+    }
+    let g = Geometry::new(&[], &[], &nozzles[..(n as usize).min(MAX_NOZZLES)])?;
+    Ok(Some(g))
 }
 
 /// Initialises the workspace fields in place (the planner is filled where it lies: no copy of
@@ -776,7 +861,8 @@ pub extern "C" fn cropdust_status_name(status: c_int) -> *const c_char {
 
 /// Fills `*config` with the firmware's built-in pass: the seed scenario's physics, field
 /// (NULL targets) and splatter, `R = 0.1` m, `A = 0.25`, `zeta = 35` m^3/s, `v_drop = 250`
-/// m/s, an ideal valve, `T = 2.5` s, budget 96, the centre nozzle, coordinated motion, GA seed 1.
+/// m/s, an ideal valve, `T = 2.5` s, budget 96, the seed aircraft's centre nozzle (no
+/// `nozzle_list`), coordinated motion, GA seed 1.
 ///
 /// # Safety
 /// `config` is NULL or points to room for a [`CropdustConfig`].
@@ -810,6 +896,8 @@ pub unsafe extern "C" fn cropdust_default_config(config: *mut CropdustConfig) ->
         ga_seed: p.search.seed,
         targets: ptr::null(),
         target_count: 0,
+        nozzle_list: ptr::null(),
+        nozzle_count: 0,
     };
     match put(config, c, "config") {
         Ok(()) => CropdustStatus::Ok,

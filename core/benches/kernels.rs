@@ -150,7 +150,7 @@ fn bench_release(c: &mut Criterion) {
     println!(
         "release: best seed design, {total} parcels, {:?} noise, {:?} nozzles, coordinated {}, ISA {}",
         scen.noise,
-        scen.nozzles,
+        scen.geometry.seed_preset(),
         scen.coordinated,
         VectorIsa::Auto.effective().name()
     );
@@ -162,7 +162,7 @@ fn bench_release(c: &mut Criterion) {
             let mut acc = 0.0_f32;
             for j in 0..total {
                 let xi = noise_direction(&mut s, scen.noise);
-                let r = release(&kin, black_box(&d), scen.nozzles, j, count.time(j), xi);
+                let r = release(&kin, black_box(&d), &scen.geometry, j, count.time(j), xi);
                 acc += r.vel[2];
             }
             acc
@@ -184,7 +184,7 @@ fn bench_release(c: &mut Criterion) {
                 isa,
                 kin,
                 d,
-                scen.nozzles,
+                &scen.geometry,
                 scen.noise,
                 &mut s,
                 count,

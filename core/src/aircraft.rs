@@ -10,11 +10,13 @@
 //! `coordinated`, the centre velocity turns with the body, `v_c(t) = Rot(omega t) v_c(0)`, and
 //! the centre's position is its exact integral.
 
+use crate::error::{Error, finite};
 use crate::real::{Real, k};
-use crate::scenario::Design;
+use crate::scenario::{Design, Nozzles};
 
-/// The body's 13 points relative to the centre, m (MODEL.md 2, seed `Plane.m`). Index `i` is
-/// MODEL.md's point `i + 1`.
+/// The seed aircraft's 13 points relative to the centre, m (MODEL.md 2, seed `Plane.m`). Index
+/// `i` is MODEL.md's point `i + 1`. [`Geometry::seed`] builds the default geometry from it:
+/// points 1-7 are the body, 8-13 the three nozzles' roots and tips.
 pub const BODY: [[f32; 3]; 13] = [
     [0.0, 15.0, 0.0],   // 1 cockpit
     [-20.0, 5.0, 0.0],  // 2 left wingtip
@@ -31,8 +33,418 @@ pub const BODY: [[f32; 3]; 13] = [
     [20.0, 5.0, -2.0],  // 13 right nozzle tip
 ];
 
-/// Indices into [`BODY`] of the nozzle tips: left, centre, right.
+/// Indices into [`BODY`] of the seed's nozzle tips: left, centre, right.
 pub const NOZZLE_TIPS: [usize; 3] = [8, 10, 12];
+
+/// The seed drawing's lines between its body points (0-based into points 1-7 of [`BODY`]):
+/// fuselage, wing, the two leading edges, tail plane and fin.
+pub const SEED_LINES: [[u8; 2]; 7] = [[0, 3], [1, 2], [0, 1], [0, 2], [4, 5], [3, 6], [3, 4]];
+
+/// Largest number of body points of a [`Geometry`].
+pub const MAX_BODY: usize = 12;
+
+/// Largest number of drawing lines of a [`Geometry`].
+pub const MAX_LINES: usize = 16;
+
+/// Largest number of nozzles of a [`Geometry`] (a power of two: lane code indexes the nozzle
+/// table with a mask, so no index can be out of bounds).
+pub const MAX_NOZZLES: usize = 8;
+
+/// Largest sum of the spraying nozzles' shares: the length of the assignment cycle
+/// ([`Assignment`]).
+pub const MAX_SHARE_CYCLE: u32 = 256;
+
+/// Largest magnitude of an offset component, m: the geometry of any aircraft fits, and the
+/// squares of nozzle vectors stay far from overflow in every precision.
+pub const MAX_OFFSET: f32 = 1000.0;
+
+/// Shortest nozzle, m (root to tip): its direction `unit(tip - root)` must be well defined.
+pub const MIN_NOZZLE_LENGTH: f32 = 1.0e-3;
+
+/// One nozzle of the sprayer (MODEL.md 2, 3): root and tip offsets from the centre in the body
+/// frame at time 0 (x right, y along the nose, z up; m), whether it sprays, and its share of
+/// the flow.
+///
+/// Parcels leave the tip with the tip's velocity plus `v_drop unit(n0 + A xi)`, where `n0` is
+/// the nozzle's own direction `unit(tip - root)` turned with the body.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Nozzle<R> {
+    /// Root offset, m.
+    pub root: [R; 3],
+    /// Tip offset, m: parcels are released here.
+    pub tip: [R; 3],
+    /// Whether the nozzle sprays.
+    pub spray: bool,
+    /// Share of the flow, in parts (a positive integer): among the spraying nozzles, nozzle `j`
+    /// releases `share_j` of every `sum(share)` parcels ([`Assignment`]). Ignored when it does
+    /// not spray (but still checked).
+    pub share: u16,
+}
+
+impl<R: Real> Nozzle<R> {
+    /// Checks the nozzle: offsets finite and within [`MAX_OFFSET`] (`NonFinite` /
+    /// `OutOfRange("aircraft.nozzle.root")` or `.tip`), root and tip at least
+    /// [`MIN_NOZZLE_LENGTH`] apart (`OutOfRange("aircraft.nozzle.tip")`: coincident root and
+    /// tip give no direction), share above 0 (`NotPositive("aircraft.nozzle.share")`).
+    pub fn validate(&self) -> Result<(), Error> {
+        offset(self.root, "aircraft.nozzle.root")?;
+        offset(self.tip, "aircraft.nozzle.tip")?;
+        let d = sub(self.tip, self.root);
+        let min = R::lit(MIN_NOZZLE_LENGTH, MIN_NOZZLE_LENGTH as f64);
+        if !(dot(d, d) >= min * min) {
+            return Err(Error::OutOfRange("aircraft.nozzle.tip"));
+        }
+        if self.share == 0 {
+            return Err(Error::NotPositive("aircraft.nozzle.share"));
+        }
+        Ok(())
+    }
+
+    /// The unit direction `unit(tip - root)` at time 0 (exact for axis-aligned nozzles: the
+    /// seed's `(0, 0, -1)`). Assumes a validated nozzle.
+    #[inline]
+    pub fn direction(&self) -> [R; 3] {
+        let d = sub(self.tip, self.root);
+        let n = dot(d, d).sqrt();
+        if n > R::ZERO {
+            d.map(|c| c / n)
+        } else {
+            [R::ZERO, R::ZERO, -R::ONE]
+        }
+    }
+
+    /// The same nozzle in another precision (through `f64`).
+    pub fn cast<S: Real>(&self) -> Nozzle<S> {
+        let c = |x: R| S::from_f64(x.to_f64());
+        Nozzle {
+            root: self.root.map(c),
+            tip: self.tip.map(c),
+            spray: self.spray,
+            share: self.share,
+        }
+    }
+}
+
+/// Checks one offset: finite and within [`MAX_OFFSET`] per component.
+fn offset<R: Real>(p: [R; 3], name: &'static str) -> Result<(), Error> {
+    let max = R::lit(MAX_OFFSET, MAX_OFFSET as f64);
+    for c in p {
+        finite(c, name)?;
+        if c.abs() > max {
+            return Err(Error::OutOfRange(name));
+        }
+    }
+    Ok(())
+}
+
+/// `a - b`.
+#[inline(always)]
+fn sub<R: Real>(a: [R; 3], b: [R; 3]) -> [R; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+/// The aircraft's geometry, part of the scenario (MODEL.md 2): body points (drawn in plots,
+/// with lines between them), and the nozzles (root, tip, which spray, the share of the flow).
+/// Fixed capacity ([`MAX_BODY`], [`MAX_LINES`], [`MAX_NOZZLES`]) so a scenario stays `Copy`
+/// plain data without heap; [`Geometry::new`] refuses more with [`Error::Capacity`]. The
+/// physics uses only the nozzles: the body is for pictures.
+///
+/// Offsets are from the centre, in the body frame at time 0 (x right, y along the nose, z up;
+/// m); they turn with the body (MODEL.md 2).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Geometry<R> {
+    body_len: u8,
+    lines_len: u8,
+    nozzles_len: u8,
+    body: [[R; 3]; MAX_BODY],
+    lines: [[u8; 2]; MAX_LINES],
+    nozzles: [Nozzle<R>; MAX_NOZZLES],
+}
+
+impl<R: Real> Geometry<R> {
+    /// A geometry from its body points, drawing lines (pairs of 0-based body indices) and
+    /// nozzles. More than [`MAX_BODY`] points, [`MAX_LINES`] lines or [`MAX_NOZZLES`] nozzles
+    /// is [`Error::Capacity`] (`"body points"`, `"body lines"`, `"nozzles"`); the values are
+    /// checked by [`Geometry::validate`].
+    pub fn new(body: &[[R; 3]], lines: &[[u8; 2]], nozzles: &[Nozzle<R>]) -> Result<Self, Error> {
+        let cap = |what: &'static str, n: usize, capacity: usize| {
+            if n > capacity {
+                Err(Error::Capacity {
+                    what,
+                    needed: n.min(u32::MAX as usize) as u32,
+                    capacity: capacity as u32,
+                })
+            } else {
+                Ok(())
+            }
+        };
+        cap("body points", body.len(), MAX_BODY)?;
+        cap("body lines", lines.len(), MAX_LINES)?;
+        cap("nozzles", nozzles.len(), MAX_NOZZLES)?;
+        let mut g = Geometry {
+            body_len: body.len() as u8,
+            lines_len: lines.len() as u8,
+            nozzles_len: nozzles.len() as u8,
+            body: [[R::ZERO; 3]; MAX_BODY],
+            lines: [[0; 2]; MAX_LINES],
+            nozzles: [Nozzle::default(); MAX_NOZZLES],
+        };
+        g.body.iter_mut().zip(body).for_each(|(d, s)| *d = *s);
+        g.lines.iter_mut().zip(lines).for_each(|(d, s)| *d = *s);
+        g.nozzles.iter_mut().zip(nozzles).for_each(|(d, s)| *d = *s);
+        Ok(g)
+    }
+
+    /// The seed's aircraft (MODEL.md 2): body points 1-7 with [`SEED_LINES`], and the left,
+    /// centre and right nozzles (points 8-13, each 2 m long, pointing down), sharing the flow
+    /// equally; `nozzles` says which spray (the centre only, the seed script, or all three).
+    pub fn seed(nozzles: Nozzles) -> Self {
+        let p = |i: usize| BODY[i].map(|c| R::lit(c, c as f64));
+        let nozzle = |root: usize, spray: bool| Nozzle {
+            root: p(root),
+            tip: p(root + 1),
+            spray,
+            share: 1,
+        };
+        let all = matches!(nozzles, Nozzles::All);
+        let mut g = Geometry {
+            body_len: 7,
+            lines_len: SEED_LINES.len() as u8,
+            nozzles_len: 3,
+            body: [[R::ZERO; 3]; MAX_BODY],
+            lines: [[0; 2]; MAX_LINES],
+            nozzles: [Nozzle::default(); MAX_NOZZLES],
+        };
+        for i in 0..7 {
+            g.body[i] = p(i);
+        }
+        g.lines[..SEED_LINES.len()].copy_from_slice(&SEED_LINES);
+        g.nozzles[0] = nozzle(7, all);
+        g.nozzles[1] = nozzle(9, true);
+        g.nozzles[2] = nozzle(11, all);
+        g
+    }
+
+    /// Which of the seed's presets this is, if it is one: the seed's aircraft with the centre
+    /// nozzle only or all three spraying (what the older `nozzles` option describes).
+    pub fn seed_preset(&self) -> Option<Nozzles> {
+        [Nozzles::Centre, Nozzles::All]
+            .into_iter()
+            .find(|n| *self == Geometry::seed(*n))
+    }
+
+    /// The body points, m.
+    pub fn body(&self) -> &[[R; 3]] {
+        &self.body[..(self.body_len as usize).min(MAX_BODY)]
+    }
+
+    /// The drawing lines: pairs of 0-based indices into [`Geometry::body`].
+    pub fn lines(&self) -> &[[u8; 2]] {
+        &self.lines[..(self.lines_len as usize).min(MAX_LINES)]
+    }
+
+    /// The nozzles; a parcel's `nozzle` number is an index into this list.
+    pub fn nozzles(&self) -> &[Nozzle<R>] {
+        &self.nozzles[..(self.nozzles_len as usize).min(MAX_NOZZLES)]
+    }
+
+    /// Nozzle `j` as stored (any `j`: masked into the table, so never out of bounds; beyond
+    /// the count it is a default nozzle).
+    #[inline(always)]
+    fn nozzle_masked(&self, j: u8) -> &Nozzle<R> {
+        &self.nozzles[j as usize & (MAX_NOZZLES - 1)]
+    }
+
+    /// Checks the geometry: body points finite and within [`MAX_OFFSET`]
+    /// (`"aircraft.body"`); lines between existing points (`OutOfRange("aircraft.lines")`); at
+    /// least one nozzle (`OutOfRange("aircraft.nozzle")`), each valid ([`Nozzle::validate`]);
+    /// at least one spraying (`OutOfRange("aircraft.nozzle.spray")`); the spraying nozzles'
+    /// shares summing to at most [`MAX_SHARE_CYCLE`] (`Capacity("nozzle shares")`).
+    pub fn validate(&self) -> Result<(), Error> {
+        for p in self.body() {
+            offset(*p, "aircraft.body")?;
+        }
+        let n = self.body().len();
+        if self
+            .lines()
+            .iter()
+            .any(|l| l[0] as usize >= n || l[1] as usize >= n)
+        {
+            return Err(Error::OutOfRange("aircraft.lines"));
+        }
+        if self.nozzles().is_empty() {
+            return Err(Error::OutOfRange("aircraft.nozzle"));
+        }
+        for z in self.nozzles() {
+            z.validate()?;
+        }
+        if !self.nozzles().iter().any(|z| z.spray) {
+            return Err(Error::OutOfRange("aircraft.nozzle.spray"));
+        }
+        let total: u32 = self
+            .nozzles()
+            .iter()
+            .filter(|z| z.spray)
+            .map(|z| u32::from(z.share))
+            .sum();
+        if total > MAX_SHARE_CYCLE {
+            return Err(Error::Capacity {
+                what: "nozzle shares",
+                needed: total,
+                capacity: MAX_SHARE_CYCLE,
+            });
+        }
+        Ok(())
+    }
+
+    /// How parcels are assigned to the spraying nozzles.
+    pub fn assignment(&self) -> Assignment {
+        let mut a = Assignment {
+            spray: [0; MAX_NOZZLES],
+            weight: [0; MAX_NOZZLES],
+            len: 0,
+            total: 0,
+            equal: true,
+        };
+        for (j, z) in self.nozzles().iter().enumerate() {
+            if z.spray && a.len < MAX_NOZZLES {
+                a.spray[a.len] = j as u8;
+                a.weight[a.len] = z.share.max(1);
+                a.total += u32::from(z.share.max(1));
+                a.equal &= z.share == a.weight[0];
+                a.len += 1;
+            }
+        }
+        a
+    }
+
+    /// Tip offset and unit direction at time 0 of every nozzle slot (a table indexed by the
+    /// nozzle number; slots beyond the count hold a default nozzle's).
+    #[inline]
+    pub(crate) fn tip_table(&self) -> ([[R; 3]; MAX_NOZZLES], [[R; 3]; MAX_NOZZLES]) {
+        let mut tips = [[R::ZERO; 3]; MAX_NOZZLES];
+        let mut dirs = [[R::ZERO, R::ZERO, -R::ONE]; MAX_NOZZLES];
+        for (j, z) in self.nozzles().iter().enumerate().take(MAX_NOZZLES) {
+            tips[j] = z.tip;
+            dirs[j] = z.direction();
+        }
+        (tips, dirs)
+    }
+
+    /// Tip offset and unit direction of nozzle `j` (any `j`, see [`Geometry::tip_table`]).
+    #[inline]
+    pub fn tip_and_direction(&self, j: u8) -> ([R; 3], [R; 3]) {
+        let z = self.nozzle_masked(j);
+        (z.tip, z.direction())
+    }
+
+    /// The same geometry in another precision (through `f64`).
+    pub fn cast<S: Real>(&self) -> Geometry<S> {
+        let c = |x: R| S::from_f64(x.to_f64());
+        Geometry {
+            body_len: self.body_len,
+            lines_len: self.lines_len,
+            nozzles_len: self.nozzles_len,
+            body: self.body.map(|p| p.map(c)),
+            lines: self.lines,
+            nozzles: self.nozzles.map(|z| z.cast()),
+        }
+    }
+}
+
+/// Which nozzle each computational parcel leaves (MODEL.md 3, deterministic as MODEL.md 7
+/// asks): a function of the parcel's index `j` alone, the same in every precision (integer
+/// arithmetic only).
+///
+/// The rule: the spraying nozzles, in the geometry's order, with integer shares `w_i` summing
+/// to `W`, take parcels by *smooth weighted round robin* over a cycle of `W` parcels: parcel
+/// `j` is the `(j mod W)`-th pick of the sequence that, at each pick, adds `w_i` to every
+/// nozzle's counter, takes the nozzle with the largest counter (the first on a tie) and
+/// subtracts `W` from it. Nozzle `i` gets exactly `w_i` of every `W` consecutive parcels,
+/// spread through the cycle rather than in a run. With equal shares this is the round robin
+/// `j mod n` over the spraying nozzles: the seed's `centre` (every parcel from nozzle 1) and
+/// `all` (parcel `j` from nozzle `j mod 3`) exactly as before.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Assignment {
+    spray: [u8; MAX_NOZZLES],
+    weight: [u16; MAX_NOZZLES],
+    len: usize,
+    total: u32,
+    equal: bool,
+}
+
+impl Assignment {
+    /// The nozzle of computational parcel `j`.
+    #[inline]
+    pub fn nozzle(&self, j: u32) -> u8 {
+        let n = self.len.min(MAX_NOZZLES);
+        if n <= 1 {
+            return self.spray[0];
+        }
+        if self.equal {
+            return self.spray[(j % n as u32) as usize & (MAX_NOZZLES - 1)];
+        }
+        let mut cur = [0i32; MAX_NOZZLES];
+        let mut pick = 0;
+        for _ in 0..=j % self.total.max(1) {
+            pick = self.pick(&mut cur, n);
+        }
+        self.spray[pick & (MAX_NOZZLES - 1)]
+    }
+
+    /// Fills `out[k]` with the nozzle of parcel `first + k` (wrapping), equal to
+    /// [`Assignment::nozzle`] entry by entry, in one pass over the cycle.
+    #[inline]
+    pub fn fill<const N: usize>(&self, first: u32, out: &mut [u8; N]) {
+        let n = self.len.min(MAX_NOZZLES);
+        if n <= 1 || self.equal {
+            for (k, o) in out.iter_mut().enumerate() {
+                *o = self.nozzle(first.wrapping_add(k as u32));
+            }
+            return;
+        }
+        let total = self.total.max(1);
+        let mut cur = [0i32; MAX_NOZZLES];
+        let mut m = first % total;
+        for _ in 0..m {
+            self.pick(&mut cur, n);
+        }
+        for (k, o) in out.iter_mut().enumerate() {
+            let j = first.wrapping_add(k as u32);
+            if j % total != m {
+                // Wrapped past u32::MAX (beyond any schedule): restart the cycle there.
+                cur = [0; MAX_NOZZLES];
+                for _ in 0..j % total {
+                    self.pick(&mut cur, n);
+                }
+                m = j % total;
+            }
+            *o = self.spray[self.pick(&mut cur, n) & (MAX_NOZZLES - 1)];
+            m = (m + 1) % total;
+            if m == 0 {
+                cur = [0; MAX_NOZZLES];
+            }
+        }
+    }
+
+    /// One pick of the smooth weighted round robin over the first `n` spraying nozzles.
+    #[inline]
+    fn pick(&self, cur: &mut [i32; MAX_NOZZLES], n: usize) -> usize {
+        let (mut best, mut top) = (0, i32::MIN);
+        for (i, (c, w)) in cur.iter_mut().zip(&self.weight).enumerate().take(n) {
+            *c += i32::from(*w);
+            if *c > top {
+                (best, top) = (i, *c);
+            }
+        }
+        if let Some(c) = cur.get_mut(best) {
+            *c -= self.total as i32;
+        }
+        best & (MAX_NOZZLES - 1)
+    }
+}
 
 /// Cross product.
 #[inline(always)]
@@ -68,7 +480,7 @@ fn integral_exact<R: Real>(th: R, sn: R, cs: R) -> (R, R) {
     ((R::ONE - cs) / th, R::ONE - sn / th)
 }
 
-/// A body offset as type `R`.
+/// Point `i` of the seed aircraft's table [`BODY`] as type `R` (`i` taken modulo 13).
 pub fn body_point<R: Real>(i: usize) -> [R; 3] {
     let p = BODY[i % 13];
     // The table's values are small integers: exact in both precisions.
@@ -193,34 +605,35 @@ impl<R: Real> Kinematics<R> {
         }
     }
 
-    /// Position of body point `i` (0-based; MODEL.md's point `i + 1`) at time `t`.
-    pub fn point(&self, i: usize, t: R) -> [R; 3] {
+    /// Position at time `t` of the body point with offset `offset` from the centre at time 0
+    /// (a [`Geometry`] point or nozzle end).
+    pub fn point(&self, offset: [R; 3], t: R) -> [R; 3] {
         let c = self.centre(t);
-        let o = self.rotate(t, body_point(i));
+        let o = self.rotate(t, offset);
         [c[0] + o[0], c[1] + o[1], c[2] + o[2]]
     }
 
-    /// Velocity of body point `i` at time `t`: `v_c + omega x r_cp`.
-    pub fn point_velocity(&self, i: usize, t: R) -> [R; 3] {
+    /// Velocity at time `t` of the body point with offset `offset`: `v_c + omega x r_cp`.
+    pub fn point_velocity(&self, offset: [R; 3], t: R) -> [R; 3] {
         let vc = self.centre_velocity(t);
-        let w = cross(self.omega, self.rotate(t, body_point(i)));
+        let w = cross(self.omega, self.rotate(t, offset));
         [vc[0] + w[0], vc[1] + w[1], vc[2] + w[2]]
     }
 
-    /// Unit nozzle direction `n0(t) = unit(tip - root) = Rot(omega t) (0, 0, -1)` (all three
-    /// nozzles point the same way).
-    pub fn nozzle_dir(&self, t: R) -> [R; 3] {
-        self.rotate(t, [R::ZERO, R::ZERO, -R::ONE])
+    /// Unit nozzle direction `n0(t) = unit(tip - root)(t) = Rot(omega t) dir` of a nozzle whose
+    /// direction at time 0 is `dir` ([`Nozzle::direction`]).
+    pub fn nozzle_dir(&self, dir: [R; 3], t: R) -> [R; 3] {
+        self.rotate(t, dir)
     }
 
-    /// `(nozzle_dir(t), point(i, t), point_velocity(i, t))`, the same values computed with one
-    /// sine and cosine of the rotation angle instead of one per rotation.
-    pub fn release_state(&self, i: usize, t: R) -> ([R; 3], [R; 3], [R; 3]) {
+    /// `(nozzle_dir(dir, t), point(offset, t), point_velocity(offset, t))`, the same values
+    /// computed with one sine and cosine of the rotation angle instead of one per rotation.
+    pub fn release_state(&self, offset: [R; 3], dir: [R; 3], t: R) -> ([R; 3], [R; 3], [R; 3]) {
         let ang = self.angle(t);
         let (_, s, c) = ang;
         let rot = |v: [R; 3]| self.rotate_sc(s, c, v);
-        let n0 = rot([R::ZERO, R::ZERO, -R::ONE]);
-        let o = rot(body_point(i));
+        let n0 = rot(dir);
+        let o = rot(offset);
         let cp = self.centre_at(t, ang);
         let vc = if self.coordinated {
             rot(self.v0)
@@ -236,8 +649,9 @@ impl<R: Real> Kinematics<R> {
     }
 
     /// [`Kinematics::release_state`] for `N` lanes at once, in structure-of-arrays form: lane
-    /// `k` of `n0`, `pos` and `vel` gets, bit for bit, `release_state(i, t[k])` for the body
-    /// point `i` whose offset [`body_point`]`(i)` is `(body[0][k], body[1][k], body[2][k])`
+    /// `k` of `n0`, `pos` and `vel` gets, bit for bit, `release_state(offset, dir, t[k])` for
+    /// the offset `(body[0][k], body[1][k], body[2][k])` and the direction
+    /// `(dirs[0][k], dirs[1][k], dirs[2][k])`
     /// (test `release_states_equal_release_state`; also for NaN, infinite or huge `t` and
     /// `omega`, where a NaN result is NaN exactly where the scalar one is, its sign and payload
     /// unspecified as in Rust).
@@ -252,6 +666,7 @@ impl<R: Real> Kinematics<R> {
     pub fn release_states<const N: usize>(
         &self,
         body: &[[R; N]; 3],
+        dirs: &[[R; N]; 3],
         t: &[R; N],
         n0: &mut [[R; N]; 3],
         pos: &mut [[R; N]; 3],
@@ -263,12 +678,18 @@ impl<R: Real> Kinematics<R> {
         let still = self.rate <= R::ZERO;
         let integral = self.coordinated && self.rate > R::ZERO;
         match (!still, self.coordinated, integral) {
-            (false, _, _) => self.release_lanes::<N, false, false, false>(body, t, n0, pos, vel),
-            (true, false, _) => self.release_lanes::<N, true, false, false>(body, t, n0, pos, vel),
-            (true, true, false) => {
-                self.release_lanes::<N, true, true, false>(body, t, n0, pos, vel)
+            (false, _, _) => {
+                self.release_lanes::<N, false, false, false>(body, dirs, t, n0, pos, vel)
             }
-            (true, true, true) => self.release_lanes::<N, true, true, true>(body, t, n0, pos, vel),
+            (true, false, _) => {
+                self.release_lanes::<N, true, false, false>(body, dirs, t, n0, pos, vel)
+            }
+            (true, true, false) => {
+                self.release_lanes::<N, true, true, false>(body, dirs, t, n0, pos, vel)
+            }
+            (true, true, true) => {
+                self.release_lanes::<N, true, true, true>(body, dirs, t, n0, pos, vel)
+            }
         }
     }
 
@@ -278,6 +699,7 @@ impl<R: Real> Kinematics<R> {
     fn release_lanes<const N: usize, const ROT: bool, const CVC: bool, const INT: bool>(
         &self,
         body: &[[R; N]; 3],
+        dirs: &[[R; N]; 3],
         t: &[R; N],
         n0: &mut [[R; N]; 3],
         pos: &mut [[R; N]; 3],
@@ -294,10 +716,9 @@ impl<R: Real> Kinematics<R> {
         // Loop invariants of `centre_at`'s integral (the same values it computes per call).
         let kv0 = cross(self.axis, self.v0);
         let kkv0 = cross(self.axis, kv0);
-        let down = [R::ZERO, R::ZERO, -R::ONE];
         for k in 0..N {
             let (s, c, tk) = (sn[k], cs[k], t[k]);
-            let nd = self.rotate_if::<ROT>(s, c, down);
+            let nd = self.rotate_if::<ROT>(s, c, [dirs[0][k], dirs[1][k], dirs[2][k]]);
             let o = self.rotate_if::<ROT>(s, c, [body[0][k], body[1][k], body[2][k]]);
             let cp: [R; 3] = if INT {
                 let thk = th[k];
@@ -362,9 +783,27 @@ mod tests {
                     for j in 0..50 {
                         let t = R::from_f64(0.137 * j as f64 + 0.01 * k as f64);
                         for i in NOZZLE_TIPS {
-                            let want =
-                                (kin.nozzle_dir(t), kin.point(i, t), kin.point_velocity(i, t));
-                            assert_eq!(kin.release_state(i, t), want);
+                            let (o, dir) = (body_point(i), [R::ZERO, R::ZERO, -R::ONE]);
+                            let want = (
+                                kin.nozzle_dir(dir, t),
+                                kin.point(o, t),
+                                kin.point_velocity(o, t),
+                            );
+                            assert_eq!(kin.release_state(o, dir, t), want);
+                            // A slanted nozzle of a drone boom.
+                            let dir = Nozzle {
+                                root: [R::ZERO; 3],
+                                tip: [R::from_f64(0.3), R::from_f64(-0.2), -R::ONE],
+                                spray: true,
+                                share: 1,
+                            }
+                            .direction();
+                            let want = (
+                                kin.nozzle_dir(dir, t),
+                                kin.point(o, t),
+                                kin.point_velocity(o, t),
+                            );
+                            assert_eq!(kin.release_state(o, dir, t), want);
                         }
                     }
                 }
@@ -405,11 +844,28 @@ mod tests {
                     let tips: [usize; 16] = core::array::from_fn(|j| NOZZLE_TIPS[j % 3]);
                     let body: [[R; 16]; 3] =
                         core::array::from_fn(|c| core::array::from_fn(|j| body_point(tips[j])[c]));
+                    // Directions: down, and a slanted one on every other lane.
+                    let dir = |j: usize| {
+                        let tip = if j % 2 == 0 {
+                            [R::ZERO, R::ZERO, -R::ONE]
+                        } else {
+                            [R::from_f64(0.5), R::from_f64(0.25), -R::ONE]
+                        };
+                        Nozzle {
+                            root: [R::ZERO; 3],
+                            tip,
+                            spray: true,
+                            share: 1,
+                        }
+                        .direction()
+                    };
+                    let dirs: [[R; 16]; 3] =
+                        core::array::from_fn(|c| core::array::from_fn(|j| dir(j)[c]));
                     let (mut n0, mut pos, mut vel) =
                         ([[R::ZERO; 16]; 3], [[R::ZERO; 16]; 3], [[R::ZERO; 16]; 3]);
-                    kin.release_states(&body, &t, &mut n0, &mut pos, &mut vel);
+                    kin.release_states(&body, &dirs, &t, &mut n0, &mut pos, &mut vel);
                     for j in 0..16 {
-                        let (wn, wp, wv) = kin.release_state(tips[j], t[j]);
+                        let (wn, wp, wv) = kin.release_state(body_point(tips[j]), dir(j), t[j]);
                         let lane = |a: &[[R; 16]; 3]| [a[0][j], a[1][j], a[2][j]].map(&bits);
                         assert_eq!(
                             (lane(&n0), lane(&pos), lane(&vel)),
@@ -443,8 +899,9 @@ mod tests {
         for &t in &[0.0, 0.3, 1.1, 2.5] {
             for i in 0..13 {
                 for j in 0..13 {
-                    let d0 = dist(kin.point(i, 0.0), kin.point(j, 0.0));
-                    let dt = dist(kin.point(i, t), kin.point(j, t));
+                    let (a, b) = (body_point(i), body_point(j));
+                    let d0 = dist(kin.point(a, 0.0), kin.point(b, 0.0));
+                    let dt = dist(kin.point(a, t), kin.point(b, t));
                     assert!((d0 - dt).abs() < 1e-9, "points {i},{j} at t={t}");
                 }
             }
@@ -458,7 +915,7 @@ mod tests {
         let c = kin.centre(1.0);
         assert!((c[1] - (d.r0[1] + d.v_plane)).abs() < 1e-12);
         // Cockpit at (0, 15, 0) turned by 1 rad about z.
-        let p = kin.point(0, 1.0);
+        let p = kin.point(body_point(0), 1.0);
         assert!((p[0] - c[0] + 15.0 * 1.0_f64.sin()).abs() < 1e-12);
         assert!((p[1] - c[1] - 15.0 * 1.0_f64.cos()).abs() < 1e-12);
     }
@@ -471,8 +928,9 @@ mod tests {
                 for &t in &[0.1, 0.9, 2.2] {
                     let h = 1e-6;
                     for i in [0usize, 10, 12] {
-                        let (a, b) = (kin.point(i, t + h), kin.point(i, t - h));
-                        let v = kin.point_velocity(i, t);
+                        let o = body_point(i);
+                        let (a, b) = (kin.point(o, t + h), kin.point(o, t - h));
+                        let v = kin.point_velocity(o, t);
                         for c in 0..3 {
                             let fd = (a[c] - b[c]) / (2.0 * h);
                             assert!((fd - v[c]).abs() < 1e-5, "{coordinated} {omega:?} {i} {c}");
@@ -486,9 +944,192 @@ mod tests {
     #[test]
     fn nozzle_points_down_without_rotation() {
         let kin = Kinematics::new(&design([0.0; 3]), true);
-        assert_eq!(kin.nozzle_dir(1.0), [0.0, 0.0, -1.0]);
-        let tip = kin.point(10, 0.0);
-        let root = kin.point(9, 0.0);
-        assert_eq!(tip[2] - root[2], -2.0);
+        let g = Geometry::<f64>::seed(Nozzles::All);
+        for z in g.nozzles() {
+            assert_eq!(z.direction(), [0.0, 0.0, -1.0]);
+            assert_eq!(kin.nozzle_dir(z.direction(), 1.0), [0.0, 0.0, -1.0]);
+            let (tip, root) = (kin.point(z.tip, 0.0), kin.point(z.root, 0.0));
+            assert_eq!(tip[2] - root[2], -2.0);
+        }
+        // Exactly down in every precision (the seed's bits depend on it).
+        let gf = Geometry::<crate::fixed::Fx>::seed(Nozzles::Centre);
+        let fx = gf.nozzles()[1].direction();
+        assert_eq!(fx.map(|c| c.to_f64()), [0.0, 0.0, -1.0]);
+        let g32 = Geometry::<f32>::seed(Nozzles::Centre);
+        assert_eq!(g32.nozzles()[1].direction(), [0.0, 0.0, -1.0]);
+    }
+
+    #[test]
+    fn seed_geometry_is_the_table() {
+        let g = Geometry::<f64>::seed(Nozzles::Centre);
+        g.validate().unwrap();
+        assert_eq!(g.body().len(), 7);
+        for (i, p) in g.body().iter().enumerate() {
+            assert_eq!(*p, body_point::<f64>(i));
+        }
+        let z = g.nozzles();
+        assert_eq!(z.len(), 3);
+        for (j, n) in z.iter().enumerate() {
+            assert_eq!(n.root, body_point::<f64>(7 + 2 * j));
+            assert_eq!(n.tip, body_point::<f64>(NOZZLE_TIPS[j]));
+            assert_eq!(n.share, 1);
+        }
+        assert_eq!(
+            z.iter().map(|n| n.spray).collect::<Vec<_>>(),
+            [false, true, false]
+        );
+        assert_eq!(g.seed_preset(), Some(Nozzles::Centre));
+        assert_eq!(
+            Geometry::<f64>::seed(Nozzles::All).seed_preset(),
+            Some(Nozzles::All)
+        );
+        assert_eq!(g.cast::<f32>().cast::<f64>(), g);
+    }
+
+    fn nozzle(x: f64, spray: bool, share: u16) -> Nozzle<f64> {
+        Nozzle {
+            root: [x, 0.0, 0.0],
+            tip: [x, 0.0, -0.5],
+            spray,
+            share,
+        }
+    }
+
+    #[test]
+    fn bad_geometries_are_named() {
+        let ok = [nozzle(-1.0, true, 1), nozzle(1.0, true, 1)];
+        let g = |z: &[Nozzle<f64>]| Geometry::new(&[[0.0; 3]], &[], z).unwrap().validate();
+        assert_eq!(g(&ok), Ok(()));
+        assert_eq!(g(&[]), Err(Error::OutOfRange("aircraft.nozzle")));
+        let off = [nozzle(-1.0, false, 1), nozzle(1.0, false, 1)];
+        assert_eq!(g(&off), Err(Error::OutOfRange("aircraft.nozzle.spray")));
+        let mut same = ok;
+        same[1].tip = same[1].root;
+        assert_eq!(g(&same), Err(Error::OutOfRange("aircraft.nozzle.tip")));
+        same[1].tip[2] -= 1e-4;
+        assert_eq!(g(&same), Err(Error::OutOfRange("aircraft.nozzle.tip")));
+        let mut nan = ok;
+        nan[0].root[1] = f64::NAN;
+        assert_eq!(g(&nan), Err(Error::NonFinite("aircraft.nozzle.root")));
+        nan[0].root[1] = 0.0;
+        nan[0].tip[0] = f64::INFINITY;
+        assert_eq!(g(&nan), Err(Error::NonFinite("aircraft.nozzle.tip")));
+        nan[0].tip[0] = 2e3;
+        assert_eq!(g(&nan), Err(Error::OutOfRange("aircraft.nozzle.tip")));
+        let mut zero = ok;
+        zero[0].share = 0;
+        assert_eq!(g(&zero), Err(Error::NotPositive("aircraft.nozzle.share")));
+        // A non-spraying nozzle is still checked.
+        zero[0].spray = false;
+        assert_eq!(g(&zero), Err(Error::NotPositive("aircraft.nozzle.share")));
+        let heavy = [nozzle(-1.0, true, 200), nozzle(1.0, true, 57)];
+        assert_eq!(
+            g(&heavy),
+            Err(Error::Capacity {
+                what: "nozzle shares",
+                needed: 257,
+                capacity: MAX_SHARE_CYCLE
+            })
+        );
+        let body = Geometry::new(&[[0.0, f64::NAN, 0.0]], &[], &ok).unwrap();
+        assert_eq!(body.validate(), Err(Error::NonFinite("aircraft.body")));
+        let lines = Geometry::new(&[[0.0; 3], [1.0; 3]], &[[0, 2]], &ok).unwrap();
+        assert_eq!(lines.validate(), Err(Error::OutOfRange("aircraft.lines")));
+        let cap = |what, needed, capacity| {
+            Err(Error::Capacity {
+                what,
+                needed,
+                capacity,
+            })
+        };
+        assert_eq!(
+            Geometry::new(&[[0.0; 3]; MAX_BODY + 1], &[], &ok),
+            cap("body points", 13, 12)
+        );
+        assert_eq!(
+            Geometry::new(&[[0.0; 3]], &[[0, 0]; MAX_LINES + 1], &ok),
+            cap("body lines", 17, 16)
+        );
+        assert_eq!(
+            Geometry::new(&[], &[], &[ok[0]; MAX_NOZZLES + 1]),
+            cap("nozzles", 9, 8)
+        );
+        assert!(Geometry::new(&[], &[], &[ok[0]; MAX_NOZZLES]).is_ok());
+    }
+
+    /// The smooth weighted round robin by brute force: counters, largest first on a tie.
+    fn swrr(weights: &[(usize, u16)], count: usize) -> Vec<u8> {
+        let total: i32 = weights.iter().map(|w| w.1 as i32).sum();
+        let mut cur = vec![0i32; weights.len()];
+        (0..count)
+            .map(|_| {
+                for (c, w) in cur.iter_mut().zip(weights) {
+                    *c += w.1 as i32;
+                }
+                let best = (0..cur.len()).fold(0, |b, i| if cur[i] > cur[b] { i } else { b });
+                cur[best] -= total;
+                weights[best].0 as u8
+            })
+            .collect()
+    }
+
+    #[test]
+    fn assignment_is_the_documented_rule() {
+        // The seed's options: unchanged.
+        let c = Geometry::<f32>::seed(Nozzles::Centre).assignment();
+        let a = Geometry::<f32>::seed(Nozzles::All).assignment();
+        for j in 0..1000u32 {
+            assert_eq!(c.nozzle(j), 1);
+            assert_eq!(a.nozzle(j), (j % 3) as u8);
+        }
+        let mut s = crate::rng::stream(11);
+        use rand_core::Rng;
+        for case in 0..300 {
+            let n = 1 + (s.next_u32() % 8) as usize;
+            let equal = case % 3 == 0;
+            let zs: Vec<Nozzle<f64>> = (0..n)
+                .map(|i| {
+                    let share = if equal {
+                        3
+                    } else {
+                        1 + (s.next_u32() % 30) as u16
+                    };
+                    nozzle(i as f64, i == 0 || s.next_u32() % 3 != 0, share)
+                })
+                .collect();
+            let g = Geometry::new(&[], &[], &zs).unwrap();
+            if g.validate().is_err() {
+                continue;
+            }
+            let asg = g.assignment();
+            let w: Vec<(usize, u16)> = zs
+                .iter()
+                .enumerate()
+                .filter(|z| z.1.spray)
+                .map(|(i, z)| (i, z.share))
+                .collect();
+            let total: usize = w.iter().map(|w| w.1 as usize).sum();
+            let want = swrr(&w, 3 * total + 5);
+            for (j, &nz) in want.iter().enumerate() {
+                assert_eq!(asg.nozzle(j as u32), nz, "case {case} parcel {j}");
+            }
+            // Each nozzle gets exactly its share of every cycle.
+            for (i, sh) in &w {
+                let got = want[..total].iter().filter(|&&z| z as usize == *i).count();
+                assert_eq!(got, *sh as usize);
+            }
+            // Blocks from any start, across u32::MAX too.
+            for first in [0u32, 1, 7, total as u32, 1000, u32::MAX - 20] {
+                let mut out = [0u8; 40];
+                asg.fill(first, &mut out);
+                for (k, o) in out.iter().enumerate() {
+                    assert_eq!(
+                        *o,
+                        asg.nozzle(first.wrapping_add(k as u32)),
+                        "{case} {first} {k}"
+                    );
+                }
+            }
+        }
     }
 }

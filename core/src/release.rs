@@ -1,11 +1,11 @@
 //! Release: how many parcels, when, from where, in which direction (MODEL.md 3).
 
-use crate::aircraft::{Kinematics, NOZZLE_TIPS, body_point};
+use crate::aircraft::{Geometry, Kinematics, MAX_NOZZLES};
 use crate::error::Error;
 use crate::isa::VectorIsa;
 use crate::real::{Real, k};
 use crate::rng::{Stream, uniform};
-use crate::scenario::{Design, Noise, Nozzles, Scenario};
+use crate::scenario::{Design, Noise, Scenario};
 use crate::spectrum::Sizes;
 use rand_core::Rng;
 
@@ -139,7 +139,8 @@ pub fn noise_direction<R: Real>(s: &mut Stream, noise: Noise) -> [R; 3] {
 pub struct Release<R> {
     /// Computational index.
     pub index: u32,
-    /// Nozzle: 0 left, 1 centre, 2 right.
+    /// Nozzle: an index into the scenario's [`Geometry::nozzles`] (for the seed's aircraft 0
+    /// left, 1 centre, 2 right).
     pub nozzle: u8,
     /// Release time, s.
     pub time: R,
@@ -155,23 +156,21 @@ pub struct Release<R> {
     pub class: u8,
 }
 
-/// The state of computational parcel `index` released at `time`, with noise `xi`:
-/// at the nozzle tip, velocity `v_tip + v_drop unit(n0 + A xi)`.
+/// The state of computational parcel `index` released at `time`, with noise `xi`: from the
+/// tip of its nozzle (the geometry's [`Assignment`](crate::aircraft::Assignment) of `index`),
+/// velocity `v_tip + v_drop unit(n0 + A xi)`, `n0` that nozzle's direction turned with the body.
 pub fn release<R: Real>(
     kin: &Kinematics<R>,
     d: &Design<R>,
-    nozzles: Nozzles,
+    geometry: &Geometry<R>,
     index: u32,
     time: R,
     xi: [R; 3],
 ) -> Release<R> {
-    let nozzle = match nozzles {
-        Nozzles::Centre => 1,
-        Nozzles::All => (index % 3) as u8,
-    };
-    let tip = NOZZLE_TIPS[nozzle as usize];
+    let nozzle = geometry.assignment().nozzle(index);
+    let (tip, dir) = geometry.tip_and_direction(nozzle);
     // One rotation (one sine and cosine) for the nozzle, the tip's position and velocity.
-    let (n0, pos, vt) = kin.release_state(tip, time);
+    let (n0, pos, vt) = kin.release_state(tip, dir, time);
     let raw: [R; 3] = core::array::from_fn(|i| n0[i] + d.amplitude * xi[i]);
     let norm = (raw[0] * raw[0] + raw[1] * raw[1] + raw[2] * raw[2]).sqrt();
     let n = if norm > R::ZERO {
@@ -200,7 +199,7 @@ pub struct ReleaseBlock<R, const N: usize> {
     pub len: usize,
     /// Computational index of each entry.
     pub index: [u32; N],
-    /// Nozzle of each entry: 0 left, 1 centre, 2 right.
+    /// Nozzle of each entry (an index into the scenario's [`Geometry::nozzles`]).
     pub nozzle: [u8; N],
     /// Release time of each entry, s.
     pub time: [R; N],
@@ -265,7 +264,7 @@ impl<R: Real, const N: usize> Default for ReleaseBlock<R, N> {
 /// `out.len` becomes `min(n, N, count.simulated - first)` (0 when `first >= count.simulated`):
 /// the block never runs past the schedule nor past its capacity; the caller sees from `len` how
 /// many it got and asks again from `first + len`. Entry `k < out.len` equals, bit for bit,
-/// `release(kin, d, nozzles, j, count.time(j), noise_direction(stream, noise))` for
+/// `release(kin, d, geometry, j, count.time(j), noise_direction(stream, noise))` for
 /// `j = first + k`, those calls made in order of `j` on `stream`, and `stream` ends in the state
 /// they leave (it advances by exactly `out.len` parcels' draws: 2 each for
 /// [`Noise::Isotropic`], 3 for [`Noise::Octant`]). This holds for every `R` and every input,
@@ -284,7 +283,7 @@ impl<R: Real, const N: usize> Default for ReleaseBlock<R, N> {
 pub fn release_block<R: Real, const N: usize>(
     kin: &Kinematics<R>,
     d: &Design<R>,
-    nozzles: Nozzles,
+    geometry: &Geometry<R>,
     noise: Noise,
     stream: &mut Stream,
     count: &Count<R>,
@@ -319,30 +318,19 @@ pub fn release_block<R: Real, const N: usize>(
             }
         }
     }
-    // Index, nozzle, body offset of the nozzle tip, time.
-    match nozzles {
-        Nozzles::Centre => out.nozzle = [1; N],
-        Nozzles::All => {
-            for (k, nz) in out.nozzle.iter_mut().enumerate() {
-                *nz = (first.wrapping_add(k as u32) % 3) as u8;
-            }
-        }
-    }
-    let tips = NOZZLE_TIPS.map(body_point::<R>);
+    // Index, nozzle, the nozzle tip's offset and direction, time.
+    geometry.assignment().fill(first, &mut out.nozzle);
+    let (tips, dirs) = geometry.tip_table();
     let mut body = [[R::ZERO; N]; 3];
+    let mut dir = [[R::ZERO; N]; 3];
     for k in 0..N {
         let j = first.wrapping_add(k as u32);
         out.index[k] = j;
         out.time[k] = count.time(j);
-        let nz = out.nozzle[k];
+        let nz = out.nozzle[k] as usize & (MAX_NOZZLES - 1);
         for c in 0..3 {
-            body[c][k] = if nz == 0 {
-                tips[0][c]
-            } else if nz == 1 {
-                tips[1][c]
-            } else {
-                tips[2][c]
-            };
+            body[c][k] = tips[nz][c];
+            dir[c][k] = dirs[nz][c];
         }
     }
     // The noise directions.
@@ -353,7 +341,7 @@ pub fn release_block<R: Real, const N: usize>(
     }
     // The aircraft's state at each release (velocities into `out.vel` for now).
     let mut n0 = [[R::ZERO; N]; 3];
-    kin.release_states(&body, &out.time, &mut n0, &mut out.pos, &mut out.vel);
+    kin.release_states(&body, &dir, &out.time, &mut n0, &mut out.pos, &mut out.vel);
     // `release`'s spray direction and the parcel's velocity.
     let (amp, v_drop) = (d.amplitude, d.v_drop);
     for k in 0..N {
@@ -420,7 +408,7 @@ pub fn release_block_isa<R: Real, const N: usize>(
     isa: VectorIsa,
     kin: &Kinematics<R>,
     d: &Design<R>,
-    nozzles: Nozzles,
+    geometry: &Geometry<R>,
     noise: Noise,
     stream: &mut Stream,
     count: &Count<R>,
@@ -433,7 +421,7 @@ pub fn release_block_isa<R: Real, const N: usize>(
         let args = simd::Args {
             kin,
             d,
-            nozzles,
+            geometry,
             noise,
             count,
             first,
@@ -450,7 +438,7 @@ pub fn release_block_isa<R: Real, const N: usize>(
         }
     }
     let _ = isa;
-    release_block(kin, d, nozzles, noise, stream, count, first, n, out)
+    release_block(kin, d, geometry, noise, stream, count, first, n, out)
 }
 
 /// The AVX2 and AVX-512 compilations of [`release_block`] (the same feature sets as the
@@ -462,7 +450,7 @@ pub fn release_block_isa<R: Real, const N: usize>(
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 mod simd {
-    use super::{Count, Design, Kinematics, Noise, Nozzles, ReleaseBlock, Stream, release_block};
+    use super::{Count, Design, Geometry, Kinematics, Noise, ReleaseBlock, Stream, release_block};
     use crate::real::Real;
 
     cpufeatures::new!(has_avx2, "avx2");
@@ -472,7 +460,7 @@ mod simd {
     pub(super) struct Args<'a, R> {
         pub kin: &'a Kinematics<R>,
         pub d: &'a Design<R>,
-        pub nozzles: Nozzles,
+        pub geometry: &'a Geometry<R>,
         pub noise: Noise,
         pub count: &'a Count<R>,
         pub first: u32,
@@ -515,7 +503,7 @@ mod simd {
         out: &mut ReleaseBlock<R, N>,
     ) {
         release_block(
-            a.kin, a.d, a.nozzles, a.noise, s, a.count, a.first, a.n, out,
+            a.kin, a.d, a.geometry, a.noise, s, a.count, a.first, a.n, out,
         )
     }
 
@@ -526,7 +514,7 @@ mod simd {
         out: &mut ReleaseBlock<R, N>,
     ) {
         release_block(
-            a.kin, a.d, a.nozzles, a.noise, s, a.count, a.first, a.n, out,
+            a.kin, a.d, a.geometry, a.noise, s, a.count, a.first, a.n, out,
         )
     }
 }
@@ -534,6 +522,7 @@ mod simd {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scenario::Nozzles;
 
     #[test]
     fn count_and_schedule() {
@@ -658,7 +647,7 @@ mod tests {
     struct Setup<R> {
         kin: Kinematics<R>,
         d: Design<R>,
-        nozzles: Nozzles,
+        geometry: Geometry<R>,
         noise: Noise,
         count: Count<R>,
     }
@@ -669,7 +658,7 @@ mod tests {
             .map(|k| {
                 let j = first + k;
                 let xi = noise_direction(s, u.noise);
-                release(&u.kin, &u.d, u.nozzles, j, u.count.time(j), xi)
+                release(&u.kin, &u.d, &u.geometry, j, u.count.time(j), xi)
             })
             .collect()
     }
@@ -697,11 +686,28 @@ mod tests {
         out: &mut ReleaseBlock<R, N>,
     ) {
         match via {
-            Via::Plain => {
-                release_block(&u.kin, &u.d, u.nozzles, u.noise, s, &u.count, first, n, out)
-            }
+            Via::Plain => release_block(
+                &u.kin,
+                &u.d,
+                &u.geometry,
+                u.noise,
+                s,
+                &u.count,
+                first,
+                n,
+                out,
+            ),
             Via::Isa(isa) => release_block_isa(
-                isa, &u.kin, &u.d, u.nozzles, u.noise, s, &u.count, first, n, out,
+                isa,
+                &u.kin,
+                &u.d,
+                &u.geometry,
+                u.noise,
+                s,
+                &u.count,
+                first,
+                n,
+                out,
             ),
         }
     }
@@ -782,12 +788,12 @@ mod tests {
                     continue;
                 };
                 for coordinated in [false, true] {
-                    for nozzles in [Nozzles::Centre, Nozzles::All] {
+                    for geometry in geometries::<R>() {
                         for noise in [Noise::Isotropic, Noise::Octant] {
                             let u = Setup {
                                 kin: Kinematics::new(&d, coordinated),
                                 d,
-                                nozzles,
+                                geometry,
                                 noise,
                                 count,
                             };
@@ -829,7 +835,7 @@ mod tests {
             let u = Setup {
                 kin: Kinematics::new(&d, scen.coordinated),
                 d,
-                nozzles: scen.nozzles,
+                geometry: scen.geometry,
                 noise: scen.noise,
                 count,
             };
@@ -842,6 +848,31 @@ mod tests {
                 count.simulated as usize
             );
         }
+    }
+
+    /// The geometries the block tests walk: the seed's two presets, and a boom of five slanted
+    /// nozzles (one not spraying) with unequal shares.
+    fn geometries<R: Real>() -> [Geometry<R>; 3] {
+        let z = |x: f64, slant: f64, spray: bool, share: u16| crate::aircraft::Nozzle {
+            root: [R::from_f64(x), R::from_f64(0.3), R::from_f64(-0.4)],
+            tip: [R::from_f64(x + slant), R::from_f64(0.25), R::from_f64(-0.6)],
+            spray,
+            share,
+        };
+        let boom = [
+            z(-1.0, -0.1, true, 2),
+            z(-0.5, 0.0, true, 1),
+            z(0.0, 0.05, false, 1),
+            z(0.5, 0.0, true, 3),
+            z(1.0, 0.1, true, 1),
+        ];
+        let boom = Geometry::new(&[], &[], &boom).unwrap();
+        boom.validate().unwrap();
+        [
+            Geometry::seed(Nozzles::Centre),
+            Geometry::seed(Nozzles::All),
+            boom,
+        ]
     }
 
     /// The seed's best design (13 variables in `Design::from_array` order).
@@ -902,12 +933,12 @@ mod tests {
                     ];
                     for count in counts {
                         for coordinated in [false, true] {
-                            for nozzles in [Nozzles::Centre, Nozzles::All] {
+                            for geometry in geometries::<R>() {
                                 for noise in [Noise::Isotropic, Noise::Octant] {
                                     let u = Setup {
                                         kin: Kinematics::new(d, coordinated),
                                         d: *d,
-                                        nozzles,
+                                        geometry,
                                         noise,
                                         count,
                                     };
@@ -955,10 +986,11 @@ mod tests {
         out.len = 3;
         let mut s = crate::rng::stream(1);
         let s0 = s.clone();
+        let all = Geometry::seed(Nozzles::All);
         release_block(
             &kin,
             &d,
-            Nozzles::All,
+            &all,
             Noise::Octant,
             &mut s,
             &count,
@@ -977,7 +1009,7 @@ mod tests {
             VectorIsa::Auto,
             &kin,
             &d,
-            Nozzles::All,
+            &all,
             Noise::Octant,
             &mut s,
             &count,

@@ -4,6 +4,7 @@
 //! Both are plain data, generic over the [`Real`] type, with `f64`-free defaults for the seed
 //! (`Scenario::seed()`), and validated before use (`Scenario::validate`, `Design::validate`).
 
+pub use crate::aircraft::{Geometry, Nozzle};
 pub use crate::drag::DragLaw;
 use crate::error::{Error, finite, non_negative, positive};
 use crate::real::{Real, k};
@@ -219,15 +220,17 @@ pub enum Noise {
     Octant,
 }
 
-/// Which nozzles spray (MODEL.md 3).
+/// Which of the seed aircraft's nozzles spray (MODEL.md 3): the presets of
+/// [`Geometry::seed`]. A scenario's nozzles are its [`Scenario::geometry`]; this names the two
+/// seed geometries the older `nozzles` option chose between.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Nozzles {
     /// The centre nozzle only (points 10, 11; the seed's script).
     #[default]
     Centre,
-    /// All three nozzles share the flow: parcel `k` leaves nozzle `k mod 3` (left, centre,
-    /// right).
+    /// All three nozzles share the flow equally: parcel `k` leaves nozzle `k mod 3` (left,
+    /// centre, right).
     All,
 }
 
@@ -335,8 +338,10 @@ pub struct Scenario<R> {
     pub t_total: R,
     /// Spray noise model.
     pub noise: Noise,
-    /// Which nozzles spray.
-    pub nozzles: Nozzles,
+    /// The aircraft's geometry: body points for pictures, and the nozzles (root, tip, which
+    /// spray, the share of the flow; MODEL.md 2, 3). The seed's aircraft with its centre
+    /// nozzle spraying by default ([`Geometry::seed`]).
+    pub geometry: Geometry<R>,
     /// `true`: the centre velocity turns with the body (turns are arcs). `false`: the seed's
     /// constant `v_c = (0, v_plane, 0)`.
     pub coordinated: bool,
@@ -377,7 +382,7 @@ impl<R: Real> Scenario<R> {
             w2: R::ONE,
             t_total: k!(2.5),
             noise: Noise::Isotropic,
-            nozzles: Nozzles::Centre,
+            geometry: Geometry::seed(Nozzles::Centre),
             coordinated: false,
             horizon: Horizon::Follow {
                 max_flight_time: k!(60.0),
@@ -452,6 +457,7 @@ impl<R: Real> Scenario<R> {
         if self.max_steps_per_parcel == 0 {
             return Err(Error::OutOfRange("max_steps_per_parcel"));
         }
+        self.geometry.validate()?;
         self.spectrum.validate()
     }
 
@@ -486,7 +492,7 @@ impl<R: Real> Scenario<R> {
             w2: c(self.w2),
             t_total: c(self.t_total),
             noise: self.noise,
-            nozzles: self.nozzles,
+            geometry: self.geometry.cast(),
             coordinated: self.coordinated,
             horizon: match self.horizon {
                 Horizon::Follow { max_flight_time } => Horizon::Follow {
@@ -567,5 +573,13 @@ mod tests {
         let mut s = Scenario::<f32>::seed();
         (s.w1, s.w2) = (3.0e38, 3.0e38);
         assert_eq!(s.validate(), Err(Error::OutOfRange("w1 + w2")));
+        let mut s = Scenario::<f32>::seed();
+        let mut z = s.geometry.nozzles()[1];
+        z.spray = false;
+        s.geometry = Geometry::new(s.geometry.body(), s.geometry.lines(), &[z]).unwrap();
+        assert_eq!(
+            s.validate(),
+            Err(Error::OutOfRange("aircraft.nozzle.spray"))
+        );
     }
 }

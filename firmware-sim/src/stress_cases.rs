@@ -30,7 +30,7 @@
 
 use cropdust_core::ga::Settings;
 use cropdust_core::rng::{Stream, stream, uniform};
-use cropdust_core::scenario::{Horizon, LogLaw, Noise, Nozzles, Scheme};
+use cropdust_core::scenario::{Geometry, Horizon, LogLaw, Noise, Nozzles, Scheme};
 use cropdust_core::timing::{Decision, Method, Pass, Planner};
 use cropdust_core::{Error, Real};
 use rand_core::Rng;
@@ -321,11 +321,11 @@ fn valid<R: Real>(d: &mut Draw) -> Pass<R> {
     } else {
         Noise::Octant
     };
-    s.nozzles = if d.one_in(2) {
+    s.geometry = Geometry::seed(if d.one_in(2) {
         Nozzles::Centre
     } else {
         Nozzles::All
-    };
+    });
     s.coordinated = d.one_in(3);
     s.noise_seed = u64::from(d.0.next_u32());
     s.wind.constant = [

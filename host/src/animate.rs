@@ -80,14 +80,16 @@ pub fn write<R: Real>(
             }
         })
         .collect();
+    let (offsets, lines) = crate::plot::aircraft_drawing(&s.geometry.cast::<f64>());
     let body = times
         .iter()
-        .map(|&t| std::array::from_fn(|i| kin.point(i, t)))
+        .map(|&t| offsets.iter().map(|&o| kin.point(o, t)).collect())
         .collect();
     let anim = Animation {
         title: format!("cropdust: {source}"),
         times,
         body,
+        lines,
         targets,
         target_hit_time: hit_time,
         parcels,

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use cropdust_core::geodetic::Geodetic;
-use cropdust_core::scenario::{DragLaw, LogLaw};
+use cropdust_core::scenario::{DragLaw, Geometry, LogLaw, Nozzle};
 use cropdust_core::spectrum::Classes;
 use cropdust_core::{
     Design, Horizon, NVARS, Noise, Nozzles, Scenario, Scheme, Spectrum, VAR_NAMES, Waste,
@@ -81,9 +81,8 @@ pub fn drone_plants() -> Vec<[f64; 2]> {
 /// sphere drag (MODEL.md 12); a log-law crosswind u_star = 0.3 m/s, z0 = 0.05 m towards +x
 /// (across the track, which is +y), no constant wind; plants of radius 0.15 m ([`drone_plants`]);
 /// splatter beta 40 as in the seed; a budget of 4000 weighted parcels (the physical count is
-/// about 1e8 droplets). The nozzle geometry is the seed's centre nozzle (one nozzle 2 m below the
-/// centre, spraying down): the core's body geometry is fixed (MODEL.md 2's scenario geometry,
-/// the 4-nozzle boom, is not built yet). Bounds: [`drone_bounds`].
+/// about 1e8 droplets). The aircraft is [`drone_geometry`]: a boom of 4 nozzles across 2 m
+/// below the rotors. Bounds: [`drone_bounds`].
 pub fn drone_scenario() -> Scenario<f64> {
     let seed = Scenario::<f64>::seed();
     Scenario {
@@ -101,11 +100,40 @@ pub fn drone_scenario() -> Scenario<f64> {
         },
         target_radius: 0.15,
         t_total: 5.0,
-        nozzles: Nozzles::Centre,
+        geometry: drone_geometry(),
         parcel_budget: Some(4000),
         spectrum: Spectrum::LogNormal { gsd: 1.5 },
         ..seed
     }
+}
+
+/// The drone's geometry (MODEL.md 2, 8; offsets from the centre, x right, y forward, z up, m):
+/// body points hub `(0, 0, 0)`, four rotors at `(+-1, +-1, 0)`, a nose mark `(0, 0.4, 0)`, the
+/// boom's centre and ends 0.5 m below the hub `(0, 0, -0.5)`, `(+-1, 0, -0.5)`, with lines hub to
+/// rotors, to the nose and down to the boom, and along the boom; four nozzles 0.5 m apart across
+/// the 2 m boom (x = -0.75, -0.25, 0.25, 0.75 m), each 0.1 m long pointing down from the boom
+/// (root z = -0.5 m, tip z = -0.6 m), all spraying, equal shares (parcel k leaves nozzle
+/// k mod 4).
+pub fn drone_geometry() -> Geometry<f64> {
+    let body = [
+        [0.0, 0.0, 0.0],
+        [-1.0, 1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [-1.0, -1.0, 0.0],
+        [1.0, -1.0, 0.0],
+        [0.0, 0.4, 0.0],
+        [0.0, 0.0, -0.5],
+        [-1.0, 0.0, -0.5],
+        [1.0, 0.0, -0.5],
+    ];
+    let lines = [[0, 1], [0, 2], [0, 3], [0, 4], [0, 5], [0, 6], [7, 8]];
+    let nozzles = [-0.75, -0.25, 0.25, 0.75].map(|x| Nozzle {
+        root: [x, 0.0, -0.5],
+        tip: [x, 0.0, -0.6],
+        spray: true,
+        share: 1,
+    });
+    Geometry::new(&body, &lines, &nozzles).expect("the drone geometry fits the capacities")
 }
 
 /// The drone's design bounds (MODEL.md 8), in `Design::from_array` order: v_plane 2-10 m/s,
@@ -340,6 +368,25 @@ enum NozzlesName {
     All,
 }
 
+/// `[aircraft]` (MODEL.md 2): body points, drawing lines and `[[aircraft.nozzle]]`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AircraftFile {
+    body: Option<Vec<[f64; 3]>>,
+    lines: Option<Vec<[u8; 2]>>,
+    nozzle: Option<Vec<NozzleFile>>,
+}
+
+/// One `[[aircraft.nozzle]]`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NozzleFile {
+    root: [f64; 3],
+    tip: [f64; 3],
+    spray: Option<bool>,
+    share: Option<u16>,
+}
+
 #[derive(Deserialize, Clone, Copy)]
 #[serde(rename_all = "lowercase")]
 enum SpectrumKind {
@@ -378,6 +425,7 @@ struct ScenarioFile {
     w2: Option<f64>,
     noise: Option<NoiseName>,
     nozzles: Option<NozzlesName>,
+    aircraft: Option<AircraftFile>,
     coordinated: Option<bool>,
     noise_seed: Option<u64>,
     parcel_budget: Option<u32>,
@@ -449,11 +497,20 @@ pub fn parse_scenario(text: &str, p: &Path) -> Result<HostScenario, CliError> {
             NoiseName::Octant => Noise::Octant,
         };
     }
-    if let Some(n) = f.nozzles {
-        s.nozzles = match n {
-            NozzlesName::Centre => Nozzles::Centre,
-            NozzlesName::All => Nozzles::All,
-        };
+    match (f.nozzles, f.aircraft) {
+        (Some(_), Some(_)) => {
+            return Err(bad(
+                "give nozzles (the seed aircraft's presets) or [aircraft], not both".into(),
+            ));
+        }
+        (Some(n), None) => {
+            s.geometry = Geometry::seed(match n {
+                NozzlesName::Centre => Nozzles::Centre,
+                NozzlesName::All => Nozzles::All,
+            });
+        }
+        (None, Some(a)) => s.geometry = geometry_from_file(a, &s.geometry).map_err(bad)?,
+        (None, None) => {}
     }
     if let Some(c) = f.coordinated {
         s.coordinated = c;
@@ -717,6 +774,93 @@ pub fn parse_scenario(text: &str, p: &Path) -> Result<HostScenario, CliError> {
     })
 }
 
+/// The `[aircraft]` section (MODEL.md 2) over the base's geometry `base`: `body` replaces the
+/// body points (and the lines, which default to none with a new body), `lines` the lines,
+/// `nozzle` the nozzles (`spray` defaults to true, `share` to 1). Checked here, each error
+/// naming the key and the point's or nozzle's 0-based index.
+fn geometry_from_file(a: AircraftFile, base: &Geometry<f64>) -> Result<Geometry<f64>, String> {
+    let lines = match (&a.lines, &a.body) {
+        (Some(l), _) => l.clone(),
+        (None, Some(_)) => Vec::new(),
+        (None, None) => base.lines().to_vec(),
+    };
+    let body = a.body.unwrap_or_else(|| base.body().to_vec());
+    let nozzles: Vec<Nozzle<f64>> = match a.nozzle {
+        None => base.nozzles().to_vec(),
+        Some(list) => list
+            .into_iter()
+            .map(|z| Nozzle {
+                root: z.root,
+                tip: z.tip,
+                spray: z.spray.unwrap_or(true),
+                share: z.share.unwrap_or(1),
+            })
+            .collect(),
+    };
+    let g = Geometry::new(&body, &lines, &nozzles).map_err(|e| format!("aircraft: {e}"))?;
+    let max = f64::from(cropdust_core::aircraft::MAX_OFFSET);
+    for (i, p) in body.iter().enumerate() {
+        if p.iter().any(|c| !c.is_finite()) {
+            return Err(format!("aircraft.body[{i}] is not a finite number"));
+        }
+        if p.iter().any(|c| c.abs() > max) {
+            return Err(format!(
+                "aircraft.body[{i}] is out of range (offsets within {max} m of the centre)"
+            ));
+        }
+    }
+    for (i, l) in lines.iter().enumerate() {
+        if l.iter().any(|&j| j as usize >= body.len()) {
+            return Err(format!(
+                "aircraft.lines[{i}] = [{}, {}] names a point beyond the {} body points",
+                l[0],
+                l[1],
+                body.len()
+            ));
+        }
+    }
+    if nozzles.is_empty() {
+        return Err("aircraft: at least one [[aircraft.nozzle]] is needed".into());
+    }
+    for (i, z) in nozzles.iter().enumerate() {
+        z.validate().map_err(|e| {
+            let key = match e {
+                cropdust_core::Error::NonFinite(n)
+                | cropdust_core::Error::NotPositive(n)
+                | cropdust_core::Error::OutOfRange(n) => n.rsplit('.').next().unwrap_or(n),
+                _ => "",
+            };
+            geometry_message(e, &format!("aircraft.nozzle[{i}].{key}"))
+        })?;
+    }
+    if !nozzles.iter().any(|z| z.spray) {
+        return Err("aircraft: no nozzle sprays (set spray = true on at least one)".into());
+    }
+    g.validate().map_err(|e| format!("aircraft: {e}"))?;
+    Ok(g)
+}
+
+/// One line for a geometry error about `key`.
+fn geometry_message(e: cropdust_core::Error, key: &str) -> String {
+    use cropdust_core::Error as E;
+    use cropdust_core::aircraft::{MAX_OFFSET, MIN_NOZZLE_LENGTH};
+    match e {
+        E::NonFinite(_) => format!("{key} is not a finite number"),
+        E::NotPositive(_) => format!("{key} must be greater than zero"),
+        E::OutOfRange("aircraft.nozzle.tip") | E::OutOfRange("aircraft.nozzle.root")
+            if key.ends_with("tip") =>
+        {
+            format!(
+                "{key} must be at least {MIN_NOZZLE_LENGTH} m from the root (coincident root and tip give no direction) and within {MAX_OFFSET} m of the centre"
+            )
+        }
+        E::OutOfRange(_) => {
+            format!("{key} is out of range (offsets within {MAX_OFFSET} m of the centre)")
+        }
+        other => format!("{key}: {other}"),
+    }
+}
+
 /// The `[spectrum]` section (MODEL.md 10); an error names the key.
 fn spectrum_from_file(sp: SpectrumFile) -> Result<Spectrum<f64>, String> {
     let not = |key: &str, kind: &str| {
@@ -837,14 +981,16 @@ pub fn scenario_toml(h: &HostScenario) -> String {
             Noise::Octant => "octant",
         }
     ));
-    o.push_str("# Spraying nozzles: \"centre\" or \"all\" (parcel k leaves nozzle k mod 3: left, centre, right).\n");
-    o.push_str(&format!(
-        "nozzles = \"{}\"\n",
-        match s.nozzles {
-            Nozzles::Centre => "centre",
-            Nozzles::All => "all",
-        }
-    ));
+    if let Some(n) = s.geometry.seed_preset() {
+        o.push_str("# The seed's aircraft (MODEL.md 2), spraying from \"centre\" or \"all\" its nozzles (parcel k\n# leaves nozzle k mod 3: left, centre, right); an [aircraft] table gives any other geometry.\n");
+        o.push_str(&format!(
+            "nozzles = \"{}\"\n",
+            match n {
+                Nozzles::Centre => "centre",
+                Nozzles::All => "all",
+            }
+        ));
+    }
     o.push_str("# true: the velocity turns with the body (turns are arcs); false: constant (0, v_plane, 0).\n");
     o.push_str(&format!("coordinated = {}\n", s.coordinated));
     o.push_str("# Seed of the spray-noise stream that every design shares.\n");
@@ -869,6 +1015,9 @@ pub fn scenario_toml(h: &HostScenario) -> String {
             Waste::Volume => "volume",
         }
     ));
+    if s.geometry.seed_preset().is_none() {
+        aircraft_toml(&mut o, &s.geometry);
+    }
     let p = &s.physics;
     o.push_str("\n[physics]\n# Gravity m/s^2 (along -z), air and parcel density kg/m^3, air viscosity Pa s.\n");
     o.push_str(&format!(
@@ -987,6 +1136,35 @@ pub fn scenario_toml(h: &HostScenario) -> String {
         }
     }
     o
+}
+
+/// The `[aircraft]` table of `g` (MODEL.md 2).
+fn aircraft_toml(o: &mut String, g: &Geometry<f64>) {
+    let f = |x: f64| format!("{x:?}");
+    let v = |p: &[f64; 3]| format!("[{}, {}, {}]", f(p[0]), f(p[1]), f(p[2]));
+    o.push_str("\n[aircraft]\n# The aircraft's geometry (MODEL.md 2): offsets from the centre at time 0, m (x right,\n# y along the nose, z up), turning with the body. Body points and lines (0-based point pairs)\n# are drawn in pictures; the nozzles spray.\n");
+    o.push_str("body = [\n");
+    for p in g.body() {
+        o.push_str(&format!("  {},\n", v(p)));
+    }
+    o.push_str("]\nlines = [");
+    let lines: Vec<String> = g
+        .lines()
+        .iter()
+        .map(|l| format!("[{}, {}]", l[0], l[1]))
+        .collect();
+    o.push_str(&lines.join(", "));
+    o.push_str("]\n");
+    o.push_str("# Nozzles: parcels leave the tip along unit(tip - root) (plus the spray noise); the spraying\n# nozzles share the flow in integer parts `share` (nozzle i releases share_i of every sum(share)\n# parcels, by smooth weighted round robin; equal shares: parcel k from the (k mod n)-th).\n");
+    for z in g.nozzles() {
+        o.push_str(&format!(
+            "[[aircraft.nozzle]]\nroot = {}\ntip = {}\nspray = {}\nshare = {}\n",
+            v(&z.root),
+            v(&z.tip),
+            z.spray,
+            z.share
+        ));
+    }
 }
 
 /// Scenario selection, shared by every subcommand (`#[command(flatten)]`).
@@ -1291,7 +1469,7 @@ mod tests {
         s.w2 = 1.3;
         s.t_total = 3.0;
         s.noise = Noise::Octant;
-        s.nozzles = Nozzles::All;
+        s.geometry = Geometry::seed(Nozzles::All);
         s.coordinated = true;
         s.horizon = Horizon::Follow {
             max_flight_time: 30.0,

@@ -12,6 +12,8 @@ use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
+use cropdust_core::scenario::Geometry;
+
 use crate::cli_error::CliError;
 
 type PResult = Result<(), Box<dyn Error>>;
@@ -536,19 +538,37 @@ impl Draw for Sweep2Plot {
     }
 }
 
-/// Body lines of the aircraft drawing (0-based point pairs of MODEL.md 2).
-pub const BODY_LINES: [(usize, usize); 10] = [
-    (0, 3),
-    (1, 2),
-    (0, 1),
-    (0, 2),
-    (4, 5),
-    (3, 6),
-    (7, 8),
-    (9, 10),
-    (11, 12),
-    (3, 4),
-];
+/// The aircraft drawing of a scenario's geometry (MODEL.md 2): the offsets to draw (the body
+/// points, then each nozzle's root and tip) and the lines between them (the geometry's lines,
+/// then each nozzle root to tip). For the seed's aircraft these are its 13 points in MODEL.md's
+/// order and its 10 lines.
+pub fn aircraft_drawing(g: &Geometry<f64>) -> (Vec<[f64; 3]>, Vec<(usize, usize)>) {
+    let mut pts: Vec<[f64; 3]> = g.body().to_vec();
+    let mut lines: Vec<(usize, usize)> = g
+        .lines()
+        .iter()
+        .map(|l| (l[0] as usize, l[1] as usize))
+        .collect();
+    for z in g.nozzles() {
+        lines.push((pts.len(), pts.len() + 1));
+        pts.push(z.root);
+        pts.push(z.tip);
+    }
+    (pts, lines)
+}
+
+/// The offset that stands for the spray bar in pictures: the mean of the spraying nozzles'
+/// tips (the centre nozzle's tip for the seed's aircraft, whichever of its presets).
+pub fn spray_bar(g: &Geometry<f64>) -> [f64; 3] {
+    let tips: Vec<[f64; 3]> = g
+        .nozzles()
+        .iter()
+        .filter(|z| z.spray)
+        .map(|z| z.tip)
+        .collect();
+    let n = tips.len().max(1) as f64;
+    std::array::from_fn(|c| tips.iter().map(|t| t[c]).sum::<f64>() / n)
+}
 
 /// A release animated over time.
 pub struct Animation {
@@ -556,8 +576,11 @@ pub struct Animation {
     pub title: String,
     /// Frame times, s.
     pub times: Vec<f64>,
-    /// The 13 body points at each frame time.
-    pub body: Vec<[[f64; 3]; 13]>,
+    /// The aircraft's drawn points at each frame time ([`aircraft_drawing`]'s offsets moved
+    /// with the body).
+    pub body: Vec<Vec<[f64; 3]>>,
+    /// Lines between the drawn points (indices into each frame's `body`).
+    pub lines: Vec<(usize, usize)>,
     /// Targets (x, y).
     pub targets: Vec<[f64; 2]>,
     /// Time each target is first hit (None: never).
@@ -678,11 +701,13 @@ impl Animation {
                     .iter()
                     .map(|p| Circle::new(proj(p), 2, LANDING.filled())),
             )?;
-            for (a, b) in BODY_LINES {
-                c.draw_series(LineSeries::new(
-                    [proj(&body[a]), proj(&body[b])],
-                    TRACK.stroke_width(2),
-                ))?;
+            for &(a, b) in &self.lines {
+                if let (Some(pa), Some(pb)) = (body.get(a), body.get(b)) {
+                    c.draw_series(LineSeries::new([proj(pa), proj(pb)], TRACK.stroke_width(2)))?;
+                }
+            }
+            if self.lines.is_empty() {
+                c.draw_series(body.iter().map(|p| Circle::new(proj(p), 2, TRACK.filled())))?;
             }
         }
         Ok(())
@@ -741,6 +766,34 @@ mod tests {
         assert_eq!(ramp(1.0), RGBColor(253, 231, 37));
         assert_eq!(ramp(f64::NAN), ramp(0.0));
         assert_eq!(edges(&[0.0, 1.0, 2.0]), vec![-0.5, 0.5, 1.5, 2.5]);
+    }
+
+    #[test]
+    fn seed_drawing_is_the_seed_aircraft() {
+        use cropdust_core::aircraft::BODY;
+        use cropdust_core::scenario::Nozzles;
+        for n in [Nozzles::Centre, Nozzles::All] {
+            let (pts, mut lines) = aircraft_drawing(&Geometry::seed(n));
+            let want: Vec<[f64; 3]> = BODY.iter().map(|p| p.map(f64::from)).collect();
+            assert_eq!(pts, want);
+            // The lines the animation drew before the geometry was the scenario's.
+            let mut old = vec![
+                (0, 3),
+                (1, 2),
+                (0, 1),
+                (0, 2),
+                (4, 5),
+                (3, 6),
+                (7, 8),
+                (9, 10),
+                (11, 12),
+                (3, 4),
+            ];
+            lines.sort();
+            old.sort();
+            assert_eq!(lines, old);
+            assert_eq!(spray_bar(&Geometry::seed(n)), [0.0, 5.0, -2.0]);
+        }
     }
 
     #[test]

@@ -10,32 +10,45 @@
 //! sub-steps, and a brute-force hit test over every (parcel, target) pair.
 
 use cropdust_core::scenario::{DiskTargets, DragLaw};
-use cropdust_core::{Design, Horizon, Noise, Nozzles, Real, Scenario, Spectrum, Waste};
+use cropdust_core::{Design, Horizon, Noise, Real, Scenario, Spectrum, Waste};
 use rand_core::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro128PlusPlus;
 use rayon::prelude::*;
 
 type V3 = [f64; 3];
 
-/// The 13 body points of MODEL.md 2, relative to the centre (the reference's own copy).
-pub const BODY: [V3; 13] = [
-    [0.0, 15.0, 0.0],
-    [-20.0, 5.0, 0.0],
-    [20.0, 5.0, 0.0],
-    [0.0, -15.0, 0.0],
-    [-5.0, -15.0, 0.0],
-    [5.0, -15.0, 0.0],
-    [0.0, -15.0, 5.0],
-    [-20.0, 5.0, 0.0],
-    [-20.0, 5.0, -2.0],
-    [0.0, 5.0, 0.0],
-    [0.0, 5.0, -2.0],
-    [20.0, 5.0, 0.0],
-    [20.0, 5.0, -2.0],
-];
-
-/// Indices (0-based) of the nozzle tips: left (point 9), centre (11), right (13).
-const NOZZLE_TIP: [usize; 3] = [8, 10, 12];
+/// One cycle of the nozzle assignment (MODEL.md 3; the rule of the core's
+/// `aircraft::Assignment`, written out independently): the spraying nozzles with integer shares
+/// `w_i` summing to `W` take `W` consecutive parcels by smooth weighted round robin (add `w_i`
+/// to every counter, take the largest, the first on a tie, subtract `W` from it). Parcel `k`
+/// leaves nozzle `cycle[k mod W]`.
+pub fn nozzle_cycle(sc: &Scenario<f64>) -> Vec<u8> {
+    let spraying: Vec<(u8, i64)> = sc
+        .geometry
+        .nozzles()
+        .iter()
+        .enumerate()
+        .filter(|(_, z)| z.spray)
+        .map(|(i, z)| (i as u8, i64::from(z.share)))
+        .collect();
+    let total: i64 = spraying.iter().map(|z| z.1).sum();
+    let mut cur = vec![0i64; spraying.len()];
+    (0..total)
+        .map(|_| {
+            for (c, z) in cur.iter_mut().zip(&spraying) {
+                *c += z.1;
+            }
+            let mut best = 0;
+            for i in 1..cur.len() {
+                if cur[i] > cur[best] {
+                    best = i;
+                }
+            }
+            cur[best] -= total;
+            spraying[best].0
+        })
+        .collect()
+}
 
 fn add(a: V3, b: V3) -> V3 {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
@@ -144,22 +157,21 @@ impl RefKinematics {
         }
     }
 
-    /// Position of body point `i` (0-based: MODEL.md point `i + 1`) at time `t`.
-    pub fn point(&self, i: usize, t: f64) -> V3 {
-        add(self.centre(t), self.rot(t, BODY[i]))
+    /// Position at time `t` of the body point with offset `o` (from the centre at time 0).
+    pub fn point(&self, o: V3, t: f64) -> V3 {
+        add(self.centre(t), self.rot(t, o))
     }
 
-    /// Velocity of body point `i` at time `t`: `v_c + omega x r_cp`.
-    pub fn point_velocity(&self, i: usize, t: f64) -> V3 {
-        add(
-            self.centre_velocity(t),
-            cross(self.omega, self.rot(t, BODY[i])),
-        )
+    /// Velocity at time `t` of the body point with offset `o`: `v_c + omega x r_cp`.
+    pub fn point_velocity(&self, o: V3, t: f64) -> V3 {
+        add(self.centre_velocity(t), cross(self.omega, self.rot(t, o)))
     }
 
-    /// Unit nozzle direction `n0(t) = Rot(omega t) (0, 0, -1)`.
-    pub fn nozzle_dir(&self, t: f64) -> V3 {
-        self.rot(t, [0.0, 0.0, -1.0])
+    /// Unit nozzle direction `n0(t) = Rot(omega t) unit(tip - root)` of a nozzle with root
+    /// `root` and tip `tip` at time 0.
+    pub fn nozzle_dir(&self, root: V3, tip: V3, t: f64) -> V3 {
+        let d = [tip[0] - root[0], tip[1] - root[1], tip[2] - root[2]];
+        self.rot(t, scale(d, 1.0 / norm(d)))
     }
 }
 
@@ -306,6 +318,8 @@ pub enum RefError {
     TooManyParcels(f64),
     /// The target field is empty.
     EmptyField,
+    /// The scenario's geometry has no spraying nozzle.
+    NoSprayingNozzle,
 }
 
 impl std::fmt::Display for RefError {
@@ -313,6 +327,7 @@ impl std::fmt::Display for RefError {
         match self {
             RefError::TooManyParcels(n) => write!(f, "reference: {n} parcels is too many"),
             RefError::EmptyField => write!(f, "reference: the target field has no targets"),
+            RefError::NoSprayingNozzle => write!(f, "reference: no nozzle sprays"),
         }
     }
 }
@@ -693,6 +708,11 @@ pub fn releases(sc: &Scenario<f64>, d: &Design<f64>) -> Result<(u64, Vec<RefRele
         _ => n,
     };
     let kin = RefKinematics::new(d, sc.coordinated);
+    let cycle = nozzle_cycle(sc);
+    let nozzles = sc.geometry.nozzles();
+    if cycle.is_empty() {
+        return Err(RefError::NoSprayingNozzle);
+    }
     let mut rng = Xoshiro128PlusPlus::seed_from_u64(sc.noise_seed);
     let mut out = Vec::with_capacity(m as usize);
     for k in 0..m {
@@ -716,15 +736,13 @@ pub fn releases(sc: &Scenario<f64>, d: &Design<f64>) -> Result<(u64, Vec<RefRele
                 }
             }
         };
-        let n0 = kin.nozzle_dir(t);
+        let nozzle = cycle[(k % cycle.len() as u64) as usize];
+        let z = &nozzles[nozzle as usize];
+        let n0 = kin.nozzle_dir(z.root, z.tip, t);
         let raw = add(n0, scale(xi, d.amplitude));
         let l = norm(raw);
         let dir = if l > 0.0 { scale(raw, 1.0 / l) } else { n0 };
-        let nozzle: u8 = match sc.nozzles {
-            Nozzles::Centre => 1,
-            Nozzles::All => (k % 3) as u8,
-        };
-        let tip = NOZZLE_TIP[nozzle as usize];
+        let tip = z.tip;
         let pos = kin.point(tip, t);
         let vel = add(kin.point_velocity(tip, t), scale(dir, d.v_drop));
         out.push((k as u32, nozzle, t, pos, vel, sizes.draw()));

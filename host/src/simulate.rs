@@ -7,7 +7,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use cropdust_core::aircraft::{Kinematics, NOZZLE_TIPS};
+use cropdust_core::aircraft::Kinematics;
 use cropdust_core::scenario::VAR_UNITS;
 use cropdust_core::{Design, Fate, Outcome, ParcelRecord, Real, VAR_NAMES, Waste};
 
@@ -264,8 +264,9 @@ pub fn draw<R: Real>(
     plot::format_of(p)?;
     let s = ev.scenario();
     let kin = Kinematics::new(d, s.coordinated);
-    // The centre nozzle's tip stands for the spray bar in the pictures.
-    let spray_tip = NOZZLE_TIPS[1];
+    // The mean of the spraying nozzles' tips stands for the spray bar in the pictures (the
+    // centre nozzle's tip for the seed's aircraft).
+    let spray_tip = plot::spray_bar(&s.geometry.cast::<f64>());
     let (targets, target_hit) = targets_and_hits(ev);
     let scored = || {
         recs.iter()

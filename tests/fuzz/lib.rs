@@ -435,11 +435,11 @@ fn core_scenario(u: &mut Src) -> (Scenario<f64>, Option<Vec<[f64; 2]>>) {
     } else {
         Noise::Octant
     };
-    s.nozzles = if u.pick(2) == 0 {
+    s.geometry = cropdust_core::scenario::Geometry::seed(if u.pick(2) == 0 {
         Nozzles::Centre
     } else {
         Nozzles::All
-    };
+    });
     s.coordinated = u.pick(2) == 1;
     s.horizon = match u.pick(3) {
         0 => s.horizon,

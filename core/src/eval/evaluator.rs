@@ -233,7 +233,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
                 self.isa,
                 &run.kin,
                 design,
-                s.nozzles,
+                &s.geometry,
                 s.noise,
                 &mut run.noise,
                 &run.count,
@@ -262,7 +262,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
         release(
             &run.kin,
             design,
-            self.scenario.nozzles,
+            &self.scenario.geometry,
             j,
             run.count.time(j),
             xi,

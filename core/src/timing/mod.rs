@@ -773,7 +773,7 @@ mod tests {
         // one with all three nozzles and a constant crosswind, the two agree exactly.
         let mut windy = Pass::<f32>::builtin();
         windy.scenario.wind.constant = [3.0, -2.0, 0.0];
-        windy.scenario.nozzles = crate::scenario::Nozzles::All;
+        windy.scenario.geometry = crate::scenario::Geometry::seed(crate::scenario::Nozzles::All);
         for p in [Pass::<f32>::builtin(), windy] {
             let mut pl = Host::new(&p).unwrap();
             let mut fan = [[0.0; 2]; ONBOARD_FAN];

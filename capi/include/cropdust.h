@@ -15,13 +15,13 @@
  * Version of this interface (the structs, the statuses and the functions). It changes whenever
  * any of them changes; compare it with [`cropdust_abi_version`] at start-up.
  */
-#define CROPDUST_ABI_VERSION 1
+#define CROPDUST_ABI_VERSION 2
 
 /**
  * Bytes the caller provides for the workspace (at least the planner's real size on every
  * target: a compile-time assertion checks it).
  */
-#define CROPDUST_WORKSPACE_SIZE 29696
+#define CROPDUST_WORKSPACE_SIZE 30720
 
 /**
  * Alignment, in bytes, of the workspace's address.
@@ -37,6 +37,11 @@
  * Largest number of explicit targets.
  */
 #define CROPDUST_MAX_TARGETS 1024
+
+/**
+ * Largest number of nozzles of [`CropdustConfig::nozzle_list`] (the core's geometry capacity).
+ */
+#define CROPDUST_MAX_NOZZLES 8
 
 /**
  * Bytes of [`CropdustErrorInfo::what`], the terminating NUL included.
@@ -156,7 +161,8 @@ typedef uint32_t CropdustMethod;
 #endif // __cplusplus
 
 /**
- * Values of [`CropdustConfig::nozzles`].
+ * Values of [`CropdustConfig::nozzles`]: which of the seed aircraft's three nozzles spray
+ * (when no [`CropdustConfig::nozzle_list`] is given).
  */
 enum CropdustNozzles
 #if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
@@ -254,6 +260,31 @@ typedef struct CropdustTarget {
 } CropdustTarget;
 
 /**
+ * One nozzle of the aircraft's geometry (MODEL.md 2, 3): offsets from the aircraft's centre
+ * in the body frame (x right, y forward along the nose, z up; metres). Parcels leave the tip
+ * along `unit(tip - root)`, turned with the body.
+ */
+typedef struct CropdustNozzle {
+  /**
+   * Root offset (right, forward, up), m; each component within 1000 m.
+   */
+  float root[3];
+  /**
+   * Tip offset (right, forward, up), m: at least 1 mm from the root.
+   */
+  float tip[3];
+  /**
+   * 1: the nozzle sprays; 0: it does not (at least one must).
+   */
+  uint32_t spray;
+  /**
+   * Share of the flow in integer parts (1 to 256; the spraying nozzles' shares sum to at
+   * most 256): nozzle `i` releases `share_i` of every `sum(share)` parcels.
+   */
+  uint32_t share;
+} CropdustNozzle;
+
+/**
  * The scenario of [`cropdust_init`]: the core's seed scenario (MODEL.md 1-4, 8) with these
  * settings and these targets. [`cropdust_default_config`] fills in the firmware's built-in
  * pass. The wind is the flight state's (uniform); the GA is the on-board one (16 genes, 88
@@ -290,7 +321,8 @@ typedef struct CropdustConfig {
    */
   uint32_t parcel_budget;
   /**
-   * Which nozzles spray: a [`CropdustNozzles`] value.
+   * Which of the seed aircraft's nozzles spray: a [`CropdustNozzles`] value (checked, and
+   * used when `nozzle_list` is NULL).
    */
   uint32_t nozzles;
   /**
@@ -312,6 +344,16 @@ typedef struct CropdustConfig {
    * Number of `targets`, at most [`CROPDUST_MAX_TARGETS`].
    */
   uint32_t target_count;
+  /**
+   * The aircraft's own nozzles (`nozzle_count` of them, a boom of a drone or a duster), or
+   * NULL with `nozzle_count` 0 for the seed aircraft's three chosen by `nozzles`. Read during
+   * [`cropdust_init`] only.
+   */
+  const struct CropdustNozzle *nozzle_list;
+  /**
+   * Number of `nozzle_list`, 1 to [`CROPDUST_MAX_NOZZLES`] (0 with NULL).
+   */
+  uint32_t nozzle_count;
 } CropdustConfig;
 
 /**
@@ -532,7 +574,8 @@ const char *cropdust_status_name(int status);
 /**
  * Fills `*config` with the firmware's built-in pass: the seed scenario's physics, field
  * (NULL targets) and splatter, `R = 0.1` m, `A = 0.25`, `zeta = 35` m^3/s, `v_drop = 250`
- * m/s, an ideal valve, `T = 2.5` s, budget 96, the centre nozzle, coordinated motion, GA seed 1.
+ * m/s, an ideal valve, `T = 2.5` s, budget 96, the seed aircraft's centre nozzle (no
+ * `nozzle_list`), coordinated motion, GA seed 1.
  *
  * # Safety
  * `config` is NULL or points to room for a [`CropdustConfig`].

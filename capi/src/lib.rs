@@ -43,7 +43,7 @@ pub const CROPDUST_ABI_VERSION: u32 = 2;
 
 /// Bytes the caller provides for the workspace (at least the planner's real size on every
 /// target: a compile-time assertion checks it).
-pub const CROPDUST_WORKSPACE_SIZE: usize = 29696;
+pub const CROPDUST_WORKSPACE_SIZE: usize = 30720;
 
 /// Alignment, in bytes, of the workspace's address.
 pub const CROPDUST_WORKSPACE_ALIGN: usize = 8;

@@ -102,11 +102,14 @@ fn decide(
 #[test]
 fn sizes() {
     std::println!(
-        "workspace {} of {CROPDUST_WORKSPACE_SIZE} bytes (align {}), planner {}, search {}",
+        "workspace {} of {CROPDUST_WORKSPACE_SIZE} bytes (align {}), planner {}, search {}, \
+         scenario {} (of which the aircraft's geometry {})",
         size_of::<Workspace>(),
         align_of::<Workspace>(),
         size_of::<Onboard>(),
-        size_of::<OnboardSearch>()
+        size_of::<OnboardSearch>(),
+        size_of::<cropdust_core::Scenario<f32>>(),
+        size_of::<Geometry<f32>>()
     );
     assert_eq!(cropdust_workspace_size(), CROPDUST_WORKSPACE_SIZE);
     assert_eq!(cropdust_workspace_align(), CROPDUST_WORKSPACE_ALIGN);
@@ -282,4 +285,108 @@ fn unaligned_inputs_and_outputs_are_accepted() {
         assert_eq!((p.evaluations, p.units_done, p.units_total), (2, 2, 90));
         assert_eq!(p.has_best, 1);
     }
+}
+
+/// A boom of four nozzles given through `nozzle_list`: the decision is the core's for the same
+/// geometry, bit for bit, and differs from the seed aircraft's; bad lists get their status and
+/// name.
+#[test]
+fn nozzle_list_sets_the_geometry() {
+    let boom: [CropdustNozzle; 4] = [-0.75f32, -0.25, 0.25, 0.75].map(|x| CropdustNozzle {
+        root: [x * 20.0, 5.0, 0.0],
+        tip: [x * 20.0, 5.0, -2.0],
+        spray: 1,
+        share: 1,
+    });
+    let mut b = buf();
+    let w = ws(&mut b);
+    let mut c = config();
+    c.nozzle_list = boom.as_ptr();
+    c.nozzle_count = 4;
+    // SAFETY: an aligned buffer of the size, a config whose list holds 4 nozzles.
+    assert_eq!(unsafe { cropdust_init(w, SIZE, &c) }, CropdustStatus::Ok);
+    let (got, _) = decide(w, &north(), 0, u32::MAX);
+    let mut p = Pass::<f32>::builtin();
+    let nz = boom.map(|z| Nozzle {
+        root: z.root,
+        tip: z.tip,
+        spray: true,
+        share: 1,
+    });
+    p.scenario.geometry = Geometry::new(&[], &[], &nz).unwrap();
+    let mut pl = Box::new(Onboard::new(&p).unwrap());
+    let d = cropdust_core::timing::onboard_decision(&mut pl, &p).unwrap();
+    assert_eq!(
+        [got.t_i, got.t_f, got.pi].map(f32::to_bits),
+        [d.t_i, d.t_f, d.pi].map(f32::to_bits)
+    );
+    let mut pl0 = Box::new(Onboard::new(&Pass::builtin()).unwrap());
+    let seed = cropdust_core::timing::onboard_decision(&mut pl0, &Pass::builtin()).unwrap();
+    assert_ne!(
+        [got.t_i, got.t_f, got.pi].map(f32::to_bits),
+        [seed.t_i, seed.t_f, seed.pi].map(f32::to_bits),
+        "the geometry changes the decision"
+    );
+    let init = |c: &CropdustConfig| {
+        // SAFETY: as above; every list pointer is NULL or holds `nozzle_count` nozzles.
+        let s = unsafe { cropdust_init(w, SIZE, c) };
+        (s, what(&last_error(w)))
+    };
+    let mut bad = boom;
+    bad[2].share = 0;
+    c.nozzle_list = bad.as_ptr();
+    assert_eq!(
+        init(&c),
+        (CropdustStatus::NotPositive, "aircraft.nozzle.share".into())
+    );
+    bad = boom;
+    bad[1].tip = bad[1].root;
+    assert_eq!(
+        init(&c),
+        (CropdustStatus::OutOfRange, "aircraft.nozzle.tip".into())
+    );
+    bad = boom;
+    bad[0].root[1] = f32::NAN;
+    assert_eq!(
+        init(&c),
+        (CropdustStatus::NonFinite, "aircraft.nozzle.root".into())
+    );
+    bad = boom.map(|z| CropdustNozzle { spray: 0, ..z });
+    assert_eq!(
+        init(&c),
+        (CropdustStatus::OutOfRange, "aircraft.nozzle.spray".into())
+    );
+    bad[0].spray = 2;
+    assert_eq!(
+        init(&c),
+        (CropdustStatus::OutOfRange, "aircraft.nozzle.spray".into())
+    );
+    bad = boom;
+    bad[3].share = 300;
+    assert_eq!(
+        init(&c),
+        (CropdustStatus::Capacity, "nozzle shares".into())
+    );
+    let many = [boom[0]; 9];
+    c.nozzle_list = many.as_ptr();
+    c.nozzle_count = 9;
+    assert_eq!(init(&c), (CropdustStatus::Capacity, "nozzles".into()));
+    c.nozzle_count = 0;
+    assert_eq!(
+        init(&c),
+        (CropdustStatus::OutOfRange, "aircraft.nozzle".into())
+    );
+    c.nozzle_list = core::ptr::null();
+    c.nozzle_count = 2;
+    assert_eq!(
+        init(&c),
+        (CropdustStatus::NullPointer, "nozzle_list".into())
+    );
+    // Misaligned list.
+    let raw = boom.as_ptr().cast::<u8>().wrapping_add(1).cast::<CropdustNozzle>();
+    c.nozzle_list = raw;
+    assert_eq!(
+        init(&c),
+        (CropdustStatus::ArgumentMisaligned, "nozzle_list".into())
+    );
 }

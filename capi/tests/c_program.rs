@@ -80,9 +80,10 @@ fn config_line(label: &str, p: &Pass<f32>, targets: &[[f32; 2]]) -> String {
         hex(s.beta),
         hex(s.target_radius),
         s.parcel_budget.unwrap_or(0),
-        match s.nozzles {
-            cropdust_core::Nozzles::Centre => 0,
-            cropdust_core::Nozzles::All => 1,
+        match s.geometry.seed_preset() {
+            Some(cropdust_core::Nozzles::Centre) => 0,
+            Some(cropdust_core::Nozzles::All) => 1,
+            None => 2,
         },
         u8::from(s.coordinated),
         p.search.seed,

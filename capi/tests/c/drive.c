@@ -320,6 +320,31 @@ static void statuses(void) {
     cfg.nozzles = 2;
     check("init unknown nozzles", cropdust_init(ws, WS_SIZE, &cfg), CROPDUST_STATUS_OUT_OF_RANGE);
     check_error("init unknown nozzles", ws, CROPDUST_STATUS_OUT_OF_RANGE, "nozzles");
+    {
+        /* The aircraft's own nozzles: a boom of two, then bad ones. */
+        CropdustNozzle boom[2] = {{{-1.0f, 5.0f, 0.0f}, {-1.0f, 5.0f, -2.0f}, 1, 1},
+                                  {{1.0f, 5.0f, 0.0f}, {1.0f, 5.0f, -2.0f}, 1, 3}};
+        cropdust_default_config(&cfg);
+        cfg.nozzle_list = boom;
+        cfg.nozzle_count = 2;
+        check("init boom", cropdust_init(ws, WS_SIZE, &cfg), CROPDUST_STATUS_OK);
+        boom[1].share = 0;
+        check("init share 0", cropdust_init(ws, WS_SIZE, &cfg), CROPDUST_STATUS_NOT_POSITIVE);
+        check_error("init share 0", ws, CROPDUST_STATUS_NOT_POSITIVE, "aircraft.nozzle.share");
+        boom[1].share = 1;
+        boom[0].tip[2] = 0.0f;
+        check("init coincident nozzle", cropdust_init(ws, WS_SIZE, &cfg),
+              CROPDUST_STATUS_OUT_OF_RANGE);
+        check_error("init coincident nozzle", ws, CROPDUST_STATUS_OUT_OF_RANGE,
+                    "aircraft.nozzle.tip");
+        cfg.nozzle_count = CROPDUST_MAX_NOZZLES + 1;
+        check("init too many nozzles", cropdust_init(ws, WS_SIZE, &cfg), CROPDUST_STATUS_CAPACITY);
+        check_error("init too many nozzles", ws, CROPDUST_STATUS_CAPACITY, "nozzles");
+        cfg.nozzle_list = NULL;
+        cfg.nozzle_count = 1;
+        check("init NULL nozzles", cropdust_init(ws, WS_SIZE, &cfg), CROPDUST_STATUS_NULL_POINTER);
+        check_error("init NULL nozzles", ws, CROPDUST_STATUS_NULL_POINTER, "nozzle_list");
+    }
     cropdust_default_config(&cfg);
     cfg.coordinated = 7;
     check("init bad coordinated", cropdust_init(ws, WS_SIZE, &cfg), CROPDUST_STATUS_OUT_OF_RANGE);

@@ -97,7 +97,8 @@ fn fixed_point_core_within_the_bar() {
 
 /// The reference is right, not merely close: with a converged core scheme the f64 core and the
 /// reference agree far inside the bar, on every option of the model (all nozzles, coordinated
-/// turns, octant noise, constant plus log-law wind; and the script's truncate horizon).
+/// turns, octant noise, constant plus log-law wind; the script's truncate horizon; and an
+/// aircraft geometry of the scenario's own).
 #[test]
 fn reference_agrees_with_converged_f64_core() {
     let dir = tempfile::tempdir().unwrap();
@@ -111,7 +112,19 @@ fn reference_agrees_with_converged_f64_core() {
     );
     let script = scenario_file(&dir, "script.toml", &format!("base = \"script\"\n{TIGHT}"));
     let seed = scenario_file(&dir, "seed.toml", TIGHT);
-    for s in [seed, opts, script] {
+    // The scenario's own geometry (MODEL.md 2, 3): slanted nozzles, one off, unequal shares.
+    let boom = scenario_file(
+        &dir,
+        "boom.toml",
+        &format!(
+            "coordinated = true\n[aircraft]\n\
+             [[aircraft.nozzle]]\nroot = [-6.0, 4.0, -0.5]\ntip = [-6.5, 4.2, -1.5]\nshare = 2\n\
+             [[aircraft.nozzle]]\nroot = [0.0, 4.0, -0.5]\ntip = [0.0, 4.0, -1.5]\nspray = false\n\
+             [[aircraft.nozzle]]\nroot = [6.0, 4.0, -0.5]\ntip = [6.4, 3.7, -1.5]\nshare = 3\n\
+             {TIGHT}"
+        ),
+    );
+    for s in [seed, opts, script, boom] {
         let o = cropdust(&[
             "crosscheck",
             "-k",

@@ -1444,6 +1444,128 @@ mod tests {
         // The seed keeps the seed bounds.
         let seed = load_host_scenario(None).unwrap();
         assert_eq!(scenario_bounds(&seed), Scenario::<f64>::seed().bounds());
+        // A boom of 4 nozzles across 2 m below the rotors, all spraying, equal shares.
+        let z = s.geometry.nozzles();
+        assert_eq!(z.len(), 4);
+        assert!(z.iter().all(|n| n.spray && n.share == 1 && n.direction() == [0.0, 0.0, -1.0]));
+        assert_eq!(z[3].tip[0] - z[0].tip[0], 1.5);
+        assert!(z.iter().all(|n| n.root[2] < 0.0 && n.root[0].abs() < 1.0));
+        assert_eq!(s.geometry.seed_preset(), None);
+        let a = s.geometry.assignment();
+        assert_eq!((0..8).map(|j| a.nozzle(j)).collect::<Vec<_>>(), [0, 1, 2, 3, 0, 1, 2, 3]);
+    }
+
+    #[test]
+    fn aircraft_table_round_trips_and_old_nozzles_keep_working() {
+        let text = "[aircraft]\nbody = [[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]]\nlines = [[0, 1]]\n\
+            [[aircraft.nozzle]]\nroot = [-1.0, 0.0, -0.2]\ntip = [-1.1, 0.0, -0.3]\nshare = 2\n\
+            [[aircraft.nozzle]]\nroot = [0.0, 0.0, -0.2]\ntip = [0.0, 0.0, -0.3]\nspray = false\n\
+            [[aircraft.nozzle]]\nroot = [1.0, 0.0, -0.2]\ntip = [1.0, 0.1, -0.3]\n";
+        let h = parse(text).unwrap();
+        let g = &h.scenario.geometry;
+        assert_eq!(g.body(), [[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]]);
+        assert_eq!(g.lines(), [[0, 1]]);
+        let z = g.nozzles();
+        assert_eq!(z.len(), 3);
+        assert_eq!((z[0].share, z[0].spray, z[1].spray, z[2].share), (2, true, false, 1));
+        assert_eq!(z[2].tip, [1.0, 0.1, -0.3]);
+        let shown = scenario_toml(&h);
+        assert!(shown.contains("[[aircraft.nozzle]]") && !shown.contains("nozzles ="), "{shown}");
+        assert_eq!(parse(&shown).unwrap().scenario, h.scenario);
+        // Only the nozzles: the base's body and lines stay.
+        let h = parse("[[aircraft.nozzle]]\nroot = [0.0, 0.0, 0.0]\ntip = [0.0, 0.0, -1.0]\n")
+            .unwrap();
+        let g = h.scenario.geometry;
+        assert_eq!(g.body(), Geometry::<f64>::seed(Nozzles::Centre).body());
+        assert_eq!(g.lines().len(), 7);
+        // The older option is the seed's aircraft with its presets, shown as before.
+        for (v, n) in [("centre", Nozzles::Centre), ("all", Nozzles::All)] {
+            let h = parse(&format!("nozzles = \"{v}\"\n")).unwrap();
+            assert_eq!(h.scenario.geometry, Geometry::seed(n));
+            let shown = scenario_toml(&h);
+            assert!(shown.contains(&format!("nozzles = \"{v}\"")));
+            assert!(!shown.contains("\n[aircraft]\n"));
+        }
+        let h = parse("base = \"drone\"\nnozzles = \"all\"\n").unwrap();
+        assert_eq!(h.scenario.geometry, Geometry::seed(Nozzles::All));
+    }
+
+    #[test]
+    fn bad_aircraft_tables_are_named() {
+        let err = |text: &str| parse(text).unwrap_err().to_string();
+        let nz = |extra: &str| {
+            format!(
+                "[[aircraft.nozzle]]\nroot = [0.0, 0.0, 0.0]\ntip = [0.0, 0.0, -1.0]\n\
+                 [[aircraft.nozzle]]\n{extra}\n"
+            )
+        };
+        let cases = [
+            (
+                nz("root = [1.0, 0.0, 0.0]\ntip = [1.0, 0.0, 0.0]"),
+                "aircraft.nozzle[1].tip must be at least 0.001 m from the root",
+            ),
+            (
+                nz("root = [1.0, 0.0, 0.0]\ntip = [1.0, 0.0, -1.0]\nshare = 0"),
+                "aircraft.nozzle[1].share must be greater than zero",
+            ),
+            (
+                nz("root = [1.0, 0.0, nan]\ntip = [1.0, 0.0, -1.0]"),
+                "aircraft.nozzle[1].root is not a finite number",
+            ),
+            (
+                nz("root = [1.0, 0.0, 0.0]\ntip = [1e9, 0.0, -1.0]"),
+                "aircraft.nozzle[1].tip",
+            ),
+            (
+                "[aircraft]\nnozzle = []\n".to_string(),
+                "aircraft: at least one [[aircraft.nozzle]] is needed",
+            ),
+            (
+                "[[aircraft.nozzle]]\nroot = [0.0, 0.0, 0.0]\ntip = [0.0, 0.0, -1.0]\nspray = false\n"
+                    .to_string(),
+                "aircraft: no nozzle sprays",
+            ),
+            (
+                "[aircraft]\nbody = [[0.0, 0.0, 0.0]]\nlines = [[0, 1]]\n".to_string(),
+                "aircraft.lines[0] = [0, 1] names a point beyond the 1 body points",
+            ),
+            (
+                "[aircraft]\nbody = [[0.0, inf, 0.0]]\n".to_string(),
+                "aircraft.body[0] is not a finite number",
+            ),
+            (
+                format!("[aircraft]\nbody = [{}]\n", vec!["[0.0, 0.0, 0.0]"; 13].join(", ")),
+                "aircraft: 13 body points exceed the capacity of 12",
+            ),
+            (
+                "[aircraft]\n".to_string()
+                    + &"[[aircraft.nozzle]]\nroot = [0.0, 0.0, 0.0]\ntip = [0.0, 0.0, -1.0]\n"
+                        .repeat(9),
+                "aircraft: 9 nozzles exceed the capacity of 8",
+            ),
+            (
+                nz("root = [1.0, 0.0, 0.0]\ntip = [1.0, 0.0, -1.0]\nshare = 256"),
+                "aircraft: 257 nozzle shares exceed the capacity of 256",
+            ),
+            (
+                "nozzles = \"all\"\n[aircraft]\nlines = []\n".to_string(),
+                "give nozzles (the seed aircraft's presets) or [aircraft], not both",
+            ),
+            (
+                nz("root = [1.0, 0.0, 0.0]\ntip = [1.0, 0.0, -1.0]\nshare = 0.5"),
+                "share",
+            ),
+            (
+                nz("root = [1.0, 0.0, 0.0]\ntip = [1.0, 0.0, -1.0]\nangle = 3"),
+                "angle",
+            ),
+        ];
+        for (text, want) in cases {
+            let e = err(&text);
+            assert!(e.contains(want), "{text}\n-> {e}\n(want {want:?})");
+            assert!(e.starts_with("test.toml"), "{e}");
+            assert!(!e.contains('\n'), "{e}");
+        }
     }
 
     #[test]

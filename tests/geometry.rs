@@ -70,18 +70,17 @@ fn planner_shortcut_stays_exact_with_several_nozzles() {
         let mut ev = SeedEvaluator::<f32>::new(&p.scenario).unwrap();
         let d = p.design(0.4, 1.7);
         let want = ev.evaluate(&d, &mut cropdust_core::NoSink).unwrap().pi;
-        assert_eq!(pl.score_full(&p, 0.4, 1.7).unwrap().0.to_bits(), want.to_bits());
+        assert_eq!(
+            pl.score_full(&p, 0.4, 1.7).unwrap().0.to_bits(),
+            want.to_bits()
+        );
     }
 }
 
 #[test]
 fn decisions_with_a_boom_are_deterministic_and_use_it() {
     let mut seen = Vec::new();
-    for g in [
-        Geometry::seed(Nozzles::Centre),
-        drone_boom(),
-        duster_boom(),
-    ] {
+    for g in [Geometry::seed(Nozzles::Centre), drone_boom(), duster_boom()] {
         let p = pass_with(g);
         let mut a = Box::new(cropdust_core::timing::Onboard::EMPTY);
         a.init(&p).unwrap();
@@ -115,14 +114,15 @@ fn parcels_leave_their_nozzles_tips_in_the_documented_order() {
             .unwrap();
         assert_eq!(recs.len(), 96);
         for r in &recs {
-            assert_eq!(r.nozzle, cycle[r.index as usize % cycle.len()], "{}", r.index);
+            assert_eq!(
+                r.nozzle,
+                cycle[r.index as usize % cycle.len()],
+                "{}",
+                r.index
+            );
             // Straight, level flight: the tip is the centre plus the tip's offset.
             let tip = g.nozzles()[r.nozzle as usize].tip;
-            let c = [
-                d.r0[0],
-                d.r0[1] + d.v_plane * r.release_time,
-                d.r0[2],
-            ];
+            let c = [d.r0[0], d.r0[1] + d.v_plane * r.release_time, d.r0[2]];
             for k in 0..3 {
                 assert!(
                     (r.release_pos[k] - (c[k] + tip[k])).abs() < 1e-4,

@@ -363,10 +363,7 @@ fn nozzle_list_sets_the_geometry() {
     );
     bad = boom;
     bad[3].share = 300;
-    assert_eq!(
-        init(&c),
-        (CropdustStatus::Capacity, "nozzle shares".into())
-    );
+    assert_eq!(init(&c), (CropdustStatus::Capacity, "nozzle shares".into()));
     let many = [boom[0]; 9];
     c.nozzle_list = many.as_ptr();
     c.nozzle_count = 9;
@@ -383,7 +380,11 @@ fn nozzle_list_sets_the_geometry() {
         (CropdustStatus::NullPointer, "nozzle_list".into())
     );
     // Misaligned list.
-    let raw = boom.as_ptr().cast::<u8>().wrapping_add(1).cast::<CropdustNozzle>();
+    let raw = boom
+        .as_ptr()
+        .cast::<u8>()
+        .wrapping_add(1)
+        .cast::<CropdustNozzle>();
     c.nozzle_list = raw;
     assert_eq!(
         init(&c),

@@ -1447,12 +1447,18 @@ mod tests {
         // A boom of 4 nozzles across 2 m below the rotors, all spraying, equal shares.
         let z = s.geometry.nozzles();
         assert_eq!(z.len(), 4);
-        assert!(z.iter().all(|n| n.spray && n.share == 1 && n.direction() == [0.0, 0.0, -1.0]));
+        assert!(
+            z.iter()
+                .all(|n| n.spray && n.share == 1 && n.direction() == [0.0, 0.0, -1.0])
+        );
         assert_eq!(z[3].tip[0] - z[0].tip[0], 1.5);
         assert!(z.iter().all(|n| n.root[2] < 0.0 && n.root[0].abs() < 1.0));
         assert_eq!(s.geometry.seed_preset(), None);
         let a = s.geometry.assignment();
-        assert_eq!((0..8).map(|j| a.nozzle(j)).collect::<Vec<_>>(), [0, 1, 2, 3, 0, 1, 2, 3]);
+        assert_eq!(
+            (0..8).map(|j| a.nozzle(j)).collect::<Vec<_>>(),
+            [0, 1, 2, 3, 0, 1, 2, 3]
+        );
     }
 
     #[test]
@@ -1467,14 +1473,20 @@ mod tests {
         assert_eq!(g.lines(), [[0, 1]]);
         let z = g.nozzles();
         assert_eq!(z.len(), 3);
-        assert_eq!((z[0].share, z[0].spray, z[1].spray, z[2].share), (2, true, false, 1));
+        assert_eq!(
+            (z[0].share, z[0].spray, z[1].spray, z[2].share),
+            (2, true, false, 1)
+        );
         assert_eq!(z[2].tip, [1.0, 0.1, -0.3]);
         let shown = scenario_toml(&h);
-        assert!(shown.contains("[[aircraft.nozzle]]") && !shown.contains("nozzles ="), "{shown}");
+        assert!(
+            shown.contains("[[aircraft.nozzle]]") && !shown.contains("nozzles ="),
+            "{shown}"
+        );
         assert_eq!(parse(&shown).unwrap().scenario, h.scenario);
         // Only the nozzles: the base's body and lines stay.
-        let h = parse("[[aircraft.nozzle]]\nroot = [0.0, 0.0, 0.0]\ntip = [0.0, 0.0, -1.0]\n")
-            .unwrap();
+        let h =
+            parse("[[aircraft.nozzle]]\nroot = [0.0, 0.0, 0.0]\ntip = [0.0, 0.0, -1.0]\n").unwrap();
         let g = h.scenario.geometry;
         assert_eq!(g.body(), Geometry::<f64>::seed(Nozzles::Centre).body());
         assert_eq!(g.lines().len(), 7);

@@ -6,7 +6,7 @@
 
 use cropdust_core::scenario::{Geometry, Nozzle, Nozzles};
 use cropdust_core::timing::{Method, ONBOARD_FAN, Pass, Planner, onboard_decision};
-use cropdust_core::{Evaluator, ParcelRecord, SeedEvaluator};
+use cropdust_core::{ParcelRecord, SeedEvaluator};
 
 type Host = Planner<f32, 64, 32, 4096, 64>;
 

@@ -332,38 +332,27 @@ fn nozzle_list_sets_the_geometry() {
         let s = unsafe { cropdust_init(w, SIZE, c) };
         (s, what(&last_error(w)))
     };
+    let mut cases = std::vec::Vec::new();
     let mut bad = boom;
     bad[2].share = 0;
-    c.nozzle_list = bad.as_ptr();
-    assert_eq!(
-        init(&c),
-        (CropdustStatus::NotPositive, "aircraft.nozzle.share".into())
-    );
+    cases.push((bad, CropdustStatus::NotPositive, "aircraft.nozzle.share"));
     bad = boom;
     bad[1].tip = bad[1].root;
-    assert_eq!(
-        init(&c),
-        (CropdustStatus::OutOfRange, "aircraft.nozzle.tip".into())
-    );
+    cases.push((bad, CropdustStatus::OutOfRange, "aircraft.nozzle.tip"));
     bad = boom;
     bad[0].root[1] = f32::NAN;
-    assert_eq!(
-        init(&c),
-        (CropdustStatus::NonFinite, "aircraft.nozzle.root".into())
-    );
+    cases.push((bad, CropdustStatus::NonFinite, "aircraft.nozzle.root"));
     bad = boom.map(|z| CropdustNozzle { spray: 0, ..z });
-    assert_eq!(
-        init(&c),
-        (CropdustStatus::OutOfRange, "aircraft.nozzle.spray".into())
-    );
+    cases.push((bad, CropdustStatus::OutOfRange, "aircraft.nozzle.spray"));
     bad[0].spray = 2;
-    assert_eq!(
-        init(&c),
-        (CropdustStatus::OutOfRange, "aircraft.nozzle.spray".into())
-    );
+    cases.push((bad, CropdustStatus::OutOfRange, "aircraft.nozzle.spray"));
     bad = boom;
     bad[3].share = 300;
-    assert_eq!(init(&c), (CropdustStatus::Capacity, "nozzle shares".into()));
+    cases.push((bad, CropdustStatus::Capacity, "nozzle shares"));
+    for (list, status, name) in &cases {
+        c.nozzle_list = list.as_ptr();
+        assert_eq!(init(&c), (*status, (*name).into()));
+    }
     let many = [boom[0]; 9];
     c.nozzle_list = many.as_ptr();
     c.nozzle_count = 9;

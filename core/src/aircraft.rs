@@ -92,7 +92,8 @@ impl<R: Real> Nozzle<R> {
         offset(self.tip, "aircraft.nozzle.tip")?;
         let d = sub(self.tip, self.root);
         let min = R::lit(MIN_NOZZLE_LENGTH, MIN_NOZZLE_LENGTH as f64);
-        if !(dot(d, d) >= min * min) {
+        // Finite and bounded offsets (checked above): no NaN here.
+        if dot(d, d) < min * min {
             return Err(Error::OutOfRange("aircraft.nozzle.tip"));
         }
         if self.share == 0 {
@@ -846,7 +847,7 @@ mod tests {
                         core::array::from_fn(|c| core::array::from_fn(|j| body_point(tips[j])[c]));
                     // Directions: down, and a slanted one on every other lane.
                     let dir = |j: usize| {
-                        let tip = if j % 2 == 0 {
+                        let tip = if j.is_multiple_of(2) {
                             [R::ZERO, R::ZERO, -R::ONE]
                         } else {
                             [R::from_f64(0.5), R::from_f64(0.25), -R::ONE]
@@ -1094,7 +1095,7 @@ mod tests {
                     } else {
                         1 + (s.next_u32() % 30) as u16
                     };
-                    nozzle(i as f64, i == 0 || s.next_u32() % 3 != 0, share)
+                    nozzle(i as f64, i == 0 || !s.next_u32().is_multiple_of(3), share)
                 })
                 .collect();
             let g = Geometry::new(&[], &[], &zs).unwrap();

@@ -309,12 +309,20 @@ impl<R: Real> Geometry<R> {
             total: 0,
             equal: true,
         };
+        let first = self
+            .nozzles()
+            .iter()
+            .find(|z| z.spray)
+            .map_or(1, |z| z.share);
         for (j, z) in self.nozzles().iter().enumerate() {
-            if z.spray && a.len < MAX_NOZZLES {
-                a.spray[a.len] = j as u8;
-                a.weight[a.len] = z.share.max(1);
+            if !z.spray {
+                continue;
+            }
+            if let (Some(sp), Some(w)) = (a.spray.get_mut(a.len), a.weight.get_mut(a.len)) {
+                *sp = j as u8;
+                *w = z.share.max(1);
                 a.total += u32::from(z.share.max(1));
-                a.equal &= z.share == a.weight[0];
+                a.equal &= z.share == first;
                 a.len += 1;
             }
         }
@@ -327,9 +335,9 @@ impl<R: Real> Geometry<R> {
     pub(crate) fn tip_table(&self) -> ([[R; 3]; MAX_NOZZLES], [[R; 3]; MAX_NOZZLES]) {
         let mut tips = [[R::ZERO; 3]; MAX_NOZZLES];
         let mut dirs = [[R::ZERO, R::ZERO, -R::ONE]; MAX_NOZZLES];
-        for (j, z) in self.nozzles().iter().enumerate().take(MAX_NOZZLES) {
-            tips[j] = z.tip;
-            dirs[j] = z.direction();
+        for ((t, d), z) in tips.iter_mut().zip(dirs.iter_mut()).zip(self.nozzles()) {
+            *t = z.tip;
+            *d = z.direction();
         }
         (tips, dirs)
     }

@@ -1150,7 +1150,7 @@ mod tests {
         // one with all three nozzles and a constant crosswind, the two agree exactly.
         let mut windy = Pass::<f32>::builtin();
         windy.scenario.wind.constant = [3.0, -2.0, 0.0];
-        windy.scenario.nozzles = crate::scenario::Nozzles::All;
+        windy.scenario.geometry = crate::scenario::Geometry::seed(crate::scenario::Nozzles::All);
         for p in [Pass::<f32>::builtin(), windy] {
             let mut pl = Host::new(&p).unwrap();
             let mut fan = [[0.0; 2]; ONBOARD_FAN];
@@ -1208,7 +1208,7 @@ mod tests {
         log_law(&mut a);
         let mut b = a;
         b.scenario.wind.constant = [2.0, -3.0, 0.0];
-        b.scenario.nozzles = crate::scenario::Nozzles::All;
+        b.scenario.geometry = crate::scenario::Geometry::seed(crate::scenario::Nozzles::All);
         b.state.velocity[0] = 4.0;
         for p in [a, b] {
             assert!(p.shortcut_exact());
@@ -1264,7 +1264,8 @@ mod tests {
                 with(&|p| {
                     p.state.omega = [0.1, -0.1, 0.3];
                     p.scenario.coordinated = true;
-                    p.scenario.nozzles = crate::scenario::Nozzles::All;
+                    p.scenario.geometry =
+                        crate::scenario::Geometry::seed(crate::scenario::Nozzles::All);
                 }),
             ),
             ("climb 2 m/s", with(&|p| p.state.velocity[2] = 2.0)),

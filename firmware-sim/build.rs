@@ -1,7 +1,7 @@
 //! Chooses the board's memory layout from the target: `memory-mps2.x` (QEMU `mps2-an386`,
 //! Cortex-M4F) for `thumbv7em-*`, `memory-lm3s.x` (QEMU `lm3s6965evb -cpu cortex-m0`) for
 //! `thumbv6m-*`, and hands it to cortex-m-rt's `link.x` as `memory.x` (for the M4F's `stress`
-//! build with 256 KiB of flash instead of the 128 KiB budget). Sets `real_fixed` when
+//! and fixed-point builds with 256 KiB of flash instead of the 128 KiB budget). Sets `real_fixed` when
 //! the planner computes in fixed point (feature `fixed`, or an M0 build without feature `f32`).
 use std::{env, fs, path::PathBuf};
 
@@ -17,7 +17,8 @@ fn main() {
     // The planner's real type: fixed point when asked for, and by default on the M0 (
     // 40 % fewer instructions per decision than software f32 there; see run.sh).
     let feature = |f: &str| env::var_os(format!("CARGO_FEATURE_{f}")).is_some();
-    if feature("FIXED") || (m0 && !feature("F32")) {
+    let fixed = feature("FIXED") || (m0 && !feature("F32"));
+    if fixed {
         println!("cargo::rustc-cfg=real_fixed");
     }
     let netduino = feature("NETDUINOPLUS2");
@@ -33,9 +34,12 @@ fn main() {
     };
     let out = PathBuf::from(env::var_os("OUT_DIR").expect("cargo sets OUT_DIR"));
     let mut text = fs::read_to_string(file).unwrap_or_else(|e| panic!("reading {file}: {e}"));
-    if !m0 && feature("STRESS") {
-        // The stress build (a test image: the case generator besides the planner) does not fit
-        // the 128 KiB flash budget in fixed point; it gets 256 KiB of the board's 4 MiB.
+    if !m0 && (feature("STRESS") || fixed) {
+        // The stress build (a test image: the case generator besides the planner) and the
+        // fixed-point build (64-bit integer arithmetic: about 140 KB of code with the
+        // interpolated method, the aircraft geometry and the spectrum's bookkeeping) do not fit
+        // the 128 KiB flash budget; they get 256 KiB of the board's 4 MiB, and run.sh reports
+        // the budget as missed. (The M0's region is its chip's 256 KiB already.)
         let line = text
             .lines()
             .find(|l| l.trim_start().starts_with("FLASH") && l.ends_with("LENGTH = 128K"))

@@ -124,6 +124,7 @@ impl<R: Real> Classes<R> {
     }
 
     /// The volume median class radius (unscaled).
+    #[cfg_attr(not(feature = "droplets"), allow(dead_code))]
     fn r_50(&self) -> R {
         let half = self.total() * k!(0.5);
         let mut acc = R::ZERO;
@@ -260,16 +261,39 @@ const Q3: f64 = 0.0013498980316300957;
 
 /// `M3 = E[gsd^(3 z)]` for `z` a standard normal clamped to `[-3, 3]` (see the module docs).
 pub fn m3<R: Real>(gsd: R) -> R {
-    let lit = |x: f64| R::lit(x as f32, x);
     let mut central = R::ZERO;
-    for &(z, c) in GL20.iter() {
-        let e = lit(3.0 * z);
-        central += lit(c) * (gsd.powf(e) + gsd.powf(-e));
+    for (&(e32, c32), &(e64, c64)) in GL20_3Z_F32.iter().zip(GL20_3Z_F64.iter()) {
+        let e = R::lit(e32, e64);
+        central += R::lit(c32, c64) * (gsd.powf(e) + gsd.powf(-e));
     }
-    central + lit(Q3) * (gsd.powf(k!(9.0)) + gsd.powf(k!(-9.0)))
+    central + R::lit(Q3 as f32, Q3) * (gsd.powf(k!(9.0)) + gsd.powf(k!(-9.0)))
 }
 
+/// [`GL20`] as `(3 z, c)`, evaluated at compile time: [`m3`] then does no `f64` arithmetic
+/// (and links no `f64` software routine) on the `f32` path.
+const GL20_3Z_F64: [(f64, f64); 10] = {
+    let mut t = [(0.0, 0.0); 10];
+    let mut i = 0;
+    while i < 10 {
+        t[i] = (3.0 * GL20[i].0, GL20[i].1);
+        i += 1;
+    }
+    t
+};
+
+/// [`GL20_3Z_F64`] rounded to `f32` at compile time.
+const GL20_3Z_F32: [(f32, f32); 10] = {
+    let mut t = [(0.0, 0.0); 10];
+    let mut i = 0;
+    while i < 10 {
+        t[i] = (GL20_3Z_F64[i].0 as f32, GL20_3Z_F64[i].1 as f32);
+        i += 1;
+    }
+    t
+};
+
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(not(feature = "droplets"), allow(dead_code))]
 enum Kind<R> {
     Mono,
     LogNormal { gsd: R, m3: R },
@@ -294,6 +318,7 @@ pub struct Sizes<R> {
 impl<R: Real> Sizes<R> {
     /// The sizes of a design of radius `radius` (`R`), the stream seeded from `noise_seed`.
     /// Assumes a validated spectrum and design.
+    #[cfg_attr(not(feature = "droplets"), allow(unused_mut, unused_variables))]
     pub fn new(spectrum: &Spectrum<R>, radius: R, noise_seed: u64) -> Self {
         let mut s = Sizes {
             kind: Kind::Mono,
@@ -304,6 +329,9 @@ impl<R: Real> Sizes<R> {
             inv_mean: R::ONE,
             stream: stream(noise_seed ^ RADIUS_STREAM),
         };
+        // Without the `droplets` feature every design's sizes are mono (the evaluator refuses
+        // other spectra, `Error::Unsupported`): the other kinds' code is not compiled in.
+        #[cfg(feature = "droplets")]
         match spectrum {
             Spectrum::Mono => {}
             Spectrum::LogNormal { gsd } => {
@@ -358,6 +386,9 @@ impl<R: Real> Sizes<R> {
     /// The radius and size class (histogram bin) of the next parcel. `mono`: `(R, 0)`, no draw.
     #[inline]
     pub fn draw(&mut self) -> (R, u8) {
+        if !cfg!(feature = "droplets") {
+            return (self.base, 0);
+        }
         match self.kind {
             Kind::Mono => (self.base, 0),
             Kind::LogNormal { gsd, .. } => {
@@ -391,6 +422,9 @@ impl<R: Real> Sizes<R> {
 
     /// Smallest and largest radius a parcel can have.
     pub fn range(&self) -> (R, R) {
+        if !cfg!(feature = "droplets") {
+            return (self.base, self.base);
+        }
         match self.kind {
             Kind::Mono => (self.base, self.base),
             Kind::LogNormal { gsd, .. } => (
@@ -423,6 +457,9 @@ impl<R: Real> Sizes<R> {
     pub fn count(&self, zeta_window: R) -> R {
         let b = self.base;
         let per = zeta_window / (k!(4.0) / k!(3.0) * R::pi() * b) / b / b;
+        if !cfg!(feature = "droplets") {
+            return per;
+        }
         match self.kind {
             Kind::Mono => per,
             Kind::LogNormal { m3, .. } => per / m3,
@@ -436,6 +473,11 @@ impl<R: Real> Sizes<R> {
         let total = h.total();
         if total <= R::ZERO {
             return R::ZERO;
+        }
+        // Mono (always, without the `droplets` feature): every parcel in one bin, of diameter
+        // 2 R; the same value the search below finds.
+        if !cfg!(feature = "droplets") || self.is_mono() {
+            return k!(2.0) * self.base;
         }
         let target = p * total;
         let mut acc = R::ZERO;

@@ -196,7 +196,7 @@ pub struct Commands {
 /// the same bits).
 pub fn cold_decision(planner: &mut Planner, ticker: &mut Ticker) -> Result<Plan<R>, Error> {
     let base = Pass::<R>::builtin();
-    *ticker = Ticker::NEW;
+    ticker.reset();
     let t = timing::tick(planner, ticker, &base, &base.flight_state(0), u32::MAX)?;
     t.plan.ok_or(Error::OutOfRange("search"))
 }
@@ -232,7 +232,7 @@ fn lit(x: f32) -> R {
 /// `ticker`); `planner` must be laid out for its field first ([`turned_setup`]).
 pub fn turned_decision(planner: &mut Planner, ticker: &mut Ticker) -> Result<Plan<R>, Error> {
     let (base, state) = turned_pass();
-    *ticker = Ticker::NEW;
+    ticker.reset();
     let t = timing::tick(planner, ticker, &base, &state, u32::MAX)?;
     t.plan.ok_or(Error::OutOfRange("search"))
 }

@@ -150,7 +150,7 @@ mod app {
             // (its field laid out again) and no search or plan yet.
             let base = decision::replay_base();
             planner.init(&base).unwrap_or_else(|e| crate::fail_with(e));
-            **ticker = Ticker::NEW;
+            ticker.reset();
             let (mut log_worst, mut log_insns, mut units, mut plans) = (0u64, 0u64, 0u64, 0u32);
             for row in log.rows {
                 n += 1;

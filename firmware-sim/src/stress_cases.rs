@@ -28,6 +28,7 @@
 //! and, for a decision, `0 <= T_i <= T_f <= T`; anything else is counted as a violation. A panic never returns: the firmware's panic handler exits
 //! QEMU with failure.
 
+use cropdust_core::eval::needs_droplets;
 use cropdust_core::ga::Settings;
 use cropdust_core::rng::{Stream, stream, uniform};
 use cropdust_core::scenario::{Geometry, Horizon, LogLaw, Noise, Nozzles, Scheme};
@@ -85,6 +86,8 @@ pub struct Tally {
     pub shortcut: u32,
     /// Decisions made by full evaluation.
     pub full: u32,
+    /// Decisions made by the interpolated method (turning, climbing or descending passes).
+    pub interpolated: u32,
     /// Explicit windows scored.
     pub windows: u32,
     /// Calls that returned each error variant (order of [`ERROR_NAMES`]).
@@ -106,6 +109,7 @@ impl Tally {
             ok: 0,
             shortcut: 0,
             full: 0,
+            interpolated: 0,
             windows: 0,
             errors: [0; 8],
             violations: 0,
@@ -179,16 +183,24 @@ fn record_decision<R: Real>(
             for x in [d.t_i, d.t_f, d.pi] {
                 t.hash_u64(bits(x));
             }
-            let full = d.method == Method::Full;
-            t.hash(&[u8::from(full)]);
+            let method = match d.method {
+                Method::Shortcut => {
+                    t.shortcut += 1;
+                    0
+                }
+                Method::Full => {
+                    t.full += 1;
+                    1
+                }
+                Method::Interpolated => {
+                    t.interpolated += 1;
+                    2
+                }
+            };
+            t.hash(&[method]);
             t.hash_u64(d.evaluations);
             t.hash_u64(u64::from(d.parcels));
             t.hash_u64(d.steps);
-            if full {
-                t.full += 1;
-            } else {
-                t.shortcut += 1;
-            }
             let window_ok = d.t_i.is_finite()
                 && d.t_f.is_finite()
                 && d.t_i >= R::ZERO
@@ -222,11 +234,24 @@ pub fn run_case<R: Real>(
         t.error(e);
         return;
     }
-    let r = decide(planner, &c.pass);
+    // The firmware's core is built without the `droplets` feature (radius spectra, stiff
+    // droplets), the host's with it: such passes are counted as the firmware's core answers
+    // them, `Unsupported`, on both, so the two tallies compare.
+    let droplets = needs_droplets(&c.pass.scenario, c.pass.sprayer.radius);
+    let r = if droplets {
+        Err(Error::Unsupported("droplets"))
+    } else {
+        decide(planner, &c.pass)
+    };
     record_decision(t, i, &c.pass, &r, bits);
     if let Some((a, b)) = c.window {
         t.windows += 1;
-        match planner.score_full(&c.pass, a, b) {
+        let scored = if droplets {
+            Err(Error::Unsupported("droplets"))
+        } else {
+            planner.score_full(&c.pass, a, b)
+        };
+        match scored {
             Err(e) => t.error(&e),
             Ok((pi, steps)) => {
                 t.hash(&[0]);
@@ -624,12 +649,13 @@ impl core::fmt::Display for Tally {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         writeln!(
             f,
-            "stress: {} cases from seed {:#x}: {} ok ({} shortcut and {} full decisions, {} \
-             windows scored), {} errors, {} violations",
+            "stress: {} cases from seed {:#x}: {} ok ({} shortcut, {} interpolated and {} full \
+             decisions, {} windows scored), {} errors, {} violations",
             self.cases,
             STRESS_SEED,
             self.ok,
             self.shortcut,
+            self.interpolated,
             self.full,
             self.windows,
             self.error_count(),

@@ -273,7 +273,7 @@ fn run_typed<R: Real>(a: &BatchArgs, h: &HostScenario, rows: &[Row]) -> Result<(
 /// Runs `cropdust batch`.
 pub fn run(a: BatchArgs) -> Result<(), CliError> {
     let h = a.scenario.load()?;
-    let (base, _) = a.base.load(&h.scenario)?;
+    let (base, _) = a.base.load_host(&h)?;
     let rows = read_rows(&a.input, &base)?;
     if a.f64 {
         run_typed::<f64>(&a, &h, &rows)

@@ -59,7 +59,7 @@ pub struct ReleaseTimingArgs {
     /// Drop velocity v_drop, m/s. Default 250.
     #[arg(allow_hyphen_values = true, long = "v-drop", value_name = "MS")]
     v_drop: Option<f64>,
-    /// Parcel budget M of the decision. Default: the scenario's `parcel_budget`, else 128 (the
+    /// Parcel budget M of the decision. Default: the scenario's `parcel_budget`, else 96 (the
     /// firmware's).
     #[arg(allow_hyphen_values = true, long, value_name = "M")]
     budget: Option<u32>,

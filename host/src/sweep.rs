@@ -212,7 +212,7 @@ pub fn run(a: SweepArgs) -> Result<(), CliError> {
         plot::format_of(p)?;
     }
     let h = a.scenario.load()?;
-    let (base, _) = a.base.load(&h.scenario)?;
+    let (base, _) = a.base.load_host(&h)?;
     if a.f64 {
         run_typed::<f64>(&a, &h, &base, &axes)
     } else {

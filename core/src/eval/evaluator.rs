@@ -40,6 +40,17 @@ pub type SeedEvaluator<R> = Evaluator<R, 64, 32, 4096>;
 /// stay below 2 (Euler) or 2.78 (RK4), where `lambda` bounds the drag's rate `|d a / d v|`
 /// over every relative speed the parcels can reach (release speed, terminal speed, wind). The
 /// adaptive scheme needs no check: its step adapts. The bound is conservative.
+/// Whether a design of radius `radius` in `scenario` takes the per-lane path of the `droplets`
+/// feature: a radius spectrum that is not mono (MODEL.md 10), or stiff parcels (small droplets
+/// under the adaptive scheme, [`stiff`]). Without the feature the evaluator refuses exactly
+/// these with [`Error::Unsupported`]`("droplets")`, in [`Evaluator::evaluate`] and
+/// [`Evaluator::trace`] alike (after the design's own checks); callers can ask beforehand.
+pub fn needs_droplets<R: Real>(scenario: &Scenario<R>, radius: R) -> bool {
+    let drag = DragModel::for_physics(&scenario.physics, radius);
+    let profile = WindModel::new(&scenario.wind).profile;
+    !scenario.spectrum.is_mono() || stiff(&scenario.scheme, &drag, profile)
+}
+
 fn check_stability<R: Real>(s: &Scenario<R>, d: &Design<R>, dy: &Dynamics<R>) -> Result<(), Error> {
     let (dt, limit) = match s.scheme {
         Scheme::Euler { dt } => (dt, R::lit(2.0, 2.0)),
@@ -289,7 +300,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
         // Per-lane drag for a spectrum, and for stiff mono parcels (the exponential step,
         // `integrate::stiff`; never the seed's): the mono sweep keeps its code and bits.
         let profile = run.dynamics.wind.profile;
-        let per_lane = !run.sizes.is_mono() || stiff(&s.scheme, &run.dynamics.drag, profile);
+        let per_lane = needs_droplets(&s, design.radius);
         if per_lane && !cfg!(feature = "droplets") {
             return Err(Error::Unsupported("droplets"));
         }
@@ -534,7 +545,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
             run.dynamics.wind.profile,
         );
         // The same parcels the evaluation refuses without the `droplets` feature.
-        if (is_stiff || !run.sizes.is_mono()) && !cfg!(feature = "droplets") {
+        if needs_droplets(&self.scenario, design.radius) && !cfg!(feature = "droplets") {
             return Err(Error::Unsupported("droplets"));
         }
         for _ in 0..self.scenario.max_steps_per_parcel {

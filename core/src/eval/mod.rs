@@ -42,7 +42,7 @@ pub mod outcome;
 mod tests;
 
 pub use crate::isa::VectorIsa;
-pub use evaluator::{Evaluator, SeedEvaluator};
+pub use evaluator::{Evaluator, SeedEvaluator, needs_droplets};
 pub use outcome::{Fate, NoSink, Outcome, ParcelRecord, ParcelSink};
 
 /// Landings interpolated together: those of the lanes a sweep retires into its buffer.

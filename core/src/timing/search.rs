@@ -534,7 +534,11 @@ fn progress<R: Real, const S: usize>(st: &SearchState<R, S>, evaluations: u32) -
 /// and the firmware run): the search in progress, the last finished plan.
 #[derive(Clone, Debug)]
 pub struct Ticker<R, const S: usize, const F: usize> {
-    search: Option<Search<R, S, F>>,
+    search: Option<SearchState<R, S>>,
+    /// The search's fan buffer, kept beside it rather than inside a [`Search`]: a new search is
+    /// then never built on the stack with its fan (`F` entries: 14 KB on the firmware) and
+    /// moved in.
+    fan: [[R; 2]; F],
     last: Option<Plan<R>>,
 }
 
@@ -548,8 +552,17 @@ impl<R: Real, const S: usize, const F: usize> Ticker<R, S, F> {
     /// No search yet, no plan.
     pub const NEW: Self = Ticker {
         search: None,
+        fan: [[R::ZERO; 2]; F],
         last: None,
     };
+
+    /// Back to [`Self::NEW`] in place: no search, no plan, the fan zeroed. Cheaper than
+    /// assigning `NEW`, which may copy the whole value (the fan included) from a constant.
+    pub fn reset(&mut self) {
+        self.search = None;
+        self.last = None;
+        self.fan = [[R::ZERO; 2]; F];
+    }
 
     /// The last finished plan.
     pub fn last(&self) -> Option<&Plan<R>> {
@@ -601,24 +614,26 @@ pub fn tick<
     let pass = base.at(state)?;
     pass.validate(S)?;
     if let Some(s) = ticker.search.as_ref()
-        && state.timestamp_us < s.state.t0_us
+        && state.timestamp_us < s.t0_us
     {
         return Err(Error::OutOfRange("timestamp_us"));
     }
     let started = ticker.search.is_none();
     if started {
-        ticker.search = Some(Search::new(
+        ticker.search = Some(SearchState::new(
             &pass,
             state.timestamp_us,
             ticker.last.as_ref(),
         )?);
+        // Each search starts from a zeroed fan, as a new [`Search`] does.
+        ticker.fan = [[R::ZERO; 2]; F];
     }
     let Some(search) = ticker.search.as_mut() else {
         return Err(Error::OutOfRange("search"));
     };
-    let p = planner.step(search, evaluations_per_tick)?;
+    let p = planner.step_with(search, &mut ticker.fan, evaluations_per_tick)?;
     if p.done {
-        ticker.last = search.state.plan().copied();
+        ticker.last = search.plan().copied();
         ticker.search = None;
     }
     Ok(Tick {
@@ -1049,8 +1064,8 @@ mod tests {
                     assert_eq!(tick(pl, &mut ticker, &pass, b, 10), Err(*e), "tick {t}");
                     assert_eq!(ticker.last(), before.last());
                     assert_eq!(
-                        ticker.search.as_ref().map(|x| x.state.evaluations()),
-                        before.search.as_ref().map(|x| x.state.evaluations())
+                        ticker.search.as_ref().map(|x| x.evaluations()),
+                        before.search.as_ref().map(|x| x.evaluations())
                     );
                 }
                 log.push(tick(pl, &mut ticker, &pass, &s, 10).unwrap());

@@ -1,8 +1,9 @@
 //! Chooses the board's memory layout from the target: `memory-mps2.x` (QEMU `mps2-an386`,
 //! Cortex-M4F) for `thumbv7em-*`, `memory-lm3s.x` (QEMU `lm3s6965evb -cpu cortex-m0`) for
 //! `thumbv6m-*`, and hands it to cortex-m-rt's `link.x` as `memory.x` (for the M4F's `stress`
-//! and fixed-point builds with 256 KiB of flash instead of the 128 KiB budget). Sets `real_fixed` when
-//! the planner computes in fixed point (feature `fixed`, or an M0 build without feature `f32`).
+//! and fixed-point builds with 256 KiB of flash instead of the 128 KiB budget, and the M4F's
+//! fixed-point build with 128 KiB of RAM instead of 64 KiB). Sets `real_fixed` when the planner
+//! computes in fixed point (feature `fixed`).
 use std::{env, fs, path::PathBuf};
 
 fn main() {
@@ -14,10 +15,13 @@ fn main() {
     if m0 {
         println!("cargo::rustc-cfg=board_m0");
     }
-    // The planner's real type: fixed point when asked for, and by default on the M0 (
-    // 40 % fewer instructions per decision than software f32 there; see run.sh).
+    // The planner's real type: fixed point when asked for (feature `fixed`), else f32 on every
+    // board. Fixed point was the M0's default (40 % fewer instructions per decision than
+    // software f32 there); since the interpolated method, the aircraft geometry and the
+    // spectrum's bookkeeping, its planner needs about 56 KB of static RAM and a stack of more
+    // than 9 KB beside it, which the M0 board's 64 KiB cannot hold (see run.sh).
     let feature = |f: &str| env::var_os(format!("CARGO_FEATURE_{f}")).is_some();
-    let fixed = feature("FIXED") || (m0 && !feature("F32"));
+    let fixed = feature("FIXED");
     if fixed {
         println!("cargo::rustc-cfg=real_fixed");
     }
@@ -40,12 +44,12 @@ fn main() {
         // interpolated method, the aircraft geometry and the spectrum's bookkeeping) do not fit
         // the 128 KiB flash budget; they get 256 KiB of the board's 4 MiB, and run.sh reports
         // the budget as missed. (The M0's region is its chip's 256 KiB already.)
-        let line = text
-            .lines()
-            .find(|l| l.trim_start().starts_with("FLASH") && l.ends_with("LENGTH = 128K"))
-            .unwrap_or_else(|| panic!("{file}: no FLASH region of 128K"))
-            .to_string();
-        text = text.replace(&line, &line.replace("LENGTH = 128K", "LENGTH = 256K"));
+        text = widen(file, &text, "FLASH", "128K", "256K");
+    }
+    if !m0 && fixed {
+        // The fixed-point planner's 64-bit reals need more than the 64 KiB RAM budget (static
+        // RAM and stack together): 128 KiB of the board's 4 MiB; run.sh reports the budget.
+        text = widen(file, &text, "RAM", "64K", "128K");
     }
     fs::write(out.join("memory.x"), text).expect("writing memory.x to OUT_DIR");
     // cortex-m-rt's feature `device` includes `device.x`: the board's one external interrupt
@@ -60,6 +64,19 @@ fn main() {
     // defmt's linker script (its interned strings section): all output is defmt.
     println!("cargo:rustc-link-arg=-Tdefmt.x");
     embed_logs(&out);
+}
+
+/// `text` (memory layout `file`) with region `region`'s `LENGTH = from` made `LENGTH = to`.
+fn widen(file: &str, text: &str, region: &str, from: &str, to: &str) -> String {
+    let line = text
+        .lines()
+        .find(|l| l.trim_start().starts_with(region) && l.ends_with(&format!("LENGTH = {from}")))
+        .unwrap_or_else(|| panic!("{file}: no {region} region of {from}"))
+        .to_string();
+    text.replace(
+        &line,
+        &line.replace(&format!("LENGTH = {from}"), &format!("LENGTH = {to}")),
+    )
 }
 
 /// The flight logs the 5 Hz task replays (src/flight.rs), embedded at build time: the host's

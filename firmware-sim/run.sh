@@ -3,9 +3,8 @@
 # and its flash/RAM sizes, and checks them against the checked-in files. Boards and builds:
 #   m4f           mps2-an386 (Cortex-M4F), f32                 thumbv7em-none-eabihf
 #   netduino      netduinoplus2 (STM32F405RG, Cortex-M4F), f32 thumbv7em-none-eabihf, feature netduinoplus2
-#   m0            lm3s6965evb -cpu cortex-m0, software f32     thumbv6m-none-eabi, feature f32
-#   m4f-fixed     mps2-an386, fixed point (feature fixed)
-#   m0-fixed      lm3s6965evb -cpu cortex-m0, fixed point (the M0's default)
+#   m0            lm3s6965evb -cpu cortex-m0, software f32     thumbv6m-none-eabi
+#   m4f-fixed     mps2-an386, fixed point (feature fixed; linked with 256 KiB flash, 128 KiB RAM)
 # The normal build is the 5 Hz RTIC application (src/flight.rs); for each build:
 #   firmware-sim/expected-decision.txt (f32) or expected-decision-fixed.txt: the published
 #       decision's lines (bit patterns), the same on every board of a real type
@@ -18,11 +17,14 @@
 # and, on each board's default build, the stack-overflow test build (feature
 # `stack-overflow-selftest`): it must end in a HardFault and exit with failure, reporting nothing.
 #
-# Real type per board, measured with this script (guest instructions per decision):
-#   M0:  f32 (software) 143.3 M, fixed point I32F32 84.6 M (-41 %)  -> default on the M0: fixed
+# Real type per board, measured with this script (guest instructions per decision), before the
+# interpolated method and the aircraft geometry:
+#   M0:  f32 (software) 143.3 M, fixed point I32F32 84.6 M (-41 %)
 #   M4F: f32 (FPU) 6.57 M, fixed point I32F32 38.1 M (5.8x)        -> default on the M4F: f32
-# Fixed point raises the planner's static RAM from 26.8 to 43.2 KB (64-bit reals), within the
-# boards' 64 KB. On the M0 every f32 operation is a software routine, while fixed-point adds and
+# Fixed point was the M0's default then (static RAM 43.2 KB). With the interpolated method's
+# knot fans and the aircraft geometry its planner needs 56 KB of static RAM and more stack than
+# the 8 KB left of the M0 board's 64 KiB, so the M0 runs software f32 and fixed point runs on
+# the M4F only (its RAM widened; the 64 KiB goal reported as missed). On the M0 every f32 operation is a software routine, while fixed-point adds and
 # compares are a few integer instructions and a multiply is four 16 x 16-bit MULS products per
 # 32-bit partial product; on the M4F a hardware f32 operation is one instruction. Both types give
 # the same decision to 6 decimals (different bits; each is checked bit for bit against the host
@@ -93,12 +95,12 @@ done
 for sym in __aeabi_fadd __aeabi_fmul __aeabi_f2iz __addsf3 __floatsisf; do
   grep -qE "$f32_routines" <<<"$sym" || { echo "run.sh: FAIL: the f32 pattern misses $sym"; exit 1; }
 done
-# board:target:features. The M0's default build is fixed point (build.rs), its f32 build needs
-# the feature `f32`; the M4F's default is f32. Each feature set has its own target directory,
+# board:target:features. Every board's default build is f32 (build.rs; the M0's names the
+# feature `f32`, which is the default, to keep its target directory); fixed point is the feature. Each feature set has its own target directory,
 # target/<features joined by ->, the ones tests/firmware.rs uses, so that builds do not evict
 # each other.
 for variant in m4f:thumbv7em-none-eabihf: netduino:thumbv7em-none-eabihf:netduinoplus2 \
-  m0:thumbv6m-none-eabi:f32 m4f-fixed:thumbv7em-none-eabihf:fixed m0-fixed:thumbv6m-none-eabi:; do
+  m0:thumbv6m-none-eabi:f32 m4f-fixed:thumbv7em-none-eabihf:fixed; do
   IFS=: read -r board target feat <<<"$variant"
   feature=""; tdir="target"
   if [[ -n $feat ]]; then feature="--features=$feat"; tdir="target/$feat"; fi
@@ -225,7 +227,7 @@ setup_instructions ${setup:-0}"
   # The stack-overflow test build (each board's default build only): with flip-link the
   # overflow runs off the bottom of RAM and faults; it must not report a decision.
   [[ $main_only == 1 ]] && continue
-  if [[ $board == m4f || $board == netduino || $board == m0-fixed ]]; then
+  if [[ $board == m4f || $board == netduino || $board == m0 ]]; then
     ofeat="stack-overflow-selftest${feat:+,$feat}"; odir="target/${ofeat//,/-}"
     echo "== stack overflow $board ($target --features=$ofeat)"
     oout="$(mktemp)"

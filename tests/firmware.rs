@@ -1,8 +1,8 @@
 //! The release-timing firmware under QEMU against the host core (MODEL.md 11).
 //!
 //! Builds `firmware-sim/` for the Cortex-M4F (`mps2-an386`, and `netduinoplus2` with the feature
-//! of that name) and the Cortex-M0 (`lm3s6965evb -cpu cortex-m0`), in both real types (f32, the
-//! M4F's default, and the core's fixed point `cropdust_core::fixed::Fx`, the M0's default), runs
+//! of that name) and the Cortex-M0 (`lm3s6965evb -cpu cortex-m0`), in f32 (every board's default)
+//! and, on the M4F, the core's fixed point `cropdust_core::fixed::Fx` (feature `fixed`), runs
 //! it under QEMU with a timeout (the runner `firmware-sim/qemu.sh`, which decodes the firmware's
 //! defmt frames with `defmt-print`, so the tests read decoded lines), and checks bit for bit
 //! against the host in the same real type: the reference decision (the built-in pass,
@@ -412,7 +412,7 @@ fn check_ticks(target: &str, out: &str, digits: usize, host: fn(&str, u32) -> Ve
     assert!(plans > 0, "{target}: no plan finished in any log");
 }
 
-/// The f32 build (`feature`: `""` on the M4F, where f32 is the default, `"f32"` on the M0,
+/// The f32 build (`feature`: `""` on the M4F, `"f32"` (the default, named) on the M0,
 /// `"netduinoplus2"` on that board) against the host in f32: the reference decision (the
 /// built-in pass from a cold start) against `onboard_decision`, and every tick of the log
 /// replays against `cropdust replay` with the same units per tick.
@@ -459,7 +459,7 @@ fn m0_f32_decision_is_bit_identical_to_host() {
 /// The `fixed` build (planner in `cropdust_core::fixed::Fx`) against the host core in the same
 /// fixed-point type: the reference decision and every tick of the log replays, bit for bit.
 ///
-/// `feature`: `"fixed"` on the M4F, `""` on the M0, where fixed point is the default.
+/// `feature`: `"fixed"`.
 fn check_fixed_against_host(target: &str, feature: &str) {
     let out = run_firmware_with(target, feature);
     assert!(out.contains("real: fixed point I32F32"), "{out}");
@@ -482,8 +482,9 @@ fn check_fixed_against_host(target: &str, feature: &str) {
 }
 
 #[test]
+#[ignore = "the fixed-point planner no longer fits the M0 board's 64 KiB of RAM (firmware-sim/build.rs, run.sh); the M0 runs software f32"]
 fn m0_fixed_decision_is_bit_identical_to_host() {
-    check_fixed_against_host("thumbv6m-none-eabi", "");
+    check_fixed_against_host("thumbv6m-none-eabi", "fixed");
 }
 
 #[test]
@@ -603,11 +604,12 @@ fn m4f_fixed_stress_matches_host() {
 }
 
 #[test]
+#[ignore = "the fixed-point planner no longer fits the M0 board's 64 KiB of RAM (firmware-sim/build.rs, run.sh); the M0 runs software f32"]
 fn m0_fixed_stress_matches_host() {
     let mut host = Box::new(OnboardFx::EMPTY);
     check_stress(
         "thumbv6m-none-eabi",
-        "",
+        "fixed",
         "fixed point",
         &mut host,
         onboard_decision_fx,

@@ -210,6 +210,32 @@ typedef uint32_t CropdustNozzles;
 #endif // __cplusplus
 
 /**
+ * Values of [`CropdustPhysics::drag`] (MODEL.md 12).
+ */
+enum CropdustDrag
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  /**
+   * Chow's piecewise law (MODEL.md 1), the seed's.
+   */
+  CROPDUST_DRAG_CHOW = 0,
+  /**
+   * The standard sphere curve: Schiller-Naumann up to Re 1000, 0.44 to the drag crisis,
+   * Chow's branches above; for spray droplets.
+   */
+  CROPDUST_DRAG_SPHERE = 1,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum CropdustDrag CropdustDrag;
+#else
+typedef uint32_t CropdustDrag;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+/**
  * Physical constants (MODEL.md 1).
  */
 typedef struct CropdustPhysics {
@@ -229,6 +255,11 @@ typedef struct CropdustPhysics {
    * Air viscosity, Pa s (1.8e-5).
    */
   float mu_f;
+  /**
+   * The drag law, a [`CropdustDrag`] value (MODEL.md 12): Chow's (0, the seed's and the
+   * default) or the standard sphere curve for spray droplets (1).
+   */
+  uint32_t drag;
 } CropdustPhysics;
 
 /**

@@ -32,6 +32,7 @@ use core::ptr::{self, addr_of, addr_of_mut};
 
 use cropdust_core::Error;
 use cropdust_core::aircraft::{MAX_NOZZLES, MAX_SHARE_CYCLE};
+use cropdust_core::drag::DragLaw;
 use cropdust_core::scenario::{Geometry, Nozzle, Nozzles};
 use cropdust_core::timing::{
     FlightState, Method, ONBOARD_BUDGET, ONBOARD_FAN, ONBOARD_KNOTS, Onboard, Pass, Plan, Search,
@@ -190,6 +191,20 @@ pub struct CropdustPhysics {
     pub rho_p: f32,
     /// Air viscosity, Pa s (1.8e-5).
     pub mu_f: f32,
+    /// The drag law, a [`CropdustDrag`] value (MODEL.md 12): Chow's (0, the seed's and the
+    /// default) or the standard sphere curve for spray droplets (1).
+    pub drag: u32,
+}
+
+/// Values of [`CropdustPhysics::drag`] (MODEL.md 12).
+#[repr(u32)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CropdustDrag {
+    /// Chow's piecewise law (MODEL.md 1), the seed's.
+    Chow = 0,
+    /// The standard sphere curve: Schiller-Naumann up to Re 1000, 0.44 to the drag crisis,
+    /// Chow's branches above; for spray droplets.
+    Sphere = 1,
 }
 
 /// The sprayer's settings (MODEL.md 3).
@@ -703,6 +718,11 @@ fn base_pass(c: &CropdustConfig) -> Result<Pass<f32>, Failure> {
     ph.rho_a = c.physics.rho_a;
     ph.rho_p = c.physics.rho_p;
     ph.mu_f = c.physics.mu_f;
+    ph.drag = match c.physics.drag {
+        0 => DragLaw::Chow,
+        1 => DragLaw::Sphere,
+        _ => return Err(Failure::Core(Error::OutOfRange("physics.drag"))),
+    };
     p.sprayer.radius = c.sprayer.radius;
     p.sprayer.amplitude = c.sprayer.amplitude;
     p.sprayer.zeta = c.sprayer.zeta;
@@ -917,6 +937,10 @@ pub unsafe extern "C" fn cropdust_default_config(config: *mut CropdustConfig) ->
             rho_a: ph.rho_a,
             rho_p: ph.rho_p,
             mu_f: ph.mu_f,
+            drag: match ph.drag {
+                DragLaw::Chow => CropdustDrag::Chow as u32,
+                DragLaw::Sphere => CropdustDrag::Sphere as u32,
+            },
         },
         sprayer: CropdustSprayer {
             radius: p.sprayer.radius,

@@ -63,13 +63,17 @@ fn config_line(label: &str, p: &Pass<f32>, targets: &[[f32; 2]]) -> String {
     let ph = &s.physics;
     let sp = &p.sprayer;
     format!(
-        "config {label}: physics={},{},{},{} sprayer={},{},{},{} valve={},{} T={} beta={} \
+        "config {label}: physics={},{},{},{} drag={} sprayer={},{},{},{} valve={},{} T={} beta={} \
          target_radius={} budget={} nozzles={} coordinated={} ga_seed={} targets={} \
          targets_hash={h:08x}",
         hex(ph.g),
         hex(ph.rho_a),
         hex(ph.rho_p),
         hex(ph.mu_f),
+        match ph.drag {
+            cropdust_core::drag::DragLaw::Chow => 0,
+            cropdust_core::drag::DragLaw::Sphere => 1,
+        },
         hex(sp.radius),
         hex(sp.amplitude),
         hex(sp.zeta),

@@ -110,6 +110,7 @@ static void print_config(const char *label, const CropdustConfig *c) {
     printf("config %s: physics=%08" PRIx32 ",%08" PRIx32 ",%08" PRIx32 ",%08" PRIx32, label,
            bits(c->physics.g), bits(c->physics.rho_a), bits(c->physics.rho_p),
            bits(c->physics.mu_f));
+    printf(" drag=%" PRIu32, c->physics.drag);
     printf(" sprayer=%08" PRIx32 ",%08" PRIx32 ",%08" PRIx32 ",%08" PRIx32,
            bits(c->sprayer.radius), bits(c->sprayer.amplitude), bits(c->sprayer.zeta),
            bits(c->sprayer.v_drop));
@@ -324,6 +325,14 @@ static void statuses(void) {
     cfg.nozzles = 2;
     check("init unknown nozzles", cropdust_init(ws, WS_SIZE, &cfg), CROPDUST_STATUS_OUT_OF_RANGE);
     check_error("init unknown nozzles", ws, CROPDUST_STATUS_OUT_OF_RANGE, "nozzles");
+    cropdust_default_config(&cfg);
+    check_true("default drag is Chow's", cfg.physics.drag == CROPDUST_DRAG_CHOW);
+    cfg.physics.drag = 2;
+    check("init unknown drag", cropdust_init(ws, WS_SIZE, &cfg), CROPDUST_STATUS_OUT_OF_RANGE);
+    check_error("init unknown drag", ws, CROPDUST_STATUS_OUT_OF_RANGE, "physics.drag");
+    cfg.physics.drag = CROPDUST_DRAG_SPHERE;
+    check("init sphere drag", cropdust_init(ws, WS_SIZE, &cfg), CROPDUST_STATUS_OK);
+    cropdust_default_config(&cfg);
     {
         /* The aircraft's own nozzles: a boom of two, then bad ones. */
         CropdustNozzle boom[2] = {{{-1.0f, 5.0f, 0.0f}, {-1.0f, 5.0f, -2.0f}, 1, 1},

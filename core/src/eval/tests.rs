@@ -470,7 +470,10 @@ fn droplets_feature_gates_the_per_lane_path() {
     let mut mono = Scenario::<f32>::seed();
     mono.parcel_budget = Some(64);
     let droplet = Design { radius: 30e-6, ..d };
-    assert!(!crate::eval::needs_droplets(&Scenario::<f32>::seed(), d.radius));
+    assert!(!crate::eval::needs_droplets(
+        &Scenario::<f32>::seed(),
+        d.radius
+    ));
     for (scen, design) in [(spectrum, d), (mono, droplet)] {
         assert!(crate::eval::needs_droplets(&scen, design.radius));
         let mut ev = SeedEvaluator::<f32>::new(&scen).unwrap();

@@ -40,6 +40,19 @@ cargo build -p cropdust-core --release --target thumbv7em-none-eabihf --features
 cargo test -p cropdust-core --no-default-features --lib droplets_feature
 RUSTDOCFLAGS="-D warnings" cargo doc -p cropdust-core --no-deps
 
+step "packaging: cargo package of the core and the C interface (licence files, metadata, the packaged crates build)"
+# The core and the C interface packaged together (the C interface's path dependency on the core
+# resolves to the packaged core), each verified by a debug build of the packaged sources: about
+# 40 s from a cold cache. `--allow-dirty`: the step checks the packages, not the working tree,
+# so it also passes on uncommitted edits (`cargo publish` itself refuses a dirty tree).
+cargo package -p cropdust-core -p cropdust-capi --allow-dirty
+for crate in cropdust-core cropdust-capi; do
+  files="$(cargo package -p "$crate" --list --allow-dirty 2>/dev/null)"
+  for f in LICENSE-MIT LICENSE-APACHE README.md; do
+    grep -qx "$f" <<<"$files" || { echo "$crate: $f is not in the package" >&2; exit 1; }
+  done
+done
+
 step "firmware: format and lints (its own workspace)"
 (cd firmware-sim && cargo fmt --check \
   && cargo clippy --release -- -D warnings \

@@ -342,7 +342,7 @@ impl<R: Real> Geometry<R> {
         (tips, dirs)
     }
 
-    /// Tip offset and unit direction of nozzle `j` (any `j`, see [`Geometry::tip_table`]).
+    /// Tip offset and unit direction of nozzle `j` (any `j`, as the crate's nozzle table gives it).
     #[inline]
     pub fn tip_and_direction(&self, j: u8) -> ([R; 3], [R; 3]) {
         let z = self.nozzle_masked(j);

@@ -88,11 +88,12 @@ fn decisions_with_a_boom_are_deterministic_and_use_it() {
         let d2 = onboard_decision(&mut a, &p).unwrap();
         assert_eq!(d1, d2);
         assert_eq!(d1.method, Method::Shortcut);
-        // Turning flight: every window fully evaluated, with the boom turning with the body.
+        // Turning flight: the interpolated method (knot fans released from the turning body,
+        // the boom turning with it).
         let mut t = p;
         t.state.omega = [0.0, 0.0, 0.05];
         let dt = onboard_decision(&mut a, &t).unwrap();
-        assert_eq!(dt.method, Method::Full);
+        assert_eq!(dt.method, Method::Interpolated);
         seen.push((d1.pi.to_bits(), dt.pi.to_bits()));
     }
     // The duster's boom along the wing covers more targets than one centre nozzle.

@@ -17,7 +17,7 @@ use cropdust_core::timing::{
 };
 use cropdust_host::cli_error::CliError;
 use cropdust_host::release_timing::{
-    FlightArgs, HOST_GENES, Host, base_pass_of, plan_json, work_json,
+    FlightArgs, HOST_GENES, Host, base_pass_of, fan_len, plan_json, work_json,
 };
 use cropdust_host::replay::{FAN, LOG_HEADER, LogRow, TICKS_HEADER, read_log};
 use numpy::PyFixedUnicode;
@@ -573,7 +573,7 @@ pub fn release_timing<'py>(
         let mut planner = planner?;
         let core = |e| pass_err("release_timing", e);
         let w = work(&pass, HOST_GENES).map_err(core)?;
-        let mut fan = vec![[0.0_f32; 2]; w.parcels as usize];
+        let mut fan = vec![[0.0_f32; 2]; fan_len(&pass, w.parcels)];
         let mut st =
             SearchState::<f32, HOST_GENES>::new(&pass, fs.timestamp_us, None).map_err(core)?;
         while !planner
@@ -699,7 +699,7 @@ impl PyPlanner {
             .map_err(|e| pass_err("Planner.start", e))?;
         self.running = Some(Running {
             state: st,
-            fan: vec![[0.0_f32; 2]; w.parcels as usize],
+            fan: vec![[0.0_f32; 2]; fan_len(&pass, w.parcels)],
             work: w,
         });
         py_json(py, &work_json(&w))
@@ -985,8 +985,8 @@ struct TickOut {
     plan: Option<Plan<f32>>,
 }
 
-/// The longest method name ("shortcut").
-const METHOD_LEN: usize = 8;
+/// The longest method name ("interpolated").
+const METHOD_LEN: usize = 12;
 
 fn method_text(p: &Option<Plan<f32>>) -> PyFixedUnicode<METHOD_LEN> {
     let mut a = [0u32; METHOD_LEN];

@@ -50,6 +50,9 @@ def cli_flags(case: dict) -> list:
 
 # The turning pass of host/examples/turning.csv's first row, a climbing crab, and the rest.
 PSI = math.radians(-20.0)
+# Units of work one knot fan of the interpolated method counts (the core's `timing::KNOT_UNITS`).
+KNOT_UNITS = 10
+
 CASES = {
     "north, defaults": {"heading_deg": 0.0},
     "crosswind crab, valve": {
@@ -62,7 +65,7 @@ CASES = {
         "delay_on": 0.2,
         "delay_off": 0.15,
     },
-    "turning, full method": {
+    "turning, interpolated": {
         "timestamp_us": 20_000_000,
         "position_ned": (-110.0, 165.0, -150.0),
         "velocity_ned": (70.0 * math.cos(PSI), 70.0 * math.sin(PSI), 0.0),
@@ -130,8 +133,9 @@ def test_methods_and_valve_commands():
     assert crab["T_i"] >= np.float32(0.2)
     assert abs(crab["open_us"] - (10_000_000 + (crab["T_i"] - 0.2) * 1e6)) <= 1
     assert abs(crab["close_us"] - (10_000_000 + (crab["T_f"] - 0.15) * 1e6)) <= 1
-    assert cropdust.release_timing(**CASES["turning, full method"])["method"] == "full"
-    assert cropdust.release_timing(**CASES["climbing, wind vector, ground"])["method"] == "full"
+    assert cropdust.release_timing(**CASES["turning, interpolated"])["method"] == "interpolated"
+    climbing = cropdust.release_timing(**CASES["climbing, wind vector, ground"])
+    assert climbing["method"] == "interpolated"
 
 
 def test_sprayer_changes_the_plan_as_the_cli():
@@ -206,7 +210,7 @@ def test_sequences_and_numpy_values_are_taken():
 
 
 @pytest.mark.parametrize(
-    "name", ["crosswind crab, valve", "turning, full method", "sprayer, crab", "sprayer, turning"]
+    "name", ["crosswind crab, valve", "turning, interpolated", "sprayer, crab", "sprayer, turning"]
 )
 def test_planner_steps_give_the_plan_of_release_timing(name):
     case = dict(CASES[name])
@@ -217,10 +221,17 @@ def test_planner_steps_give_the_plan_of_release_timing(name):
         assert p.plan is None and p.work is None and not p.done
         work = p.start(case)
         assert work == whole["work"] == p.work
-        calls = 0
+        before = 0
         while not p.step(step):
-            calls += 1
-            assert p.evaluations == calls * step
+            # A call does `step` units, except that a knot fan of the interpolated method
+            # counts KNOT_UNITS units and is never split: it starts a call (then the call may
+            # do more than `step`) or waits for the next one.
+            done_now = p.evaluations - before
+            before = p.evaluations
+            if whole["method"] == "interpolated":
+                assert 0 < done_now <= max(step, KNOT_UNITS)
+            else:
+                assert done_now == step
             assert p.plan is None
         assert p.done and p.evaluations == whole["evaluations"]
         assert p.best["T_i"] == whole["T_i"] and p.best["T_f"] == whole["T_f"]
@@ -501,7 +512,7 @@ def test_scenario_limits_are_errors(cli, tmp_path):
 def test_threads_give_the_same_plans():
     from concurrent.futures import ThreadPoolExecutor
 
-    case = CASES["turning, full method"]
+    case = CASES["turning, interpolated"]
     first = cropdust.release_timing(**case)
     with ThreadPoolExecutor(4) as ex:
         outs = list(ex.map(lambda _: cropdust.release_timing(**case), range(4)))

@@ -206,7 +206,7 @@ class Plan(TypedDict):
     targets_hit: int
     parcels_on_target: int
     parcels_released: int
-    method: Literal["shortcut", "full"]
+    method: Literal["shortcut", "interpolated", "full"]
     evaluations: int
     steps: int
 

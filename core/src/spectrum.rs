@@ -379,14 +379,16 @@ impl<R: Real> Sizes<R> {
     }
 
     /// Whether every parcel has the design's radius (nothing is drawn).
+    /// Always, without the `droplets` feature (every design's sizes are mono then): the
+    /// methods below return early on it, so the other kinds' code is not compiled in.
     pub fn is_mono(&self) -> bool {
-        matches!(self.kind, Kind::Mono)
+        !cfg!(feature = "droplets") || matches!(self.kind, Kind::Mono)
     }
 
     /// The radius and size class (histogram bin) of the next parcel. `mono`: `(R, 0)`, no draw.
     #[inline]
     pub fn draw(&mut self) -> (R, u8) {
-        if !cfg!(feature = "droplets") {
+        if self.is_mono() {
             return (self.base, 0);
         }
         match self.kind {
@@ -422,7 +424,7 @@ impl<R: Real> Sizes<R> {
 
     /// Smallest and largest radius a parcel can have.
     pub fn range(&self) -> (R, R) {
-        if !cfg!(feature = "droplets") {
+        if self.is_mono() {
             return (self.base, self.base);
         }
         match self.kind {
@@ -457,7 +459,7 @@ impl<R: Real> Sizes<R> {
     pub fn count(&self, zeta_window: R) -> R {
         let b = self.base;
         let per = zeta_window / (k!(4.0) / k!(3.0) * R::pi() * b) / b / b;
-        if !cfg!(feature = "droplets") {
+        if self.is_mono() {
             return per;
         }
         match self.kind {
@@ -474,9 +476,8 @@ impl<R: Real> Sizes<R> {
         if total <= R::ZERO {
             return R::ZERO;
         }
-        // Mono (always, without the `droplets` feature): every parcel in one bin, of diameter
-        // 2 R; the same value the search below finds.
-        if !cfg!(feature = "droplets") || self.is_mono() {
+        // Mono: every parcel in one bin, of diameter 2 R; the same value the search below finds.
+        if self.is_mono() {
             return k!(2.0) * self.base;
         }
         let target = p * total;

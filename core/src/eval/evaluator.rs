@@ -35,11 +35,6 @@ pub struct Evaluator<R, const B: usize, const C: usize, const G: usize, I = u16>
 /// (about 40 KB).
 pub type SeedEvaluator<R> = Evaluator<R, 64, 32, 4096>;
 
-/// Refuses a fixed-step scheme whose step is beyond the explicit stability limit for this
-/// design's parcels (tiny droplets relax to the air speed in milliseconds): `dt * lambda` must
-/// stay below 2 (Euler) or 2.78 (RK4), where `lambda` bounds the drag's rate `|d a / d v|`
-/// over every relative speed the parcels can reach (release speed, terminal speed, wind). The
-/// adaptive scheme needs no check: its step adapts. The bound is conservative.
 /// Whether a design of radius `radius` in `scenario` takes the per-lane path of the `droplets`
 /// feature: a radius spectrum that is not mono (MODEL.md 10), or stiff parcels (small droplets
 /// under the adaptive scheme, [`stiff`]). Without the feature the evaluator refuses exactly
@@ -47,10 +42,19 @@ pub type SeedEvaluator<R> = Evaluator<R, 64, 32, 4096>;
 /// [`Evaluator::trace`] alike (after the design's own checks); callers can ask beforehand.
 pub fn needs_droplets<R: Real>(scenario: &Scenario<R>, radius: R) -> bool {
     let drag = DragModel::for_physics(&scenario.physics, radius);
-    let profile = WindModel::new(&scenario.wind).profile;
-    !scenario.spectrum.is_mono() || stiff(&scenario.scheme, &drag, profile)
+    per_lane(scenario, &drag, WindModel::new(&scenario.wind).profile)
 }
 
+/// [`needs_droplets`] for a design whose drag kernel and wind profile flag are already built.
+fn per_lane<R: Real>(scenario: &Scenario<R>, drag: &DragModel<R>, profile: bool) -> bool {
+    !scenario.spectrum.is_mono() || stiff(&scenario.scheme, drag, profile)
+}
+
+/// Refuses a fixed-step scheme whose step is beyond the explicit stability limit for this
+/// design's parcels (tiny droplets relax to the air speed in milliseconds): `dt * lambda` must
+/// stay below 2 (Euler) or 2.78 (RK4), where `lambda` bounds the drag's rate `|d a / d v|`
+/// over every relative speed the parcels can reach (release speed, terminal speed, wind). The
+/// adaptive scheme needs no check: its step adapts. The bound is conservative.
 fn check_stability<R: Real>(s: &Scenario<R>, d: &Design<R>, dy: &Dynamics<R>) -> Result<(), Error> {
     let (dt, limit) = match s.scheme {
         Scheme::Euler { dt } => (dt, R::lit(2.0, 2.0)),
@@ -300,7 +304,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
         // Per-lane drag for a spectrum, and for stiff mono parcels (the exponential step,
         // `integrate::stiff`; never the seed's): the mono sweep keeps its code and bits.
         let profile = run.dynamics.wind.profile;
-        let per_lane = needs_droplets(&s, design.radius);
+        let per_lane = per_lane(&s, &run.dynamics.drag, profile);
         if per_lane && !cfg!(feature = "droplets") {
             return Err(Error::Unsupported("droplets"));
         }
@@ -545,7 +549,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
             run.dynamics.wind.profile,
         );
         // The same parcels the evaluation refuses without the `droplets` feature.
-        if needs_droplets(&self.scenario, design.radius) && !cfg!(feature = "droplets") {
+        if (is_stiff || !self.scenario.spectrum.is_mono()) && !cfg!(feature = "droplets") {
             return Err(Error::Unsupported("droplets"));
         }
         for _ in 0..self.scenario.max_steps_per_parcel {

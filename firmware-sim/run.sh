@@ -39,6 +39,12 @@
 # 200 on the M0 (f32); 8-20 s of QEMU each.
 # Panic paths: firmware-sim/panics.sh lists the panic symbols each release ELF links with their
 # call-site counts (`--sites` names the source lines); a new one fails against panics-<board>.txt.
+# The m4f, m0 and m4f-fixed flight builds are also built and checked at opt-level `s` and `z`
+# against the same lists. What the lists hold (every build, every level): no site in the core
+# or the application; two in RTIC's monotonic (rtic-time), neither reachable: `delay_until`'s
+# "timer queue is not initialized" panic (the monotonic is started in `init`, before any task
+# runs) and the compiler's "async fn resumed after completion" (the executor never polls a
+# finished future); `panic_fmt`'s two call sites are the first and the body of the second.
 #
 # Usage: firmware-sim/run.sh [--update] [--main-only]   (--update rewrites the checked-in files;
 #   --main-only skips the stack-overflow and stress builds)
@@ -55,6 +61,35 @@ for arg in "$@"; do
     *) echo "run.sh: unknown option $arg (--update, --main-only)"; exit 2 ;;
   esac
 done
+
+# check_panics LABEL ELF LIST: the panic symbols ELF links (panics.sh) against LIST; a new symbol
+# or more call sites than LIST fails (sets status), fewer or a vanished one is noted.
+check_panics() {
+  local label="$1" elf="$2" plist="$3" pcur sym n old
+  pcur="$(bash panics.sh "$elf")"
+  echo "panics $label: $(grep -c . <<<"$pcur" || true) symbols, $(awk '{s += $NF} END {print s + 0}' <<<"$pcur") call sites"
+  if [[ ! -f "$plist" ]]; then
+    echo "run.sh: FAIL: firmware-sim/$plist missing (run with --update)"; status=1
+    return
+  fi
+  while read -r sym n; do
+    [[ -z $sym ]] && continue
+    old="$(awk -v s="$sym" '$1 == s {print $2}' "$plist")"
+    if [[ -z $old ]]; then
+      echo "run.sh: FAIL: $label links a new panic path: $sym ($n call sites; panics.sh --sites $elf)"; status=1
+    elif (( n > old )); then
+      echo "run.sh: FAIL: $label: $sym has $n call sites, $old in firmware-sim/$plist (panics.sh --sites $elf)"; status=1
+    elif (( n < old )); then
+      echo "run.sh: note: $label: $sym call sites $old -> $n (update firmware-sim/$plist)"
+    fi
+  done <<<"$pcur"
+  while read -r sym _; do
+    [[ -z $sym ]] && continue
+    if ! grep -q "^$sym " <<<"$pcur"; then
+      echo "run.sh: note: $label no longer links $sym (update firmware-sim/$plist)"
+    fi
+  done <"$plist"
+}
 
 # ---- tools -------------------------------------------------------------------------------------
 installed="$(rustup target list --installed)"
@@ -199,29 +234,20 @@ setup_instructions ${setup:-0}"
   # (firmware-sim/panics.sh), against firmware-sim/panics-<board>.txt. A new symbol or more call
   # sites fails; `panics.sh --sites <elf>` names each site's source line.
   plist="panics-$board.txt"
-  pcur="$(bash panics.sh "$elf")"
-  if [[ $update == 1 ]]; then echo "$pcur" >"$plist"; fi
-  echo "panics $board: $(grep -c . <<<"$pcur" || true) symbols, $(awk '{s += $NF} END {print s + 0}' <<<"$pcur") call sites"
-  if [[ ! -f "$plist" ]]; then
-    echo "run.sh: FAIL: firmware-sim/$plist missing (run with --update)"; status=1
-  else
-    while read -r sym n; do
-      [[ -z $sym ]] && continue
-      old="$(awk -v s="$sym" '$1 == s {print $2}' "$plist")"
-      if [[ -z $old ]]; then
-        echo "run.sh: FAIL: $board links a new panic path: $sym ($n call sites; panics.sh --sites $elf)"; status=1
-      elif (( n > old )); then
-        echo "run.sh: FAIL: $board: $sym has $n call sites, $old in firmware-sim/$plist (panics.sh --sites $elf)"; status=1
-      elif (( n < old )); then
-        echo "run.sh: note: $board: $sym call sites $old -> $n (update firmware-sim/$plist)"
-      fi
-    done <<<"$pcur"
-    while read -r sym _; do
-      [[ -z $sym ]] && continue
-      if ! grep -q "^$sym " <<<"$pcur"; then
-        echo "run.sh: note: $board no longer links $sym (update firmware-sim/$plist)"
-      fi
-    done <"$plist"
+  if [[ $update == 1 ]]; then bash panics.sh "$elf" >"$plist"; fi
+  check_panics "$board" "$elf" "$plist"
+
+  # The same flight build at opt-level `s` and `z` (what size-constrained firmware uses; inlining
+  # differs, so bounds checks the optimiser removes at 3 can come back): the same list must hold.
+  # Without debug info (no effect on code), in its own target folder. Not on netduino: the same
+  # code as m4f with another memory map.
+  if [[ $main_only == 0 && $board != netduino ]]; then
+    for level in s z; do
+      ldir="target/opt-$level${feat:+-$feat}"
+      CARGO_PROFILE_RELEASE_OPT_LEVEL=$level CARGO_PROFILE_RELEASE_DEBUG=false CARGO_TARGET_DIR="$ldir" \
+        cargo build --release --target "$target" --quiet $feature
+      check_panics "$board opt-level $level" "$ldir/$target/release/cropdust-firmware" "$plist"
+    done
   fi
 
   # The stack-overflow test build (each board's default build only): with flip-link the

@@ -3,17 +3,18 @@
 #
 #   bash tests/mutants.sh [MODULE...] [-- EXTRA cargo-mutants ARGS]
 #
-# Runs cargo-mutants (installed with `cargo install --locked cargo-mutants` when missing) over
-# one module at a time of cropdust-core: drag, targets, ga, release, eval (scoring), timing
-# (scoring), in that order unless modules are named. Each mutant is tested by the core's own
+# Runs cargo-mutants (installed with `cargo install --locked cargo-mutants` when missing), in
+# one run, over these modules of cropdust-core (all of them unless some are named): drag,
+# targets, ga, release, eval (scoring), timing (scoring). Each mutant is tested by the core's own
 # tests only (`cargo test -p cropdust-core --lib --tests`: unit tests and core/tests/*, no
 # doc tests, no host crosscheck), so a mutant the host's crosscheck would catch but the core's
 # tests miss counts as missed: that is the point. Results go to
-# target/mutants/<module>/mutants.out/ (missed.txt,
-# caught.txt, timeout.txt, unviable.txt) and one summary line per module is printed:
+# target/mutants/mutants.out/ (missed.txt, caught.txt, timeout.txt, unviable.txt) and one
+# summary line per module is printed:
 #   <module>: tried N, caught C, missed M, timed out T, unviable U
 #
-# Environment: MUTANTS_TIMEOUT (s per mutant's tests, default 300), MUTANTS_JOBS (default 1).
+# Environment: MUTANTS_TIMEOUT (s per mutant's tests, default 300), MUTANTS_JOBS (default 1;
+# each job builds in its own copy of the tree, from scratch: about 5 min before the first).
 # The test profile is lightened for the run (opt-level 1, no debug info) through Cargo's
 # environment overrides; the tests are the same.
 set -euo pipefail
@@ -37,45 +38,62 @@ while [ $# -gt 0 ]; do
 done
 [ ${#modules[@]} -gt 0 ] || modules=(drag targets ga release eval timing)
 
-# The module's source files (`--file`), and for eval and timing only their scoring functions
-# (`--re` on the mutant's name, "... in Type::function"): the rest of those modules is the
-# integrator and the planner's search, covered by other tests. The folder forms (eval/, timing/)
-# are for when those modules are split into folders.
-filters() {
-  case "$1" in
-    drag | targets | ga | release) f=(--file "core/src/$1.rs") ;;
-    eval) f=(--file core/src/eval.rs --file 'core/src/eval/*.rs'
-      --re 'Evaluator<.*>::(evaluate|score|finish)$') ;;
-    timing) f=(--file core/src/timing.rs --file 'core/src/timing/*.rs' --re '::(pi|score[a-z_]*)$') ;;
+# One cargo-mutants run covers every named module (one baseline build and test, shared by all):
+# each module's source files (`--file`), and a regex on the mutant's name ("FILE:LINE:COL: ...
+# in Type::function") that keeps every mutant of drag, targets, ga and release and, for eval
+# and timing, only their scoring functions: the rest of those modules is the integrator and the
+# planner's search, covered by other tests.
+files=()
+res=()
+for m in "${modules[@]}"; do
+  case "$m" in
+    drag | targets | ga | release)
+      files+=(--file "core/src/$m.rs")
+      res+=("^core/src/$m\\.rs:")
+      ;;
+    eval)
+      files+=(--file 'core/src/eval/*.rs')
+      res+=('^core/src/eval/[^:]*:.* in Evaluator<[^>]*>::(evaluate|score|finish)$')
+      ;;
+    timing)
+      files+=(--file 'core/src/timing/*.rs')
+      res+=('^core/src/timing/[^:]*:.*::(pi|score[a-z_]*)$')
+      ;;
     *)
-      echo "unknown module $1 (drag, targets, ga, release, eval, timing)" >&2
+      echo "unknown module $m (drag, targets, ga, release, eval, timing)" >&2
       exit 2
       ;;
   esac
-}
+done
+re="$(IFS='|'; echo "${res[*]}")"
 
+# The core's tests, without one: `real::tests::sincos_lane_equals_scalar` checks the lane sine
+# and cosine against the scalar ones over every f32 in range (7.5 of the 9 s the core's tests
+# take); it tests `real`, which no module here mutates, and every mutant would pay for it.
 export CARGO_PROFILE_TEST_OPT_LEVEL="${CARGO_PROFILE_TEST_OPT_LEVEL:-1}"
 export CARGO_PROFILE_TEST_DEBUG="${CARGO_PROFILE_TEST_DEBUG:-0}"
+out="target/mutants"
+mkdir -p "$out"
+cargo mutants --package cropdust-core "${files[@]}" --re "$re" \
+  --timeout "${MUTANTS_TIMEOUT:-300}" --jobs "${MUTANTS_JOBS:-1}" \
+  --output "$out" \
+  --cargo-test-arg=--lib --cargo-test-arg=--tests \
+  ${extra[@]+"${extra[@]}"} \
+  -- -- --skip real::tests::sincos_lane_equals_scalar && rc=0 || rc=$?
+# 2: some mutants missed, 3: some timed out (both reported below); anything else is a failure.
+case $rc in 0 | 2 | 3) ;; *)
+  echo "cargo mutants failed (exit code $rc); see $out" >&2
+  exit 1
+  ;;
+esac
+
+# Per module: the outcome files list one mutant per line, named by its source file.
+d="$out/mutants.out"
+count() { if [ -f "$d/$1.txt" ]; then grep -c "^core/src/$2[./]" "$d/$1.txt" || true; else echo 0; fi; }
 for m in "${modules[@]}"; do
-  filters "$m"
-  out="target/mutants/$m"
-  mkdir -p "$out"
-  cargo mutants --package cropdust-core "${f[@]}" \
-    --timeout "${MUTANTS_TIMEOUT:-300}" --jobs "${MUTANTS_JOBS:-1}" \
-    --output "$out" \
-    --cargo-test-arg=--lib --cargo-test-arg=--tests \
-    ${extra[@]+"${extra[@]}"} && rc=0 || rc=$?
-  # 2: some mutants missed, 3: some timed out (both reported below); anything else is a failure.
-  case $rc in 0 | 2 | 3) ;; *)
-    echo "cargo mutants failed on $m (exit code $rc); see $out" >&2
-    exit 1
-    ;;
-  esac
-  d="$out/mutants.out"
-  count() { [ -f "$d/$1.txt" ] && wc -l <"$d/$1.txt" | tr -d ' ' || echo 0; }
-  c=$(count caught) ms=$(count missed) t=$(count timeout) u=$(count unviable)
+  c=$(count caught "$m") ms=$(count missed "$m") t=$(count timeout "$m") u=$(count unviable "$m")
   echo "$m: tried $((c + ms + t + u)), caught $c, missed $ms, timed out $t, unviable $u"
   if [ "$ms" != 0 ]; then
-    sed "s/^/  missed: /" "$d/missed.txt"
+    grep "^core/src/$m[./]" "$d/missed.txt" | sed "s/^/  missed: /"
   fi
 done

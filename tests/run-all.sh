@@ -3,7 +3,8 @@
 # Installs: rustfmt/clippy components, the two ARM targets, QEMU (Debian's qemu-system-arm), the
 # firmware's linker and log decoder (flip-link, defmt-print: cargo install), the ARM C compiler
 # for the C interface's firmware test (Debian's gcc-arm-none-eabi, capi/run-tests.sh), and the
-# Python package's virtual environment (python/run-tests.sh).
+# Python package's virtual environment (python/run-tests.sh), and the minimum supported Rust
+# version's toolchain (rustup).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -48,10 +49,19 @@ step "packaging: cargo package of the core and the C interface (licence files, m
 cargo package -p cropdust-core -p cropdust-capi --allow-dirty
 for crate in cropdust-core cropdust-capi; do
   files="$(cargo package -p "$crate" --list --allow-dirty 2>/dev/null)"
-  for f in LICENSE-MIT LICENSE-APACHE README.md; do
+  for f in LICENSE-MIT LICENSE-APACHE README.md $([ "$crate" = cropdust-core ] && echo MODEL.md); do
     grep -qx "$f" <<<"$files" || { echo "$crate: $f is not in the package" >&2; exit 1; }
   done
 done
+
+step "minimum supported Rust version (the workspace's rust-version): the core for the Cortex-M4F with every feature, and the C interface"
+# `cargo check` with that toolchain (installed here, minimal profile, about 10 s): what a user
+# on the oldest supported compiler builds. Its own target folder, so the stable builds stay.
+msrv="$(sed -n 's/^rust-version = "\(.*\)"$/\1/p' Cargo.toml)"
+rustup toolchain install "$msrv" --profile minimal
+rustup target add --toolchain "$msrv" thumbv7em-none-eabihf
+cargo +"$msrv" check -p cropdust-core --all-features --target thumbv7em-none-eabihf --target-dir target/msrv
+cargo +"$msrv" check -p cropdust-capi --target-dir target/msrv
 
 step "firmware: format and lints (its own workspace)"
 (cd firmware-sim && cargo fmt --check \

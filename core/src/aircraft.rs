@@ -202,10 +202,12 @@ impl<R: Real> Geometry<R> {
     /// centre and right nozzles (points 8-13, each 2 m long, pointing down), sharing the flow
     /// equally; `nozzles` says which spray (the centre only, the seed script, or all three).
     pub fn seed(nozzles: Nozzles) -> Self {
-        let p = |i: usize| BODY[i].map(|c| R::lit(c, c as f64));
-        let nozzle = |root: usize, spray: bool| Nozzle {
+        // Points by value, never by a run-time index into `BODY` (at opt-level `s` or `z` the
+        // compiler keeps such an index's bounds check, a panic path in the flight build).
+        let p = |c: [f32; 3]| c.map(|c| R::lit(c, c as f64));
+        let nozzle = |root: [f32; 3], tip: [f32; 3], spray: bool| Nozzle {
             root: p(root),
-            tip: p(root + 1),
+            tip: p(tip),
             spray,
             share: 1,
         };
@@ -218,13 +220,15 @@ impl<R: Real> Geometry<R> {
             lines: [[0; 2]; MAX_LINES],
             nozzles: [Nozzle::default(); MAX_NOZZLES],
         };
-        for i in 0..7 {
-            g.body[i] = p(i);
-        }
+        g.body
+            .iter_mut()
+            .zip(BODY)
+            .take(7)
+            .for_each(|(d, s)| *d = p(s));
         g.lines[..SEED_LINES.len()].copy_from_slice(&SEED_LINES);
-        g.nozzles[0] = nozzle(7, all);
-        g.nozzles[1] = nozzle(9, true);
-        g.nozzles[2] = nozzle(11, all);
+        g.nozzles[0] = nozzle(BODY[7], BODY[8], all);
+        g.nozzles[1] = nozzle(BODY[9], BODY[10], true);
+        g.nozzles[2] = nozzle(BODY[11], BODY[12], all);
         g
     }
 

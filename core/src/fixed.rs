@@ -1,4 +1,4 @@
-//! A fixed-point [`Real`] for FPU-less controllers (issue 6): [`Fx`], a newtype over the `fixed`
+//! A fixed-point [`Real`] for FPU-less controllers: [`Fx`], a newtype over the `fixed`
 //! crate's [`I32F32`] (64-bit, 32 integer and 32 fractional bits).
 //!
 //! # Why I32F32

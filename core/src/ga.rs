@@ -277,8 +277,14 @@ impl<R: Real, const NV: usize, const S: usize> Ga<R, NV, S> {
             evaluations: 0,
             rng: Xoshiro128PlusPlus::seed_from_u64(settings.seed),
         };
+        // `population <= S` (checked above), so every gene drawn has its slot; `get_mut` rather
+        // than an index because at opt-level `s` or `z` the compiler does not prove that and
+        // would link a panic path.
         for i in 0..settings.population {
-            ga.genes[i] = ga.random_gene();
+            let g = ga.random_gene();
+            if let Some(slot) = ga.genes.get_mut(i) {
+                *slot = g;
+            }
         }
         Ok(ga)
     }

@@ -199,8 +199,14 @@ pub fn rk4<R: Real, D: Accel<R>>(d: &D, r: [R; 3], v: [R; 3], h: R) -> ([R; 3], 
     let k4 = d.accel(r[2] + h * v3[2], v4);
     let s = h / k!(6.0);
     let two = k!(2.0);
+    // Written out per component: `array::from_fn` indexes, and at opt-level `s` or `z` the
+    // compiler keeps that index's bounds check (a panic path in the flight build).
     let comb = |a: [R; 3], b: [R; 3], c: [R; 3], e: [R; 3]| -> [R; 3] {
-        core::array::from_fn(|i| a[i] + two * (b[i] + c[i]) + e[i])
+        [
+            a[0] + two * (b[0] + c[0]) + e[0],
+            a[1] + two * (b[1] + c[1]) + e[1],
+            a[2] + two * (b[2] + c[2]) + e[2],
+        ]
     };
     (
         axpy(r, s, comb(v, v2, v3, v4)),

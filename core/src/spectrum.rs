@@ -100,7 +100,13 @@ impl<R: Real> Classes<R> {
 
     /// The classes as `[radius, volume_fraction]`.
     pub fn iter(&self) -> impl Iterator<Item = [R; 2]> + '_ {
-        (0..self.len()).map(|i| [self.radius[i], self.fraction[i]])
+        // Zipped slices, not indices: no bounds check left for the compiler to prove (at
+        // opt-level `s` or `z` it does not, and would link a panic path).
+        self.radius
+            .iter()
+            .zip(self.fraction.iter())
+            .take(self.len)
+            .map(|(r, f)| [*r, *f])
     }
 
     /// Sum of the fractions.

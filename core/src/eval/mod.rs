@@ -17,9 +17,10 @@
 //! let scenario = Scenario::<f32>::seed();
 //! let mut ev = SeedEvaluator::<f32>::new(&scenario).unwrap();
 //! let mut design = Design::seed_midpoint(scenario.t_total);
-//! design.radius = 0.2; // a few hundred parcels: quick
+//! design.radius = 0.2; // 1305 parcels: quick
+//! design.r0 = [100.0, -100.0, 175.0]; // a pass over the field
 //! let out = ev.evaluate(&design, &mut NoSink).unwrap();
-//! assert!(out.pi >= 0.0 && out.pi <= 2.0);
+//! assert!(out.targets_hit > 0 && out.pi < 2.0);
 //! assert_eq!(out.landed + out.lost + out.truncated + out.step_limited, out.simulated);
 //! ```
 //!

@@ -4,6 +4,22 @@
 //! fixed parcel budget ([`Scenario::parcel_budget`]). The same code runs on the host
 //! (`cropdust release-timing`) and on the Cortex-M firmware (`firmware-sim/`).
 //!
+//! One decision, all at once (the firmware's reference decision; for bounded steps per
+//! control-loop tick see [`tick`] and the crate docs' "Planning on a flight computer"):
+//!
+//! ```
+//! use cropdust_core::timing::{Method, Onboard, Pass, onboard_decision};
+//!
+//! let pass = Pass::<f32>::builtin(); // straight and level over the seed field, no wind
+//! let mut planner = Box::new(Onboard::EMPTY);
+//! planner.init(&pass)?;
+//! let d = onboard_decision(&mut planner, &pass)?;
+//! assert_eq!(d.method, Method::Shortcut); // exact here: see "The fan shortcut" below
+//! assert!(0.0 <= d.t_i && d.t_i <= d.t_f && d.t_f <= pass.scenario.t_total);
+//! assert!(d.pi < 2.0);
+//! # Ok::<(), cropdust_core::Error>(())
+//! ```
+//!
 //! # The problem
 //!
 //! A [`Pass`] is a scenario plus a [`State`] at the start of the pass (time 0: position,
@@ -690,8 +706,8 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
     }
 
     /// `Pi` of `(t_i, t_f)` by the shortcut from a fan made by
-    /// [`simulate_fan`](Self::simulate_fan) for the same pass (`fan` its first `fan_len`
-    /// entries). Errors: `OutOfRange("shortcut")` when the pass is not one it is exact for.
+    /// [`simulate_fan`](Self::simulate_fan) for the same pass (`fan` at least the parcel count
+    /// that call returned). Errors: `OutOfRange("shortcut")` when the pass is not one it is exact for.
     pub fn score_shortcut(
         &mut self,
         pass: &Pass<R>,

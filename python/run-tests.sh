@@ -2,7 +2,7 @@
 # Builds the Python package (python/) into a virtual environment and runs its pytest suite
 # (python/tests) against the `cropdust` binary. The step of tests/run-all.sh; arguments go to
 # pytest. Installs python3-venv (Debian) if venv cannot be made, and maturin, pytest, numpy and
-# matplotlib (the README's landing-map example is a test) into the environment when missing
+# matplotlib (the package README's landing-map example is a test) into the environment when missing
 # (the package index).
 #
 # Fast on a second run: the extension and the binary are `quick`-profile builds in the

@@ -2,10 +2,10 @@
 //! and a short GA run's history, hashed (FNV-1a over the values' bits) and compared with the
 //! digests checked in below.
 //!
-//! The rule they enforce (README, "Determinism"): a speed or structure change leaves every result
-//! bit for bit as it was. The cross-checks bound the physics against an independent reference,
-//! but within their tolerances; these digests catch any change of bits at all, in `f32` and in
-//! `f64`, on each path of the evaluator:
+//! The rule they enforce (MODEL.md 7 and the core's design rules): a speed or structure change
+//! leaves every result bit for bit as it was. The cross-checks bound the physics against an
+//! independent reference, but within their tolerances; these digests catch any change of bits
+//! at all, in `f32` and in `f64`, on each path of the evaluator:
 //!
 //! * the batch loop on the seed scenario (Chow's law, uniform sphere noise) over designs drawn in
 //!   the seed bounds, under a parcel budget;

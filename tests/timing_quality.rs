@@ -118,10 +118,12 @@ fn non_straight_passes() -> [(&'static str, Pass<f32>); 5] {
 
 #[test]
 fn interpolated_method_keeps_the_full_methods_quality() {
-    // The interpolated method loses nothing against full evaluation of every candidate: over
-    // GA seeds 1..=20 its median gap to the host's reference is the full method's to 0.005 (a
-    // parcel flipped by rounding may move a seed's search). Measured: the medians are equal on
-    // every pass (the two methods choose the same windows on almost every seed).
+    // The interpolated method loses nothing against full evaluation of every candidate under
+    // the same budget: over GA seeds 1..=20 its median gap to the host's reference is at most
+    // the full method's plus 0.005. Measured (the interpolated method scoring RELEASE_SAMPLES
+    // release times per knot-fan parcel, the full method M): omega_z 0.05: 0.0125 against
+    // 0.0117; 0.3: 0.0076 / 0.0162; -0.3 coordinated: 0.0074 / 0.0821; (0.1, -0.1, 0.3):
+    // 0.0138 / 0.0435; climb 2 m/s: 0.0076 / 0.0209.
     let mut failed = Vec::new();
     for (name, p) in non_straight_passes() {
         let (m, full) = gaps_over_seeds(name, &p, Method::Interpolated);
@@ -136,12 +138,15 @@ fn interpolated_method_keeps_the_full_methods_quality() {
 }
 
 #[test]
-#[ignore = "not met on 3 of 5 passes: the on-board search (budget, windows), by either method"]
 fn turning_and_climbing_passes_meet_the_0_02_bar() {
     // The bar as `release-timing --quality --seeds 20` reports it: the median gap over GA seeds
-    // 1..=20 within 0.02. Measured (the same for the full and the interpolated method): omega_z
-    // 0.05: 0.0117; 0.3: 0.0162; -0.3 coordinated: 0.0821; (0.1, -0.1, 0.3): 0.0435; climb
-    // 2 m/s: 0.0209.
+    // 1..=20 within 0.02, by the method the on-board decision takes (the interpolated one).
+    // Measured, gap median / max / seeds within 0.02: omega_z 0.05: 0.0125 / 0.0182 / 20; 0.3:
+    // 0.0076 / 0.0279 / 18; -0.3 coordinated: 0.0074 / 0.0155 / 20; (0.1, -0.1, 0.3): 0.0138 /
+    // 0.0371 / 15; climb 2 m/s: 0.0076 / 0.0199 / 20. With M release times per window (before
+    // the core's RELEASE_SAMPLES; the full method's figures above) three of the five missed:
+    // what limited them was the parcel budget's bias, not the search (the timing module's
+    // docs, "Quality under the parcel budget").
     let mut failed = Vec::new();
     for (name, p) in non_straight_passes() {
         let (m, _) = gaps_over_seeds(name, &p, Method::Interpolated);

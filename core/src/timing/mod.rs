@@ -71,7 +71,10 @@
 //! `delta_j = j h / (64 M)`, integrated once by the evaluator), and scores a candidate window
 //! by evaluating, for each of its parcels, the cubic Lagrange interpolant of its own four
 //! nearest samples (spaced by `h`, shifted by `delta_j`) at its release time `t_j`, then one
-//! hit test. No integration per candidate.
+//! hit test. No integration per candidate. Under a parcel budget a window is scored with up to
+//! [`RELEASE_SAMPLES`]` M` release times rather than `M` (see "Quality under the parcel
+//! budget" below): sample `i` at the window's `i`-th release time is knot-fan parcel
+//! `i mod M`, interpolated the same way.
 //!
 //! The error of a cubic interpolant is at most `max |d^4 L_j / dt^4| h^4 / 24` (times `9/16`
 //! on inner intervals). `L_j` is dominated by the centre's motion (linear in straight flight,
@@ -88,8 +91,59 @@
 //! ([`Method::Full`]: all `M` parcels integrated per candidate).
 //!
 //! Cost: `K` knot fans (`K M` parcels integrated; each knot fan counts as [`KNOT_UNITS`] units
-//! of bounded work, [`search`]) and per candidate `M` interpolations and hit tests, against `M`
-//! parcels integrated per candidate by the full method.
+//! of bounded work, [`search`]) and per candidate up to [`RELEASE_SAMPLES`]` M` interpolations
+//! and hit tests, against `M` parcels integrated per candidate by the full method.
+//!
+//! # Quality under the parcel budget (MODEL.md 4, 7 and 11)
+//!
+//! The quality goal compares the on-board window's every-parcel `Pi` with the best window a
+//! large-budget host search finds (`release-timing --quality`, test
+//! `turning_and_climbing_passes_meet_the_0_02_bar` in tests/timing_quality.rs: the median gap
+//! over GA seeds 1..=20 within 0.02). With `M` = 96 parcels per window, scored by the full or the
+//! interpolated method alike, three of the five turning and climbing passes missed it. What
+//! limits it is the budget, not the search: `Pi` under a budget counts `T_h` (MODEL.md 4) from
+//! `M` landing points, and 96 discs of radius `beta R + R_t` cover much less of the field than
+//! the thousands of physical parcels of the same window, so the budgeted cost is a biased
+//! estimate whose minimum lies elsewhere (on the coordinated -0.3 rad/s turn: a 0.08 s window).
+//! Measured on the host (the GA on the budgeted interpolated cost; every window then
+//! evaluated with every parcel; gap to the reference, median over the 20 seeds):
+//!
+//! | pass | 88 windows | 172 | 340 | best of a 0.02 s grid of all windows |
+//! |---|---|---|---|---|
+//! | omega_z -0.3, coordinated | 0.0821 | 0.0932 | 0.0853 | 0.0909 |
+//! | omega (0.1, -0.1, 0.3) | 0.0435 | 0.0286 | 0.0350 | 0.0194 |
+//! | climb 2 m/s | 0.0209 | 0.0183 | 0.0196 | 0.0125 |
+//!
+//! The GA finds the budgeted optimum (its budgeted cost 0.004 to 0.008 above the grid's best
+//! in the median), and four times the windows, or the exhaustive grid, does not close the gap: no
+//! local refinement after the GA could, and the warm start only seeds one gene. More parcels
+//! do (with 512 parcels per window every median is within 0.012), but by the full method or
+//! by knot fans of 512 parcels that is five times the integration, and a knot fan of 512
+//! parcels is about 6 M instructions on the Cortex-M4F, beyond one 5 Hz tick.
+//!
+//! The interpolated method gets the coverage without the integration: `L_j(t)` is known for
+//! every release time, so a window is scored with [`RELEASE_SAMPLES`]` M` release times (its
+//! physical parcels when it has fewer), the `i`-th released at `T_i + i (T_f - T_i) / (4 M)`
+//! and landing where knot-fan parcel `i mod M` (its noise draw and nozzle, MODEL.md 7 and 10:
+//! common random numbers still) lands when released then. Each sample is within the
+//! interpolation bound of a real parcel's landing; the cost is `4 M` interpolations and hit
+//! tests per window, the knot fans unchanged (`M` = 96 parcels each). Measured (same check,
+//! 88 windows; gap median / max / seeds within 0.02, before and after):
+//!
+//! | pass | `M` release times | `4 M` release times |
+//! |---|---|---|
+//! | omega_z 0.05 | 0.0117 / 0.1712 / 17 | 0.0125 / 0.0182 / 20 |
+//! | omega_z 0.3 | 0.0162 / 0.1289 / 11 | 0.0076 / 0.0279 / 18 |
+//! | omega_z -0.3, coordinated | 0.0821 / 0.1935 / 0 | 0.0074 / 0.0155 / 20 |
+//! | omega (0.1, -0.1, 0.3) | 0.0435 / 0.1442 / 1 | 0.0138 / 0.0371 / 15 |
+//! | climb 2 m/s | 0.0209 / 0.1700 / 10 | 0.0076 / 0.0199 / 20 |
+//!
+//! With 256 release times (2.7 `M`) the (0.1, -0.1, 0.3) pass stayed at 0.0201; 512 (5.3 `M`)
+//! was no better than 384 (medians 0.0075 to 0.0157) for a third more work; knot fans of 128
+//! parcels did not help either; 172 windows with `4 M` release times lowered the worst gaps (at
+//! most 0.031) for twice the work, which the goal does not need. The shortcut (straight flight) keeps `M` release times: its decision is unchanged bit
+//! for bit (its gap 0.008 already meets the goal), and the full method integrates what it
+//! scores, so it stays at `M`.
 //!
 //! # Small rates: the dead-band
 //!
@@ -248,8 +302,15 @@ pub const ONBOARD_KNOTS: u32 = 5;
 pub const MAX_KNOTS: u32 = 8;
 
 /// Units of bounded work one knot fan counts for ([`search`]): it integrates `M` parcels,
-/// about as much work as scoring this many candidate windows by interpolation.
+/// on the Cortex-M4F about as much work as scoring five to eight candidate windows by
+/// interpolation ([`RELEASE_SAMPLES`]` M` release times each): a conservative count.
 pub const KNOT_UNITS: u32 = 10;
+
+/// Release times the interpolated method scores per knot-fan parcel: a window is scored with
+/// up to `RELEASE_SAMPLES M` release times (every physical parcel when it has fewer), sample `i`
+/// parcel `i mod M`'s landing interpolated at its own release time. Measured choice (module
+/// docs, "Quality under the parcel budget").
+pub const RELEASE_SAMPLES: u32 = 4;
 
 /// The tested bound of the interpolated method's landing error, m, with [`ONBOARD_KNOTS`]
 /// knots, for the passes of the module docs (test `interpolated_landings_are_within_the_bound`).
@@ -882,19 +943,18 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
     ) -> Result<Score<R>, Error> {
         let knots = pass.knot_times();
         Self::check_fan(fan, knots.0, m)?;
-        let count = parcel_count(&pass.design(t_i, t_f), &pass.scenario)?;
+        // Up to `RELEASE_SAMPLES m` release times (every physical parcel when the window has
+        // fewer), sample `i` the landing of knot-fan parcel `i mod m` (its noise draw and
+        // nozzle) released at its own time: see the module docs.
+        let mut scenario = pass.scenario;
+        scenario.parcel_budget = Some(m.saturating_mul(RELEASE_SAMPLES));
+        let count = parcel_count(&pass.design(t_i, t_f), &scenario)?;
         let n = count.simulated;
-        if n > m {
-            return Err(Error::Capacity {
-                what: "fan parcels",
-                needed: n,
-                capacity: m,
-            });
-        }
+        let m1 = m.max(1);
         self.field.clear_hits();
         let mut parcels_hit = 0u32;
-        for j in 0..n {
-            let l = Self::interpolate(knots, fan, m, j, count.time(j));
+        for i in 0..n {
+            let l = Self::interpolate(knots, fan, m, i % m1, count.time(i));
             parcels_hit += u32::from(self.field.hit(l[0], l[1]));
         }
         Ok(Score {
@@ -1513,6 +1573,43 @@ mod tests {
         assert_eq!(pl.score_interpolated(&p, &fan, a.t_i, a.t_f).unwrap(), a.pi);
         let (whole, _) = pl.score_full(&p, 0.0, p.scenario.t_total).unwrap();
         assert!(a.pi < whole, "decision {} vs whole pass {whole}", a.pi);
+    }
+
+    #[test]
+    fn interpolated_scoring_samples_four_release_times_per_parcel() {
+        // A budgeted window is scored with RELEASE_SAMPLES M release times, sample i the
+        // landing of knot-fan parcel i mod M released at its own time (the module docs).
+        let mut p = Pass::<f32>::builtin();
+        p.state.omega = [0.0, 0.0, 0.1];
+        p.scenario.parcel_budget = Some(16);
+        let mut pl = Host::new(&p).unwrap();
+        let mut fan = [[0.0; 2]; 5 * 16];
+        let (m, _) = pl.simulate_knots(&p, &mut fan).unwrap();
+        assert_eq!(m, 16);
+        for (a, b) in [(0.6_f32, 1.9_f32), (1.0, 1.2), (0.0, 2.5)] {
+            let pi = pl.score_interpolated(&p, &fan, a, b).unwrap();
+            let mut sc = p.scenario;
+            sc.parcel_budget = Some(RELEASE_SAMPLES * m);
+            let c = parcel_count(&p.design(a, b), &sc).unwrap();
+            assert_eq!(c.simulated, 64);
+            pl.field.clear_hits();
+            let mut hit = 0;
+            for i in 0..c.simulated {
+                let l = Host::interpolated_landing(&p, &fan, m, i % m, c.time(i));
+                hit += u32::from(pl.field.hit(l[0], l[1]));
+            }
+            let want = pl.score(&p.scenario, hit, c.simulated).pi;
+            assert_eq!(pi.to_bits(), want.to_bits(), "window ({a}, {b})");
+        }
+        // A window with fewer physical parcels than that scores each of them once.
+        let mut q = p;
+        q.sprayer.zeta = 0.02;
+        let mut pl = Host::new(&q).unwrap();
+        let (m, _) = pl.simulate_knots(&q, &mut fan).unwrap();
+        assert_eq!(m, 11);
+        let c = parcel_count(&q.design(0.5, 1.5), &q.scenario).unwrap();
+        assert!(c.physical < u64::from(m));
+        pl.score_interpolated(&q, &fan, 0.5, 1.5).unwrap();
     }
 
     #[test]

@@ -8,10 +8,12 @@
 //!
 //! * the fan (shortcut only, first): `M` parcels integrated once, about one full evaluation;
 //! * a knot fan (interpolated method only, first, one per knot): `M` parcels integrated once,
-//!   counted as [`KNOT_UNITS`] units (about the work of that many candidates scored by
-//!   interpolation), so that a per-call budget bounds the work whatever the method;
+//!   counted as [`KNOT_UNITS`] units (on the Cortex-M4F about the work of five to eight
+//!   candidates scored by interpolation: a conservative count), so that a per-call budget
+//!   bounds the work whatever the method;
 //! * one candidate window scored (a hit test per parcel by the shortcut, an interpolation and a
-//!   hit test per parcel by the interpolated method, or `M` parcels integrated by the full
+//!   hit test per release time, up to [`RELEASE_SAMPLES`]` M` of them, by the interpolated
+//!   method, or `M` parcels integrated by the full
 //!   method);
 //! * the final re-scoring of the chosen window for its counts (targets and parcels on target).
 //!
@@ -27,7 +29,9 @@
 //! A new state warm-starts from the previous [`Plan`]: the old window shifted by the time
 //! elapsed between the two states' timestamps becomes the first gene of the first generation.
 
-use super::{Decision, FlightState, KNOT_UNITS, Method, Pass, Planner, Score, window};
+use super::{
+    Decision, FlightState, KNOT_UNITS, Method, Pass, Planner, RELEASE_SAMPLES, Score, window,
+};
 use crate::aircraft::Kinematics;
 use crate::error::Error;
 use crate::ga::Ga;
@@ -116,7 +120,9 @@ pub struct Work {
     /// Parcels integrated over the decision: `M` (the fan) for the shortcut, `K M` (the knot
     /// fans) for the interpolated method, `(windows + 1) M` for the full method.
     pub parcels_integrated: u64,
-    /// Hit tests against the field: `(windows + 1) M` (every method).
+    /// Hit tests against the field, at most: `(windows + 1) M` for the shortcut and the full
+    /// method, `(windows + 1)` [`RELEASE_SAMPLES`]` M` (each an interpolation too) for the
+    /// interpolated method.
     pub hit_tests: u64,
     /// Upper bound on integration step attempts: `parcels_integrated * max_steps_per_parcel`.
     pub parcel_steps_bound: u64,
@@ -124,8 +130,8 @@ pub struct Work {
 
 /// The worst case of a decision for `pass` (validated as [`Pass::validate`] with capacity `S`).
 /// Per method: the shortcut integrates `M` parcels once and makes `M` hit tests per window;
-/// the interpolated method integrates `M` parcels per knot and makes `M` interpolations and
-/// hit tests per window; the full method integrates `M` parcels per window. The measured step
+/// the interpolated method integrates `M` parcels per knot and makes up to
+/// [`RELEASE_SAMPLES`]` M` interpolations and hit tests per window; the full method integrates `M` parcels per window. The measured step
 /// attempts are in [`Plan::steps`]; the bound uses the scenario's `max_steps_per_parcel`.
 pub fn work<R: Real>(pass: &Pass<R>, capacity: usize) -> Result<Work, Error> {
     pass.validate(capacity)?;
@@ -135,11 +141,12 @@ pub fn work<R: Real>(pass: &Pass<R>, capacity: usize) -> Result<Work, Error> {
     let m = parcel_count(&d, &pass.scenario)?.simulated;
     let windows = pass.search.evaluations();
     let mm = u64::from(m);
-    let (units, integrated) = match method {
-        Method::Shortcut => (windows.saturating_add(2), mm),
+    let (units, integrated, per_window) = match method {
+        Method::Shortcut => (windows.saturating_add(2), mm, mm),
         Method::Full => (
             windows.saturating_add(1),
             windows.saturating_add(1).saturating_mul(mm),
+            mm,
         ),
         Method::Interpolated => {
             let knots = u64::from(pass.fast.knots);
@@ -148,6 +155,7 @@ pub fn work<R: Real>(pass: &Pass<R>, capacity: usize) -> Result<Work, Error> {
                     .saturating_add(1)
                     .saturating_add(knots.saturating_mul(u64::from(KNOT_UNITS))),
                 knots.saturating_mul(mm),
+                mm.saturating_mul(u64::from(RELEASE_SAMPLES)),
             )
         }
     };
@@ -157,7 +165,7 @@ pub fn work<R: Real>(pass: &Pass<R>, capacity: usize) -> Result<Work, Error> {
         windows,
         parcels: m,
         parcels_integrated: integrated,
-        hit_tests: windows.saturating_add(1).saturating_mul(mm),
+        hit_tests: windows.saturating_add(1).saturating_mul(per_window),
         parcel_steps_bound: integrated
             .saturating_mul(u64::from(pass.scenario.max_steps_per_parcel)),
     })
@@ -880,9 +888,10 @@ mod tests {
         q.state.velocity[2] = 2.0;
         let w = work(&q, 16).unwrap();
         assert_eq!(w.method, Method::Interpolated);
-        // 5 knot fans of 10 units each, 88 windows, the final re-scoring.
+        // 5 knot fans of 10 units each, 88 windows, the final re-scoring; each window scored
+        // with RELEASE_SAMPLES release times per knot-fan parcel.
         assert_eq!((w.units, w.parcels_integrated), (50 + 89, 5 * 96));
-        assert_eq!(w.hit_tests, 89 * 96);
+        assert_eq!(w.hit_tests, 89 * 4 * 96);
         q.fast.knots = 0;
         let w = work(&q, 16).unwrap();
         assert_eq!(w.method, Method::Full);

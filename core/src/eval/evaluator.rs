@@ -299,6 +299,22 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
         design: &Design<R>,
         sink: &mut S,
     ) -> Result<Outcome<R>, Error> {
+        self.evaluate_parcels(design, 0..u32::MAX, sink)
+    }
+
+    /// [`evaluate`](Self::evaluate) for the parcels of indices `parcels` only (clamped to the
+    /// design's schedule): the parcels before them are drawn and dropped (so the noise and
+    /// radius streams stay in index order) and those after are never drawn. Each parcel's
+    /// flight is its own (lanes never mix), so every record is the one a whole evaluation
+    /// gives, bit for bit; the outcome's counts and `Pi` are those of the parcels flown.
+    /// A resumable caller (the planner's fans, [`crate::timing`]) integrates a schedule in
+    /// parts this way.
+    pub fn evaluate_parcels<S: ParcelSink<R>>(
+        &mut self,
+        design: &Design<R>,
+        parcels: core::ops::Range<u32>,
+        sink: &mut S,
+    ) -> Result<Outcome<R>, Error> {
         let mut run = self.prepare(design)?;
         let s = self.scenario;
         // Per-lane drag for a spectrum, and for stiff mono parcels (the exponential step,
@@ -328,7 +344,14 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
             steps: 0,
             spray: Spray::default(),
         };
-        let total = run.count.simulated;
+        let total = run.count.simulated.min(parcels.end);
+        let first = parcels.start.min(total);
+        while run.next < first {
+            self.next_parcel(&mut run, design, false);
+        }
+        // The parcels flown: all of them for a whole evaluation.
+        let flown = total - first;
+        out.simulated = flown;
         let mut active = 0usize;
         loop {
             // Lanes `fresh..active` are new this sweep: the sweep computes their first-stage
@@ -411,14 +434,14 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
         out.pi1 = R::ONE - R::from_u32(out.targets_hit) / t_tot;
         // Relative volumes (in the unit radius's volume) for the ratio; physical volumes below.
         let v = out.spray;
-        out.pi2 = if total == 0 {
+        out.pi2 = if flown == 0 {
             R::ONE
         } else if s.waste == Waste::Volume && v.released > R::ZERO {
             R::ONE - v.on_target / v.released
         } else if s.waste == Waste::Volume {
             R::ONE
         } else {
-            R::ONE - R::from_u32(out.parcels_hit) / R::from_u32(total)
+            R::ONE - R::from_u32(out.parcels_hit) / R::from_u32(flown)
         };
         out.spray = v.finish(&run.sizes, &run.hist, &run.count);
         out.pi = s.w1 * out.pi1 + s.w2 * out.pi2;

@@ -306,6 +306,24 @@ pub const MAX_KNOTS: u32 = 8;
 /// interpolation ([`RELEASE_SAMPLES`]` M` release times each): a conservative count.
 pub const KNOT_UNITS: u32 = 10;
 
+/// The parts a fan is integrated in by the resumable search when the wind has a log-law
+/// profile ([`Pass::fan_parts`]), each counted as [`KNOT_UNITS`] units. Measured on the
+/// Cortex-M4F (the firmware's figures): the built-in pass's fan of 96 parcels takes 685
+/// integration steps in a uniform wind and 2300 in MODEL.md 1's log-law profile (`u_star` 0.3
+/// m/s, `z0` 0.02 m: the shear near the ground shortens the steps), about 4.6 M instructions
+/// in one piece, beyond a 5 Hz tick's 3.4 M; in two parts of 48 parcels each stays within it.
+pub const LOG_LAW_FAN_PARTS: u32 = 2;
+
+/// The parcels of part `part` of `parts` of a fan of `m`: `[m part / parts, m (part + 1) /
+/// parts)` (all of them for part 0 of 1).
+fn part_range(m: u32, part: u32, parts: u32) -> core::ops::Range<u32> {
+    let at = |p: u32| {
+        let x = u64::from(m) * u64::from(p) / u64::from(parts.max(1));
+        u32::try_from(x).unwrap_or(m)
+    };
+    at(part)..at(part.saturating_add(1))
+}
+
 /// Release times the interpolated method scores per knot-fan parcel: a window is scored with
 /// up to `RELEASE_SAMPLES M` release times (every physical parcel when it has fewer), sample `i`
 /// parcel `i mod M`'s landing interpolated at its own release time. Measured choice (module
@@ -519,6 +537,17 @@ impl<R: Real> Pass<R> {
         }
     }
 
+    /// The parts each fan (the shortcut's, and each knot fan) is integrated in by the
+    /// resumable search ([`search`]): 1 in a uniform wind, [`LOG_LAW_FAN_PARTS`] with a log-law
+    /// profile (its fans take several times the integration steps).
+    pub fn fan_parts(&self) -> u32 {
+        if self.scenario.wind.log_law.is_some() {
+            LOG_LAW_FAN_PARTS
+        } else {
+            1
+        }
+    }
+
     /// The interpolated method's knots: their count `K`, the first release time `tau_0 =
     /// delay_on`, the spacing `h` and the knot fans' window `w = h / 64`.
     fn knot_times(&self) -> (u32, R, R, R) {
@@ -702,13 +731,17 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
         fan: &mut [[R; 2]],
     ) -> Result<(u32, u64), Error> {
         let mut ev = self.start(pass)?;
-        Self::fan(&mut ev, pass, fan)
+        Self::fan(&mut ev, pass, fan, 0, 1)
     }
 
+    /// Part `part` of `parts` of the fan (all of it for `0` of `1`; the fan is filled with
+    /// "never lands" by part 0): the parcels [`part_range`] gives.
     fn fan(
         ev: &mut Integrator<R, B>,
         pass: &Pass<R>,
         fan: &mut [[R; 2]],
+        part: u32,
+        parts: u32,
     ) -> Result<(u32, u64), Error> {
         let design = pass.design(R::ZERO, pass.scenario.t_total);
         let m = parcel_count(&design, &pass.scenario)?.simulated;
@@ -724,8 +757,10 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
         let never = R::ONE / R::ZERO;
         let v = Self::field_velocity(pass);
         let frame = pass.frame;
-        fan.fill([never; 2]);
-        let out = Self::fan_into(ev, &design, frame, v, fan)?;
+        if part == 0 {
+            fan.fill([never; 2]);
+        }
+        let out = Self::fan_into(ev, &design, frame, v, fan, part_range(m, part, parts))?;
         Ok((m, out.steps))
     }
 
@@ -738,8 +773,9 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
         frame: Frame<R>,
         v: [R; 2],
         slot: &mut [[R; 2]],
+        parcels: core::ops::Range<u32>,
     ) -> Result<crate::eval::Outcome<R>, Error> {
-        ev.evaluate(design, &mut |rec: &ParcelRecord<R>| {
+        ev.evaluate_parcels(design, parcels, &mut |rec: &ParcelRecord<R>| {
             if rec.fate == Fate::Landed
                 && let Some(l) = slot.get_mut(rec.index as usize)
             {
@@ -812,7 +848,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
         Self::check_fan(fan, n, m)?;
         let mut steps = 0;
         for k in 0..n {
-            steps += Self::knot(pass, fan, k, m)?;
+            steps += Self::knot(pass, fan, k, m, 0, 1)?;
         }
         Ok((m, steps))
     }
@@ -839,7 +875,15 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
     /// attempts. The knot's design releases the window `[tau_k, tau_k + w]` with the drop rate
     /// scaled by `2 T / w` (so that it holds at least the `m` parcels of the whole pass: the
     /// rate changes how many parcels a window holds, never a trajectory) under a budget of `m`.
-    fn knot(pass: &Pass<R>, fan: &mut [[R; 2]], k: u32, m: u32) -> Result<u64, Error> {
+    /// Part `part` of `parts` of it ([`part_range`]; part 0 fills the slot with "never lands").
+    fn knot(
+        pass: &Pass<R>,
+        fan: &mut [[R; 2]],
+        k: u32,
+        m: u32,
+        part: u32,
+        parts: u32,
+    ) -> Result<u64, Error> {
         let lo = (k as usize) * (m as usize);
         let Some(slot) = fan.get_mut(lo..lo + m as usize) else {
             return Err(Error::Capacity {
@@ -849,7 +893,9 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
             });
         };
         let never = R::ONE / R::ZERO;
-        slot.fill([never; 2]);
+        if part == 0 {
+            slot.fill([never; 2]);
+        }
         if m == 0 {
             return Ok(0);
         }
@@ -861,7 +907,14 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
         scenario.parcel_budget = Some(m);
         let mut ev = Integrator::<R, B>::with_targets(&scenario, &[[R::ZERO; 2]])?;
         // The scaled rate gives at least twice the pass's parcels: all `m` are simulated.
-        let out = Self::fan_into(&mut ev, &design, pass.frame, [R::ZERO; 2], slot)?;
+        let out = Self::fan_into(
+            &mut ev,
+            &design,
+            pass.frame,
+            [R::ZERO; 2],
+            slot,
+            part_range(m, part, parts),
+        )?;
         Ok(out.steps)
     }
 
@@ -1573,6 +1626,46 @@ mod tests {
         assert_eq!(pl.score_interpolated(&p, &fan, a.t_i, a.t_f).unwrap(), a.pi);
         let (whole, _) = pl.score_full(&p, 0.0, p.scenario.t_total).unwrap();
         assert!(a.pi < whole, "decision {} vs whole pass {whole}", a.pi);
+    }
+
+    #[test]
+    fn fans_in_parts_are_the_whole_fans_bit_for_bit() {
+        // The resumable search integrates a log-law pass's fans in parts (evaluate_parcels):
+        // every landing is the whole fan's, bit for bit, for the shortcut's fan and the knot
+        // fans, whatever the part count.
+        let mut p = Pass::<f32>::builtin();
+        log_law(&mut p);
+        let mut q = p;
+        q.state.omega = [0.1, -0.1, 0.3];
+        let bits = |f: &[[f32; 2]]| f.iter().map(|l| l.map(f32::to_bits)).collect::<Vec<_>>();
+        let mut pl = Host::new(&p).unwrap();
+        let mut whole = [[0.0; 2]; ONBOARD_FAN];
+        let (m, steps) = pl.simulate_fan(&p, &mut whole).unwrap();
+        let mut knots = [[0.0; 2]; ONBOARD_FAN];
+        let (mk, ksteps) = pl.simulate_knots(&q, &mut knots).unwrap();
+        for parts in [2, 3, 7] {
+            let mut ev = pl.start(&p).unwrap();
+            let mut fan = [[1.0; 2]; ONBOARD_FAN];
+            let mut s = 0;
+            for part in 0..parts {
+                let (n, st) = Host::fan(&mut ev, &p, &mut fan, part, parts).unwrap();
+                assert_eq!(n, m);
+                s += st;
+            }
+            assert_eq!(bits(&fan), bits(&whole), "{parts} parts");
+            assert_eq!(s, steps);
+            let mut fan = [[1.0; 2]; ONBOARD_FAN];
+            let mut s = 0;
+            for k in 0..q.fast.knots {
+                for part in 0..parts {
+                    s += Host::knot(&q, &mut fan, k, mk, part, parts).unwrap();
+                }
+            }
+            assert_eq!(bits(&fan), bits(&knots), "{parts} parts");
+            assert_eq!(s, ksteps);
+        }
+        assert_eq!(p.fan_parts(), LOG_LAW_FAN_PARTS);
+        assert_eq!(Pass::<f32>::builtin().fan_parts(), 1);
     }
 
     #[test]

@@ -7,6 +7,9 @@
 //! done. A unit is one of:
 //!
 //! * the fan (shortcut only, first): `M` parcels integrated once, about one full evaluation;
+//!   with a log-law wind, whose fans take several times the integration steps, the fan (and
+//!   each knot fan) is integrated in [`Pass::fan_parts`] parts of [`KNOT_UNITS`] units each,
+//!   never split, like knot fans;
 //! * a knot fan (interpolated method only, first, one per knot): `M` parcels integrated once,
 //!   counted as [`KNOT_UNITS`] units (on the Cortex-M4F about the work of five to eight
 //!   candidates scored by interpolation: a conservative count), so that a per-call budget
@@ -18,8 +21,8 @@
 //! * the final re-scoring of the chosen window for its counts (targets and parcels on target).
 //!
 //! A call does at most `max_evaluations` units, except that it always makes progress: a knot
-//! fan (the only item of more than one unit) is done in a call with a smaller budget when it is
-//! that call's first item, and then ends the call.
+//! fan or a fan part (the only items of more than one unit) is done in a call with a smaller
+//! budget when it is that call's first item, and then ends the call.
 //!
 //! Every unit is a pure function of the pass and the GA's state, so the result after the whole
 //! search is the same however its work was split (test `split_invariance`). [`work`] gives the
@@ -141,15 +144,21 @@ pub fn work<R: Real>(pass: &Pass<R>, capacity: usize) -> Result<Work, Error> {
     let m = parcel_count(&d, &pass.scenario)?.simulated;
     let windows = pass.search.evaluations();
     let mm = u64::from(m);
+    let parts = u64::from(pass.fan_parts());
+    let fan_units = if parts > 1 {
+        parts.saturating_mul(u64::from(KNOT_UNITS))
+    } else {
+        1
+    };
     let (units, integrated, per_window) = match method {
-        Method::Shortcut => (windows.saturating_add(2), mm, mm),
+        Method::Shortcut => (windows.saturating_add(1 + fan_units), mm, mm),
         Method::Full => (
             windows.saturating_add(1),
             windows.saturating_add(1).saturating_mul(mm),
             mm,
         ),
         Method::Interpolated => {
-            let knots = u64::from(pass.fast.knots);
+            let knots = u64::from(pass.fast.knots).saturating_mul(parts);
             (
                 windows
                     .saturating_add(1)
@@ -426,8 +435,28 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
                 break;
             }
             match st.phase {
+                Phase::Fan if pass.fan_parts() > 1 => {
+                    // In parts (a log-law wind): each counts KNOT_UNITS units and, like a knot
+                    // fan, starts a call or waits for the next one when the units left are
+                    // fewer. `st.knot` counts the parts done.
+                    let (cost, parts) = (KNOT_UNITS, pass.fan_parts());
+                    if done_now > 0 && done_now.saturating_add(cost) > max_evaluations {
+                        break;
+                    }
+                    let (m, steps) = Self::fan(&mut ev, &pass, fan, st.knot, parts)?;
+                    st.steps += steps;
+                    st.knot += 1;
+                    if st.knot >= parts {
+                        st.parcels = m;
+                        st.knot = 0;
+                        st.phase = Phase::Genes;
+                    }
+                    st.units += u64::from(cost);
+                    done_now = done_now.saturating_add(cost);
+                    continue;
+                }
                 Phase::Fan => {
-                    let (m, steps) = Self::fan(&mut ev, &pass, fan)?;
+                    let (m, steps) = Self::fan(&mut ev, &pass, fan, 0, 1)?;
                     st.parcels = m;
                     st.steps += steps;
                     st.phase = Phase::Genes;
@@ -442,9 +471,12 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
                     if st.knot == 0 {
                         Self::check_fan(fan, pass.fast.knots, st.parcels)?;
                     }
-                    st.steps += Self::knot(&pass, fan, st.knot, st.parcels)?;
+                    // `st.knot` counts the knot-fan parts done, `parts` per knot fan.
+                    let parts = pass.fan_parts();
+                    let (k, part) = (st.knot / parts, st.knot % parts);
+                    st.steps += Self::knot(&pass, fan, k, st.parcels, part, parts)?;
                     st.knot += 1;
-                    if st.knot >= pass.fast.knots {
+                    if st.knot >= pass.fast.knots.saturating_mul(parts) {
                         st.phase = Phase::Genes;
                     }
                     st.units += u64::from(cost);
@@ -657,7 +689,7 @@ pub fn tick<
 mod tests {
     use super::*;
     use crate::ga::Settings;
-    use crate::timing::{Onboard, Valve, onboard_decision};
+    use crate::timing::{LOG_LAW_FAN_PARTS, Onboard, Valve, onboard_decision};
 
     type Host = Planner<f32, 16, 32, 4096, 16>;
     type Host64 = Planner<f64, 16, 32, 4096, 16>;
@@ -837,11 +869,25 @@ mod tests {
         full.fast.knots = 0;
         let mut interpolated = full;
         interpolated.fast.knots = 5;
+        // A log-law wind: fans in parts (the shortcut's and the knot fans).
+        let log_law = Some(crate::scenario::LogLaw {
+            u_star: 0.3,
+            z0: 0.02,
+            direction: 0.7,
+        });
+        let mut straight_log_law = Pass::<f32>::builtin();
+        straight_log_law.scenario.wind.log_law = log_law;
+        straight_log_law.search = interpolated.search;
+        let mut turning_log_law = interpolated;
+        turning_log_law.scenario.wind.log_law = log_law;
+        assert_eq!(turning_log_law.fan_parts(), LOG_LAW_FAN_PARTS);
         for pass in [
             Pass::<f32>::builtin(),
             crosswind_137().0,
             full,
             interpolated,
+            straight_log_law,
+            turning_log_law,
         ] {
             let mut pl = Host::new(&pass).unwrap();
             let (whole, calls) = plan_of(&mut pl, &pass, 7, u32::MAX);
@@ -854,13 +900,22 @@ mod tests {
                 let (p, calls) = plan_of(&mut pl, &pass, 7, split);
                 assert_eq!(p, whole, "split {split}");
                 let calls = u64::from(calls);
-                if w.method == Method::Interpolated {
-                    // Knot fans are not split (a call with fewer units left does one alone or
-                    // waits): at most one call more per knot than an even split, at least the
-                    // calls of the other units.
+                // Knot fans and fan parts (KNOT_UNITS each) are not split (a call with fewer
+                // units left does one alone or waits): at most one call more per item than an
+                // even split, at least the calls of the other units.
+                let parts = u64::from(pass.fan_parts());
+                let items = match w.method {
+                    Method::Interpolated => 5 * parts,
+                    _ if parts > 1 => parts,
+                    _ => 0,
+                };
+                if items > 0 {
                     let even = w.units.div_ceil(u64::from(split));
-                    let rest = (w.units - 5 * u64::from(KNOT_UNITS)).div_ceil(u64::from(split));
-                    assert!(calls >= rest && calls <= even + 5, "split {split}: {calls}");
+                    let rest = (w.units - items * u64::from(KNOT_UNITS)).div_ceil(u64::from(split));
+                    assert!(
+                        calls >= rest && calls <= even + items,
+                        "split {split}: {calls}"
+                    );
                 } else {
                     assert_eq!(calls, w.units.div_ceil(u64::from(split)));
                 }
@@ -896,6 +951,17 @@ mod tests {
         let w = work(&q, 16).unwrap();
         assert_eq!(w.method, Method::Full);
         assert_eq!((w.units, w.parcels_integrated), (89, 89 * 96));
+        // A log-law wind: the fan in LOG_LAW_FAN_PARTS parts of KNOT_UNITS units each.
+        let mut l = p;
+        l.scenario.wind.log_law = Some(crate::scenario::LogLaw {
+            u_star: 0.3,
+            z0: 0.02,
+            direction: 0.7,
+        });
+        let w = work(&l, 16).unwrap();
+        assert_eq!(w.method, Method::Shortcut);
+        assert_eq!(w.units, 88 + 1 + u64::from(LOG_LAW_FAN_PARTS * KNOT_UNITS));
+        assert_eq!(w.parcels_integrated, 96);
         // Inside the dead-band: the shortcut's work.
         q.state.velocity[2] = 0.005;
         q.state.omega = [0.0, 5e-5, 0.0];

@@ -29,6 +29,13 @@ fn main() {
     if netduino {
         println!("cargo::rustc-cfg=board_netduino");
     }
+    // The planner's figures for five named passes (src/decision.rs, `figures`): on the main
+    // Cortex-M4F image only (mps2-an386, f32, the application), so that the M0's flash and the
+    // other builds' QEMU time are untouched.
+    println!("cargo::rustc-check-cfg=cfg(board_figures)");
+    if !m0 && !netduino && !fixed && !feature("STRESS") {
+        println!("cargo::rustc-cfg=board_figures");
+    }
     let file = if m0 {
         "memory-lm3s.x"
     } else if netduino {

@@ -14,6 +14,10 @@
 #   the symbol check: no f64 soft-float routine in an f32 build, no float routine at all in a
 #       fixed-point build (allowlist below, each entry named and justified)
 #   firmware-sim/expected-stress-<board>.txt: the stress build's tally (feature `stress`)
+#   firmware-sim/expected-passes-m4f.txt (main M4F image only): the planner's decisions for five
+#       named passes (straight uniform, straight log-law, omega_z 0.05, omega (0.1, -0.1, 0.3),
+#       climbing at 2 m/s), each from a cold start in bounded steps; their guest instructions per
+#       decision and per step are among m4f.size's figures
 # and, on each board's default build, the stack-overflow test build (feature
 # `stack-overflow-selftest`): it must end in a HardFault and exit with failure, reporting nothing.
 #
@@ -143,13 +147,38 @@ for variant in m4f:thumbv7em-none-eabihf: netduino:thumbv7em-none-eabihf:netduin
   setup="$(sed -n 's/^guest instructions per decision: .*once: \([0-9]*\))/\1/p' "$out")"
   tick="$(sed -n 's/^guest instructions per tick: at most \([0-9]*\).*/\1/p' "$out")"
   total=$((ram + ${stack:-0}))
+  # The planner's figures for five named passes (the main M4F image only: src/decision.rs
+  # `figures`): each decision's line (method, units, bounded steps, window and Pi as bit
+  # patterns) against firmware-sim/expected-passes-m4f.txt, and its guest instructions per
+  # decision and per step (at most) among the size figures below.
+  pass_figures=""
+  if [[ $board == m4f ]]; then
+    grep -E '^pass [^ ]+: decision ' "$out" >"$out.passes" || true
+    pexp="expected-passes-m4f.txt"
+    if [[ $update == 1 ]]; then cp "$out.passes" "$pexp"; fi
+    if [[ ! -s "$out.passes" ]]; then
+      echo "run.sh: FAIL: $board printed no pass figures"; status=1
+    elif ! diff -u "$pexp" "$out.passes"; then
+      echo "run.sh: FAIL: $board pass decisions differ from firmware-sim/$pexp"; status=1
+    fi
+    pass_figures="$(sed -n 's/^pass \([^ ]*\): guest instructions per decision \([0-9]*\), per step at most \([0-9]*\) .*/pass_\1_decision_instructions \2\
+pass_\1_step_instructions \3/p' "$out")"
+    while read -r key value; do
+      [[ $key == *_step_instructions ]] || continue
+      name="${key#pass_}"; name="${name%_step_instructions}"
+      if (( value <= 3400000 )); then v=met; else v=MISSED; fi
+      echo "goals $board: pass $name per step $value <= 3400000 instructions: $v"
+    done <<<"$pass_figures"
+    rm -f "$out.passes"
+  fi
   echo "size $board: flash ${flash} B, static RAM ${ram} B, stack high-water ${stack:-?} B, RAM total $total B"
   new="flash $flash
 static_ram $ram
 stack_high_water ${stack:-0}
 decision_instructions ${insns:-0}
 tick_instructions ${tick:-0}
-setup_instructions ${setup:-0}"
+setup_instructions ${setup:-0}${pass_figures:+
+$pass_figures}"
   if [[ $update == 1 ]]; then
     echo "$new" >"$board.size"
   elif [[ -f "$board.size" ]]; then

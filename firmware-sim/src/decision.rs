@@ -339,6 +339,54 @@ impl Commands {
     }
 }
 
+/// The planner's figures (the main Cortex-M4F image only, `cfg(board_figures)`, set by
+/// build.rs): five named passes, each decided from a cold start in bounded steps of
+/// [`FIGURE_UNITS_PER_STEP`] units (the core's [`timing::tick`], as the 5 Hz task runs it),
+/// with the guest instructions per decision and the largest per step. The measured table is in
+/// the firmware's README section (README.md, "Firmware").
+#[cfg(board_figures)]
+pub mod figures {
+    use super::{R, lit};
+    use cropdust_core::Real;
+    use cropdust_core::scenario::LogLaw;
+    use cropdust_core::timing::Pass;
+
+    /// The passes' names, in the order they run: the built-in pass (straight and level, no
+    /// wind: uniform); the same in a log-law wind (`u_star` 0.3 m/s, `z0` 0.02 m, towards 0.7
+    /// rad from +x); turning at `omega_z` = 0.05 rad/s (what a gyro reads in level flight
+    /// above the dead-band); turning and rolling at `omega` = (0.1, -0.1, 0.3) rad/s; climbing
+    /// at 2 m/s.
+    pub const NAMES: [&str; 5] = [
+        "straight_uniform",
+        "straight_log_law",
+        "omega_z_0.05",
+        "omega_0.1_-0.1_0.3",
+        "climb_2",
+    ];
+
+    /// Units of work per bounded step: the log replays' ([`super::TURNING_EVALS_PER_TICK`]).
+    pub const FIGURE_UNITS_PER_STEP: u32 = super::TURNING_EVALS_PER_TICK;
+
+    /// Pass `i` of [`NAMES`] (the built-in pass for an index beyond them).
+    pub fn pass(i: usize) -> Pass<R> {
+        let mut p = Pass::<R>::builtin();
+        match i {
+            1 => {
+                p.scenario.wind.log_law = Some(LogLaw {
+                    u_star: lit(0.3),
+                    z0: lit(0.02),
+                    direction: lit(0.7),
+                })
+            }
+            2 => p.state.omega = [R::ZERO, R::ZERO, lit(0.05)],
+            3 => p.state.omega = [lit(0.1), lit(-0.1), lit(0.3)],
+            4 => p.state.velocity[2] = lit(2.0),
+            _ => {}
+        }
+        p
+    }
+}
+
 /// The mission set-up, done once before the first tick: validates the built-in pass and lays
 /// out its target field in `planner` (in place: the planner lives in static memory).
 pub fn setup(planner: &mut Planner) -> Result<(), Error> {

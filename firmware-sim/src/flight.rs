@@ -21,6 +21,67 @@
 /// The task period: 5 Hz.
 pub const PERIOD_MS: u32 = 200;
 
+/// The planner's figures (main M4F image, [`decision::figures`]): each pass decided from a
+/// cold start in bounded steps, logged as a `pass <name>: decision ...` line (method, units,
+/// steps, the window and `Pi` with bit patterns: firmware-sim/expected-passes-m4f.txt) and
+/// a `pass <name>: guest instructions ...` line (per decision and the largest per step:
+/// firmware-sim/m4f.size). The planner is laid out for each pass and left laid out for the
+/// built-in pass's field (the same disk).
+#[cfg(board_figures)]
+fn figures(
+    planner: &mut crate::decision::Planner,
+    ticker: &mut crate::decision::Ticker,
+    cal: &crate::clock::Calibration,
+) {
+    use crate::clock;
+    use crate::decision::{Shown, figures};
+    use cropdust_core::timing;
+    for (i, name) in figures::NAMES.iter().enumerate() {
+        let pass = figures::pass(i);
+        planner.init(&pass).unwrap_or_else(|e| crate::fail_with(e));
+        ticker.reset();
+        let state = pass.flight_state(0);
+        let units = figures::FIGURE_UNITS_PER_STEP;
+        let (mut total, mut worst, mut steps) = (0u64, 0u64, 0u32);
+        let plan = loop {
+            let t0 = clock::counts();
+            let t = timing::tick(planner, ticker, &pass, &state, units);
+            let insns = cal.instructions(clock::counts() - t0);
+            let t = t.unwrap_or_else(|e| crate::fail_with(e));
+            total += insns;
+            worst = worst.max(insns);
+            steps += 1;
+            if t.done {
+                match t.plan {
+                    Some(p) => break p,
+                    None => crate::fail("a finished search without a plan"),
+                }
+            }
+            if steps > 10_000 {
+                crate::fail("a search that does not finish");
+            }
+        };
+        defmt::println!(
+            "pass {=str}: decision method={=str} units={=u64} steps={=u32} T_i={} T_f={} pi={} integration_steps={=u64}",
+            name,
+            plan.method.name(),
+            plan.evaluations,
+            steps,
+            Shown(plan.t_i),
+            Shown(plan.t_f),
+            Shown(plan.pi),
+            plan.steps
+        );
+        defmt::println!(
+            "pass {=str}: guest instructions per decision {=u64}, per step at most {=u64} ({=u32} units per step)",
+            name,
+            total,
+            worst,
+            units
+        );
+    }
+}
+
 #[rtic::app(device = crate::board::pac, dispatchers = [IRQ0], peripherals = false)]
 mod app {
     use super::PERIOD_MS;
@@ -142,6 +203,9 @@ mod app {
             decision_insns,
             cold.evaluations
         );
+
+        #[cfg(board_figures)]
+        super::figures(planner, ticker, &cal);
 
         let mut next = Mono::now();
         let (mut n, mut worst) = (0u32, 0u64);

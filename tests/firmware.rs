@@ -8,7 +8,9 @@
 //! against the host in the same real type: the reference decision (the built-in pass,
 //! `cropdust_core::timing::Pass::builtin`, from a cold start) and every tick of the 5 Hz
 //! task's flight-log replays (host/examples/, one bounded step per row, MODEL.md 11) against
-//! `cropdust replay` with the same units per tick (f32) or the core's same loop (fixed point). A missing QEMU, rustup target, flip-link or
+//! `cropdust replay` with the same units per tick (f32) or the core's same loop (fixed point);
+//! on the main M4F image also the planner's figures' five named passes, each decided in bounded
+//! steps, against the host's one-call decision. A missing QEMU, rustup target, flip-link or
 //! defmt-print fails the test with a message saying how to install it (`firmware-sim/run.sh`
 //! installs them).
 //!
@@ -435,10 +437,78 @@ fn check_against_host(target: &str, feature: &str) {
         d.t_i, d.t_f, d.pi
     );
     check_ticks(target, &out, 8, replay_on_host);
+    if target == "thumbv7em-none-eabihf" && feature.is_empty() {
+        check_figure_passes(&out);
+    }
     // The firmware measured itself: the report lines are there.
     assert!(out.contains("guest instructions per decision: "), "{out}");
     assert!(out.contains("guest instructions per tick: "), "{out}");
     assert!(out.contains("stack high-water: "), "{out}");
+}
+
+/// The passes of the main M4F image's figures (firmware-sim/src/decision.rs `figures`), by the
+/// names it logs them under.
+fn figure_passes() -> [(&'static str, Pass<f32>); 5] {
+    let base = Pass::<f32>::builtin();
+    let with = |f: &dyn Fn(&mut Pass<f32>)| {
+        let mut p = base;
+        f(&mut p);
+        p
+    };
+    [
+        ("straight_uniform", base),
+        (
+            "straight_log_law",
+            with(&|p| {
+                p.scenario.wind.log_law = Some(cropdust_core::scenario::LogLaw {
+                    u_star: 0.3,
+                    z0: 0.02,
+                    direction: 0.7,
+                })
+            }),
+        ),
+        ("omega_z_0.05", with(&|p| p.state.omega = [0.0, 0.0, 0.05])),
+        (
+            "omega_0.1_-0.1_0.3",
+            with(&|p| p.state.omega = [0.1, -0.1, 0.3]),
+        ),
+        ("climb_2", with(&|p| p.state.velocity[2] = 2.0)),
+    ]
+}
+
+/// The figures' decisions (each from a cold start in bounded steps) against the host's
+/// one-call `onboard_decision` for the same pass: the same method, window and `Pi`, bit for bit
+/// (the search gives the same result however its work is split).
+fn check_figure_passes(out: &str) {
+    for (name, pass) in figure_passes() {
+        let mut planner = Box::new(Onboard::EMPTY);
+        planner.init(&pass).expect("figure pass is valid");
+        let d = onboard_decision(&mut planner, &pass).expect("host decision");
+        let prefix = format!("pass {name}: decision ");
+        let got = (
+            bits(out, &prefix, "T_i"),
+            bits(out, &prefix, "T_f"),
+            bits(out, &prefix, "pi"),
+        );
+        assert_eq!(
+            got,
+            (d.t_i.to_bits(), d.t_f.to_bits(), d.pi.to_bits()),
+            "pass {name}: firmware (T_i, T_f, Pi) bits differ from the host's ({} {} {}):\n{out}",
+            d.t_i,
+            d.t_f,
+            d.pi
+        );
+        let method = format!("method={} ", d.method.name());
+        assert!(
+            out.lines()
+                .any(|l| l.starts_with(&prefix) && l.contains(&method)),
+            "pass {name}: not decided by the {method} method:\n{out}"
+        );
+        assert!(
+            out.contains(&format!("pass {name}: guest instructions per decision ")),
+            "{out}"
+        );
+    }
 }
 
 #[test]

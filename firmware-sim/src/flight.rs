@@ -10,7 +10,8 @@
 //! publishes the commands in force in the shared resource `commands`, and logs them with the
 //! guest instructions the tick took and the deadline margin on a 168 MHz flight controller.
 //! After the last tick it logs the reference decision, the figures run.sh checks, and the stack
-//! high-water mark, and exits QEMU.
+//! high-water mark, and exits QEMU. On the main M4F image (`cfg(board_figures)`) the task first
+//! logs the planner's figures for five named passes ([`figures`]).
 //!
 //! Why RTIC: its tasks are statically checked (priorities, resources and their locks are resolved
 //! at compile time, no allocator, no heap-allocated futures), it needs only the core's

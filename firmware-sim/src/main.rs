@@ -9,6 +9,9 @@
 //!   patterns (so a host test can check that they are bit-identical to the host core's);
 //! * the guest instructions per tick and per decision (src/clock.rs: SysTick under
 //!   `-icount shift=0`), and the deadline margin on a 168 MHz flight controller;
+//! * on the main M4F image (mps2-an386, `f32`): the planner's figures for five named passes
+//!   (straight in a uniform and in a log-law wind, turning, turning and rolling, climbing),
+//!   each decided in bounded steps, with its guest instructions per decision and per step;
 //! * the stack high-water mark (cortex-m-rt `paint-stack`: the stack is painted at reset and the
 //!   deepest word that lost its paint is found at exit).
 //!

@@ -36,7 +36,8 @@
 
 /**
  * Units of work one knot fan of the interpolated method counts for (it integrates the
- * budget's parcels once; a candidate window is one unit).
+ * budget's parcels once; a candidate window is one unit), and one part of a fan in a log-law
+ * wind (integrated in two parts).
  */
 #define CROPDUST_KNOT_UNITS 10
 
@@ -470,8 +471,8 @@ typedef struct CropdustProgress {
   uint32_t done;
   /**
    * Units of work this call did: at most its `max_evaluations`, except that a knot fan of
-   * the interpolated method ([`CROPDUST_KNOT_UNITS`] units) is done alone by a call with a
-   * smaller budget.
+   * the interpolated method, or a part of a fan in a log-law wind ([`CROPDUST_KNOT_UNITS`]
+   * units each), is done alone by a call with a smaller budget.
    */
   uint32_t evaluations;
   /**

@@ -55,7 +55,8 @@ pub const CROPDUST_WORKSPACE_ALIGN: usize = 8;
 pub const CROPDUST_MAX_PARCELS: u32 = 96;
 
 /// Units of work one knot fan of the interpolated method counts for (it integrates the
-/// budget's parcels once; a candidate window is one unit).
+/// budget's parcels once; a candidate window is one unit), and one part of a fan in a log-law
+/// wind (integrated in two parts).
 pub const CROPDUST_KNOT_UNITS: u32 = 10;
 
 /// Largest [`CropdustConfig::knots`] (the interpolated method's release-time knots).
@@ -323,8 +324,8 @@ pub struct CropdustProgress {
     /// 1 when the decision is finished ([`cropdust_commands`] has its commands), else 0.
     pub done: u32,
     /// Units of work this call did: at most its `max_evaluations`, except that a knot fan of
-    /// the interpolated method ([`CROPDUST_KNOT_UNITS`] units) is done alone by a call with a
-    /// smaller budget.
+    /// the interpolated method, or a part of a fan in a log-law wind ([`CROPDUST_KNOT_UNITS`]
+    /// units each), is done alone by a call with a smaller budget.
     pub evaluations: u32,
     /// Units of work the decision has done so far.
     pub units_done: u64,

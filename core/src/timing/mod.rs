@@ -566,9 +566,9 @@ pub enum Method {
     Shortcut,
     /// A full evaluation (all `M` parcels integrated) per candidate.
     Full,
-    /// Knot fans at a few release times across the pass, then per candidate each parcel's
-    /// landing interpolated in its release time and a hit test (turning or climbing flight;
-    /// error bound in the module docs).
+    /// Knot fans at a few release times across the pass, then per candidate, for each of up to
+    /// [`RELEASE_SAMPLES`]` M` release times, a knot-fan parcel's landing interpolated at it and
+    /// a hit test (turning or climbing flight; error bound and quality in the module docs).
     Interpolated,
 }
 
@@ -967,7 +967,8 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
     }
 
     /// `Pi` of `(t_i, t_f)` by the interpolated method from knot fans made by
-    /// [`simulate_knots`](Self::simulate_knots) for the same pass. Errors:
+    /// [`simulate_knots`](Self::simulate_knots) for the same pass: up to [`RELEASE_SAMPLES`]
+    /// `M` release times, sample `i` knot-fan parcel `i mod M` (the module docs). Errors:
     /// `OutOfRange("interpolated")` when the pass's `fast.knots` is below 4 or its horizon is
     /// `Truncate`; `Capacity` when `fan` is too short.
     pub fn score_interpolated(

@@ -302,8 +302,9 @@ pub const ONBOARD_KNOTS: u32 = 5;
 pub const MAX_KNOTS: u32 = 8;
 
 /// Units of bounded work one knot fan counts for ([`search`]): it integrates `M` parcels,
-/// on the Cortex-M4F about as much work as scoring five to eight candidate windows by
-/// interpolation ([`RELEASE_SAMPLES`]` M` release times each): a conservative count.
+/// on the Cortex-M4F about as much work as scoring four to eight candidate windows by
+/// interpolation ([`RELEASE_SAMPLES`]` M` release times each; measured: 1.2 M instructions
+/// against 150 k to 290 k per window): a conservative count.
 pub const KNOT_UNITS: u32 = 10;
 
 /// The parts a fan is integrated in by the resumable search when the wind has a log-law

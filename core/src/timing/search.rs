@@ -11,7 +11,7 @@
 //!   each knot fan) is integrated in [`Pass::fan_parts`] parts of [`KNOT_UNITS`] units each,
 //!   never split, like knot fans;
 //! * a knot fan (interpolated method only, first, one per knot): `M` parcels integrated once,
-//!   counted as [`KNOT_UNITS`] units (on the Cortex-M4F about the work of five to eight
+//!   counted as [`KNOT_UNITS`] units (on the Cortex-M4F about the work of four to eight
 //!   candidates scored by interpolation: a conservative count), so that a per-call budget
 //!   bounds the work whatever the method;
 //! * one candidate window scored (a hit test per parcel by the shortcut, an interpolation and a

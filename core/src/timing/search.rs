@@ -7,17 +7,22 @@
 //! done. A unit is one of:
 //!
 //! * the fan (shortcut only, first): `M` parcels integrated once, about one full evaluation;
+//!   with a log-law wind, whose fans take several times the integration steps, the fan (and
+//!   each knot fan) is integrated in [`Pass::fan_parts`] parts of [`KNOT_UNITS`] units each,
+//!   never split, like knot fans;
 //! * a knot fan (interpolated method only, first, one per knot): `M` parcels integrated once,
-//!   counted as [`KNOT_UNITS`] units (about the work of that many candidates scored by
-//!   interpolation), so that a per-call budget bounds the work whatever the method;
+//!   counted as [`KNOT_UNITS`] units (on the Cortex-M4F about the work of four to eight
+//!   candidates scored by interpolation: a conservative count), so that a per-call budget
+//!   bounds the work whatever the method;
 //! * one candidate window scored (a hit test per parcel by the shortcut, an interpolation and a
-//!   hit test per parcel by the interpolated method, or `M` parcels integrated by the full
+//!   hit test per release time, up to [`RELEASE_SAMPLES`]` M` of them, by the interpolated
+//!   method, or `M` parcels integrated by the full
 //!   method);
 //! * the final re-scoring of the chosen window for its counts (targets and parcels on target).
 //!
 //! A call does at most `max_evaluations` units, except that it always makes progress: a knot
-//! fan (the only item of more than one unit) is done in a call with a smaller budget when it is
-//! that call's first item, and then ends the call.
+//! fan or a fan part (the only items of more than one unit) is done in a call with a smaller
+//! budget when it is that call's first item, and then ends the call.
 //!
 //! Every unit is a pure function of the pass and the GA's state, so the result after the whole
 //! search is the same however its work was split (test `split_invariance`). [`work`] gives the
@@ -27,7 +32,9 @@
 //! A new state warm-starts from the previous [`Plan`]: the old window shifted by the time
 //! elapsed between the two states' timestamps becomes the first gene of the first generation.
 
-use super::{Decision, FlightState, KNOT_UNITS, Method, Pass, Planner, Score, window};
+use super::{
+    Decision, FlightState, KNOT_UNITS, Method, Pass, Planner, RELEASE_SAMPLES, Score, window,
+};
 use crate::aircraft::Kinematics;
 use crate::error::Error;
 use crate::ga::Ga;
@@ -116,7 +123,9 @@ pub struct Work {
     /// Parcels integrated over the decision: `M` (the fan) for the shortcut, `K M` (the knot
     /// fans) for the interpolated method, `(windows + 1) M` for the full method.
     pub parcels_integrated: u64,
-    /// Hit tests against the field: `(windows + 1) M` (every method).
+    /// Hit tests against the field, at most: `(windows + 1) M` for the shortcut and the full
+    /// method, `(windows + 1)` [`RELEASE_SAMPLES`]` M` (each an interpolation too) for the
+    /// interpolated method.
     pub hit_tests: u64,
     /// Upper bound on integration step attempts: `parcels_integrated * max_steps_per_parcel`.
     pub parcel_steps_bound: u64,
@@ -124,8 +133,8 @@ pub struct Work {
 
 /// The worst case of a decision for `pass` (validated as [`Pass::validate`] with capacity `S`).
 /// Per method: the shortcut integrates `M` parcels once and makes `M` hit tests per window;
-/// the interpolated method integrates `M` parcels per knot and makes `M` interpolations and
-/// hit tests per window; the full method integrates `M` parcels per window. The measured step
+/// the interpolated method integrates `M` parcels per knot and makes up to
+/// [`RELEASE_SAMPLES`]` M` interpolations and hit tests per window; the full method integrates `M` parcels per window. The measured step
 /// attempts are in [`Plan::steps`]; the bound uses the scenario's `max_steps_per_parcel`.
 pub fn work<R: Real>(pass: &Pass<R>, capacity: usize) -> Result<Work, Error> {
     pass.validate(capacity)?;
@@ -135,19 +144,27 @@ pub fn work<R: Real>(pass: &Pass<R>, capacity: usize) -> Result<Work, Error> {
     let m = parcel_count(&d, &pass.scenario)?.simulated;
     let windows = pass.search.evaluations();
     let mm = u64::from(m);
-    let (units, integrated) = match method {
-        Method::Shortcut => (windows.saturating_add(2), mm),
+    let parts = u64::from(pass.fan_parts());
+    let fan_units = if parts > 1 {
+        parts.saturating_mul(u64::from(KNOT_UNITS))
+    } else {
+        1
+    };
+    let (units, integrated, per_window) = match method {
+        Method::Shortcut => (windows.saturating_add(1 + fan_units), mm, mm),
         Method::Full => (
             windows.saturating_add(1),
             windows.saturating_add(1).saturating_mul(mm),
+            mm,
         ),
         Method::Interpolated => {
-            let knots = u64::from(pass.fast.knots);
+            let knots = u64::from(pass.fast.knots).saturating_mul(parts);
             (
                 windows
                     .saturating_add(1)
                     .saturating_add(knots.saturating_mul(u64::from(KNOT_UNITS))),
                 knots.saturating_mul(mm),
+                mm.saturating_mul(u64::from(RELEASE_SAMPLES)),
             )
         }
     };
@@ -157,7 +174,7 @@ pub fn work<R: Real>(pass: &Pass<R>, capacity: usize) -> Result<Work, Error> {
         windows,
         parcels: m,
         parcels_integrated: integrated,
-        hit_tests: windows.saturating_add(1).saturating_mul(mm),
+        hit_tests: windows.saturating_add(1).saturating_mul(per_window),
         parcel_steps_bound: integrated
             .saturating_mul(u64::from(pass.scenario.max_steps_per_parcel)),
     })
@@ -418,8 +435,28 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
                 break;
             }
             match st.phase {
+                Phase::Fan if pass.fan_parts() > 1 => {
+                    // In parts (a log-law wind): each counts KNOT_UNITS units and, like a knot
+                    // fan, starts a call or waits for the next one when the units left are
+                    // fewer. `st.knot` counts the parts done.
+                    let (cost, parts) = (KNOT_UNITS, pass.fan_parts());
+                    if done_now > 0 && done_now.saturating_add(cost) > max_evaluations {
+                        break;
+                    }
+                    let (m, steps) = Self::fan(&mut ev, &pass, fan, st.knot, parts)?;
+                    st.steps += steps;
+                    st.knot += 1;
+                    if st.knot >= parts {
+                        st.parcels = m;
+                        st.knot = 0;
+                        st.phase = Phase::Genes;
+                    }
+                    st.units += u64::from(cost);
+                    done_now = done_now.saturating_add(cost);
+                    continue;
+                }
                 Phase::Fan => {
-                    let (m, steps) = Self::fan(&mut ev, &pass, fan)?;
+                    let (m, steps) = Self::fan(&mut ev, &pass, fan, 0, 1)?;
                     st.parcels = m;
                     st.steps += steps;
                     st.phase = Phase::Genes;
@@ -434,9 +471,12 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
                     if st.knot == 0 {
                         Self::check_fan(fan, pass.fast.knots, st.parcels)?;
                     }
-                    st.steps += Self::knot(&pass, fan, st.knot, st.parcels)?;
+                    // `st.knot` counts the knot-fan parts done, `parts` per knot fan.
+                    let parts = pass.fan_parts();
+                    let (k, part) = (st.knot / parts, st.knot % parts);
+                    st.steps += Self::knot(&pass, fan, k, st.parcels, part, parts)?;
                     st.knot += 1;
-                    if st.knot >= pass.fast.knots {
+                    if st.knot >= pass.fast.knots.saturating_mul(parts) {
                         st.phase = Phase::Genes;
                     }
                     st.units += u64::from(cost);
@@ -649,7 +689,7 @@ pub fn tick<
 mod tests {
     use super::*;
     use crate::ga::Settings;
-    use crate::timing::{Onboard, Valve, onboard_decision};
+    use crate::timing::{LOG_LAW_FAN_PARTS, Onboard, Valve, onboard_decision};
 
     type Host = Planner<f32, 16, 32, 4096, 16>;
     type Host64 = Planner<f64, 16, 32, 4096, 16>;
@@ -829,11 +869,25 @@ mod tests {
         full.fast.knots = 0;
         let mut interpolated = full;
         interpolated.fast.knots = 5;
+        // A log-law wind: fans in parts (the shortcut's and the knot fans).
+        let log_law = Some(crate::scenario::LogLaw {
+            u_star: 0.3,
+            z0: 0.02,
+            direction: 0.7,
+        });
+        let mut straight_log_law = Pass::<f32>::builtin();
+        straight_log_law.scenario.wind.log_law = log_law;
+        straight_log_law.search = interpolated.search;
+        let mut turning_log_law = interpolated;
+        turning_log_law.scenario.wind.log_law = log_law;
+        assert_eq!(turning_log_law.fan_parts(), LOG_LAW_FAN_PARTS);
         for pass in [
             Pass::<f32>::builtin(),
             crosswind_137().0,
             full,
             interpolated,
+            straight_log_law,
+            turning_log_law,
         ] {
             let mut pl = Host::new(&pass).unwrap();
             let (whole, calls) = plan_of(&mut pl, &pass, 7, u32::MAX);
@@ -846,13 +900,22 @@ mod tests {
                 let (p, calls) = plan_of(&mut pl, &pass, 7, split);
                 assert_eq!(p, whole, "split {split}");
                 let calls = u64::from(calls);
-                if w.method == Method::Interpolated {
-                    // Knot fans are not split (a call with fewer units left does one alone or
-                    // waits): at most one call more per knot than an even split, at least the
-                    // calls of the other units.
+                // Knot fans and fan parts (KNOT_UNITS each) are not split (a call with fewer
+                // units left does one alone or waits): at most one call more per item than an
+                // even split, at least the calls of the other units.
+                let parts = u64::from(pass.fan_parts());
+                let items = match w.method {
+                    Method::Interpolated => 5 * parts,
+                    _ if parts > 1 => parts,
+                    _ => 0,
+                };
+                if items > 0 {
                     let even = w.units.div_ceil(u64::from(split));
-                    let rest = (w.units - 5 * u64::from(KNOT_UNITS)).div_ceil(u64::from(split));
-                    assert!(calls >= rest && calls <= even + 5, "split {split}: {calls}");
+                    let rest = (w.units - items * u64::from(KNOT_UNITS)).div_ceil(u64::from(split));
+                    assert!(
+                        calls >= rest && calls <= even + items,
+                        "split {split}: {calls}"
+                    );
                 } else {
                     assert_eq!(calls, w.units.div_ceil(u64::from(split)));
                 }
@@ -880,13 +943,25 @@ mod tests {
         q.state.velocity[2] = 2.0;
         let w = work(&q, 16).unwrap();
         assert_eq!(w.method, Method::Interpolated);
-        // 5 knot fans of 10 units each, 88 windows, the final re-scoring.
+        // 5 knot fans of 10 units each, 88 windows, the final re-scoring; each window scored
+        // with RELEASE_SAMPLES release times per knot-fan parcel.
         assert_eq!((w.units, w.parcels_integrated), (50 + 89, 5 * 96));
-        assert_eq!(w.hit_tests, 89 * 96);
+        assert_eq!(w.hit_tests, 89 * 4 * 96);
         q.fast.knots = 0;
         let w = work(&q, 16).unwrap();
         assert_eq!(w.method, Method::Full);
         assert_eq!((w.units, w.parcels_integrated), (89, 89 * 96));
+        // A log-law wind: the fan in LOG_LAW_FAN_PARTS parts of KNOT_UNITS units each.
+        let mut l = p;
+        l.scenario.wind.log_law = Some(crate::scenario::LogLaw {
+            u_star: 0.3,
+            z0: 0.02,
+            direction: 0.7,
+        });
+        let w = work(&l, 16).unwrap();
+        assert_eq!(w.method, Method::Shortcut);
+        assert_eq!(w.units, 88 + 1 + u64::from(LOG_LAW_FAN_PARTS * KNOT_UNITS));
+        assert_eq!(w.parcels_integrated, 96);
         // Inside the dead-band: the shortcut's work.
         q.state.velocity[2] = 0.005;
         q.state.omega = [0.0, 5e-5, 0.0];

@@ -157,13 +157,16 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
 
     /// Limits the vector instructions the batch loop may use (default [`VectorIsa::Auto`]: the
     /// widest the CPU has). Every choice gives the same bits; this exists to measure and to
-    /// test that.
+    /// test that. Unstable internals (feature `internals`).
+    #[cfg(any(test, feature = "internals"))]
     pub fn set_vector_isa(&mut self, isa: VectorIsa) {
         self.isa = isa;
     }
 
     /// The vector instructions the batch loop runs with: the setting, capped by what this CPU
-    /// has (always [`VectorIsa::Baseline`] off x86-64).
+    /// has (always [`VectorIsa::Baseline`] off x86-64). Unstable internals (feature
+    /// `internals`).
+    #[cfg(any(test, feature = "internals"))]
     pub fn vector_isa(&self) -> VectorIsa {
         self.isa.effective()
     }

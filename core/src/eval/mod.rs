@@ -29,8 +29,8 @@
 //! * `lanes`: the structure-of-arrays lane buffer and its sweep;
 //! * `kernel`: the chunk kernels, one step attempt per lane over a local chunk of lanes;
 //! * `landings`: the lanes a sweep retires and their landings, interpolated together;
-//! * `dispatch`: the sweep's SSE2, AVX2 and AVX-512 compilations, picked at run time
-//!   ([`VectorIsa`], in [`crate::isa`]).
+//! * `dispatch`: the sweep's SSE2, AVX2 and AVX-512 compilations, picked at run time (the
+//!   host can limit them with the `internals` feature's `VectorIsa`).
 
 mod dispatch;
 pub mod evaluator;
@@ -41,7 +41,10 @@ pub mod outcome;
 #[cfg(test)]
 mod tests;
 
+/// The batch loop's vector instruction sets (unstable internals: feature `internals`).
+#[cfg(feature = "internals")]
 pub use crate::isa::VectorIsa;
+pub use crate::release::{Count, MAX_PARCELS, parcel_count};
 pub use evaluator::{Evaluator, SeedEvaluator, needs_droplets};
 pub use outcome::{Fate, NoSink, Outcome, ParcelRecord, ParcelSink};
 

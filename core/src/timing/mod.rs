@@ -145,9 +145,11 @@ use crate::release::parcel_count;
 use crate::scenario::{Design, Horizon, Scenario};
 use crate::targets::TargetField;
 
+#[cfg(feature = "fixed")]
 pub mod fx;
 pub mod search;
 pub mod state;
+#[cfg(feature = "fixed")]
 pub use fx::{OnboardFx, onboard_decision_fx};
 pub use search::{Plan, Progress, Search, SearchState, Tick, Ticker, Window, Work, tick, work};
 pub use state::{FlightState, Frame, ModelState, Yaw, wind_from_meteorological};
@@ -979,7 +981,9 @@ impl<R: Real> Pass<R> {
 }
 
 /// The quality check of the on-board decision: a decision's window and a reference window, both evaluated
-/// with every parcel (no budget).
+/// with every parcel (no budget). Unstable internals (feature `internals`): the host's
+/// `release-timing --quality` and the tests.
+#[cfg(any(test, feature = "internals"))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Quality<R> {
@@ -993,6 +997,7 @@ pub struct Quality<R> {
     pub gap: R,
 }
 
+#[cfg(any(test, feature = "internals"))]
 impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
     Planner<R, B, C, G, S>
 {

@@ -21,11 +21,25 @@
 use core::fmt::Debug;
 use core::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
 
-/// A floating-point scalar the core computes with.
+/// Keeps [`Real`] sealed: only the core implements it.
+mod sealed {
+    /// The private supertrait of [`super::Real`].
+    pub trait Sealed {}
+    impl Sealed for f32 {}
+    impl Sealed for f64 {}
+    #[cfg(feature = "fixed")]
+    impl Sealed for crate::fixed::Fx {}
+}
+
+/// A scalar the core computes with.
 ///
-/// Implemented for `f32` (the production and firmware type) and `f64` (the cross-check type).
+/// Implemented for `f32` (the production and firmware type), `f64` (the cross-check type) and,
+/// with the `fixed` feature, the fixed-point `fixed::Fx` (FPU-less controllers). The trait is
+/// sealed: the kernels' accuracy is measured for these three types only, so no other crate can
+/// implement it (adding a method is then not a breaking change).
 pub trait Real:
-    Copy
+    sealed::Sealed
+    + Copy
     + Debug
     + Default
     + PartialEq
@@ -337,7 +351,7 @@ impl Real for f64 {
 /// deterministic, but no longer accurate (only
 /// hostile inputs get there: angles in the core are `omega t` and spray angles below 2 pi).
 /// NaN and infinities give NaN.
-pub fn sincos_f32(x: f32) -> (f32, f32) {
+pub(crate) fn sincos_f32(x: f32) -> (f32, f32) {
     if !x.is_finite() {
         return (f32::NAN, f32::NAN);
     }
@@ -376,7 +390,7 @@ pub fn sincos_f32(x: f32) -> (f32, f32) {
 /// Whether [`sincos_f32_lane`] covers `x`: finite and `|x| <= 8192` (where [`sincos_f32`] needs
 /// no folding). NaN gives `false`.
 #[inline(always)]
-pub fn sincos_f32_lane_covers(x: f32) -> bool {
+pub(crate) fn sincos_f32_lane_covers(x: f32) -> bool {
     f32::from_bits(x.to_bits() & 0x7fff_ffff) <= 8192.0
 }
 
@@ -391,7 +405,7 @@ pub fn sincos_f32_lane_covers(x: f32) -> bool {
 /// saturation rules), and the quadrant's `match` as selects: `q & 2` swaps sine and cosine,
 /// `q & 4` negates the sine, `(q + 2) & 4` the cosine.
 #[inline(always)]
-pub fn sincos_f32_lane(x: f32) -> (f32, f32) {
+pub(crate) fn sincos_f32_lane(x: f32) -> (f32, f32) {
     const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23
     let neg = x < 0.0;
     let ax = if neg { -x } else { x };
@@ -423,7 +437,7 @@ pub fn sincos_f32_lane(x: f32) -> (f32, f32) {
 /// `sqrtps`/`vsqrtps` (IEEE-754's correctly rounded square root, the same NaN rules). Elsewhere
 /// it is `libm::sqrtf`.
 #[inline(always)]
-pub fn sqrt_lane_f32(x: f32) -> f32 {
+pub(crate) fn sqrt_lane_f32(x: f32) -> f32 {
     #[cfg(all(target_arch = "x86_64", target_feature = "sse"))]
     {
         sse::sqrt_ss(x)
@@ -458,7 +472,7 @@ mod sse {
 /// `ln m = 2 atanh(s)`, `s = (m - 1) / (m + 1)`, `|s| <= 0.1716`, by its odd series to `s^9`
 /// (truncation below 2e-9 relative).
 #[inline(always)]
-pub fn fast_log2_f32(x: f32) -> f32 {
+pub(crate) fn fast_log2_f32(x: f32) -> f32 {
     let ix = x.to_bits().wrapping_sub(0x3f35_04f3);
     let k = (ix as i32) >> 23;
     let m = f32::from_bits((ix & 0x007f_ffff).wrapping_add(0x3f35_04f3));
@@ -479,7 +493,7 @@ pub fn fast_log2_f32(x: f32) -> f32 {
 /// under round-to-nearest) and `|f| <= 1/2`; `2^f = e^(f ln 2)` by its Taylor series to degree 7
 /// (truncation below 6e-9 relative); `2^n` assembled in the exponent bits.
 #[inline(always)]
-pub fn fast_exp2_f32(y0: f32) -> f32 {
+pub(crate) fn fast_exp2_f32(y0: f32) -> f32 {
     let y = y0.clamp_to(-126.0, 127.0);
     const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23
     let shifted = y + MAGIC;

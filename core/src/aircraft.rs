@@ -1092,7 +1092,6 @@ mod tests {
             assert_eq!(a.nozzle(j), (j % 3) as u8);
         }
         let mut s = crate::rng::stream(11);
-        use rand_core::Rng;
         for case in 0..300 {
             let n = 1 + (s.next_u32() % 8) as usize;
             let equal = case % 3 == 0;

@@ -1,5 +1,7 @@
-//! A fixed-point [`Real`] for FPU-less controllers (issue 6): [`Fx`], a newtype over the `fixed`
-//! crate's [`I32F32`] (64-bit, 32 integer and 32 fractional bits).
+//! A fixed-point [`Real`] for FPU-less controllers (feature `fixed`, on by default): [`Fx`], a
+//! newtype over the `fixed` crate's `I32F32` (64-bit, 32 integer and 32 fractional bits). The
+//! newtype keeps that crate out of the core's public types: values go in and out by
+//! [`Real`]'s conversions or as raw bits ([`Fx::from_bits`], [`Fx::to_bits`]).
 //!
 //! # Why I32F32
 //!
@@ -16,7 +18,7 @@
 //! saturating operations on the raw bits (`fixed`'s widen to `i128` and expand to hundreds of
 //! instructions per use on a Cortex-M0); both round the magnitude down (towards zero, so no
 //! drift of sign-symmetric sums). Division by zero saturates too: `x / 0` is
-//! [`I32F32::MAX`] for `x >= 0` and [`I32F32::MIN`] for `x < 0` (the core writes `1 / 0` for
+//! [`Fx::MAX`] for `x >= 0` and [`Fx::MIN`] for `x < 0` (the core writes `1 / 0` for
 //! "infinity"). There is no NaN: [`Real::is_finite`] is `false` exactly for the two saturated
 //! values `MAX` and `MIN`, so a result that overflowed is caught by the same checks that catch
 //! a non-finite `f32` (validation, the integrator's guard, the hit test's skip of "never
@@ -61,15 +63,15 @@
 
 use core::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
 
-pub use fixed::types::I32F32;
+use fixed::types::I32F32;
 
 use crate::real::Real;
 
-/// The fixed-point real: [`I32F32`] with saturating arithmetic and integer-only functions (see
+/// The fixed-point real: `I32F32` with saturating arithmetic and integer-only functions (see
 /// the module docs).
 #[derive(Clone, Copy, Debug, Default, PartialEq, PartialOrd)]
 #[repr(transparent)]
-pub struct Fx(pub I32F32);
+pub struct Fx(I32F32);
 
 impl Fx {
     /// The largest value, `2^31 - 2^-32`: also what overflow and `x / 0` (`x >= 0`) give.
@@ -824,7 +826,7 @@ mod tests {
         let mut rng = crate::rng::stream(11);
         let mut v = std::vec![0u32, 1, 0xffff, 0x1_0000, 0xffff_ffff, 0x8000_0000];
         for _ in 0..100_000 {
-            v.push(rand_core::Rng::next_u32(&mut rng));
+            v.push(rng.next_u32());
         }
         for w in v.windows(2) {
             assert_eq!(mul32_pieces(w[0], w[1]), u64::from(w[0]) * u64::from(w[1]));
@@ -847,8 +849,8 @@ mod tests {
             -(1 << 32)
         ];
         for _ in 0..20_000 {
-            let w = (rand_core::Rng::next_u64(&mut rng)) as i64;
-            let sh = (rand_core::Rng::next_u32(&mut rng) % 63) as u32;
+            let w = (u64::from(rng.next_u32()) | (u64::from(rng.next_u32()) << 32)) as i64;
+            let sh = rng.next_u32() % 63;
             vals.push(w >> sh);
         }
         let sat = |x: i128| x.clamp(i64::MIN as i128, i64::MAX as i128) as i64;

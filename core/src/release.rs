@@ -7,7 +7,6 @@ use crate::real::{Real, k};
 use crate::rng::{Stream, uniform};
 use crate::scenario::{Design, Noise, Scenario};
 use crate::spectrum::Sizes;
-use rand_core::Rng;
 
 /// Largest number of physical parcels an evaluation accepts without a parcel budget: `2^24`,
 /// where `f32` still counts exactly (and far beyond the seed's 286 479).

@@ -6,13 +6,30 @@
 
 use crate::real::Real;
 use rand_core::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro128PlusPlus;
 
-/// The generator used for targets, spray noise and the GA.
-pub type Stream = rand_xoshiro::Xoshiro128PlusPlus;
+/// The generator used for targets, spray noise and the GA: `Xoshiro128++` seeded by
+/// `SeedableRng::seed_from_u64` (the `rand_xoshiro` crate's, specified bit for bit), wrapped so
+/// that the core's public types do not name another crate's.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Stream(Xoshiro128PlusPlus);
 
-/// A stream from a 64-bit seed (`SeedableRng::seed_from_u64`).
+impl Stream {
+    /// The stream of a 64-bit seed (`Xoshiro128PlusPlus::seed_from_u64(seed)`).
+    pub fn new(seed: u64) -> Self {
+        Stream(Xoshiro128PlusPlus::seed_from_u64(seed))
+    }
+
+    /// The next 32-bit word.
+    #[inline]
+    pub fn next_u32(&mut self) -> u32 {
+        self.0.next_u32()
+    }
+}
+
+/// A stream from a 64-bit seed ([`Stream::new`]).
 pub fn stream(seed: u64) -> Stream {
-    Stream::seed_from_u64(seed)
+    Stream::new(seed)
 }
 
 /// A uniform number in `[0, 1)` from the next word of `s`.

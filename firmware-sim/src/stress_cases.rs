@@ -5,7 +5,7 @@
 //! Shared, as source, by the firmware (`src/main.rs`, feature `stress`) and by the host test
 //! `tests/firmware.rs` (included with `#[path]`), so that both run the same cases through the
 //! same core code in the same real type and can compare the tallies' digests bit for bit. It
-//! depends only on `cropdust-core` and `rand_core` (no_std, no allocation).
+//! depends only on `cropdust-core` (no_std, no allocation).
 //!
 //! # The cases
 //!
@@ -34,7 +34,6 @@ use cropdust_core::rng::{Stream, stream, uniform};
 use cropdust_core::scenario::{Geometry, Horizon, LogLaw, Noise, Nozzles, Scheme};
 use cropdust_core::timing::{Decision, Method, Pass, Planner};
 use cropdust_core::{Error, Real};
-use rand_core::Rng;
 
 /// The base seed of the case streams.
 pub const STRESS_SEED: u64 = 0x5EED_7000;

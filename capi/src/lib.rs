@@ -479,6 +479,9 @@ impl Failure {
                 Error::EmptyField => CropdustStatus::EmptyField,
                 Error::Capacity { .. } => CropdustStatus::Capacity,
                 Error::Unsupported(_) => CropdustStatus::Unsupported,
+                // `Error` is non-exhaustive: a variant the core adds later is reported as an
+                // input out of range until this interface gives it a status of its own.
+                _ => CropdustStatus::OutOfRange,
             },
         }
     }
@@ -499,6 +502,7 @@ impl Failure {
                     needed,
                     capacity,
                 } => (what, needed, capacity),
+                _ => ("", 0, 0),
             },
         };
         let mut r = ErrorRecord {

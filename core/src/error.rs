@@ -3,8 +3,11 @@
 /// Why the core refused an input. Every public entry point of the core returns this instead of
 /// panicking; the `&'static str` names the offending setting with the names used in
 /// `MODEL.md` and in the scenario and design files (`"R"`, `"zeta"`, `"wind.u_star"`, ...).
+///
+/// New variants may be added (`#[non_exhaustive]`): match with a wildcard arm.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub enum Error {
     /// A value is NaN or infinite.
     NonFinite(&'static str),

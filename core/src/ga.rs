@@ -141,6 +141,7 @@ impl Settings {
 /// What one generation gave (MODEL.md 6: "recorded per generation").
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub struct Record<R, const NV: usize> {
     /// Generation number, from 1 (the initial random population).
     pub generation: u32,

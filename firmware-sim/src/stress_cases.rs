@@ -141,6 +141,8 @@ impl Tally {
                 capacity,
             } => (6, what, needed, capacity),
             Error::Unsupported(n) => (7, n, 0, 0),
+            // A variant added after these (`Error` is non-exhaustive): counted with none.
+            _ => (ERROR_NAMES.len(), "", 0, 0),
         };
         if let Some(c) = self.errors.get_mut(tag) {
             *c += 1;

@@ -799,22 +799,16 @@ mod tests {
 
     fn outcome(recs: &[ParcelRecord<f32>], th: u32) -> Outcome<f32> {
         let ph = recs.iter().filter(|r| r.hit).count() as u32;
-        Outcome {
-            n_physical: recs.len() as u64,
-            simulated: recs.len() as u32,
-            landed: recs.len() as u32,
-            lost: 0,
-            truncated: 0,
-            step_limited: 0,
-            targets_total: 2,
-            targets_hit: th,
-            parcels_hit: ph,
-            pi1: 0.0,
-            pi2: 0.0,
-            pi: pi_of(th, ph, recs.len()) as f32,
-            steps: 20,
-            spray: Default::default(),
-        }
+        let mut o = Outcome::default();
+        o.n_physical = recs.len() as u64;
+        o.simulated = recs.len() as u32;
+        o.landed = recs.len() as u32;
+        o.targets_total = 2;
+        o.targets_hit = th;
+        o.parcels_hit = ph;
+        o.pi = pi_of(th, ph, recs.len()) as f32;
+        o.steps = 20;
+        o
     }
 
     fn ref_outcome(

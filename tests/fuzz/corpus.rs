@@ -60,31 +60,20 @@ fn evaluate_corpus() {
 fn broken_invariants_panic() {
     use cropdust_core::{Outcome, Scenario};
     let s = Scenario::<f64>::seed();
-    let o = Outcome::<f64> {
-        n_physical: 10,
-        simulated: 2,
-        landed: 1,
-        lost: 0,
-        truncated: 0,
-        step_limited: 0,
-        targets_total: 1000,
-        targets_hit: 0,
-        parcels_hit: 0,
-        pi1: 1.0,
-        pi2: 1.0,
-        pi: 2.0,
-        steps: 0,
-        spray: Default::default(),
-    };
+    let mut o = Outcome::<f64>::default();
+    o.n_physical = 10;
+    o.simulated = 2;
+    o.landed = 1;
+    o.targets_total = 1000;
+    o.pi1 = 1.0;
+    o.pi2 = 1.0;
+    o.pi = 2.0;
     // Fate counts (1) do not add up to the parcels simulated (2).
     assert!(catch_unwind(|| cropdust_fuzz::check_outcome(&s, &o, &[], 1000)).is_err());
     // Pi above w1 + w2 (nothing simulated, so every count agrees).
-    let o = Outcome {
-        n_physical: 0,
-        simulated: 0,
-        landed: 0,
-        pi: 2.5,
-        ..o
-    };
+    o.n_physical = 0;
+    o.simulated = 0;
+    o.landed = 0;
+    o.pi = 2.5;
     assert!(catch_unwind(|| cropdust_fuzz::check_outcome(&s, &o, &[], 1000)).is_err());
 }

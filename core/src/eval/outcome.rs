@@ -67,9 +67,11 @@ impl<R, F: FnMut(&ParcelRecord<R>)> ParcelSink<R> for F {
     }
 }
 
-/// The result of one evaluation.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// The result of one evaluation. `Default` is the outcome of releasing nothing into an empty
+/// field (every count and cost 0), for callers that build one field by field.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub struct Outcome<R> {
     /// Physical parcels `N`.
     pub n_physical: u64,
@@ -112,6 +114,7 @@ pub struct Outcome<R> {
 /// the parcel-based cost do not). With mono every parcel books exactly 1 unit: no rounding.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub struct Spray<R> {
     /// Volume released, m^3.
     pub released: R,

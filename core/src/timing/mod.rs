@@ -205,6 +205,7 @@ impl<R: Real> Valve<R> {
 /// sprayer, valve, frame and the GA's settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub struct Pass<R> {
     /// Everything about the simulation except the design; its `parcel_budget` is the decision's
     /// budget `M` and its `t_total` the pass duration `T`.
@@ -231,6 +232,7 @@ pub struct Pass<R> {
 /// climb count as zero, and the knots of the interpolated method.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub struct FastPath<R> {
     /// Each component of `omega` with magnitude at most this counts as zero, rad/s (finite,
     /// `>= 0`).
@@ -498,6 +500,7 @@ impl Method {
 /// The decision.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub struct Decision<R> {
     /// Release start `T_i`, s (from the state's time 0).
     pub t_i: R,
@@ -518,6 +521,7 @@ pub struct Decision<R> {
 /// One window's score under the parcel budget.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub struct Score<R> {
     /// `Pi`.
     pub pi: R,
@@ -986,6 +990,7 @@ impl<R: Real> Pass<R> {
 #[cfg(any(test, feature = "internals"))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub struct Quality<R> {
     /// `Pi` of the decision's window with every parcel.
     pub decision_pi: R,

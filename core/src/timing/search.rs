@@ -37,6 +37,7 @@ use crate::release::parcel_count;
 /// A window and its cost.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub struct Window<R> {
     /// Release start `T_i`, s after `t0`.
     pub t_i: R,
@@ -49,6 +50,7 @@ pub struct Window<R> {
 /// What one step returns.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub struct Progress<R> {
     /// The best window scored so far (`None` before the first).
     pub best: Option<Window<R>>,
@@ -62,6 +64,7 @@ pub struct Progress<R> {
 /// (MODEL.md 11).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub struct Plan<R> {
     /// The state's timestamp `t0`, microseconds.
     pub t0_us: u64,
@@ -104,6 +107,7 @@ pub struct Plan<R> {
 /// The worst case of one whole decision, known before it starts ([`work`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub struct Work {
     /// The method the decision will use.
     pub method: Method,
@@ -573,6 +577,7 @@ impl<R: Real, const S: usize, const F: usize> Ticker<R, S, F> {
 /// What one tick did.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub struct Tick<R> {
     /// The commands in force: the last finished plan (`None` until the first finishes).
     pub plan: Option<Plan<R>>,

@@ -1,8 +1,17 @@
 //! The core's one error type.
 
 /// Why the core refused an input. Every public entry point of the core returns this instead of
-/// panicking; the `&'static str` names the offending setting with the names used in
-/// `MODEL.md` and in the scenario and design files (`"R"`, `"zeta"`, `"wind.u_star"`, ...).
+/// panicking.
+///
+/// The `&'static str` of a variant names the offending input, always the one the caller set:
+/// a design variable by its MODEL.md symbol (`"R"`, `"zeta"`, `"T_i"`), a scenario setting by
+/// its key in the scenario file, tables joined by dots and array elements indexed
+/// (`"physics.rho_a"`, `"wind.log_law.u_star"`, `"targets.centre[0]"`,
+/// `"horizon.max_flight_time"`), a planner pass's parts by their field (`"state.velocity"`,
+/// `"valve.delay_on"`, `"fast.knots"`, and its GA settings as `"search.population"`,
+/// `"search.generations"`, ...), the GA's own settings by field (`"population"`,
+/// `"generations"`). Some names carry the reason in parentheses
+/// (`"lat (beyond +-90 degrees)"`). [`Error::Capacity`] names what overflowed instead.
 ///
 /// New variants may be added (`#[non_exhaustive]`): match with a wildcard arm.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -65,6 +74,22 @@ impl core::fmt::Display for Error {
 
 impl core::error::Error for Error {}
 
+/// A GA settings error ([`crate::ga::Settings::check`]) as the planner's: the settings are a
+/// pass's `search`, so each name gets that prefix.
+pub(crate) fn in_search(e: Error) -> Error {
+    let name = |n: &'static str| match n {
+        "population" => "search.population",
+        "parents" => "search.parents",
+        "children" => "search.children",
+        "generations" => "search.generations",
+        other => other,
+    };
+    match e {
+        Error::OutOfRange(n) => Error::OutOfRange(name(n)),
+        other => other,
+    }
+}
+
 /// Checks that `x` is finite.
 pub(crate) fn finite<R: crate::Real>(x: R, name: &'static str) -> Result<R, Error> {
     if x.is_finite() {
@@ -91,5 +116,57 @@ pub(crate) fn non_negative<R: crate::Real>(x: R, name: &'static str) -> Result<R
         Ok(x)
     } else {
         Err(Error::Negative(name))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Error;
+    use crate::scenario::{Horizon, LogLaw, Scenario};
+    use crate::timing::Pass;
+
+    /// The planner names its own GA settings (`search.*`); the GA keeps the bare names.
+    #[test]
+    fn planner_names_its_search_settings() {
+        let base = Pass::<f32>::builtin();
+        let cap = base.search.population;
+        assert_eq!(base.validate(cap), Ok(()));
+        let cases: [(fn(&mut Pass<f32>), &str); 4] = [
+            (|p| p.search.generations = 0, "search.generations"),
+            (|p| p.search.parents = 0, "search.parents"),
+            (|p| p.search.children += 1, "search.children"),
+            (|p| p.search.new_genes += 1, "search.population"),
+        ];
+        for (edit, name) in cases {
+            let mut p = base;
+            edit(&mut p);
+            assert_eq!(p.validate(cap), Err(Error::OutOfRange(name)));
+            let bare = name.trim_start_matches("search.");
+            assert_eq!(p.search.check(cap), Err(Error::OutOfRange(bare)));
+        }
+    }
+
+    /// Scenario settings are named by their scenario-file keys.
+    #[test]
+    fn scenario_names_are_file_keys() {
+        let base = Scenario::<f64>::seed();
+        let mut s = base;
+        s.wind.log_law = Some(LogLaw {
+            u_star: -1.0,
+            z0: 0.05,
+            direction: 0.0,
+        });
+        assert_eq!(s.validate(), Err(Error::Negative("wind.log_law.u_star")));
+        let mut s = base;
+        s.targets.centre[1] = f64::NAN;
+        assert_eq!(s.validate(), Err(Error::NonFinite("targets.centre[1]")));
+        let mut s = base;
+        s.horizon = Horizon::Follow {
+            max_flight_time: 0.0,
+        };
+        assert_eq!(
+            s.validate(),
+            Err(Error::NotPositive("horizon.max_flight_time"))
+        );
     }
 }

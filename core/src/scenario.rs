@@ -412,13 +412,13 @@ impl<R: Real> Scenario<R> {
             finite(self.wind.constant[i], name)?;
         }
         if let Some(l) = &self.wind.log_law {
-            non_negative(l.u_star, "wind.u_star")?;
-            positive(l.z0, "wind.z0")?;
-            finite(l.direction, "wind.direction")?;
+            non_negative(l.u_star, "wind.log_law.u_star")?;
+            positive(l.z0, "wind.log_law.z0")?;
+            finite(l.direction, "wind.log_law.direction")?;
         }
         let t = &self.targets;
-        finite(t.centre[0], "targets.centre_x")?;
-        finite(t.centre[1], "targets.centre_y")?;
+        finite(t.centre[0], "targets.centre[0]")?;
+        finite(t.centre[1], "targets.centre[1]")?;
         non_negative(t.radius, "targets.radius")?;
         non_negative(self.target_radius, "target_radius")?;
         non_negative(self.beta, "beta")?;
@@ -430,9 +430,9 @@ impl<R: Real> Scenario<R> {
         }
         positive(self.t_total, "T")?;
         if let Horizon::Follow { max_flight_time } = self.horizon {
-            positive(max_flight_time, "max_flight_time")?;
+            positive(max_flight_time, "horizon.max_flight_time")?;
             if max_flight_time > k!(1.0e6) {
-                return Err(Error::OutOfRange("max_flight_time"));
+                return Err(Error::OutOfRange("horizon.max_flight_time"));
             }
         }
         match self.scheme {

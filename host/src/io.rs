@@ -460,30 +460,9 @@ struct ScenarioFile {
     scheme: Option<SchemeFile>,
 }
 
-/// The file key for a name the core's validation reports.
-fn file_key(core_name: &str) -> String {
-    match core_name {
-        "wind.u_star" => "wind.log_law.u_star".into(),
-        "wind.z0" => "wind.log_law.z0".into(),
-        "wind.direction" => "wind.log_law.direction".into(),
-        "targets.centre_x" => "targets.centre[0]".into(),
-        "targets.centre_y" => "targets.centre[1]".into(),
-        "max_flight_time" => "horizon.max_flight_time".into(),
-        other => other.into(),
-    }
-}
-
-/// Rewrites a core validation error with the file's key names.
+/// Rewrites a core validation error as the CLI's (the core names the file's keys).
 fn core_error(source: &str, e: cropdust_core::Error) -> CliError {
-    use cropdust_core::Error as E;
-    let msg = match e {
-        E::NonFinite(n) => format!("{} is not a finite number", file_key(n)),
-        E::NotPositive(n) => format!("{} must be greater than zero", file_key(n)),
-        E::Negative(n) => format!("{} must not be negative", file_key(n)),
-        E::OutOfRange(n) => format!("{} is out of range", file_key(n)),
-        other => other.to_string(),
-    };
-    CliError::input(format!("{source}: {msg}"))
+    CliError::input(format!("{source}: {e}"))
 }
 
 /// Parses scenario TOML text (`p` names the file in errors and anchors a relative

@@ -379,7 +379,8 @@ impl<R: Real> Pass<R> {
     /// valve (delays finite and `>= 0`; `OutOfRange("valve.delay_on")` unless
     /// `delay_on < T`, `OutOfRange("valve.delay_off")` unless `delay_off <= T`: delays longer
     /// than the pass), the frame (`NonFinite("heading")`, `NonFinite("ground_down")`) and the GA
-    /// settings against the population capacity `capacity`.
+    /// settings against the population capacity `capacity` (named `"search.population"`,
+    /// `"search.parents"`, `"search.children"`, `"search.generations"`).
     pub fn validate(&self, capacity: usize) -> Result<(), Error> {
         self.scenario.validate()?;
         let s = &self.state;
@@ -414,7 +415,7 @@ impl<R: Real> Pass<R> {
         non_negative(self.sprayer.zeta, "zeta")?;
         non_negative(self.sprayer.v_drop, "v_drop")?;
         self.fast.validate()?;
-        self.search.check(capacity)
+        self.search.check(capacity).map_err(crate::error::in_search)
     }
 
     /// `true` when the fan shortcut is exact (see the module docs): no rotation, level flight

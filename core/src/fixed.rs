@@ -27,7 +27,7 @@
 //! Limits of the format (defined results, not panics): magnitudes saturate at `2^31`; values
 //! below `2^-33` round to 0. One consequence the core's users meet: the parcel volume
 //! `4/3 pi R^3` of a radius below about 0.4 mm rounds to zero, so the parcel count saturates
-//! and [`crate::release::parcel_count`] reports `Error::Capacity` (the seed's radii, 5-20 cm,
+//! and [`crate::eval::parcel_count`] reports `Error::Capacity` (the seed's radii, 5-20 cm,
 //! are far from it).
 //!
 //! # Functions, by integer operations only

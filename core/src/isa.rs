@@ -1,6 +1,8 @@
 //! Which vector instructions the batch loops may use ([`VectorIsa`]) and the CPU detection
 //! behind it: shared by the evaluator's sweep ([`crate::eval`]) and the release block
 //! ([`crate::release`]), which pick their compiled variant the same way.
+//!
+//! Unstable internals: public only with the `internals` feature, not covered by semver.
 
 /// The vector instruction sets the batch loop is compiled for (x86-64 hosts).
 ///

@@ -43,27 +43,18 @@ pub mod ga;
 pub mod timing;
 
 // The kernels: crate-private, or public with the `internals` feature (unstable, outside semver:
-// for the workspace's host, tests, fuzz targets and benches). One declaration per case, so the
-// module's own docs serve both.
-
-/// **Unstable internals** (feature `internals`, not covered by semver): the integrators, one
-/// step attempt per lane, and the landing interpolation.
+// for the workspace's host, tests, fuzz targets, benches and Python bindings). One declaration
+// per case; no outer doc comment, so that the module's own docs (and their links) serve both.
 #[cfg(feature = "internals")]
 pub mod integrate;
 #[cfg(not(feature = "internals"))]
 #[allow(dead_code)]
 pub(crate) mod integrate;
-
-/// **Unstable internals** (feature `internals`, not covered by semver): the batch loop's x86-64
-/// vector instruction sets.
 #[cfg(feature = "internals")]
 pub mod isa;
 #[cfg(not(feature = "internals"))]
 #[allow(dead_code)]
 pub(crate) mod isa;
-
-/// **Unstable internals** (feature `internals`, not covered by semver): the release schedule,
-/// parcel by parcel and in blocks.
 #[cfg(feature = "internals")]
 pub mod release;
 #[cfg(not(feature = "internals"))]

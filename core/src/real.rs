@@ -145,16 +145,16 @@ pub trait Real:
     /// [`Real::sqrt`] in a form the compiler can vectorise when it is inlined into a loop over
     /// lanes: the same value, bit for bit, for every input (NaN for NaN). `f32` on
     /// x86-64 computes it with the `sqrtss` semantics that `libm::sqrtf` itself uses there (see
-    /// [`sqrt_lane_f32`]); every other type and target calls [`Real::sqrt`].
+    /// the crate's `sqrt_lane_f32`); every other type and target calls [`Real::sqrt`].
     #[inline(always)]
     fn sqrt_lane(self) -> Self {
         self.sqrt()
     }
 
     /// [`Real::sin_cos`] of every lane of `x`, into `sin` and `cos`: lane for lane the same bits
-    /// as `x[k].sin_cos()`. `f32` computes the lanes with the branch-free [`sincos_f32_lane`]
+    /// as `x[k].sin_cos()`. `f32` computes the lanes with the branch-free `sincos_f32_lane`
     /// (vectorisable when inlined into a vector-ISA function) and redoes the rare lanes outside
-    /// its range (non-finite or `|x| > 8192`) with the scalar [`sincos_f32`]; other types call
+    /// its range (non-finite or `|x| > 8192`) with the scalar `sincos_f32`; other types call
     /// [`Real::sin_cos`] per lane.
     #[inline(always)]
     fn sin_cos_lanes<const N: usize>(x: &[Self; N], sin: &mut [Self; N], cos: &mut [Self; N]) {

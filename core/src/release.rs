@@ -1,4 +1,7 @@
 //! Release: how many parcels, when, from where, in which direction (MODEL.md 3).
+//!
+//! Unstable internals: public only with the `internals` feature, not covered by semver (the
+//! parcel count is public as [`crate::eval::parcel_count`]).
 
 use crate::aircraft::{Geometry, Kinematics, MAX_NOZZLES};
 use crate::error::Error;

@@ -455,7 +455,7 @@ impl<R: Real> Sizes<R> {
 
     /// The real count `zeta_window / V_mean` before the floor, for a spectrum that is not mono
     /// (`zeta_window = zeta (T_f - T_i)`), divided one factor at a time so that nothing
-    /// underflows in narrow types. Mono's count is [`crate::release::parcel_count`]'s.
+    /// underflows in narrow types. Mono's count is [`crate::eval::parcel_count`]'s.
     pub fn count(&self, zeta_window: R) -> R {
         let b = self.base;
         let per = zeta_window / (k!(4.0) / k!(3.0) * R::pi() * b) / b / b;

@@ -37,7 +37,7 @@ pub type SeedEvaluator<R> = Evaluator<R, 64, 32, 4096>;
 
 /// Whether a design of radius `radius` in `scenario` takes the per-lane path of the `droplets`
 /// feature: a radius spectrum that is not mono (MODEL.md 10), or stiff parcels (small droplets
-/// under the adaptive scheme, [`stiff`]). Without the feature the evaluator refuses exactly
+/// under the adaptive scheme: the integrator's stiffness test). Without the feature the evaluator refuses exactly
 /// these with [`Error::Unsupported`]`("droplets")`, in [`Evaluator::evaluate`] and
 /// [`Evaluator::trace`] alike (after the design's own checks); callers can ask beforehand.
 pub fn needs_droplets<R: Real>(scenario: &Scenario<R>, radius: R) -> bool {
@@ -296,7 +296,7 @@ impl<R: Real, const B: usize, const C: usize, const G: usize, I: TargetIndex>
 
     /// Evaluates `design`: every parcel is released, flown and scored; each record goes to
     /// `sink`. Errors: an invalid design ([`Design::validate`]) or more parcels than
-    /// [`crate::release::MAX_PARCELS`] without a budget.
+    /// [`crate::eval::MAX_PARCELS`] without a budget.
     pub fn evaluate<S: ParcelSink<R>>(
         &mut self,
         design: &Design<R>,

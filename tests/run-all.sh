@@ -34,10 +34,16 @@ step "core cross-builds (Cortex-M4F, Cortex-M0)"
 cargo build -p cropdust-core --release --target thumbv7em-none-eabihf
 cargo build -p cropdust-core --release --target thumbv6m-none-eabi
 
-step "core features: without the per-lane droplets path (the firmware's build), with defmt; its docs with warnings denied"
+step "core features: without default features (no droplets path, no fixed point: the firmware's f32 build, an f32-only user's), with defmt; its docs with warnings denied"
 cargo build -p cropdust-core --release --target thumbv7em-none-eabihf --no-default-features
+# Without default features the `fixed` crate must not be compiled at all (cargo tree: no build).
+if cargo tree -p cropdust-core --no-default-features -e normal --prefix none | grep -q '^fixed '; then
+  echo "cropdust-core without default features still depends on fixed" >&2
+  exit 1
+fi
 cargo build -p cropdust-core --release --target thumbv7em-none-eabihf --features defmt
-cargo test -p cropdust-core --no-default-features --lib droplets_feature
+# The unit tests check the f32, f64 and fixed-point types side by side: `fixed` on.
+cargo test -p cropdust-core --no-default-features --features fixed --lib droplets_feature
 RUSTDOCFLAGS="-D warnings" cargo doc -p cropdust-core --no-deps
 
 step "packaging: cargo package of the core and the C interface (licence files, metadata, the packaged crates build)"

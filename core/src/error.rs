@@ -131,7 +131,8 @@ mod tests {
         let base = Pass::<f32>::builtin();
         let cap = base.search.population;
         assert_eq!(base.validate(cap), Ok(()));
-        let cases: [(fn(&mut Pass<f32>), &str); 4] = [
+        type Edit = fn(&mut Pass<f32>);
+        let cases: [(Edit, &str); 4] = [
             (|p| p.search.generations = 0, "search.generations"),
             (|p| p.search.parents = 0, "search.parents"),
             (|p| p.search.children += 1, "search.children"),

@@ -4,6 +4,7 @@
 use super::lanes::Lanes;
 use super::*;
 use crate::error::Error;
+use crate::isa::VectorIsa;
 use crate::real::Real;
 use crate::rng::Stream;
 use crate::rng::{stream, uniform};

@@ -672,7 +672,7 @@ impl<R: Real> Kinematics<R> {
     /// [`Real::sin_cos_lanes`] (skipped when not turning, where the scalar path's values are
     /// not used).
     #[inline(always)]
-    pub fn release_states<const N: usize>(
+    pub(crate) fn release_states<const N: usize>(
         &self,
         body: &[[R; N]; 3],
         dirs: &[[R; N]; 3],

@@ -36,8 +36,10 @@ cargo build -p cropdust-core --release --target thumbv6m-none-eabi
 
 step "core features: without default features (no droplets path, no fixed point: the firmware's f32 build, an f32-only user's), with defmt; its docs with warnings denied"
 cargo build -p cropdust-core --release --target thumbv7em-none-eabihf --no-default-features
-# Without default features the `fixed` crate must not be compiled at all (cargo tree: no build).
-if cargo tree -p cropdust-core --no-default-features -e normal --prefix none | grep -q '^fixed '; then
+# Without default features the `fixed` crate must not be compiled at all (cargo tree: no build;
+# its output kept first, so that `grep -q` cannot cut the pipe under pipefail).
+core_tree="$(cargo tree -p cropdust-core --no-default-features -e normal --prefix none)"
+if grep -q '^fixed ' <<<"$core_tree"; then
   echo "cropdust-core without default features still depends on fixed" >&2
   exit 1
 fi

@@ -676,7 +676,7 @@ impl<R: Real> Kinematics<R> {
     /// [`Real::sin_cos_lanes`] (skipped when not turning, where the scalar path's values are
     /// not used).
     #[inline(always)]
-    pub fn release_states<const N: usize>(
+    pub(crate) fn release_states<const N: usize>(
         &self,
         body: &[[R; N]; 3],
         dirs: &[[R; N]; 3],
@@ -1096,7 +1096,6 @@ mod tests {
             assert_eq!(a.nozzle(j), (j % 3) as u8);
         }
         let mut s = crate::rng::stream(11);
-        use rand_core::Rng;
         for case in 0..300 {
             let n = 1 + (s.next_u32() % 8) as usize;
             let equal = case % 3 == 0;

@@ -183,12 +183,10 @@ pub mod aircraft;
 pub mod drag;
 pub mod error;
 pub mod eval;
+#[cfg(feature = "fixed")]
 pub mod fixed;
 pub mod geodetic;
-pub mod integrate;
-pub mod isa;
 pub mod real;
-pub mod release;
 pub mod rng;
 pub mod scenario;
 pub mod spectrum;
@@ -205,3 +203,22 @@ pub use spectrum::Spectrum;
 
 pub mod ga;
 pub mod timing;
+
+// The kernels: crate-private, or public with the `internals` feature (unstable, outside semver:
+// for the workspace's host, tests, fuzz targets, benches and Python bindings). One declaration
+// per case; no outer doc comment, so that the module's own docs (and their links) serve both.
+#[cfg(feature = "internals")]
+pub mod integrate;
+#[cfg(not(feature = "internals"))]
+#[allow(dead_code)]
+pub(crate) mod integrate;
+#[cfg(feature = "internals")]
+pub mod isa;
+#[cfg(not(feature = "internals"))]
+#[allow(dead_code)]
+pub(crate) mod isa;
+#[cfg(feature = "internals")]
+pub mod release;
+#[cfg(not(feature = "internals"))]
+#[allow(dead_code)]
+pub(crate) mod release;

@@ -1,4 +1,7 @@
 //! Release: how many parcels, when, from where, in which direction (MODEL.md 3).
+//!
+//! Unstable internals: public only with the `internals` feature, not covered by semver (the
+//! parcel count is public as [`crate::eval::parcel_count`]).
 
 use crate::aircraft::{Geometry, Kinematics, MAX_NOZZLES};
 use crate::error::Error;
@@ -7,7 +10,6 @@ use crate::real::{Real, k};
 use crate::rng::{Stream, uniform};
 use crate::scenario::{Design, Noise, Scenario};
 use crate::spectrum::Sizes;
-use rand_core::Rng;
 
 /// Largest number of physical parcels an evaluation accepts without a parcel budget: `2^24`,
 /// where `f32` still counts exactly (and far beyond the seed's 286 479).

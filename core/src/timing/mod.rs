@@ -215,9 +215,11 @@ use crate::release::parcel_count;
 use crate::scenario::{Design, Horizon, Scenario};
 use crate::targets::TargetField;
 
+#[cfg(feature = "fixed")]
 pub mod fx;
 pub mod search;
 pub mod state;
+#[cfg(feature = "fixed")]
 pub use fx::{OnboardFx, onboard_decision_fx};
 pub use search::{Plan, Progress, Search, SearchState, Tick, Ticker, Window, Work, tick, work};
 pub use state::{FlightState, Frame, ModelState, Yaw, wind_from_meteorological};
@@ -273,6 +275,7 @@ impl<R: Real> Valve<R> {
 /// sprayer, valve, frame and the GA's settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub struct Pass<R> {
     /// Everything about the simulation except the design; its `parcel_budget` is the decision's
     /// budget `M` and its `t_total` the pass duration `T`.
@@ -299,6 +302,7 @@ pub struct Pass<R> {
 /// climb count as zero, and the knots of the interpolated method.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub struct FastPath<R> {
     /// Each component of `omega` with magnitude at most this counts as zero, rad/s (finite,
     /// `>= 0`).
@@ -471,7 +475,8 @@ impl<R: Real> Pass<R> {
     /// valve (delays finite and `>= 0`; `OutOfRange("valve.delay_on")` unless
     /// `delay_on < T`, `OutOfRange("valve.delay_off")` unless `delay_off <= T`: delays longer
     /// than the pass), the frame (`NonFinite("heading")`, `NonFinite("ground_down")`) and the GA
-    /// settings against the population capacity `capacity`.
+    /// settings against the population capacity `capacity` (named `"search.population"`,
+    /// `"search.parents"`, `"search.children"`, `"search.generations"`).
     pub fn validate(&self, capacity: usize) -> Result<(), Error> {
         self.scenario.validate()?;
         let s = &self.state;
@@ -506,7 +511,7 @@ impl<R: Real> Pass<R> {
         non_negative(self.sprayer.zeta, "zeta")?;
         non_negative(self.sprayer.v_drop, "v_drop")?;
         self.fast.validate()?;
-        self.search.check(capacity)
+        self.search.check(capacity).map_err(crate::error::in_search)
     }
 
     /// `true` when the fan shortcut is exact (see the module docs): no rotation, level flight
@@ -603,6 +608,7 @@ impl Method {
 /// The decision.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub struct Decision<R> {
     /// Release start `T_i`, s (from the state's time 0).
     pub t_i: R,
@@ -623,6 +629,7 @@ pub struct Decision<R> {
 /// One window's score under the parcel budget.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub struct Score<R> {
     /// `Pi`.
     pub pi: R,
@@ -1110,9 +1117,12 @@ impl<R: Real> Pass<R> {
 }
 
 /// The quality check of the on-board decision: a decision's window and a reference window, both evaluated
-/// with every parcel (no budget).
+/// with every parcel (no budget). Unstable internals (feature `internals`): the host's
+/// `release-timing --quality` and the tests.
+#[cfg(any(test, feature = "internals"))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub struct Quality<R> {
     /// `Pi` of the decision's window with every parcel.
     pub decision_pi: R,
@@ -1124,6 +1134,7 @@ pub struct Quality<R> {
     pub gap: R,
 }
 
+#[cfg(any(test, feature = "internals"))]
 impl<R: Real, const B: usize, const C: usize, const G: usize, const S: usize>
     Planner<R, B, C, G, S>
 {

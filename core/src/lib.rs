@@ -66,7 +66,7 @@
 //!   (`24 / Re (1 + 0.15 Re^0.687)` to 1000, `0.44` to `3e5`, Chow's above).
 //! * **Wind** (MODEL.md 1, [`wind`]): a constant vector plus an optional neutral log-law layer
 //!   `|v_f|(z) = (u_star / 0.41) ln(max(z, z0) / z0)` along a horizontal direction.
-//! * **Release** (MODEL.md 3, [`release`]): `N = floor(zeta (T_f - T_i) / V)` parcels
+//! * **Release** (MODEL.md 3): `N = floor(zeta (T_f - T_i) / V)` parcels
 //!   (`V = 4/3 pi R^3`, or the spectrum's mean volume), parcel `k` leaving the nozzle tip at
 //!   `t_k = T_i + k (T_f - T_i) / N` with the tip's velocity plus `v_drop` along the nozzle
 //!   direction perturbed by the sprayer amplitude `A`. A radius spectrum (MODEL.md 10,
@@ -163,11 +163,16 @@
 //!
 //! ## Numbers and features
 //!
-//! Every kernel is generic over [`Real`]: `f32` (production, firmware), `f64` (cross-checks)
-//! and [`fixed::Fx`] (I32F32 fixed point, for controllers without an FPU). Cargo features:
-//! `droplets` (default: radius spectra and stiff small droplets, stepped parcel by parcel;
-//! without it such inputs get [`Error::Unsupported`]) and `defmt` (`defmt::Format` on the
-//! public types).
+//! Every kernel is generic over [`Real`] (sealed): `f32` (production, firmware), `f64`
+//! (cross-checks) and `fixed::Fx` (I32F32 fixed point, for controllers without an FPU). Cargo
+//! features:
+//! * `droplets` (default): radius spectra and stiff small droplets, stepped parcel by parcel;
+//!   without it such inputs get [`Error::Unsupported`];
+//! * `fixed` (default): the fixed-point real `fixed::Fx` and the planner in fixed point; an
+//!   `f32`-only build leaves it out (and the `fixed` crate with it);
+//! * `defmt`: `defmt::Format` on the public types;
+//! * `internals`: the kernels the host harness, tests and benchmarks reach into (the
+//!   integrator, the release block, the vector-ISA choice); unstable, not covered by semver.
 //!
 //! Design rules, after `heapless` and `smoltcp`:
 //! * no heap, no panics on any input: capacities are const generics, bad input gets an

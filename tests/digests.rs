@@ -78,7 +78,10 @@ fn evaluations<R: Real>(scenario: &Scenario<R>, designs: &[Design<f64>]) -> u64 
             Err(e) => panic!("{d:?}: {e}"),
         }
     }
-    assert!(parcels_hit > 0, "no parcel hits: the digest would pin nothing");
+    assert!(
+        parcels_hit > 0,
+        "no parcel hits: the digest would pin nothing"
+    );
     h.0
 }
 

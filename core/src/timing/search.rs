@@ -326,9 +326,10 @@ impl<R: Real, const S: usize> SearchState<R, S> {
     }
 
     /// The GA's result as a [`Decision`] (the one-call decision's result), once
-    /// [`searched`](Self::searched).
+    /// [`searched`](Self::searched). Errors: `OutOfRange("search")` before the search has
+    /// scored a window (a call out of order).
     pub fn decision(&self) -> Result<Decision<R>, Error> {
-        let (best, pi) = self.ga.best().ok_or(Error::OutOfRange("generations"))?;
+        let (best, pi) = self.ga.best().ok_or(Error::OutOfRange("search"))?;
         let (t_i, t_f) = window(&best, self.pass.valve.delay_off);
         Ok(Decision {
             t_i,
@@ -984,6 +985,8 @@ mod tests {
         later.position[0] += 17.5;
         let p2 = pass.at(&later).unwrap();
         let st = SearchState::<f32, 16>::new(&p2, later.timestamp_us, Some(&first)).unwrap();
+        // A decision asked for before any window was scored names the search, not a setting.
+        assert_eq!(st.decision().err(), Some(Error::OutOfRange("search")));
         let g = st.ga.pending()[0];
         assert_eq!(g, [first.t_i - 0.25, first.t_f - 0.25]);
         let mut s = Search::<f32, 16, 96> {

@@ -141,15 +141,7 @@ fn ga_history<R: Real>() -> u64 {
     let mut base = Design::<R>::seed_midpoint(t);
     base.radius = R::from_f64(0.15);
     let bounds = [b[4], b[5], b[9], b[10]];
-    let settings = Settings {
-        population: 12,
-        parents: 4,
-        children: 4,
-        new_genes: 4,
-        generations: 6,
-        readapt_every: 2,
-        seed: 11,
-    };
+    let settings = Settings::new(12, 4, 4, 4, 6, 2, 11);
     let mut ga: Ga<R, 4, 12> = Ga::new(&bounds, &settings).unwrap();
     let mut h = Fnv::new();
     let mut costs = [R::ZERO; 12];

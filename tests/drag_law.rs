@@ -76,13 +76,9 @@ fn sphere_droplets_land_sooner() {
 fn sphere_law_moves_parcels_below_the_crisis_and_chow_is_the_default() {
     for d in random_designs(4, 77) {
         let c = records(&with_law::<f32>(DragLaw::Chow), &d.cast());
-        let c_default = records(
-            &Scenario::<f32> {
-                parcel_budget: Some(200),
-                ..Scenario::seed()
-            },
-            &d.cast(),
-        );
+        let mut seed = Scenario::<f32>::seed();
+        seed.parcel_budget = Some(200);
+        let c_default = records(&seed, &d.cast());
         assert_eq!(c, c_default);
     }
     let mut d = droplet(5e-3);

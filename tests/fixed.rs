@@ -90,16 +90,14 @@ fn fixed_point_evaluator_against_f64() {
         over_cm <= 2 && over_ms <= 1 && over_cap <= 1,
         "{over_cm} parcels beyond 1 cm, {over_ms} beyond 1 ms, {over_cap} beyond {DRIFT_CAP} m"
     );
-    let tight: Scenario<Fx> = Scenario::<f64> {
-        scheme: Scheme::Dp54 {
-            atol_pos: 2e-7,
-            atol_vel: 2e-7,
-            dt_init: 0.02,
-            dt_max: 0.5,
-        },
-        ..Scenario::seed()
-    }
-    .cast();
+    let mut tight64 = Scenario::<f64>::seed();
+    tight64.scheme = Scheme::Dp54 {
+        atol_pos: 2e-7,
+        atol_vel: 2e-7,
+        dt_init: 0.02,
+        dt_max: 0.5,
+    };
+    let tight: Scenario<Fx> = tight64.cast();
     let mut branch_misses = 0;
     for d in &designs {
         let one = fixed_vs_f64(std::slice::from_ref(d), budget);

@@ -13,15 +13,7 @@ fn scenario() -> Scenario<f32> {
 }
 
 fn settings() -> Settings {
-    Settings {
-        population: 16,
-        parents: 4,
-        children: 4,
-        new_genes: 8,
-        generations: 6,
-        readapt_every: 2,
-        seed: 3,
-    }
+    Settings::new(16, 4, 4, 8, 6, 2, 3)
 }
 
 type G = Ga<f32, NVARS, 16>;

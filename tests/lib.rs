@@ -62,10 +62,8 @@ pub fn real_vs_f64_in<Fx: cropdust_core::Real>(
     budget: u32,
 ) -> FixedVsF64 {
     use cropdust_core::{Fate, ParcelRecord, SeedEvaluator};
-    let sf = cropdust_core::Scenario::<Fx> {
-        parcel_budget: Some(budget),
-        ..sf
-    };
+    let mut sf = sf;
+    sf.parcel_budget = Some(budget);
     let s64: cropdust_core::Scenario<f64> = sf.cast();
     let mut evf = SeedEvaluator::<Fx>::new(&sf).expect("seed scenario in fixed point");
     let mut ev64 = SeedEvaluator::<f64>::new(&s64).expect("seed scenario in f64");

@@ -5,7 +5,6 @@
 //! the exact shortcut or full evaluation), also evaluated with every parcel.
 //! `cropdust release-timing --quality --seeds 20` prints the same figures.
 
-use cropdust_core::ga::Settings;
 use cropdust_core::timing::{
     Method, ONBOARD_SEARCH, Onboard, Pass, Planner, REFERENCE_BUDGET, REFERENCE_SEARCH,
     onboard_decision,
@@ -65,10 +64,8 @@ fn gaps_over_seeds(name: &str, pass: &Pass<f32>, method: Method) -> (f32, f32) {
     full_pass.fast.knots = 0;
     let (mut fast, mut full) = (Vec::new(), Vec::new());
     for seed in 1..=20 {
-        let s = Settings {
-            seed,
-            ..ONBOARD_SEARCH
-        };
+        let mut s = ONBOARD_SEARCH;
+        s.seed = seed;
         for (p, out) in [(pass, &mut fast), (&full_pass, &mut full)] {
             let d = onboard_decision(&mut onboard, &p.with_search(p.scenario.parcel_budget, s))
                 .unwrap();

@@ -732,10 +732,7 @@ fn base_pass(c: &CropdustConfig) -> Result<Pass<f32>, Failure> {
     p.sprayer.amplitude = c.sprayer.amplitude;
     p.sprayer.zeta = c.sprayer.zeta;
     p.sprayer.v_drop = c.sprayer.v_drop;
-    p.valve = Valve {
-        delay_on: c.valve.delay_on,
-        delay_off: c.valve.delay_off,
-    };
+    p.valve = Valve::new(c.valve.delay_on, c.valve.delay_off);
     p.scenario.t_total = c.pass_duration;
     p.scenario.beta = c.beta;
     p.scenario.target_radius = c.target_radius;

@@ -198,10 +198,7 @@ fn expected() -> Vec<String> {
         .map(|i| [45.0 + 3.0 * (i % 16) as f32, -96.0 + 3.0 * (i / 16) as f32])
         .collect();
     let mut c = base;
-    c.valve = Valve {
-        delay_on: 0.35,
-        delay_off: 0.2,
-    };
+    c.valve = Valve::new(0.35, 0.2);
     let crab = FlightState {
         timestamp_us: 12_000_000,
         position: [0.0, 0.0, -117.0],

@@ -494,7 +494,8 @@ fn integral_exact<R: Real>(th: R, sn: R, cs: R) -> (R, R) {
 }
 
 /// Point `i` of the seed aircraft's table [`BODY`] as type `R` (`i` taken modulo 13).
-pub fn body_point<R: Real>(i: usize) -> [R; 3] {
+#[cfg(test)]
+pub(crate) fn body_point<R: Real>(i: usize) -> [R; 3] {
     let p = BODY[i % 13];
     // The table's values are small integers: exact in both precisions.
     p.map(|c| R::lit(c, c as f64))
@@ -672,9 +673,9 @@ impl<R: Real> Kinematics<R> {
     /// Written for vectorisation when inlined into a vector-ISA function: the design's
     /// branches (turning or not, `coordinated`, the exact centre integral) are picked once,
     /// outside the lane loops (one loop per case, by const generics), the per-lane branch of
-    /// the small-angle series is a select, and the sines and cosines go through
-    /// [`Real::sin_cos_lanes`] (skipped when not turning, where the scalar path's values are
-    /// not used).
+    /// the small-angle series is a select, and the sines and cosines go through the lane
+    /// `sin_cos_lanes` of `Real`'s private supertrait (skipped when not turning, where the
+    /// scalar path's values are not used).
     #[inline(always)]
     pub(crate) fn release_states<const N: usize>(
         &self,

@@ -231,7 +231,7 @@ impl<R: Real> DragModel<R> {
                 ],
             ),
         };
-        let mut regimes = defs.map(|(p, coef, lo, hi, upper, add)| {
+        let regimes = defs.map(|(p, coef, lo, hi, upper, add)| {
             // Scale s2 to 1 at the geometric centre of [lo, hi]: |log2(s2 * scale)| stays small.
             let centre = s2_at((lo * hi).sqrt());
             Regime {
@@ -242,7 +242,7 @@ impl<R: Real> DragModel<R> {
                 p,
             }
         });
-        regimes[3].limit = k!(1.0) / R::ZERO; // open above
+        // The last regime is open above: `factor` never reads its limit.
         DragModel {
             stokes,
             s2_stokes: s2_at(re_stokes),

@@ -8,8 +8,8 @@
 //! ```
 //! use cropdust_core::ga::{Ga, Settings};
 //! let bounds = [(-5.0_f64, 5.0); 2];
-//! let settings = Settings { population: 16, parents: 4, children: 4, new_genes: 8,
-//!                           generations: 60, readapt_every: 10, seed: 7 };
+//! // S = 16, K = 4, 4 children, 8 new genes, G = 60, re-adaptation every 10, seed 7.
+//! let settings = Settings::new(16, 4, 4, 8, 60, 10, 7);
 //! let mut ga: Ga<f64, 2, 16> = Ga::new(&bounds, &settings).unwrap();
 //! let mut costs = [0.0; 16];
 //! while !ga.is_done() {
@@ -52,9 +52,13 @@ use crate::real::{Real, k};
 use rand_core::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro128PlusPlus;
 
-/// The GA's runtime settings (MODEL.md 6). [`Settings::seed`] gives the seed assignment's.
+/// The GA's runtime settings (MODEL.md 6). [`Settings::seed`] gives the seed assignment's,
+/// [`Settings::new`] any other (checked by [`Settings::check`] when a run starts). Fields may be
+/// added in a minor release (the struct is `#[non_exhaustive]`): build it with one of those two
+/// and change fields by name.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub struct Settings {
     /// Population size `S` (at most the capacity of the [`Ga`] type).
     pub population: usize,
@@ -74,18 +78,33 @@ pub struct Settings {
 }
 
 impl Settings {
+    /// Settings with population `S`, `K` parents, `children`, `new_genes`, `G` generations,
+    /// re-adaptation every `readapt_every` generations (0: never) and random seed `seed` (the
+    /// fields' meanings and rules are on the fields; nothing is checked here).
+    pub const fn new(
+        population: usize,
+        parents: usize,
+        children: usize,
+        new_genes: usize,
+        generations: u32,
+        readapt_every: u32,
+        seed: u64,
+    ) -> Self {
+        Settings {
+            population,
+            parents,
+            children,
+            new_genes,
+            generations,
+            readapt_every,
+            seed,
+        }
+    }
+
     /// The seed assignment: S = 50, K = 10, 10 children, 30 new genes, G = 400, re-adaptation
     /// every 20 generations, random seed 1.
     pub const fn seed() -> Self {
-        Settings {
-            population: 50,
-            parents: 10,
-            children: 10,
-            new_genes: 30,
-            generations: 400,
-            readapt_every: 20,
-            seed: 1,
-        }
+        Settings::new(50, 10, 10, 30, 400, 20, 1)
     }
 
     /// Evaluations a full run costs: `S + (G - 1)(S - K)` (parents' costs carry over).
@@ -672,6 +691,32 @@ mod tests {
         // One parent: sigma = 0, the floor applies.
         let iv1 = readapt_interval(&bounds, &best, &parents[..1]);
         assert!((iv1[0].1 - iv1[0].0 - 0.4).abs() < 1e-12);
+        // Two parents (the smallest sample with a deviation): 4 and 7 have sample std
+        // 3 / sqrt(2), so the half-width is 2 * 2.1213... = 4.2426...
+        let two = [[4.0, 0.3, 50.0], [7.0, 0.3, 50.0]];
+        let iv2 = readapt_interval(&bounds, &two[0], &two);
+        let half = 2.0 * 3.0 / 2.0_f64.sqrt();
+        assert!((iv2[0].0 - 0.0).abs() < 1e-12, "{:?}", iv2[0]); // 4 - 4.24, clipped
+        assert!((iv2[0].1 - (4.0 + half)).abs() < 1e-12, "{:?}", iv2[0]);
+        assert!((iv2[2].1 - iv2[2].0 - 4.0).abs() < 1e-12); // equal values: the floor
+    }
+
+    /// The settings' rules at their edges: every parent kept (`K = S`, no children, no new
+    /// genes) and one parent are valid; `K > S` is not.
+    #[test]
+    fn settings_edges() {
+        Settings::new(6, 6, 0, 0, 3, 1, 1).check(6).unwrap();
+        Settings::new(6, 6, 6, 0, 3, 1, 1).check(6).unwrap_err();
+        Settings::new(5, 1, 0, 4, 3, 1, 1).check(5).unwrap();
+        Settings::new(6, 6, 0, 0, 3, 1, 1).check(5).unwrap_err();
+        assert_eq!(
+            Settings::new(6, 7, 0, 0, 3, 1, 1).check(8),
+            Err(Error::OutOfRange("parents"))
+        );
+        assert_eq!(
+            Settings::new(6, 4, 3, 0, 3, 1, 1).check(8),
+            Err(Error::OutOfRange("children"))
+        );
     }
 
     #[test]

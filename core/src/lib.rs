@@ -103,8 +103,8 @@
 //! design.r0 = [100.0, -100.0, 175.0];
 //! let t = scenario.t_total;
 //! let bounds = [(0.0, 0.25 * t), (0.25 * t, t)]; // T_i, T_f (MODEL.md 5)
-//! let settings = Settings { population: 8, parents: 2, children: 2, new_genes: 4,
-//!                           generations: 3, readapt_every: 2, seed: 1 };
+//! // S = 8, K = 2, 2 children, 4 new genes, G = 3, re-adaptation every 2, seed 1.
+//! let settings = Settings::new(8, 2, 2, 4, 3, 2, 1);
 //! let mut ga: Ga<f32, 2, 8> = Ga::new(&bounds, &settings)?;
 //! let mut costs = [0.0_f32; 8];
 //! while !ga.is_done() {

@@ -21,14 +21,53 @@
 use core::fmt::Debug;
 use core::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
 
-/// Keeps [`Real`] sealed: only the core implements it.
+/// Keeps [`Real`] sealed: only the core implements it. The supertrait also holds the lane forms
+/// of `sqrt` and `sin_cos` the batch kernels call: crate-private (the module is private, so no
+/// other crate can name or call them), with the same bits as the public scalar functions.
 mod sealed {
-    /// The private supertrait of [`super::Real`].
-    pub trait Sealed {}
-    impl Sealed for f32 {}
-    impl Sealed for f64 {}
+    /// The private supertrait of [`super::Real`], with the kernels' lane functions.
+    pub trait Sealed: Sized {
+        /// `Real::sqrt` in a form the compiler can vectorise when it is inlined into a loop
+        /// over lanes: the same value, bit for bit, for every input (NaN for NaN). `f32` on
+        /// x86-64 computes it with the `sqrtss` semantics that `libm::sqrtf` itself uses there
+        /// (see `sqrt_lane_f32`); every other type and target calls `Real::sqrt`.
+        fn sqrt_lane(self) -> Self;
+
+        /// `Real::sin_cos` of every lane of `x`, into `sin` and `cos`: lane for lane the same
+        /// bits as `x[k].sin_cos()`. `f32` computes the lanes with the branch-free
+        /// `sincos_f32_lane` (vectorisable when inlined into a vector-ISA function) and redoes
+        /// the rare lanes outside its range (non-finite or `|x| > 8192`) with the scalar
+        /// `sincos_f32`; other types call `Real::sin_cos` per lane.
+        fn sin_cos_lanes<const N: usize>(x: &[Self; N], sin: &mut [Self; N], cos: &mut [Self; N]);
+    }
+
+    /// The lane functions of a type with no lane forms: `Real`'s scalar ones, lane by lane.
+    macro_rules! scalar_lanes {
+        () => {
+            #[inline(always)]
+            fn sqrt_lane(self) -> Self {
+                super::Real::sqrt(self)
+            }
+            #[inline(always)]
+            fn sin_cos_lanes<const N: usize>(
+                x: &[Self; N],
+                sin: &mut [Self; N],
+                cos: &mut [Self; N],
+            ) {
+                for ((x, s), c) in x.iter().zip(sin.iter_mut()).zip(cos.iter_mut()) {
+                    (*s, *c) = super::Real::sin_cos(*x);
+                }
+            }
+        };
+    }
+
+    impl Sealed for f64 {
+        scalar_lanes!();
+    }
     #[cfg(feature = "fixed")]
-    impl Sealed for crate::fixed::Fx {}
+    impl Sealed for crate::fixed::Fx {
+        scalar_lanes!();
+    }
 }
 
 /// A scalar the core computes with.
@@ -141,27 +180,6 @@ pub trait Real:
     }
     /// `floor(self)` as `i32`, saturating; NaN gives 0.
     fn floor_i32(self) -> i32;
-
-    /// [`Real::sqrt`] in a form the compiler can vectorise when it is inlined into a loop over
-    /// lanes: the same value, bit for bit, for every input (NaN for NaN). `f32` on
-    /// x86-64 computes it with the `sqrtss` semantics that `libm::sqrtf` itself uses there (see
-    /// the crate's `sqrt_lane_f32`); every other type and target calls [`Real::sqrt`].
-    #[inline(always)]
-    fn sqrt_lane(self) -> Self {
-        self.sqrt()
-    }
-
-    /// [`Real::sin_cos`] of every lane of `x`, into `sin` and `cos`: lane for lane the same bits
-    /// as `x[k].sin_cos()`. `f32` computes the lanes with the branch-free `sincos_f32_lane`
-    /// (vectorisable when inlined into a vector-ISA function) and redoes the rare lanes outside
-    /// its range (non-finite or `|x| > 8192`) with the scalar `sincos_f32`; other types call
-    /// [`Real::sin_cos`] per lane.
-    #[inline(always)]
-    fn sin_cos_lanes<const N: usize>(x: &[Self; N], sin: &mut [Self; N], cos: &mut [Self; N]) {
-        for ((x, s), c) in x.iter().zip(sin.iter_mut()).zip(cos.iter_mut()) {
-            (*s, *c) = x.sin_cos();
-        }
-    }
 }
 
 /// A constant in the generic real type `R` in scope, from one literal for both precisions.
@@ -171,6 +189,30 @@ macro_rules! k {
     };
 }
 pub(crate) use k;
+
+impl sealed::Sealed for f32 {
+    #[inline(always)]
+    fn sqrt_lane(self) -> Self {
+        sqrt_lane_f32(self)
+    }
+    #[inline(always)]
+    fn sin_cos_lanes<const N: usize>(x: &[Self; N], sin: &mut [Self; N], cos: &mut [Self; N]) {
+        // Every lane by the branch-free form, with an and-reduction of "in its range" (both
+        // vectorise); the rare block with a lane outside redoes those lanes on the scalar path.
+        let mut common = true;
+        for ((&x, s), c) in x.iter().zip(sin.iter_mut()).zip(cos.iter_mut()) {
+            (*s, *c) = sincos_f32_lane(x);
+            common &= sincos_f32_lane_covers(x);
+        }
+        if !common {
+            for ((&x, s), c) in x.iter().zip(sin.iter_mut()).zip(cos.iter_mut()) {
+                if !sincos_f32_lane_covers(x) {
+                    (*s, *c) = sincos_f32(x);
+                }
+            }
+        }
+    }
+}
 
 impl Real for f32 {
     const ZERO: Self = 0.0;
@@ -221,27 +263,6 @@ impl Real for f32 {
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
         sincos_f32(self)
-    }
-    #[inline(always)]
-    fn sqrt_lane(self) -> Self {
-        sqrt_lane_f32(self)
-    }
-    #[inline(always)]
-    fn sin_cos_lanes<const N: usize>(x: &[Self; N], sin: &mut [Self; N], cos: &mut [Self; N]) {
-        // Every lane by the branch-free form, with an and-reduction of "in its range" (both
-        // vectorise); the rare block with a lane outside redoes those lanes on the scalar path.
-        let mut common = true;
-        for ((&x, s), c) in x.iter().zip(sin.iter_mut()).zip(cos.iter_mut()) {
-            (*s, *c) = sincos_f32_lane(x);
-            common &= sincos_f32_lane_covers(x);
-        }
-        if !common {
-            for ((&x, s), c) in x.iter().zip(sin.iter_mut()).zip(cos.iter_mut()) {
-                if !sincos_f32_lane_covers(x) {
-                    (*s, *c) = sincos_f32(x);
-                }
-            }
-        }
     }
     #[inline(always)]
     fn floor(self) -> Self {
@@ -397,7 +418,7 @@ pub(crate) fn sincos_f32_lane_covers(x: f32) -> bool {
 /// [`sincos_f32`] without branches, for loops over lanes: the same bits for every `x` that
 /// [`sincos_f32_lane_covers`] (test `sincos_lane_equals_scalar`, every such `f32` in its
 /// ignored form); other inputs give an unspecified value (no panic), which
-/// [`Real::sin_cos_lanes`] replaces by the scalar path's.
+/// `sin_cos_lanes` replaces by the scalar path's.
 ///
 /// The same reduction and polynomials as [`sincos_f32`], with its integer steps written so that
 /// they vectorise: `trunc(|x| 4/pi)` (below `2^14` here) by the `1.5 * 2^23` rounding trick and
@@ -516,6 +537,7 @@ pub(crate) fn fast_exp2_f32(y0: f32) -> f32 {
 
 #[cfg(test)]
 mod tests {
+    use super::sealed::Sealed;
     use super::*;
 
     #[test]

@@ -316,9 +316,12 @@ pub struct DiskTargets<R> {
     pub seed: u64,
 }
 
-/// Everything about a simulation except the design.
+/// Everything about a simulation except the design. Start from [`Scenario::seed`] and change
+/// fields by name: fields may be added in a minor release (`#[non_exhaustive]`; each new one
+/// defaults to the seed's behaviour, as `spectrum` and `waste` did).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub struct Scenario<R> {
     /// Physical constants.
     pub physics: Physics<R>,

@@ -249,6 +249,7 @@ impl<R: Real> Spectrum<R> {
 
 /// Gauss-Legendre nodes on `[0, 3]` (the positive half of the 20-point rule on `[-3, 3]`) and
 /// their weights times the normal density `phi(z)`, for [`m3`].
+#[cfg_attr(not(feature = "droplets"), allow(dead_code))]
 const GL20: [(f64, f64); 10] = [
     (2.9793857975552847, 0.00024907489012607117),
     (2.8919157818337413, 0.0007422186472339732),
@@ -263,10 +264,12 @@ const GL20: [(f64, f64); 10] = [
 ];
 
 /// `1 - Phi(3)`: the probability the clamp moves to each end.
+#[cfg_attr(not(feature = "droplets"), allow(dead_code))]
 const Q3: f64 = 0.0013498980316300957;
 
 /// `M3 = E[gsd^(3 z)]` for `z` a standard normal clamped to `[-3, 3]` (see the module docs).
-pub fn m3<R: Real>(gsd: R) -> R {
+#[cfg_attr(not(feature = "droplets"), allow(dead_code))]
+pub(crate) fn m3<R: Real>(gsd: R) -> R {
     let mut central = R::ZERO;
     for (&(e32, c32), &(e64, c64)) in GL20_3Z_F32.iter().zip(GL20_3Z_F64.iter()) {
         let e = R::lit(e32, e64);
@@ -277,6 +280,7 @@ pub fn m3<R: Real>(gsd: R) -> R {
 
 /// [`GL20`] as `(3 z, c)`, evaluated at compile time: [`m3`] then does no `f64` arithmetic
 /// (and links no `f64` software routine) on the `f32` path.
+#[cfg_attr(not(feature = "droplets"), allow(dead_code))]
 const GL20_3Z_F64: [(f64, f64); 10] = {
     let mut t = [(0.0, 0.0); 10];
     let mut i = 0;
@@ -288,6 +292,7 @@ const GL20_3Z_F64: [(f64, f64); 10] = {
 };
 
 /// [`GL20_3Z_F64`] rounded to `f32` at compile time.
+#[cfg_attr(not(feature = "droplets"), allow(dead_code))]
 const GL20_3Z_F32: [(f32, f32); 10] = {
     let mut t = [(0.0, 0.0); 10];
     let mut i = 0;
@@ -308,7 +313,7 @@ enum Kind<R> {
 
 /// The spectrum realised for one design: the radii its parcels get, in order.
 #[derive(Clone, Debug)]
-pub struct Sizes<R> {
+pub(crate) struct Sizes<R> {
     kind: Kind<R>,
     /// Mono: `R`; log-normal: the count median `R_c`; table: the largest (scaled) radius.
     base: R,
@@ -536,7 +541,7 @@ fn bin_width<R: Real>() -> R {
 /// Released volume per size class, in units of the [`Sizes::unit_radius`]'s volume: the
 /// released spectrum without a buffer of `N` values.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct VolumeHistogram<R> {
+pub(crate) struct VolumeHistogram<R> {
     bins: [R; BINS],
 }
 

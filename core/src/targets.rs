@@ -447,8 +447,9 @@ impl<R: Real, const C: usize, const G: usize, I: TargetIndex> TargetField<R, C, 
         any
     }
 
-    /// Brute-force version of [`hit`](Self::hit) that marks nothing (for tests and references).
-    pub fn hit_brute(&self, x: R, y: R) -> bool {
+    /// Brute-force version of [`hit`](Self::hit) that marks nothing (the tests' oracle).
+    #[cfg(test)]
+    pub(crate) fn hit_brute(&self, x: R, y: R) -> bool {
         (0..self.len).any(|i| {
             let (dx, dy) = (self.x.as_flattened()[i] - x, self.y.as_flattened()[i] - y);
             dx * dx + dy * dy <= self.h2
@@ -649,5 +650,212 @@ mod tests {
             words_crossed > 100,
             "only {words_crossed} queries crossed a word"
         );
+    }
+
+    /// The disk field against MODEL.md 4's placement recomputed here from the same stream:
+    /// `r = radius sqrt(U1)`, `theta = 2 pi U2`, the pair drawn in that order, in `f64` (std's
+    /// functions, not the core's: equal to a few ulps).
+    #[test]
+    fn disk_field_is_model_4s_placement() {
+        for (trial, (count, centre, radius)) in [
+            (1000, [125.0, 125.0], 65.0),
+            (37, [-20.0, 310.0], 4.5),
+            (300, [0.0, -75.0], 250.0),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let d = DiskTargets {
+                count,
+                centre,
+                radius,
+                seed: 3 + trial as u64,
+            };
+            let f = Field::disk(&d).unwrap();
+            assert_eq!(f.len(), count as usize);
+            let mut s = stream(d.seed);
+            for i in 0..f.len() {
+                let (u1, u2) = (uniform::<f64>(&mut s), uniform::<f64>(&mut s));
+                let (r, th) = (radius * u1.sqrt(), 2.0 * std::f64::consts::PI * u2);
+                let want = [centre[0] + r * th.cos(), centre[1] + r * th.sin()];
+                let p = f.point(i).unwrap();
+                for k in 0..2 {
+                    assert!(
+                        (p[k] - want[k]).abs() <= 1e-12 * (radius + centre[k].abs()),
+                        "trial {trial} target {i}: {p:?} against {want:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// The accessors against values computed here: the bounding box from the points, the hit
+    /// distance the index was built for, and the grid the index rule of [`TargetField::index`]
+    /// gives (cells of `max(h / 2, 1 mm, extent / 30000)`, grown by 1.5 until they fit `G`).
+    #[test]
+    fn bbox_hit_distance_and_grid_are_the_indexed_ones() {
+        let pts: [[f64; 2]; 6] = [
+            [3.0, -1.0],
+            [-7.5, 2.0],
+            [0.25, 11.0],
+            [9.0, 4.0],
+            [1.0, -6.5],
+            [2.0, 2.0],
+        ];
+        for (h, g_small) in [(2.0, false), (0.4, false), (0.4, true)] {
+            let mut f = TargetField::<f64, 1, 64>::from_points(&pts).unwrap();
+            let mut small = TargetField::<f64, 1, 8>::from_points(&pts).unwrap();
+            assert_eq!(f.bbox(), [-7.5, 9.0, -6.5, 11.0]);
+            assert_eq!(small.bbox(), f.bbox());
+            let cap = if g_small { 8 } else { 64 };
+            let (w, hgt) = (16.5_f64, 17.5_f64);
+            let mut cell = (h * 0.5_f64).max(1e-3).max(w.max(hgt) / 30000.0);
+            let dims = |c: f64| ((w / c).floor() as usize + 1, (hgt / c).floor() as usize + 1);
+            while dims(cell).0 * dims(cell).1 > cap {
+                cell *= 1.5;
+            }
+            let (dims_f, h_f) = if g_small {
+                small.index(h);
+                (small.grid_dims(), small.hit_distance())
+            } else {
+                f.index(h);
+                (f.grid_dims(), f.hit_distance())
+            };
+            assert_eq!(dims_f, dims(cell), "h {h}, G {cap}");
+            assert!(dims_f.0 >= 2 && dims_f.1 >= 2, "{dims_f:?}");
+            assert_eq!(h_f, h);
+        }
+    }
+
+    /// A negative or NaN hit distance makes every test miss, even on a target; so does a field
+    /// filled but not yet indexed, and one left empty by a refused fill.
+    #[test]
+    fn unindexed_and_negative_distance_fields_miss() {
+        let pts: [[f64; 2]; 3] = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
+        let mut f = TargetField::<f64, 1, 16>::from_points(&pts).unwrap();
+        assert!(!f.hit(0.0, 0.0), "not indexed yet");
+        for h in [-1.0, -1e-9, f64::NAN] {
+            f.index(h);
+            for p in pts {
+                assert!(!f.hit(p[0], p[1]), "h {h} at {p:?}");
+            }
+            assert_eq!(f.hit_count(), 0);
+        }
+        f.index(0.5);
+        // A parcel's own distance (a radius spectrum): negative or NaN misses too.
+        for h in [-1.0, -1e-9, f64::NAN] {
+            assert!(!f.hit_within(0.0, 0.0, h), "hit_within {h}");
+        }
+        assert_eq!(f.hit_count(), 0);
+        assert!(f.hit_within(0.0, 0.0, 0.1) && f.hit_count() == 1);
+        assert!(f.hit(0.0, 0.0));
+        // Refilled: the old index and marks are gone until the new index.
+        f.fill_points(&[[5.0, 5.0]]).unwrap();
+        assert_eq!(f.len(), 1);
+        assert!(!f.hit(5.0, 5.0), "refilled, not indexed");
+        f.index(0.5);
+        assert!(f.hit(5.0, 5.0) && !f.hit(0.0, 0.0));
+        assert!(f.fill_points(&[[f64::INFINITY, 0.0]]).is_err());
+        assert_eq!(f.len(), 0);
+        assert!(!f.hit(5.0, 5.0), "left empty by a refused fill");
+    }
+
+    /// Refilling a field replaces its targets: the same points as a fresh field's, for disks
+    /// and lists, whatever the field held before.
+    #[test]
+    fn refilled_fields_equal_fresh_ones() {
+        let a = DiskTargets {
+            count: 700,
+            centre: [10.0, 20.0],
+            radius: 40.0,
+            seed: 5,
+        };
+        let b = DiskTargets {
+            count: 90,
+            centre: [-300.0, 0.0],
+            radius: 7.0,
+            seed: 6,
+        };
+        let mut f = Field::disk(&a).unwrap();
+        f.fill_disk(&b).unwrap();
+        let fresh = Field::disk(&b).unwrap();
+        assert_eq!(f.len(), 90);
+        assert_eq!(f.bbox(), fresh.bbox());
+        for i in 0..=f.len() {
+            assert_eq!(f.point(i), fresh.point(i));
+        }
+        let pts: std::vec::Vec<[f64; 2]> = (0..40).map(|i| [i as f64, -(i as f64)]).collect();
+        f.fill_points(&pts).unwrap();
+        assert_eq!(f.len(), 40);
+        assert_eq!(f.bbox(), [0.0, 39.0, -39.0, 0.0]);
+        assert_eq!(f.point(39), Some([39.0, -39.0]));
+        assert_eq!(f.point(40), None);
+    }
+
+    /// The capacity rules at their edges: a field holds exactly `32 C` targets; a field type
+    /// without words or cells, or whose capacity its index type cannot count, refuses every
+    /// field (capacity 0).
+    #[test]
+    fn capacity_edges() {
+        let full = [[1.0_f32, 2.0]; 32];
+        let f = TargetField::<f32, 1, 16>::from_points(&full).unwrap();
+        assert_eq!(f.len(), 32);
+        assert_eq!(
+            TargetField::<f32, 2, 16>::from_points(&[[0.0; 2]; 64])
+                .unwrap()
+                .len(),
+            64
+        );
+        let none = |needed| Error::Capacity {
+            what: "targets",
+            needed,
+            capacity: 0,
+        };
+        assert_eq!(TargetField::<f32, 1, 0>::check_capacity(1), Err(none(1)));
+        assert_eq!(TargetField::<f32, 0, 16>::check_capacity(1), Err(none(1)));
+        // 2048 words: 65,536 targets, one more than a u16 index counts; a u32 index counts it.
+        assert_eq!(
+            TargetField::<f32, 2048, 1, u16>::check_capacity(1),
+            Err(none(1))
+        );
+        assert_eq!(
+            TargetField::<f32, 2048, 1, u32>::check_capacity(65_536),
+            Ok(())
+        );
+        assert_eq!(
+            TargetField::<f32, 2047, 1, u16>::check_capacity(65_504),
+            Ok(())
+        );
+    }
+
+    /// A field indexed by `u32` (large fields) marks and hits exactly what the `u16` one does.
+    #[test]
+    fn u32_index_equals_u16_index() {
+        let d = DiskTargets {
+            count: 900,
+            centre: [0.0, 0.0],
+            radius: 60.0,
+            seed: 17,
+        };
+        let mut a = TargetField::<f64, 32, 512, u16>::disk(&d).unwrap();
+        let mut b = TargetField::<f64, 32, 512, u32>::disk(&d).unwrap();
+        a.index(4.0);
+        b.index(4.0);
+        let mut s = stream(8);
+        for _ in 0..200 {
+            let (x, y) = (
+                (uniform::<f64>(&mut s) - 0.5) * 130.0,
+                (uniform::<f64>(&mut s) - 0.5) * 130.0,
+            );
+            assert_eq!(a.hit(x, y), b.hit(x, y));
+            assert_eq!(b.hit(x, y), b.hit_brute(x, y));
+        }
+        assert!(a.hit_count() > 100, "{}", a.hit_count());
+        assert_eq!(a.hit_count(), b.hit_count());
+        let (mut ta, mut tb): (std::vec::Vec<u32>, std::vec::Vec<u32>) =
+            (a.hit_targets().collect(), b.hit_targets().collect());
+        ta.sort_unstable();
+        tb.sort_unstable();
+        assert_eq!(ta, tb);
     }
 }

@@ -186,15 +186,7 @@ fn replay_matches(st: Settings, bounds: [(f64, f64); NV]) -> Replay {
 
 #[test]
 fn ga_equals_an_independent_replay_of_model_6() {
-    let st = Settings {
-        population: S,
-        parents: 6,
-        children: 6,
-        new_genes: 4,
-        generations: 120,
-        readapt_every: 8,
-        seed: 42,
-    };
+    let st = Settings::new(S, 6, 6, 4, 120, 8, 42);
     let bounds = [(-4.0, 2.0), (-2.0, 5.0), (-1.0, 3.2)];
     let r = replay_matches(st, bounds);
     // The run exercised what the replay checks: both sides of the max, and re-adaptations
@@ -207,15 +199,7 @@ fn ga_equals_an_independent_replay_of_model_6() {
 
 #[test]
 fn replay_without_readaptation_and_with_one_pair() {
-    let st = Settings {
-        population: 9,
-        parents: 3,
-        children: 2,
-        new_genes: 4,
-        generations: 30,
-        readapt_every: 0,
-        seed: 3,
-    };
+    let st = Settings::new(9, 3, 2, 4, 30, 0, 3);
     let r = replay_matches(st, [(0.0, 1.0), (-3.0, 3.0), (10.0, 11.0)]);
     assert_eq!(r.sigma_won + r.floor_won, 0);
 }

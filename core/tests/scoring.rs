@@ -15,13 +15,12 @@ const W1: f64 = 0.7;
 const W2: f64 = 1.9;
 
 fn scenario(horizon: Horizon<f64>) -> Scenario<f64> {
-    Scenario {
-        w1: W1,
-        w2: W2,
-        horizon,
-        parcel_budget: Some(150),
-        ..Scenario::seed()
-    }
+    let mut s = Scenario::seed();
+    s.w1 = W1;
+    s.w2 = W2;
+    s.horizon = horizon;
+    s.parcel_budget = Some(150);
+    s
 }
 
 /// Designs uniform in the seed bounds, with the release start/end drawn so that some windows

@@ -425,15 +425,17 @@ fn valid<R: Real>(d: &mut Draw) -> Pass<R> {
     let parents = 1 + d.below(population as u32) as usize;
     let room = parents.min(population - parents);
     let children = 2 * d.below(room as u32 / 2 + 1) as usize;
-    p.search = Settings {
+    let generations = 1 + d.below(if full { 2 } else { 4 });
+    let readapt_every = d.below(3);
+    p.search = Settings::new(
         population,
         parents,
         children,
-        new_genes: population - parents - children,
-        generations: 1 + d.below(if full { 2 } else { 4 }),
-        readapt_every: d.below(3),
-        seed: u64::from(d.0.next_u32()),
-    };
+        population - parents - children,
+        generations,
+        readapt_every,
+        u64::from(d.0.next_u32()),
+    );
     p
 }
 
@@ -558,14 +560,7 @@ fn mutate<R: Real>(d: &mut Draw, p: &mut Pass<R>, m: u32) {
         60 => p.search.generations = 0,
         61 => p.search.population = usize::MAX,
         // Everything hostile at once in the sprayer.
-        62 => {
-            p.sprayer = cropdust_core::timing::Sprayer {
-                radius: h,
-                amplitude: h,
-                zeta: h,
-                v_drop: h,
-            }
-        }
+        62 => p.sprayer = cropdust_core::timing::Sprayer::new(h, h, h, h),
         // Weights whose sum overflows (`Pi <= w1 + w2` would be infinite), in f32 and in the
         // fixed-point type (which saturates at 2^31).
         63 => (s.w1, s.w2) = (lit(2.0e38), lit(2.0e38)),
@@ -583,14 +578,7 @@ fn cheapen<R: Real>(p: &mut Pass<R>) {
     if let Some(b) = p.scenario.parcel_budget {
         p.scenario.parcel_budget = Some(b.min(6));
     }
-    p.search = Settings {
-        population: 4,
-        parents: 2,
-        children: 2,
-        new_genes: 0,
-        generations: 2,
-        ..p.search
-    };
+    p.search = Settings::new(4, 2, 2, 0, 2, p.search.readapt_every, p.search.seed);
 }
 
 /// Makes `p` one the fan shortcut applies to (straight, uniform wind, `Follow`), so a large

@@ -78,10 +78,8 @@ fn main() {
     }
     // One grid rebuild: an evaluation of a design that releases no parcel would still
     // simulate; time the index alone through a one-parcel budget instead.
-    let one = Scenario {
-        parcel_budget: Some(1),
-        ..s
-    };
+    let mut one = s;
+    one.parcel_budget = Some(1);
     println!(
         "{n} random seed-bounds designs, f32, one thread, interleaved; medians (machine may be loaded)"
     );

@@ -103,17 +103,15 @@ mod tests {
 
     #[test]
     fn first_hits_take_the_earliest_landing() {
-        let rec = |t: f32, x: f32, hit: bool| ParcelRecord {
-            index: 0,
-            nozzle: 1,
-            release_time: t,
-            release_pos: [0.0; 3],
-            release_vel: [0.0; 3],
-            landing: [x, 0.0],
-            flight_time: 1.0,
-            fate: Fate::Landed,
-            hit,
-            radius: 0.1,
+        let rec = |t: f32, x: f32, hit: bool| {
+            let mut r = ParcelRecord::default();
+            r.nozzle = 1;
+            r.release_time = t;
+            r.landing = [x, 0.0];
+            r.flight_time = 1.0;
+            r.hit = hit;
+            r.radius = 0.1;
+            r
         };
         let targets = [[0.0, 0.0], [10.0, 0.0], [100.0, 0.0]];
         let recs = [

@@ -778,18 +778,18 @@ mod tests {
         t: f32,
         hit: bool,
     ) -> ParcelRecord<f32> {
-        ParcelRecord {
-            index: q.index,
-            nozzle: q.nozzle,
-            release_time: q.release_time as f32,
-            release_pos: q.release_pos.map(|x| x as f32),
-            release_vel: q.release_vel.map(|x| x as f32),
-            landing,
-            flight_time: t,
-            fate: Fate::Landed,
-            hit,
-            radius: 0.1,
-        }
+        let mut r = ParcelRecord::default();
+        r.index = q.index;
+        r.nozzle = q.nozzle;
+        r.release_time = q.release_time as f32;
+        r.release_pos = q.release_pos.map(|x| x as f32);
+        r.release_vel = q.release_vel.map(|x| x as f32);
+        r.landing = landing;
+        r.flight_time = t;
+        r.fate = Fate::Landed;
+        r.hit = hit;
+        r.radius = 0.1;
+        r
     }
 
     /// Pi of the seed weights for `th` of 2 targets and `ph` of `np` parcels.

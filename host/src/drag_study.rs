@@ -177,10 +177,8 @@ pub fn drag_rows(
                 .map(|m| m.1),
         };
         for (k, law) in LAWS.into_iter().enumerate() {
-            let mut s = Scenario {
-                wind: Wind::default(),
-                ..*sc
-            };
+            let mut s = *sc;
+            s.wind = Wind::default();
             s.physics.drag = law;
             let p = &s.physics;
             let v = DragModel::for_physics(p, radius).terminal_speed(p.g);

@@ -31,11 +31,12 @@ pub const BUILTIN: [(&str, &str); 3] = [
 pub fn builtin(name: &str) -> Option<Scenario<f64>> {
     match name {
         "seed" => Some(Scenario::seed()),
-        "script" => Some(Scenario {
-            noise: Noise::Octant,
-            horizon: Horizon::Truncate,
-            ..Scenario::seed()
-        }),
+        "script" => {
+            let mut s = Scenario::seed();
+            s.noise = Noise::Octant;
+            s.horizon = Horizon::Truncate;
+            Some(s)
+        }
         "drone" => Some(drone_scenario()),
         _ => None,
     }
@@ -43,20 +44,15 @@ pub fn builtin(name: &str) -> Option<Scenario<f64>> {
 
 /// A built-in scenario by name with its explicit target points (the drone's plant grid).
 pub fn builtin_host(name: &str) -> Option<HostScenario> {
-    let scenario = builtin(name)?;
+    let mut scenario = builtin(name)?;
     let points = (name == "drone").then(drone_plants);
+    if let Some(p) = &points {
+        scenario.targets.count = p.len() as u32;
+    }
     Some(HostScenario {
         source: name.to_string(),
         base: name.to_string(),
-        scenario: Scenario {
-            targets: cropdust_core::scenario::DiskTargets {
-                count: points
-                    .as_ref()
-                    .map_or(scenario.targets.count, |p| p.len() as u32),
-                ..scenario.targets
-            },
-            ..scenario
-        },
+        scenario,
         points,
         geo: None,
     })
@@ -86,33 +82,28 @@ pub fn drone_plants() -> Vec<[f64; 2]> {
 /// is [`drone_geometry`]: a boom of 4 nozzles across 2 m below the rotors. Bounds:
 /// [`drone_bounds`].
 pub fn drone_scenario() -> Scenario<f64> {
-    let seed = Scenario::<f64>::seed();
-    Scenario {
-        physics: cropdust_core::scenario::Physics {
-            drag: DragLaw::Sphere,
-            ..seed.physics
-        },
-        wind: cropdust_core::scenario::Wind {
-            constant: [0.0; 3],
-            log_law: Some(LogLaw {
-                u_star: 0.3,
-                z0: 0.05,
-                direction: 0.0,
-            }),
-        },
-        target_radius: 0.15,
-        t_total: 5.0,
-        geometry: drone_geometry(),
-        parcel_budget: Some(4000),
-        spectrum: Spectrum::LogNormal { gsd: 1.5 },
-        scheme: Scheme::Dp54 {
-            atol_pos: DRONE_ATOL,
-            atol_vel: DRONE_ATOL,
-            dt_init: 0.02,
-            dt_max: 0.5,
-        },
-        ..seed
-    }
+    let mut s = Scenario::<f64>::seed();
+    s.physics.drag = DragLaw::Sphere;
+    s.wind = cropdust_core::scenario::Wind {
+        constant: [0.0; 3],
+        log_law: Some(LogLaw {
+            u_star: 0.3,
+            z0: 0.05,
+            direction: 0.0,
+        }),
+    };
+    s.target_radius = 0.15;
+    s.t_total = 5.0;
+    s.geometry = drone_geometry();
+    s.parcel_budget = Some(4000);
+    s.spectrum = Spectrum::LogNormal { gsd: 1.5 };
+    s.scheme = Scheme::Dp54 {
+        atol_pos: DRONE_ATOL,
+        atol_vel: DRONE_ATOL,
+        dt_init: 0.02,
+        dt_max: 0.5,
+    };
+    s
 }
 
 /// The drone's integration tolerances `atol_pos` (m) and `atol_vel` (m/s), tighter than the
@@ -1650,11 +1641,9 @@ mod tests {
                 Waste::Parcels,
             ),
         ] {
-            let sc = Scenario {
-                spectrum: sp,
-                waste,
-                ..s
-            };
+            let mut sc = s;
+            sc.spectrum = sp;
+            sc.waste = waste;
             let h = HostScenario {
                 source: "t".into(),
                 base: "seed".into(),
@@ -1664,13 +1653,12 @@ mod tests {
             };
             assert_eq!(parse(&scenario_toml(&h)).unwrap().scenario, sc);
         }
+        let mut listed = s;
+        listed.horizon = Horizon::Truncate;
+        listed.scheme = Scheme::Euler { dt: 2e-4 };
         let h = HostScenario {
             points: Some(vec![[1.0, 2.0], [3.5, -4.25]]),
-            scenario: Scenario {
-                horizon: Horizon::Truncate,
-                scheme: Scheme::Euler { dt: 2e-4 },
-                ..s
-            },
+            scenario: listed,
             source: "t".into(),
             base: "seed".into(),
             geo: None,
@@ -1679,13 +1667,9 @@ mod tests {
         assert_eq!(back.points, h.points);
         // The disk settings do not apply to an explicit list (only its count is kept).
         assert_eq!(back.scenario.targets.count, 2);
-        assert_eq!(
-            back.scenario,
-            Scenario {
-                targets: back.scenario.targets,
-                ..h.scenario
-            }
-        );
+        let mut expected = h.scenario;
+        expected.targets = back.scenario.targets;
+        assert_eq!(back.scenario, expected);
     }
 
     #[test]

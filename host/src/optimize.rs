@@ -120,15 +120,15 @@ fn parse_isa(s: &str) -> Result<VectorIsa, String> {
 impl GaArgs {
     /// The core's settings with `generations` and `seed`.
     pub fn settings(&self, generations: u32, seed: u64) -> Settings {
-        Settings {
-            population: self.population,
-            parents: self.parents,
-            children: self.children,
-            new_genes: self.new_genes,
+        Settings::new(
+            self.population,
+            self.parents,
+            self.children,
+            self.new_genes,
             generations,
-            readapt_every: self.readapt_every,
+            self.readapt_every,
             seed,
-        }
+        )
     }
 
     /// The seed bounds for `t_total`, with the `--bound` overrides applied.
@@ -746,10 +746,8 @@ mod tests {
         let count = |d: &Design<f32>| parcel_count(d, &seed).unwrap().physical;
         let b = count(&small);
         assert!(count(&big) > 10 * b && b > 0);
-        let budget = Scenario {
-            parcel_budget: Some(b as u32),
-            ..seed
-        };
+        let mut budget = seed;
+        budget.parcel_budget = Some(b as u32);
         for d in [&big, &small] {
             assert_eq!(work_estimate(&seed, &d.to_array()), 64.0 + count(d) as f64);
             assert_eq!(work_estimate(&budget, &d.to_array()), 64.0 + b as f64);

@@ -1009,10 +1009,8 @@ mod tests {
     #[test]
     fn converged_in_tolerance() {
         // Halving the tolerance a hundredfold moves no landing point by more than 1e-6 m.
-        let sc = Scenario {
-            parcel_budget: Some(40),
-            ..seed()
-        };
+        let mut sc = seed();
+        sc.parcel_budget = Some(40);
         let targets = disk_targets(&sc.targets);
         let mut d = Design::seed_midpoint(2.5);
         d.omega = [0.4, -0.3, 0.8];

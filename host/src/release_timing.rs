@@ -16,7 +16,6 @@
 use std::time::Instant;
 
 use cropdust_core::Scenario;
-use cropdust_core::ga::Settings;
 use cropdust_core::geodetic::{Geodetic, LocalFrame};
 use cropdust_core::timing::{
     Decision, FastPath, FlightState, MAX_KNOTS, ONBOARD_BUDGET, Onboard, Pass, Plan, Planner,
@@ -240,10 +239,10 @@ impl FlightArgs {
                 ))),
             }
         };
-        Ok(Valve {
-            delay_on: d(self.delay_on, "delay-on")?,
-            delay_off: d(self.delay_off, "delay-off")?,
-        })
+        Ok(Valve::new(
+            d(self.delay_on, "delay-on")?,
+            d(self.delay_off, "delay-off")?,
+        ))
     }
 
     /// The flight state of these options (see the struct's defaults).
@@ -462,11 +461,9 @@ pub fn base_pass_of(h: Option<&HostScenario>) -> Inputs {
     let mut points = None;
     let mut source = String::from("built-in pass (seed scenario)");
     if let Some(h) = h {
-        let s: Scenario<f32> = h.scenario.cast();
-        pass.scenario = Scenario {
-            parcel_budget: s.parcel_budget.or(Some(ONBOARD_BUDGET)),
-            ..s
-        };
+        let mut s: Scenario<f32> = h.scenario.cast();
+        s.parcel_budget = s.parcel_budget.or(Some(ONBOARD_BUDGET));
+        pass.scenario = s;
         points = h
             .points
             .as_ref()
@@ -577,13 +574,9 @@ pub fn run(a: ReleaseTimingArgs) -> Result<(), CliError> {
         if let Some(n) = a.seeds {
             for seed in 1..=n {
                 eprintln!("release-timing: GA seed {seed} of {n}");
-                let p = pass.with_search(
-                    pass.scenario.parcel_budget,
-                    Settings {
-                        seed,
-                        ..pass.search
-                    },
-                );
+                let mut settings = pass.search;
+                settings.seed = seed;
+                let p = pass.with_search(pass.scenario.parcel_budget, settings);
                 let d = planner.decide(&p, &mut fan)?;
                 let every = pass.with_search(None, pass.search);
                 let (pi, _) = planner.score_full(&every, d.t_i, d.t_f)?;

@@ -175,11 +175,10 @@ pub fn check_outcome<R: Real>(
 /// Parcel budget and step limit clamped to the fuzz bounds (a scenario without a budget gets
 /// [`MAX_BUDGET`]).
 fn bounded(s: &Scenario<f64>) -> Scenario<f64> {
-    Scenario {
-        parcel_budget: Some(s.parcel_budget.unwrap_or(MAX_BUDGET).min(MAX_BUDGET)),
-        max_steps_per_parcel: s.max_steps_per_parcel.min(MAX_STEPS),
-        ..*s
-    }
+    let mut b = *s;
+    b.parcel_budget = Some(s.parcel_budget.unwrap_or(MAX_BUDGET).min(MAX_BUDGET));
+    b.max_steps_per_parcel = s.max_steps_per_parcel.min(MAX_STEPS);
+    b
 }
 
 /// Evaluates `d` on `h` the way the CLI's `simulate` does, in precision `R`, twice (the second

@@ -5,7 +5,9 @@ use crate::real::{Real, k};
 use crate::release::Count;
 use crate::spectrum::{Sizes, VolumeHistogram};
 
-/// How a parcel's flight ended.
+/// How a parcel's flight ended. Exhaustive on purpose: a caller maps every fate to its own
+/// representation (a file's column, a C enum, a log code), and a new fate (a change to the
+/// model, MODEL.md 4) should stop their build rather than fall into a catch-all arm.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Fate {
@@ -19,9 +21,12 @@ pub enum Fate {
     StepLimited,
 }
 
-/// One computational parcel's result, passed to a [`ParcelSink`].
+/// One computational parcel's result, passed to a [`ParcelSink`]. The evaluator makes them;
+/// fields may be added in a minor release (`#[non_exhaustive]`), so another crate that needs one
+/// (a test of its own sink) starts from [`Default`] and sets fields by name.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub struct ParcelRecord<R> {
     /// Computational index (release order).
     pub index: u32,
@@ -44,6 +49,25 @@ pub struct ParcelRecord<R> {
     pub hit: bool,
     /// Parcel radius `R_k`, m (the design's `R` for the mono spectrum; MODEL.md 10).
     pub radius: R,
+}
+
+impl<R: Real> Default for ParcelRecord<R> {
+    /// Parcel 0 from the left nozzle, released at time 0 from the origin at rest, landed at the
+    /// origin after 0 s, no hit, radius 0.
+    fn default() -> Self {
+        ParcelRecord {
+            index: 0,
+            nozzle: 0,
+            release_time: R::ZERO,
+            release_pos: [R::ZERO; 3],
+            release_vel: [R::ZERO; 3],
+            landing: [R::ZERO; 2],
+            flight_time: R::ZERO,
+            fate: Fate::Landed,
+            hit: false,
+            radius: R::ZERO,
+        }
+    }
 }
 
 /// Receives every parcel's record, in completion order (not index order).

@@ -224,9 +224,12 @@ pub use fx::{OnboardFx, onboard_decision_fx};
 pub use search::{Plan, Progress, Search, SearchState, Tick, Ticker, Window, Work, tick, work};
 pub use state::{FlightState, Frame, ModelState, Yaw, wind_from_meteorological};
 
-/// The aircraft's state at the start of the pass (the decision's time 0).
+/// The aircraft's state at the start of the pass (the decision's time 0), in the model frame
+/// (a flight stack's [`FlightState`] converts to it). Built with [`State::new`]; fields may be
+/// added in a minor release (`#[non_exhaustive]`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub struct State<R> {
     /// Position of the aircraft's centre (x, y, z), m.
     pub position: [R; 3],
@@ -238,9 +241,11 @@ pub struct State<R> {
     pub omega: [R; 3],
 }
 
-/// The sprayer's settings (MODEL.md 3).
+/// The sprayer's settings (MODEL.md 3). Built with [`Sprayer::new`]; fields may be added in a
+/// minor release (`#[non_exhaustive]`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub struct Sprayer<R> {
     /// Parcel radius `R`, m.
     pub radius: R,
@@ -253,9 +258,11 @@ pub struct Sprayer<R> {
 }
 
 /// The valve (MODEL.md 11): opening takes `delay_on` and closing `delay_off` seconds from
-/// command to flow.
+/// command to flow. Built with [`Valve::new`] (or [`Valve::IDEAL`]); fields may be added in a
+/// minor release (`#[non_exhaustive]`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub struct Valve<R> {
     /// Seconds from the open command to flow.
     pub delay_on: R,
@@ -263,12 +270,45 @@ pub struct Valve<R> {
     pub delay_off: R,
 }
 
+impl<R> State<R> {
+    /// The state at `position` (m), moving at `velocity` (m/s, model frame) and turning at
+    /// `omega` (rad/s), each (x, y, z).
+    pub const fn new(position: [R; 3], velocity: [R; 3], omega: [R; 3]) -> Self {
+        State {
+            position,
+            velocity,
+            omega,
+        }
+    }
+}
+
+impl<R> Sprayer<R> {
+    /// The sprayer with parcel radius `radius` (m), amplitude `amplitude`, volumetric drop rate
+    /// `zeta` (m^3/s) and drop velocity `v_drop` (m/s).
+    pub const fn new(radius: R, amplitude: R, zeta: R, v_drop: R) -> Self {
+        Sprayer {
+            radius,
+            amplitude,
+            zeta,
+            v_drop,
+        }
+    }
+}
+
+impl<R> Valve<R> {
+    /// The valve that starts flowing `delay_on` s after the open command and stops `delay_off`
+    /// s after the close command.
+    pub const fn new(delay_on: R, delay_off: R) -> Self {
+        Valve {
+            delay_on,
+            delay_off,
+        }
+    }
+}
+
 impl<R: Real> Valve<R> {
     /// An ideal valve (no delays): the built-in pass's.
-    pub const IDEAL: Self = Valve {
-        delay_on: R::ZERO,
-        delay_off: R::ZERO,
-    };
+    pub const IDEAL: Self = Valve::new(R::ZERO, R::ZERO);
 }
 
 /// One release-timing problem: scenario (wind, field, physics, numerics, parcel budget), state,
@@ -580,7 +620,11 @@ impl<R: Real> Pass<R> {
     }
 }
 
-/// How the candidates of a decision were scored.
+/// How the candidates of a decision were scored. Exhaustive on purpose, like [`Fate`]: flight
+/// software maps each method to its own report (the C interface's enum, a log code), and a new
+/// method should stop that build rather than fall into a catch-all arm.
+///
+/// [`Fate`]: crate::Fate
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Method {

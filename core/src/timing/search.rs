@@ -1103,6 +1103,12 @@ mod tests {
         assert_eq!(ga.set_pending(9, [0.5; 2]), Err(Error::OutOfRange("gene")));
         ga.set_pending(0, [2.0, -1.0]).unwrap();
         assert_eq!(ga.pending()[0], [1.0, 0.0]);
+        // A finished run has no pending gene to replace.
+        while !ga.is_done() {
+            let n = ga.pending().len();
+            ga.tell(&[0.5; 4][..n]).unwrap();
+        }
+        assert_eq!(ga.set_pending(0, [0.5; 2]), Err(Error::OutOfRange("gene")));
     }
 
     #[test]

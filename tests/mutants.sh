@@ -41,8 +41,11 @@ done
 # One cargo-mutants run covers every named module (one baseline build and test, shared by all):
 # each module's source files (`--file`), and a regex on the mutant's name ("FILE:LINE:COL: ...
 # in Type::function") that keeps every mutant of drag, targets, ga and release and, for eval
-# and timing, only their scoring functions: the rest of those modules is the integrator and the
-# planner's search, covered by other tests.
+# and timing, only their scoring functions (eval: the evaluator's `score` and `finish`, the
+# spray and waste tallies, the weighted flag, the scored fractions; timing: the planner's `score`
+# functions): the rest of those modules is the integrator and the planner's search, covered by
+# other tests. release.rs is declared twice in lib.rs (public with `internals`, crate-private
+# without); the second declaration carries `mutants::skip`, so its mutants are tested once.
 files=()
 res=()
 for m in "${modules[@]}"; do
@@ -53,7 +56,7 @@ for m in "${modules[@]}"; do
       ;;
     eval)
       files+=(--file 'core/src/eval/*.rs')
-      res+=('^core/src/eval/[^:]*:.* in Evaluator<[^>]*>::(evaluate|score|finish)$')
+      res+=('^core/src/eval/[^:]*:.* in (Evaluator<[^>]*>::(score|finish)|Spray<R>::[a-z_]+|Outcome<R>::weighted|Lanes<R, B>::scored_at|u64_to_real)$')
       ;;
     timing)
       files+=(--file 'core/src/timing/*.rs')

@@ -226,4 +226,8 @@ pub(crate) mod isa;
 pub mod release;
 #[cfg(not(feature = "internals"))]
 #[allow(dead_code)]
+// The same file a second time, for cargo-mutants (which reads `mod` items, not cfgs): it skips a
+// module whose attributes name `mutants::skip`, so that the mutation report (tests/mutants.sh)
+// tests release.rs's mutants once. `cropdust_never` is never set: this expands to nothing.
+#[cfg_attr(cropdust_never, mutants::skip)]
 pub(crate) mod release;

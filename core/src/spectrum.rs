@@ -3,9 +3,9 @@
 //! the released spectrum's D_V0.1, D_V0.5 and D_V0.9 from a fixed histogram.
 //!
 //! * [`Spectrum`] is the scenario's setting, checked by [`Spectrum::validate`].
-//! * [`Sizes`] is the spectrum realised for one design (its radius `R`): it draws each parcel's
-//!   radius from its own stream ([`Sizes::draw`]), gives the count-mean volume ([`Sizes::count`])
-//!   and reads the volume quantiles off a [`VolumeHistogram`].
+//! * Inside the crate, the spectrum is realised for one design (its radius `R`): each parcel's
+//!   radius is drawn from its own stream, the count-mean volume sets the count, and the volume
+//!   quantiles are read off a fixed histogram (the evaluator reports them in its outcome).
 //!
 //! Choices MODEL.md leaves open, made here:
 //! * **The radius stream.** One Xoshiro stream per evaluation, seeded with
@@ -29,7 +29,7 @@
 //! * **The table** lists classes by increasing radius (required). With `scale_with_r`, every
 //!   radius is multiplied by `R / r_50`, `r_50` the first class at which the cumulative volume
 //!   fraction reaches 0.5, so that the design's `R` remains the volume median radius.
-//! * **The released spectrum** is accumulated per size class into a [`VolumeHistogram`] of
+//! * **The released spectrum** is accumulated per size class into a histogram of
 //!   [`BINS`] bins, no buffer of `N` values: for the table a bin is a class (exact); for the
 //!   log-normal the first and last bins hold the parcels clamped to `z = -3` and `z = 3`
 //!   (point masses: at gsd 2 the top one holds 9 % of the volume), and the `BINS - 2` bins

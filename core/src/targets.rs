@@ -762,6 +762,57 @@ mod tests {
 
     /// Refilling a field replaces its targets: the same points as a fresh field's, for disks
     /// and lists, whatever the field held before.
+    /// A target on the field's far edge, where `(x - x0) / cell` computed as `(x - x0) *
+    /// (1 / cell)` rounds up to the grid's width `nx` (`w / cell` just below an integer: common,
+    /// found here by search), must be binned in the last column or row, not one past it (the
+    /// clamp in `index`), and still be hit. Along x (a row of targets) and along y (a column).
+    #[test]
+    fn far_edge_targets_stay_in_the_grid() {
+        let w = 10.0_f64;
+        // The first cell side (h = 2 cell) whose reciprocal product overshoots the width.
+        let mut found = None;
+        'search: for k in 3..60_u32 {
+            let mut c = w / f64::from(k);
+            for _ in 0..4 {
+                let nx = (w / c).floor() as usize + 1;
+                if (w * (1.0 / c)).floor() as usize >= nx && c * 0.5 > 1e-3 {
+                    found = Some((c, nx));
+                    break 'search;
+                }
+                c = f64::from_bits(c.to_bits() + 1);
+            }
+        }
+        let (cell, nx) = found.expect("an overshooting cell side below 60 cells");
+        let h = 2.0 * cell;
+        for axis in 0..2 {
+            let pts: std::vec::Vec<[f64; 2]> = (0..=4)
+                .map(|i| {
+                    let t = w * f64::from(i) / 4.0;
+                    if axis == 0 { [t, 0.0] } else { [0.0, t] }
+                })
+                .collect();
+            let mut f = TargetField::<f64, 1, 64>::from_points(&pts).unwrap();
+            f.index(h);
+            let dims = f.grid_dims();
+            assert_eq!(if axis == 0 { dims } else { (dims.1, dims.0) }, (nx, 1));
+            // A query exactly at the far-edge target hits it, and only what brute force hits.
+            let q = pts[4];
+            assert!(
+                f.hit_within(q[0], q[1], h),
+                "axis {axis}: far-edge target missed"
+            );
+            let marked: std::vec::Vec<u32> = f.hit_targets().collect();
+            let brute: std::vec::Vec<u32> = (0..5_u32)
+                .filter(|&i| {
+                    let p = pts[i as usize];
+                    (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) <= h * h
+                })
+                .collect();
+            assert_eq!(marked, brute, "axis {axis}");
+            assert!(marked.contains(&4));
+        }
+    }
+
     #[test]
     fn refilled_fields_equal_fresh_ones() {
         let a = DiskTargets {

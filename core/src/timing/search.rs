@@ -1087,7 +1087,9 @@ mod tests {
         let p = base.at(&s).unwrap();
         assert_eq!(p.validate(16), Err(Error::OutOfRange("state.velocity")));
         // The GA's warm-start slot.
-        let mut ga = Ga::<f32, 2, 4>::new(
+        // Capacity 8 for a population of 4: the slots past the population exist and must not
+        // be reachable through `set_pending`.
+        let mut ga = Ga::<f32, 2, 8>::new(
             &[(0.0, 1.0); 2],
             &Settings {
                 population: 4,
@@ -1101,8 +1103,15 @@ mod tests {
         )
         .unwrap();
         assert_eq!(ga.set_pending(9, [0.5; 2]), Err(Error::OutOfRange("gene")));
+        assert_eq!(ga.set_pending(4, [0.5; 2]), Err(Error::OutOfRange("gene")));
         ga.set_pending(0, [2.0, -1.0]).unwrap();
         assert_eq!(ga.pending()[0], [1.0, 0.0]);
+        // After a generation only the children are pending (2 of 4): index 2 is past them.
+        ga.tell(&[0.5; 4]).unwrap();
+        assert_eq!(ga.pending().len(), 2);
+        let before: std::vec::Vec<[f32; 2]> = ga.pending().to_vec();
+        assert_eq!(ga.set_pending(2, [0.5; 2]), Err(Error::OutOfRange("gene")));
+        assert_eq!(ga.pending(), &before[..]);
         // A finished run has no pending gene to replace.
         while !ga.is_done() {
             let n = ga.pending().len();

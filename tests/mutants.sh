@@ -40,7 +40,8 @@ done
 
 # One cargo-mutants run covers every named module (one baseline build and test, shared by all):
 # each module's source files (`--file`), and a regex on the mutant's name ("FILE:LINE:COL: ...
-# in Type::function") that keeps every mutant of drag, targets, ga and release and, for eval
+# in Type::function", or "FILE:LINE:COL: replace Type::function -> T with VALUE" for a whole
+# body) that keeps every mutant of drag, targets, ga and release and, for eval
 # and timing, only their scoring functions (eval: the evaluator's `score` and `finish`, the
 # spray and waste tallies, the weighted flag, the scored fractions; timing: the planner's `score`
 # functions): the rest of those modules is the integrator and the planner's search, covered by
@@ -56,11 +57,11 @@ for m in "${modules[@]}"; do
       ;;
     eval)
       files+=(--file 'core/src/eval/*.rs')
-      res+=('^core/src/eval/[^:]*:.* in (Evaluator<[^>]*>::(score|finish)|Spray<R>::[a-z_]+|Outcome<R>::weighted|Lanes<R, B>::scored_at|u64_to_real)$')
+      res+=('^core/src/eval/[^:]*:[0-9]+:[0-9]+: .*(in |replace )(Evaluator<[^>]*>::(score|finish)|Spray<R>::[a-z_]+|Outcome<R>::weighted|Lanes<R, B>::scored_at|u64_to_real)( |$)')
       ;;
     timing)
       files+=(--file 'core/src/timing/*.rs')
-      res+=('^core/src/timing/[^:]*:.*::(pi|score[a-z_]*)$')
+      res+=('^core/src/timing/[^:]*:[0-9]+:[0-9]+: .*(in |replace ).*::(pi|score[a-z_]*)( |$)')
       ;;
     *)
       echo "unknown module $m (drag, targets, ga, release, eval, timing)" >&2

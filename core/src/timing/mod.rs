@@ -1682,6 +1682,22 @@ mod tests {
             pl.score_interpolated(&q, &fan, 0.0, 1.0),
             Err(Error::OutOfRange("interpolated"))
         );
+        // Four knots, the fewest, are scored; three are refused even on an unvalidated pass.
+        let mut q = p;
+        q.state.omega[2] = 0.1;
+        q.fast.knots = 4;
+        let mut fan = [[0.0; 2]; ONBOARD_FAN];
+        pl.simulate_knots(&q, &mut fan).unwrap();
+        assert!(
+            pl.score_interpolated(&q, &fan, 0.5, 1.5)
+                .unwrap()
+                .is_finite()
+        );
+        q.fast.knots = 3;
+        assert_eq!(
+            pl.score_interpolated(&q, &fan, 0.5, 1.5),
+            Err(Error::OutOfRange("interpolated"))
+        );
     }
 
     #[test]

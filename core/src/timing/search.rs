@@ -1026,6 +1026,36 @@ mod tests {
         assert_eq!(pass.bounds(), [(0.35, 2.5); 2]);
     }
 
+    /// The plan's parcel counts are the chosen window's, by every method: `parcels_released`
+    /// is the window's physical count `N` (MODEL.md 3), and `parcels_on_target` scales the
+    /// parcels that hit by `N / simulated`, so it is at most `N` and positive when any target
+    /// is hit.
+    #[test]
+    fn plan_counts_are_the_windows() {
+        let straight = Pass::<f32>::builtin();
+        let mut turning = straight;
+        turning.state.omega[2] = 0.1;
+        let mut full = turning;
+        full.fast = crate::timing::FastPath::EXACT;
+        for (pass, method) in [
+            (straight, Method::Shortcut),
+            (turning, Method::Interpolated),
+            (full, Method::Full),
+        ] {
+            let mut pl = Host::new(&pass).unwrap();
+            let (p, _) = plan_of(&mut pl, &pass, 1_000_000, 50);
+            assert_eq!(p.method, method);
+            let count = parcel_count(&pass.design(p.t_i, p.t_f), &pass.scenario).unwrap();
+            assert!(
+                count.physical > u64::from(count.simulated),
+                "{method:?}: a budgeted window"
+            );
+            assert_eq!(p.parcels_released, count.physical, "{method:?}");
+            assert!(p.targets_hit > 0, "{method:?}: {p:?}");
+            assert!(p.parcels_on_target > 0 && p.parcels_on_target <= p.parcels_released);
+        }
+    }
+
     /// A change to a pass.
     type Edit = fn(&mut Pass<f32>);
 

@@ -302,6 +302,18 @@ fn unstable_steps_are_refused_or_adapted() {
     scen.scheme = Scheme::Euler { dt: 1e-3 };
     let mut ev = SeedEvaluator::<f32>::new(&scen).unwrap();
     assert_eq!(ev.evaluate(&d, &mut NoSink).unwrap().landed, 50);
+    // With a spectrum the check is for the smallest parcel: at gsd 2 it is 30 times smaller
+    // than R (R_c gsd^-3) and 1000 times stiffer (Stokes), beyond this step's limit.
+    #[cfg(feature = "droplets")]
+    {
+        let mut wide = scen;
+        wide.spectrum = crate::Spectrum::LogNormal { gsd: 2.0 };
+        let mut ev = SeedEvaluator::<f32>::new(&wide).unwrap();
+        assert!(matches!(
+            ev.evaluate(&d, &mut NoSink),
+            Err(Error::OutOfRange(m)) if m.starts_with("scheme.dt")
+        ));
+    }
     scen.scheme = Scheme::default_adaptive();
     let mut ev = SeedEvaluator::<f32>::new(&scen).unwrap();
     let mut finite = true;

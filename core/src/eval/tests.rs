@@ -264,6 +264,37 @@ fn step_limit_is_reported() {
     assert_eq!(o.step_limited, o.simulated);
 }
 
+/// A parcel that reaches the `Truncate` horizon on its last permitted step is truncated (it
+/// is scored where it is), not step-limited; one step fewer and it is step-limited.
+#[test]
+fn horizon_on_the_last_permitted_step_is_the_horizon() {
+    let mut scen = Scenario::<f64>::seed();
+    scen.parcel_budget = Some(1);
+    scen.horizon = Horizon::Truncate;
+    scen.scheme = Scheme::Euler { dt: 0.01 };
+    // A 1 s pass, released without drop velocity: the parcel is still falling at the horizon.
+    scen.t_total = 1.0;
+    let mut d = Design::seed_midpoint(1.0);
+    d.v_drop = 0.0;
+    let run = |max_steps: u32| {
+        let mut s = scen;
+        s.max_steps_per_parcel = max_steps;
+        let mut ev = SeedEvaluator::<f64>::new(&s).unwrap();
+        ev.evaluate(&d, &mut NoSink).unwrap()
+    };
+    let free = run(1_000_000);
+    assert_eq!((free.simulated, free.truncated), (1, 1));
+    let k = u32::try_from(free.steps).unwrap();
+    assert!(k > 10);
+    let at = run(k);
+    assert_eq!(
+        (at.truncated, at.step_limited, at.steps),
+        (1, 0, free.steps)
+    );
+    let short = run(k - 1);
+    assert_eq!((short.truncated, short.step_limited), (0, 1));
+}
+
 #[test]
 fn trace_matches_evaluate() {
     let scen = Scenario::<f32>::seed();

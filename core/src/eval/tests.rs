@@ -433,7 +433,7 @@ fn spectrum_parcels_have_their_own_radii_and_volumes_add_up() {
         let sp = o.spray;
         assert!((sp.released / total - 1.0).abs() < 1e-9);
         assert!((sp.on_target - hit).abs() <= 1e-9 * total);
-        assert!((sp.on_target + sp.off_target + sp.lost) / sp.released - 1.0 < 1e-12);
+        assert!(((sp.on_target + sp.off_target + sp.lost) / sp.released - 1.0).abs() < 1e-12);
         assert!(sp.dv[0] < sp.dv[1] && sp.dv[1] < sp.dv[2]);
         // A parcel hits a target within its own splatter distance, and only then.
         let mut ev = Evaluator::<f64, 64, 32, 4096>::new(&scen).unwrap();
@@ -498,6 +498,44 @@ fn volume_waste_counts_volume() {
     assert_eq!(o.spray.dv, [2.0 * d.radius; 3]);
     let v = 4.0 / 3.0 * core::f64::consts::PI * d.radius.powi(3) * o.n_physical as f64;
     assert!((o.spray.released / v - 1.0).abs() < 1e-12);
+}
+
+/// The spray volumes (MODEL.md 10) booked by fate from the records, under a parcel budget
+/// (each computational parcel stands for `N / M` physical ones): on target = the parcels that
+/// hit, off target = the others that landed or were truncated, lost = the rest; the released
+/// volume is `N` parcels' whatever the budget.
+#[test]
+fn spray_volumes_are_booked_by_fate_under_a_budget() {
+    let mut s = stream(52);
+    let d = random_design(&mut s);
+    let mut scen = Scenario::<f64>::seed();
+    scen.parcel_budget = Some(100);
+    let v1 = 4.0 / 3.0 * core::f64::consts::PI * d.radius.powi(3);
+    // All parcels flown (step limit far) and all abandoned at a 3-step limit.
+    for max_steps in [100_000, 3] {
+        scen.max_steps_per_parcel = max_steps;
+        let (o, recs) = records::<f64, 64>(&scen, &d);
+        assert_eq!(o.simulated, 100);
+        assert!(o.weighted());
+        let w = v1 * o.n_physical as f64 / 100.0;
+        let scored = |r: &&ParcelRecord<f64>| matches!(r.fate, Fate::Landed | Fate::Truncated);
+        let on = recs.iter().filter(|r| r.hit).count() as f64 * w;
+        let off = recs.iter().filter(|r| !r.hit).filter(scored).count() as f64 * w;
+        let lost = recs.iter().filter(|r| !scored(r)).count() as f64 * w;
+        let sp = o.spray;
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * sp.released;
+        assert!(
+            close(sp.released, v1 * o.n_physical as f64),
+            "{max_steps}: {sp:?}"
+        );
+        assert!(close(sp.on_target, on) && close(sp.off_target, off) && close(sp.lost, lost));
+        if max_steps == 3 {
+            assert_eq!(o.step_limited, 100);
+            assert!(close(sp.lost, sp.released));
+        } else {
+            assert!(sp.off_target > 0.0, "{sp:?}");
+        }
+    }
 }
 
 /// The `droplets` feature (on by default) holds the per-lane path: a log-normal spectrum and a

@@ -503,7 +503,7 @@ fn volume_waste_counts_volume() {
 /// The spray volumes (MODEL.md 10) booked by fate from the records, under a parcel budget
 /// (each computational parcel stands for `N / M` physical ones): on target = the parcels that
 /// hit, off target = the others that landed or were truncated, lost = the rest; the released
-/// volume is `N` parcels' whatever the budget.
+/// volume is `N` parcels' whatever the budget; the fractions are the three over it.
 #[test]
 fn spray_volumes_are_booked_by_fate_under_a_budget() {
     let mut s = stream(52);
@@ -529,9 +529,16 @@ fn spray_volumes_are_booked_by_fate_under_a_budget() {
             "{max_steps}: {sp:?}"
         );
         assert!(close(sp.on_target, on) && close(sp.off_target, off) && close(sp.lost, lost));
+        let f = sp.fractions();
+        let want = [on, off, lost].map(|v| v / sp.released);
+        assert!(
+            (0..3).all(|i| (f[i] - want[i]).abs() <= 1e-12),
+            "{f:?} vs {want:?}"
+        );
         if max_steps == 3 {
             assert_eq!(o.step_limited, 100);
             assert!(close(sp.lost, sp.released));
+            assert_eq!(f, [0.0, 0.0, 1.0]);
         } else {
             assert!(sp.off_target > 0.0, "{sp:?}");
         }

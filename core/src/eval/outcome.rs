@@ -217,3 +217,28 @@ impl<R: Real> Outcome<R> {
         (self.simulated as u64) < self.n_physical
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Counts above `2^32` convert exactly in `f64` and to the nearest `f32`.
+    #[test]
+    fn u64_counts_convert_above_32_bits() {
+        for n in [
+            0_u64,
+            1,
+            4_294_967_295,
+            4_294_967_296,
+            5 * (1 << 32) + 7,
+            1 << 52,
+        ] {
+            assert_eq!(u64_to_real::<f64>(n), n as f64, "{n}");
+            let f = u64_to_real::<f32>(n);
+            assert!(
+                (f64::from(f) - n as f64).abs() <= n as f64 * 6e-8,
+                "{n}: {f}"
+            );
+        }
+    }
+}

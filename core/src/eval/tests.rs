@@ -498,6 +498,15 @@ fn volume_waste_counts_volume() {
     assert_eq!(o.spray.dv, [2.0 * d.radius; 3]);
     let v = 4.0 / 3.0 * core::f64::consts::PI * d.radius.powi(3) * o.n_physical as f64;
     assert!((o.spray.released / v - 1.0).abs() < 1e-12);
+    // Without a budget every physical parcel is simulated: the scores are not weighted.
+    assert_eq!(u64::from(o.simulated), o.n_physical);
+    assert!(!o.weighted());
+    // Nothing released (T_f = T_i): no volume, and the fractions are zeros, not 0 / 0.
+    let mut none = d;
+    none.t_f = none.t_i;
+    let (o, _) = records::<f64, 64>(&scen, &none);
+    assert_eq!((o.simulated, o.spray.released), (0, 0.0));
+    assert_eq!(o.spray.fractions(), [0.0; 3]);
 }
 
 /// The spray volumes (MODEL.md 10) booked by fate from the records, under a parcel budget

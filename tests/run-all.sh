@@ -8,7 +8,24 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-step() { printf '\n=== %s\n' "$*"; }
+# Each step prints its start time; at the end (or on failure) a table of each step's wall time.
+step_names=()
+step_starts=()
+step() {
+  step_names+=("$1")
+  step_starts+=("$SECONDS")
+  printf '\n=== [+%d s] %s\n' "$SECONDS" "$*"
+}
+step_times() {
+  local i n=${#step_names[@]} end
+  printf '\n=== wall time by step (total %d s)\n' "$SECONDS"
+  for ((i = 0; i < n; i++)); do
+    end=$SECONDS
+    ((i + 1 < n)) && end=${step_starts[i + 1]}
+    printf '%6d s  %s\n' "$((end - step_starts[i]))" "${step_names[i]%%:*}"
+  done
+}
+trap step_times EXIT
 
 step "set-up"
 rustup component add rustfmt clippy >/dev/null 2>&1 || true

@@ -35,7 +35,7 @@ pub enum Error {
     Capacity {
         /// What overflowed (`"targets"`, `"grid cells"`, `"parcels"`, ...).
         what: &'static str,
-        /// How many were asked for (saturated at `u32::MAX`).
+        /// How many were asked for, saturated at `u32::MAX` (shown as "4294967295 or more").
         needed: u32,
         /// How many fit.
         capacity: u32,
@@ -55,6 +55,17 @@ impl core::fmt::Display for Error {
             Error::OutOfRange(n) => write!(f, "{n} is out of range"),
             Error::InvertedBounds(n) => write!(f, "{n}: lower bound above upper bound"),
             Error::EmptyField => write!(f, "the target field has no targets"),
+            Error::Capacity {
+                what,
+                needed,
+                capacity,
+            } if *needed == u32::MAX => {
+                // Saturated: the true count is this or more.
+                write!(
+                    f,
+                    "{needed} or more {what} exceed the capacity of {capacity}"
+                )
+            }
             Error::Capacity {
                 what,
                 needed,
@@ -124,6 +135,28 @@ mod tests {
     use super::Error;
     use crate::scenario::{Horizon, LogLaw, Scenario};
     use crate::timing::Pass;
+
+    /// A saturated capacity count says so: the true count is at least `u32::MAX`.
+    #[test]
+    fn saturated_capacity_counts_say_or_more() {
+        let at = |needed| {
+            Error::Capacity {
+                what: "parcels",
+                needed,
+                capacity: 16,
+            }
+            .to_string()
+        };
+        assert_eq!(at(17), "17 parcels exceed the capacity of 16");
+        assert_eq!(
+            at(u32::MAX - 1),
+            "4294967294 parcels exceed the capacity of 16"
+        );
+        assert_eq!(
+            at(u32::MAX),
+            "4294967295 or more parcels exceed the capacity of 16"
+        );
+    }
 
     /// The planner names its own GA settings (`search.*`); the GA keeps the bare names.
     #[test]

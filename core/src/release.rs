@@ -19,7 +19,7 @@ pub const MAX_PARCELS: u32 = 1 << 24;
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Count<R> {
-    /// `N`, the physical parcels (saturated at `u64::MAX`).
+    /// `N`, the physical parcels (below `1.8e19`: a larger window is [`Error::Capacity`]).
     pub physical: u64,
     /// Computational parcels simulated: `N`, or the budget when `N` exceeds it.
     pub simulated: u32,

@@ -146,7 +146,8 @@ impl<R: Real, const C: usize, const G: usize, I: TargetIndex> TargetField<R, C, 
         self.nx = 0;
         self.ny = 0;
         self.hits = [0; C];
-        self.h2 = -R::ONE;
+        // As in `EMPTY`: with no grid (`nx = 0`) no query reads the hit distance.
+        self.h2 = R::ZERO;
     }
 
     /// `count` targets uniform in a disk (MODEL.md 4): `r = radius sqrt(U1)`,

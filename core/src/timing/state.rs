@@ -32,6 +32,11 @@ use crate::error::{Error, finite};
 use crate::real::Real;
 
 /// The flight stack's state at a timestamp (MODEL.md 11).
+///
+/// Plain data, filled field by field from the flight stack's estimate (in PX4,
+/// `vehicle_local_position` for the position, velocity and heading, `vehicle_angular_velocity`
+/// for the rates, `wind` for the wind), so it is built literally and is exhaustive on purpose
+/// (not `#[non_exhaustive]`): a field added later is a breaking change, made in a major version.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct FlightState<R> {

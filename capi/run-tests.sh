@@ -10,7 +10,23 @@
 #   4. the interface alone (tests/c/m4f/minimal.c) on the M4F: flash, RAM, stack reported.
 # Installs gcc-arm-none-eabi, newlib and qemu-system-arm when missing (apt-get, as root or with
 # sudo). Exits non-zero on any failure or difference.
+#
+# `--after-workspace-tests` (tests/run-all.sh, after `cargo test --workspace`): step 1 has run
+# as part of the workspace's tests, so it is skipped, and the host C program links the staticlib
+# that build left in target/debug/deps/ (the one tests/c_program.rs links) instead of building
+# the crate again alone (alone, cargo resolves the core's features differently and rebuilds it:
+# about 2 minutes).
 set -euo pipefail
+
+after_workspace=0
+case "${1:-}" in
+    --after-workspace-tests) after_workspace=1 ;;
+    "") ;;
+    *)
+        echo "capi/run-tests.sh: unknown argument $1 (only --after-workspace-tests)" >&2
+        exit 2
+        ;;
+esac
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/.." && pwd)"
@@ -54,7 +70,9 @@ if command -v rustup >/dev/null &&
 fi
 
 # 1. The Rust side: header up to date, C program against the core, unit tests.
-nice -n 10 cargo test -p cropdust-capi
+if [ "$after_workspace" = 0 ]; then
+    nice -n 10 cargo test -p cropdust-capi
+fi
 
 # 2. The header in C99 and C++17.
 strict=(-Wall -Wextra -Werror -pedantic -I "$here/include")
@@ -64,8 +82,15 @@ echo "header: compiles as C99 (cc) and C++17 (c++) with -Wall -Wextra -Werror -p
 
 # 3. The host's output, then the M4F's.
 # The host library in the `test` profile (target/debug/), sharing `cargo test`'s build.
-nice -n 10 cargo build -p cropdust-capi --profile test
-cc -std=c99 -O2 "${strict[@]}" "$here/tests/c/drive.c" "$target/debug/libcropdust_capi.a" \
+if [ "$after_workspace" = 0 ]; then
+    nice -n 10 cargo build -p cropdust-capi --profile test
+    lib_host="$target/debug/libcropdust_capi.a"
+else
+    # The newest staticlib of the workspace's test build (cargo names it by hash in deps/).
+    lib_host="$(ls -t "$target"/debug/deps/libcropdust_capi-*.a 2>/dev/null | head -1 || true)"
+    [ -n "$lib_host" ] || fail "no target/debug/deps/libcropdust_capi-*.a: run cargo test --workspace first"
+fi
+cc -std=c99 -O2 "${strict[@]}" "$here/tests/c/drive.c" "$lib_host" \
     -o "$out/drive-host" -lgcc_s -lutil -lrt -lpthread -lm -ldl -lc
 "$out/drive-host" >"$out/drive-host.out" || fail "the host C program failed: $out/drive-host.out"
 

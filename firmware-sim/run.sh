@@ -138,8 +138,45 @@ done
 # feature `f32`, which is the default, to keep its target directory); fixed point is the feature. Each feature set has its own target directory,
 # target/<features joined by ->, the ones tests/firmware.rs uses, so that builds do not evict
 # each other.
-for variant in m4f:thumbv7em-none-eabihf: netduino:thumbv7em-none-eabihf:netduinoplus2 \
-  m0:thumbv6m-none-eabi:f32 m4f-fixed:thumbv7em-none-eabihf:fixed; do
+variants=(m4f:thumbv7em-none-eabihf: netduino:thumbv7em-none-eabihf:netduinoplus2
+  m0:thumbv6m-none-eabi:f32 m4f-fixed:thumbv7em-none-eabihf:fixed)
+
+# ---- every build first, two at a time ----------------------------------------------------------
+# A release build is one codegen unit with fat LTO, so it keeps one core busy: the builds run
+# here in pairs, each with exactly the command (target directory, profile, features,
+# environment) the loop below uses, so the loop's own builds find them fresh. A failure here is
+# only reported: the loop builds again and fails with cargo's message.
+# build_one DIR PROFILE TARGET FEATURES OPT-LEVEL ("-" for no features, for the profile's level)
+build_one() {
+  local dir=$1 profile=$2 target=$3 feat=$4 level=$5 env=()
+  [[ $level != - ]] && env=(CARGO_PROFILE_RELEASE_OPT_LEVEL="$level" CARGO_PROFILE_RELEASE_DEBUG=false)
+  [[ $feat == - ]] && feat=""
+  env ${env[@]+"${env[@]}"} CARGO_TARGET_DIR="$dir" \
+    cargo build --profile "$profile" --target "$target" --quiet ${feat:+"--features=$feat"}
+}
+export -f build_one
+builds=()
+for variant in "${variants[@]}"; do
+  IFS=: read -r board target feat <<<"$variant"
+  tdir="target"; [[ -n $feat ]] && tdir="target/$feat"
+  builds+=("$tdir release $target ${feat:--} -")
+  [[ $main_only == 1 ]] && continue
+  if [[ $board != netduino ]]; then
+    for level in s z; do builds+=("target/opt-$level${feat:+-$feat} release $target ${feat:--} $level"); done
+  fi
+  if [[ $board == m4f || $board == netduino || $board == m0 ]]; then
+    ofeat="stack-overflow-selftest${feat:+,$feat}"
+    builds+=("target/${ofeat//,/-} selftest $target $ofeat -")
+  fi
+  sfeat="stress${feat:+,$feat}"
+  builds+=("target/${sfeat//,/-} selftest $target $sfeat -")
+done
+start=$SECONDS
+printf '%s\n' "${builds[@]}" | xargs -P 2 -L 1 bash -c 'build_one "$@"' _ ||
+  echo "run.sh: note: a build failed; the loop below builds it again and reports it"
+echo "builds: ${#builds[@]} firmware images, two at a time, in $((SECONDS - start)) s"
+
+for variant in "${variants[@]}"; do
   IFS=: read -r board target feat <<<"$variant"
   feature=""; tdir="target"
   if [[ -n $feat ]]; then feature="--features=$feat"; tdir="target/$feat"; fi

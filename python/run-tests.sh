@@ -31,15 +31,21 @@ fi
 
 venv=$(cd "$venv" && pwd)
 # The binary and the extension in the workspace's `quick` profile (release code without LTO and
-# with parallel code generation: a fraction of the release build's time; target/quick/). Both in
-# the same profile, so they share its compiled dependencies. (`maturin --profile test` would
-# build a test harness, not an extension.)
-cargo build --profile quick -q -p cropdust-host --bin cropdust
+# with parallel code generation: a fraction of the release build's time; target/quick/).
+# (`maturin --profile test` would build a test harness, not an extension.) The two builds do
+# not share compiled dependencies: each resolves the features of its own package. With
+# CROPDUST_BIN set (tests/run-all.sh: target/debug/cropdust, which the workspace's tests built
+# at the test profile's opt-level 2), the tests run that binary and it is not built here.
+if [ -z "${CROPDUST_BIN:-}" ]; then
+  cargo build --profile quick -q -p cropdust-host --bin cropdust
+  CROPDUST_BIN="$PWD/target/quick/cropdust"
+fi
+[ -x "$CROPDUST_BIN" ] || { echo "python/run-tests.sh: CROPDUST_BIN=$CROPDUST_BIN is not an executable" >&2; exit 1; }
 # `maturin develop` builds the extension and installs it into the venv.
 VIRTUAL_ENV="$venv" "$venv/bin/maturin" develop --profile quick -m python/Cargo.toml
 
 rc=0
-CROPDUST_BIN="$PWD/target/quick/cropdust" "$venv/bin/python" -m pytest -q python/tests "$@" || rc=$?
+CROPDUST_BIN="$CROPDUST_BIN" "$venv/bin/python" -m pytest -q python/tests "$@" || rc=$?
 case $rc in
   0) ;;
   5) echo "python/run-tests.sh: pytest collected no tests" >&2; exit 1 ;;

@@ -2,7 +2,7 @@
 //!
 //! Small designs (`R = 0.2`, `zeta = 10`: a few hundred parcels) keep the debug build quick.
 
-mod cli_support;
+use crate::cli_support;
 
 use std::path::Path;
 

@@ -1,5 +1,6 @@
 //! Running the `cropdust` binary from the end-to-end tests (`tests/cli.rs`, `tests/formats.rs`,
-//! `tests/planner_cli.rs`; `mod cli_support;` in each): one place for how it is started and how its output is checked.
+//! `tests/planner_cli.rs`, modules of `tests/end_to_end.rs`): one place for how it is started
+//! and how its output is checked.
 
 use std::process::{Command, Output};
 

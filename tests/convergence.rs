@@ -1,7 +1,7 @@
 //! The integrator convergence study (MODEL.md 1): step size (or tolerance) against
 //! error, for each scheme, on designs drawn across the seed bounds, against an f64 solution
 //! integrated to convergence. Prints the table (`cargo test -p cropdust-tests --test
-//! convergence -- --nocapture`) and checks that the default scheme meets the accuracy bar
+//! cross_crate convergence:: -- --nocapture`) and checks that the default scheme meets the accuracy bar
 //! (every parcel's landing point within 0.01 m, flight time within 1 ms) in `f32` and `f64`.
 //!
 //! Each design is evaluated with a parcel budget of 100 computational parcels spread evenly over

@@ -3,7 +3,7 @@
 //! same inputs (designs rounded to `Fx` first) and a parcel budget.
 //!
 //! Prints the landing-error distribution, the flight-time error and the `T_h`, `P_h`, `Pi`
-//! differences (`cargo test -p cropdust-tests --test fixed -- --nocapture`) and asserts the
+//! differences (`cargo test -p cropdust-tests --test cross_crate fixed:: -- --nocapture`) and asserts the
 //! tolerances it meets (measured on 40 designs x 64 parcels; the margins are stated beside the
 //! bars): median landing error below 0.1 mm and flight-time error below 10 us; all but at most 2 parcels
 //! within MODEL.md's bar (1 cm, 1 ms; the measured exceptions are one long drift at 1.1 cm, held

@@ -1,7 +1,7 @@
 //! The file formats of host/FORMATS.md through the binary: every scenario key round-trips,
 //! unknown keys anywhere are refused with the key and file named.
 
-mod cli_support;
+use crate::cli_support;
 
 use cli_support::{cropdust, ok};
 

@@ -7,6 +7,9 @@
 # version's toolchain (rustup).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# A clean clone builds everything once: incremental compilation's caches would only add work
+# to each debug and test build. Set CARGO_INCREMENTAL=1 to keep them.
+export CARGO_INCREMENTAL="${CARGO_INCREMENTAL:-0}"
 
 # Each step prints its start time; at the end (or on failure) a table of each step's wall time.
 step_names=()
@@ -62,8 +65,11 @@ if grep -q '^fixed ' <<<"$core_tree"; then
   exit 1
 fi
 cargo build -p cropdust-core --release --target thumbv7em-none-eabihf --features defmt
-# The unit tests check the f32, f64 and fixed-point types side by side: `fixed` on.
-cargo test -p cropdust-core --no-default-features --features fixed --lib droplets_feature
+# The unit tests check the f32, f64 and fixed-point types side by side: `fixed` on. One test,
+# which runs no simulation: built unoptimised and without debug info, a fraction of the test
+# profile's build time.
+CARGO_PROFILE_TEST_OPT_LEVEL=0 CARGO_PROFILE_TEST_DEBUG=0 \
+  cargo test -p cropdust-core --no-default-features --features fixed --lib droplets_feature
 RUSTDOCFLAGS="-D warnings" cargo doc -p cropdust-core --no-deps
 
 step "packaging: cargo package of the core and the C interface (licence files, metadata, the packaged crates build)"
@@ -104,10 +110,12 @@ step "host workspace tests (unit, cross-crate, end-to-end, firmware vs host)"
 cargo test --workspace
 
 step "C interface: header compile checks, the C test program on the host and cross-compiled for the Cortex-M4F under QEMU, bit for bit against the host (capi/run-tests.sh; installs gcc-arm-none-eabi)"
-bash capi/run-tests.sh
+# Its Rust tests ran in the workspace's tests above; the C programs link that build's staticlib.
+bash capi/run-tests.sh --after-workspace-tests
 
 step "Python package: built into a virtual environment, pytest against the CLI (python/run-tests.sh; installs maturin, pytest, numpy when missing)"
-bash python/run-tests.sh
+# The CLI the tests drive: the one the workspace's tests built (test profile, optimised).
+CROPDUST_BIN="$PWD/target/debug/cropdust" bash python/run-tests.sh
 
 step "fuzzing: libFuzzer, each target ${FUZZ_SECONDS:-30} s from the seed corpus (tests/fuzz/run.sh; installs cargo-fuzz)"
 bash tests/fuzz/run.sh "${FUZZ_SECONDS:-30}"

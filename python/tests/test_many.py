@@ -79,7 +79,9 @@ scale_with_R = true
 def test_spectrum_columns_equal_evaluate(which, precision):
     """With a radius spectrum (MODEL.md 10) the spray arrays are `evaluate`'s values."""
     s = cropdust.Scenario("drone") if which == "drone" else cropdust.Scenario.from_toml(TABLE)
-    x = random_designs(s, 12, 77)
+    # The drone scenario has no parcel budget: 0.4-4 s a design and each is evaluated twice, so
+    # 4 designs (the table's budget of 300 parcels makes 12 cheap).
+    x = random_designs(s, 4 if which == "drone" else 12, 77)
     got = cropdust.evaluate_many(s, x, precision=precision, threads=2)
     assert list(got) == ALL_FIELDS
     for i, row in enumerate(x):

@@ -76,10 +76,14 @@ re="$(IFS='|'; echo "${res[*]}")"
 # take); it tests `real`, which no module here mutates, and every mutant would pay for it.
 export CARGO_PROFILE_TEST_OPT_LEVEL="${CARGO_PROFILE_TEST_OPT_LEVEL:-1}"
 export CARGO_PROFILE_TEST_DEBUG="${CARGO_PROFILE_TEST_DEBUG:-0}"
+# `--jobs` only above one job: cargo-mutants refuses it beside `--in-place` (testing in this
+# tree instead of copies: `bash tests/mutants.sh release -- --in-place`).
+jobs=()
+if [ "${MUTANTS_JOBS:-1}" != 1 ]; then jobs=(--jobs "$MUTANTS_JOBS"); fi
 out="target/mutants"
 mkdir -p "$out"
 cargo mutants --package cropdust-core "${files[@]}" --re "$re" \
-  --timeout "${MUTANTS_TIMEOUT:-300}" --jobs "${MUTANTS_JOBS:-1}" \
+  --timeout "${MUTANTS_TIMEOUT:-300}" ${jobs[@]+"${jobs[@]}"} \
   --output "$out" \
   --cargo-test-arg=--lib --cargo-test-arg=--tests \
   ${extra[@]+"${extra[@]}"} \

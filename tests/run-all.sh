@@ -66,9 +66,9 @@ if grep -q '^fixed ' <<<"$core_tree"; then
 fi
 cargo build -p cropdust-core --release --target thumbv7em-none-eabihf --features defmt
 # The unit tests check the f32, f64 and fixed-point types side by side: `fixed` on. One test,
-# which runs no simulation: built unoptimised and without debug info, a fraction of the test
-# profile's build time.
-CARGO_PROFILE_TEST_OPT_LEVEL=0 CARGO_PROFILE_TEST_DEBUG=0 \
+# which runs no simulation: the core built unoptimised (its dependencies keep the test profile's
+# levels, so the workspace's tests below reuse them).
+CARGO_PROFILE_TEST_OPT_LEVEL=0 \
   cargo test -p cropdust-core --no-default-features --features fixed --lib droplets_feature
 RUSTDOCFLAGS="-D warnings" cargo doc -p cropdust-core --no-deps
 
@@ -94,7 +94,7 @@ rustup target add --toolchain "$msrv" thumbv7em-none-eabihf
 cargo +"$msrv" check -p cropdust-core --all-features --target thumbv7em-none-eabihf --target-dir target/msrv
 cargo +"$msrv" check -p cropdust-capi --target-dir target/msrv
 
-step "firmware: format and lints (its own workspace)"
+step "firmware format and lints (its own workspace)"
 (cd firmware-sim && cargo fmt --check \
   && cargo clippy --release -- -D warnings \
   && cargo clippy --release --target thumbv6m-none-eabi -- -D warnings \

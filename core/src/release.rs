@@ -574,6 +574,64 @@ mod tests {
         );
     }
 
+    /// The count's edges (MODEL.md 3): a window of exactly one parcel releases it and one of
+    /// none releases nothing; exactly `MAX_PARCELS` fit without a budget and one more is refused;
+    /// a budget equal to the count does not subsample (so above `MAX_PARCELS` it is refused),
+    /// a count above the budget is subsampled to it; a count that is not a number is refused.
+    #[test]
+    fn count_edges() {
+        let mut s = Scenario::<f64>::seed();
+        let mut d = Design::seed_midpoint(2.5);
+        d.radius = 0.1;
+        d.t_i = 0.0;
+        d.t_f = 1.0;
+        // zeta for `n + 1/2` parcels in the one-second window: `floor` gives `n`, far from any
+        // rounding.
+        let v = 4.0 / 3.0 * core::f64::consts::PI * 1e-3;
+        let parcels = |n: u64, d: &mut Design<f64>| d.zeta = (n as f64 + 0.5) * v;
+        parcels(0, &mut d);
+        let none = Count {
+            physical: 0,
+            simulated: 0,
+            t_i: 0.0,
+            interval: 0.0,
+        };
+        assert_eq!(parcel_count(&d, &s), Ok(none));
+        parcels(1, &mut d);
+        let one = parcel_count(&d, &s).unwrap();
+        assert_eq!((one.physical, one.simulated, one.interval), (1, 1, 1.0));
+        let max = MAX_PARCELS as u64;
+        parcels(max, &mut d);
+        let c = parcel_count(&d, &s).unwrap();
+        assert_eq!((c.physical, c.simulated), (max, MAX_PARCELS));
+        let too_many = Err(Error::Capacity {
+            what: "parcels",
+            needed: MAX_PARCELS + 1,
+            capacity: MAX_PARCELS,
+        });
+        parcels(max + 1, &mut d);
+        assert_eq!(parcel_count(&d, &s), too_many);
+        s.parcel_budget = Some(MAX_PARCELS + 1);
+        assert_eq!(parcel_count(&d, &s), too_many);
+        parcels(max + 2, &mut d);
+        let c = parcel_count(&d, &s).unwrap();
+        assert_eq!((c.physical, c.simulated), (max + 2, MAX_PARCELS + 1));
+        // f32: `zeta (T_f - T_i)` and `4/3 pi R` both overflow to infinity, so the count is
+        // NaN, with or without a budget.
+        let mut s = Scenario::<f32>::seed();
+        let mut d = Design::<f32>::seed_midpoint(2.5);
+        (d.radius, d.zeta, d.t_i, d.t_f) = (1e38, 3e38, 0.0, 10.0);
+        assert_eq!(d.validate(), Ok(()));
+        let nan = Err(Error::Capacity {
+            what: "parcels",
+            needed: u32::MAX,
+            capacity: MAX_PARCELS,
+        });
+        assert_eq!(parcel_count(&d, &s), nan);
+        s.parcel_budget = Some(100);
+        assert_eq!(parcel_count(&d, &s), nan);
+    }
+
     #[test]
     fn to_u64_is_exact() {
         for n in [

@@ -67,7 +67,7 @@ fi
 cargo build -p cropdust-core --release --target thumbv7em-none-eabihf --features defmt
 # The unit tests check the f32, f64 and fixed-point types side by side: `fixed` on. One test,
 # which runs no simulation: the core built unoptimised (its dependencies keep the test profile's
-# levels, so the workspace's tests below reuse them).
+# levels, so the workspace's tests below reuse those built with the same features, e.g. libm).
 CARGO_PROFILE_TEST_OPT_LEVEL=0 \
   cargo test -p cropdust-core --no-default-features --features fixed --lib droplets_feature
 RUSTDOCFLAGS="-D warnings" cargo doc -p cropdust-core --no-deps

@@ -2,8 +2,8 @@
 //! `cargo test -p cropdust-tests --test cross_crate`.
 //!
 //! One binary rather than one per file: each test binary instantiates the core's generic
-//! simulation again at the test profile's opt-level and links; one binary does it once. Each file is a module; `cargo test -p cropdust-tests --test cross_crate
-//! digests::` runs one of them.
+//! simulation again at the test profile's opt-level and links; one binary does it once. Each
+//! file is a module; `cargo test -p cropdust-tests --test cross_crate digests::` runs one.
 
 mod batch_paths;
 mod convergence;

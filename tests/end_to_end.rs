@@ -2,8 +2,8 @@
 //! host package's only integration test, `cargo test -p cropdust-host --test end_to_end`).
 //!
 //! One binary rather than one per file: each test binary links the host and instantiates the
-//! core's generic simulation again at the test profile's opt-level; one binary does it once. Each file is a module; `cargo test -p cropdust-host
-//! --test end_to_end crosscheck::` runs one of them.
+//! core's generic simulation again at the test profile's opt-level; one binary does it once.
+//! Each file is a module; `cargo test -p cropdust-host --test end_to_end crosscheck::` runs one.
 
 mod cli_support;
 

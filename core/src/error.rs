@@ -59,19 +59,10 @@ impl core::fmt::Display for Error {
                 what,
                 needed,
                 capacity,
-            } if *needed == u32::MAX => {
-                // Saturated: the true count is this or more.
-                write!(
-                    f,
-                    "{needed} or more {what} exceed the capacity of {capacity}"
-                )
-            }
-            Error::Capacity {
-                what,
-                needed,
-                capacity,
             } => {
-                write!(f, "{needed} {what} exceed the capacity of {capacity}")
+                // Saturated: the true count is this or more.
+                let more = if *needed == u32::MAX { " or more" } else { "" };
+                write!(f, "{needed}{more} {what} exceed the capacity of {capacity}")
             }
             Error::Unsupported(n) => {
                 write!(

@@ -106,7 +106,7 @@ done
 apt_updated=0
 need_apt() { # package
   if [[ $apt_updated == 0 ]]; then apt-get update -qq; apt_updated=1; fi
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "$1" >/dev/null
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "$1" >/dev/null
 }
 command -v qemu-system-arm >/dev/null || { echo "run.sh: installing qemu-system-arm"; need_apt qemu-system-arm; }
 size_tool="$(command -v llvm-size || ls /usr/bin/llvm-size-* 2>/dev/null | head -1 || true)"
@@ -141,40 +141,17 @@ done
 variants=(m4f:thumbv7em-none-eabihf: netduino:thumbv7em-none-eabihf:netduinoplus2
   m0:thumbv6m-none-eabi:f32 m4f-fixed:thumbv7em-none-eabihf:fixed)
 
-# ---- every build first, two at a time ----------------------------------------------------------
-# A release build is one codegen unit with fat LTO, so it keeps one core busy: the builds run
-# here in pairs, each with exactly the command (target directory, profile, features,
-# environment) the loop below uses, so the loop's own builds find them fresh. A failure here is
-# only reported: the loop builds again and fails with cargo's message.
-# build_one DIR PROFILE TARGET FEATURES OPT-LEVEL ("-" for no features, for the profile's level)
-build_one() {
-  local dir=$1 profile=$2 target=$3 feat=$4 level=$5 env=()
-  [[ $level != - ]] && env=(CARGO_PROFILE_RELEASE_OPT_LEVEL="$level" CARGO_PROFILE_RELEASE_DEBUG=false)
-  [[ $feat == - ]] && feat=""
-  env ${env[@]+"${env[@]}"} CARGO_TARGET_DIR="$dir" \
-    cargo build --profile "$profile" --target "$target" --quiet ${feat:+"--features=$feat"}
+# Every build shares one build directory (.cargo/config.toml: target/build): the dependencies
+# (the host's proc macros, the core, RTIC, defmt) are compiled once per target, profile and
+# feature set of the core, and each image only compiles and links the application; each image
+# keeps its own target directory above, where its ELF is. Cargo locks the build directory, so
+# the builds run one at a time (each on both cores); `fw_build` adds up their wall time.
+build_secs=0; build_count=0
+fw_build() {
+  local t0=$SECONDS
+  cargo build "$@"
+  build_secs=$((build_secs + SECONDS - t0)); build_count=$((build_count + 1))
 }
-export -f build_one
-builds=()
-for variant in "${variants[@]}"; do
-  IFS=: read -r board target feat <<<"$variant"
-  tdir="target"; [[ -n $feat ]] && tdir="target/$feat"
-  builds+=("$tdir release $target ${feat:--} -")
-  [[ $main_only == 1 ]] && continue
-  if [[ $board != netduino ]]; then
-    for level in s z; do builds+=("target/opt-$level${feat:+-$feat} release $target ${feat:--} $level"); done
-  fi
-  if [[ $board == m4f || $board == netduino || $board == m0 ]]; then
-    ofeat="stack-overflow-selftest${feat:+,$feat}"
-    builds+=("target/${ofeat//,/-} selftest $target $ofeat -")
-  fi
-  sfeat="stress${feat:+,$feat}"
-  builds+=("target/${sfeat//,/-} selftest $target $sfeat -")
-done
-start=$SECONDS
-printf '%s\n' "${builds[@]}" | xargs -P 2 -L 1 bash -c 'build_one "$@"' _ ||
-  echo "run.sh: note: a build failed; the loop below builds it again and reports it"
-echo "builds: ${#builds[@]} firmware images, two at a time, in $((SECONDS - start)) s"
 
 for variant in "${variants[@]}"; do
   IFS=: read -r board target feat <<<"$variant"
@@ -183,7 +160,7 @@ for variant in "${variants[@]}"; do
   fixed=0; expected="expected-decision.txt"
   if [[ $board == *fixed ]]; then fixed=1; expected="expected-decision-fixed.txt"; fi
   echo "== firmware $board ($target${feature:+ $feature})"
-  CARGO_TARGET_DIR="$tdir" cargo build --release --target "$target" --quiet $feature
+  CARGO_TARGET_DIR="$tdir" fw_build --release --target "$target" --quiet $feature
   elf="$tdir/$target/release/cropdust-firmware"
   out="$(mktemp)"
   set +e
@@ -311,7 +288,7 @@ $pass_figures}"
     for level in s z; do
       ldir="target/opt-$level${feat:+-$feat}"
       CARGO_PROFILE_RELEASE_OPT_LEVEL=$level CARGO_PROFILE_RELEASE_DEBUG=false CARGO_TARGET_DIR="$ldir" \
-        cargo build --release --target "$target" --quiet $feature
+        fw_build --release --target "$target" --quiet $feature
       check_panics "$board opt-level $level" "$ldir/$target/release/cropdust-firmware" "$plist"
     done
   fi
@@ -322,6 +299,7 @@ $pass_figures}"
   if [[ $board == m4f || $board == netduino || $board == m0 ]]; then
     ofeat="stack-overflow-selftest${feat:+,$feat}"; odir="target/${ofeat//,/-}"
     echo "== stack overflow $board ($target --features=$ofeat)"
+    CARGO_TARGET_DIR="$odir" fw_build --profile selftest --target "$target" --quiet --features="$ofeat"
     oout="$(mktemp)"
     set +e
     CARGO_TARGET_DIR="$odir" cargo run --profile selftest --target "$target" --quiet --features="$ofeat" >"$oout" 2>&1
@@ -342,6 +320,7 @@ $pass_figures}"
   # `-icount shift=0`; tests/firmware.rs checks the same tally against the host core).
   sfeat="stress${feat:+,$feat}"; sdir="target/${sfeat//,/-}"
   echo "== stress $board ($target --features=$sfeat)"
+  CARGO_TARGET_DIR="$sdir" fw_build --profile selftest --target "$target" --quiet --features="$sfeat"
   sout="$(mktemp)"
   start=$SECONDS
   set +e
@@ -351,7 +330,7 @@ $pass_figures}"
   self="$sdir/$target/selftest/cropdust-firmware"
   if [[ $rc == 0 ]]; then cp "$sout" "$self.out"; else rm -f "$self.out"; fi
   grep -v '^Timer with period zero' "$sout" || true
-  echo "stress $board: build and QEMU wall time $((SECONDS - start)) s"
+  echo "stress $board: QEMU wall time $((SECONDS - start)) s"
   if [[ $rc != 0 ]]; then
     echo "run.sh: FAIL: stress $board exited with code $rc (a panic, a violation or the timeout)"; status=1
   fi
@@ -363,4 +342,5 @@ $pass_figures}"
   fi
   rm -f "$sout" "$sout.tally"
 done
+echo "builds: $build_count firmware images in $build_secs s (one build directory, firmware-sim/target/build)"
 exit $status

@@ -5,12 +5,17 @@
 # matplotlib (the package README's landing-map example is a test) into the environment when missing
 # (the package index).
 #
-# Fast on a second run: the extension and the binary are `quick`-profile builds in the
-# workspace's target/ (the python crate is a workspace member: one Cargo.lock, shared
-# dependencies), and the environment (target/python-venv, or $CROPDUST_VENV) is kept.
+# Fast on a second run: the extension and the binary are `dev`-profile builds in the workspace's
+# target/ (the python crate is a workspace member: one Cargo.lock, shared dependencies), and the
+# environment (target/python-venv, or $CROPDUST_VENV) is kept.
+#
+# `--install-only`: makes the environment and installs the packages, then exits (tests/run-all.sh
+# does it in the background at its start: it waits on the network, not on the CPU).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 venv=${CROPDUST_VENV:-target/python-venv}
+install_only=0
+if [ "${1:-}" = --install-only ]; then install_only=1; shift; fi
 
 if [ ! -x "$venv/bin/python" ]; then
   if ! python3 -m venv "$venv"; then
@@ -28,21 +33,21 @@ if [ ${#missing[@]} -gt 0 ]; then
   echo "installing into $venv: ${missing[*]}"
   "$venv/bin/python" -m pip install -q "${missing[@]}"
 fi
+[ "$install_only" = 1 ] && exit 0
 
 venv=$(cd "$venv" && pwd)
-# The binary and the extension in the workspace's `quick` profile (release code without LTO and
-# with parallel code generation: a fraction of the release build's time; target/quick/).
-# (`maturin --profile test` would build a test harness, not an extension.) The two builds do
-# not share compiled dependencies: each resolves the features of its own package. With
-# CROPDUST_BIN set (tests/run-all.sh: target/debug/cropdust, which the workspace's tests built
-# at the test profile's opt-level 2), the tests run that binary and it is not built here.
+# The binary and the extension in the workspace's `dev` profile, which has the `test` profile's
+# settings (optimised, every check: Cargo.toml): they reuse the dependencies `cargo test
+# --workspace` built in target/debug/ (`maturin --profile test` would build a test harness, not
+# an extension). With CROPDUST_BIN set (tests/run-all.sh: target/debug/cropdust, which the
+# workspace's tests built), the tests run that binary and it is not built here.
 if [ -z "${CROPDUST_BIN:-}" ]; then
-  cargo build --profile quick -q -p cropdust-host --bin cropdust
-  CROPDUST_BIN="$PWD/target/quick/cropdust"
+  cargo build -q -p cropdust-host --bin cropdust
+  CROPDUST_BIN="$PWD/target/debug/cropdust"
 fi
 [ -x "$CROPDUST_BIN" ] || { echo "python/run-tests.sh: CROPDUST_BIN=$CROPDUST_BIN is not an executable" >&2; exit 1; }
 # `maturin develop` builds the extension and installs it into the venv.
-VIRTUAL_ENV="$venv" "$venv/bin/maturin" develop --profile quick -m python/Cargo.toml
+VIRTUAL_ENV="$venv" "$venv/bin/maturin" develop --profile dev -m python/Cargo.toml
 
 rc=0
 CROPDUST_BIN="$CROPDUST_BIN" "$venv/bin/python" -m pytest -q python/tests "$@" || rc=$?

@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # Every test of cropdust, with the set-up a fresh machine needs (the README's test command).
-# Installs: rustfmt/clippy components, the two ARM targets, QEMU (Debian's qemu-system-arm), the
-# firmware's linker and log decoder (flip-link, defmt-print: cargo install), the ARM C compiler
-# for the C interface's firmware test (Debian's gcc-arm-none-eabi, capi/run-tests.sh), and the
-# Python package's virtual environment (python/run-tests.sh), and the minimum supported Rust
-# version's toolchain (rustup).
+# Installs what is missing: rustfmt/clippy components, the two ARM targets, Debian's QEMU, llvm
+# tools, ARM C compiler and C library, the minimum supported Rust version's toolchain, the Python
+# package's virtual environment, and the firmware's linker, log decoder and cargo-fuzz (cargo
+# install). The downloads and the tool builds run in the background beside the first steps
+# (the set-up step below).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # A clean clone builds everything once: incremental compilation's caches would only add work
@@ -28,24 +28,94 @@ step_times() {
     printf '%6d s  %s\n' "$((end - step_starts[i]))" "${step_names[i]%%:*}"
   done
 }
-trap step_times EXIT
+
+# Jobs in the background: `background NAME CMD...` runs CMD with its output in
+# target/set-up/NAME.log; `await NAME`, before the first step that needs it, waits for it and,
+# if it failed, prints its log and stops. Jobs still running when the script ends are stopped
+# (with their child processes). `idle` (first in a job's function) puts the job at the lowest CPU
+# priority: it then runs in the time the steps leave a core idle and barely slows them.
+declare -A bg_pids=()
+background() {
+  local name=$1
+  shift
+  mkdir -p target/set-up
+  "$@" >"target/set-up/$name.log" 2>&1 &
+  bg_pids[$name]=$!
+  echo "set-up: $name in the background (target/set-up/$name.log)"
+}
+await() {
+  local name=$1 start=$SECONDS
+  if ! wait "${bg_pids[$name]}"; then
+    cat "target/set-up/$name.log" >&2
+    echo "set-up: $name failed (log above: target/set-up/$name.log)" >&2
+    exit 1
+  fi
+  unset "bg_pids[$name]"
+  echo "set-up: $name done (waited $((SECONDS - start)) s; log target/set-up/$name.log)"
+}
+idle() { renice -n 19 "$BASHPID" >/dev/null; }
+kill_tree() {
+  local child
+  for child in $(pgrep -P "$1" || true); do kill_tree "$child"; done
+  kill "$1" 2>/dev/null || true
+}
+stop_background() {
+  local pid
+  for pid in "${bg_pids[@]}"; do kill_tree "$pid"; done
+}
+trap 'stop_background; step_times' EXIT
 
 step "set-up"
 rustup component add rustfmt clippy >/dev/null 2>&1 || true
 rustup target add thumbv7em-none-eabihf thumbv6m-none-eabi
-if ! command -v qemu-system-arm >/dev/null 2>&1; then
-  if [ "$(id -u)" = 0 ]; then
-    apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q qemu-system-arm
-  else
-    sudo apt-get update -q && sudo DEBIAN_FRONTEND=noninteractive apt-get install -y -q qemu-system-arm
+export PATH="${CARGO_HOME:-$HOME/.cargo}/bin:$PATH"
+msrv="$(sed -n 's/^rust-version = "\(.*\)"$/\1/p' Cargo.toml)"
+# Downloads (they wait on the network, not on the CPU), one after the other:
+# - Debian's packages, without their recommended extras (QEMU's GUI and firmware images,
+#   llvm's development files): qemu-system-arm (the firmware and the C interface under QEMU),
+#   llvm (llvm-size, llvm-nm, llvm-objdump: firmware-sim/run.sh's sizes, symbol check and
+#   panics.sh), gcc-arm-none-eabi and libnewlib-arm-none-eabi (the C interface's firmware test),
+#   g++ (the C++ header check, libFuzzer). Each of those scripts checks again and installs what is
+#   still missing, so each also runs on its own.
+# - the minimum supported Rust version's toolchain (minimal profile) and its Cortex-M4F target;
+# - the Python package's virtual environment and packages (python/run-tests.sh --install-only).
+downloads() {
+  local missing=() sudo=""
+  command -v qemu-system-arm >/dev/null || missing+=(qemu-system-arm)
+  command -v llvm-size >/dev/null || ls /usr/bin/llvm-size-* >/dev/null 2>&1 || missing+=(llvm)
+  command -v arm-none-eabi-gcc >/dev/null || missing+=(gcc-arm-none-eabi libnewlib-arm-none-eabi)
+  command -v c++ >/dev/null || missing+=(g++)
+  if [ ${#missing[@]} -gt 0 ]; then
+    [ "$(id -u)" = 0 ] || sudo=sudo
+    $sudo apt-get update -q
+    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends "${missing[@]}"
   fi
-fi
+  rustup toolchain install "$msrv" --profile minimal
+  rustup target add --toolchain "$msrv" thumbv7em-none-eabihf
+  bash python/run-tests.sh --install-only
+}
+background downloads downloads
 # The firmware links with flip-link (a stack overflow faults instead of overwriting statics) and
-# logs through defmt, decoded on the host by defmt-print (firmware-sim/qemu.sh).
-export PATH="$HOME/.cargo/bin:$PATH"
-for tool in flip-link defmt-print; do
-  command -v "$tool" >/dev/null 2>&1 || cargo install --locked "$tool"
-done
+# logs through defmt, decoded on the host by defmt-print (firmware-sim/qemu.sh): compiled (cargo
+# install) at the lowest CPU priority beside the steps below.
+firmware_tools() {
+  local tool
+  idle
+  for tool in flip-link defmt-print; do
+    command -v "$tool" >/dev/null 2>&1 || cargo install --locked "$tool"
+  done
+}
+background firmware-tools firmware_tools
+# Started with the firmware step, at the lowest CPU priority, in the time its QEMU runs leave a
+# core idle: the workspace's test build (the tests step's `cargo test` waits for cargo's lock on
+# target/debug, then finds it fresh), then cargo-fuzz (tests/fuzz/run.sh's version) and the
+# instrumented fuzz build (tests/fuzz/run.sh --build-only: beside the test runs, the C interface
+# and the Python steps; the fuzzing step finds it fresh).
+prebuild() {
+  idle
+  cargo test --workspace --no-run
+  bash tests/fuzz/run.sh --build-only
+}
 
 step "format and lints"
 cargo fmt --all --check
@@ -86,11 +156,9 @@ for crate in cropdust-core cropdust-capi; do
 done
 
 step "minimum supported Rust version (the workspace's rust-version): the core for the Cortex-M4F with every feature, and the C interface"
-# `cargo check` with that toolchain (installed here, minimal profile, about 10 s): what a user
-# on the oldest supported compiler builds. Its own target folder, so the stable builds stay.
-msrv="$(sed -n 's/^rust-version = "\(.*\)"$/\1/p' Cargo.toml)"
-rustup toolchain install "$msrv" --profile minimal
-rustup target add --toolchain "$msrv" thumbv7em-none-eabihf
+# `cargo check` with that toolchain (installed by the downloads job, minimal profile): what a
+# user on the oldest supported compiler builds. Its own target folder, so the stable builds stay.
+await downloads
 cargo +"$msrv" check -p cropdust-core --all-features --target thumbv7em-none-eabihf --target-dir target/msrv
 cargo +"$msrv" check -p cropdust-capi --target-dir target/msrv
 
@@ -104,9 +172,12 @@ step "firmware format and lints (its own workspace)"
   && cargo clippy --release --features stress,f32 --target thumbv6m-none-eabi -- -D warnings)
 
 step "firmware under QEMU: mps2-an386 and netduinoplus2 (M4F), M0, f32 and fixed point (5 Hz task's decisions, sizes, instruction counts, soft-float symbols, stack overflow, stress mode, panic paths)"
+await firmware-tools
+background prebuild prebuild
 bash firmware-sim/run.sh
 
 step "host workspace tests (unit, cross-crate, end-to-end, firmware vs host)"
+# Built (or being built) by the prebuild job; cargo builds whatever is left.
 cargo test --workspace
 
 step "C interface: header compile checks, the C test program on the host and cross-compiled for the Cortex-M4F under QEMU, bit for bit against the host (capi/run-tests.sh; installs gcc-arm-none-eabi)"
@@ -118,4 +189,5 @@ step "Python package: built into a virtual environment, pytest against the CLI (
 CROPDUST_BIN="$PWD/target/debug/cropdust" bash python/run-tests.sh
 
 step "fuzzing: libFuzzer, each target ${FUZZ_SECONDS:-30} s from the seed corpus (tests/fuzz/run.sh; installs cargo-fuzz)"
+await prebuild
 bash tests/fuzz/run.sh "${FUZZ_SECONDS:-30}"

@@ -3,6 +3,8 @@
 # stable toolchain, for each target (scenario, design, evaluate; tests/fuzz/lib.rs).
 #
 #   bash tests/fuzz/run.sh [SECONDS_PER_TARGET] [TARGET...]     (default: 60 s, every target)
+#   bash tests/fuzz/run.sh --install-only                       (installs what it needs, exits)
+#   bash tests/fuzz/run.sh --build-only                         (installs, builds the targets, exits)
 #
 # Installs what it needs on a fresh machine (cargo-fuzz from crates.io; g++ for libFuzzer's C++
 # sources), builds the targets with coverage instrumentation, runs each for the given time from
@@ -18,6 +20,7 @@
 #   FUZZ_TARGET_DIR  cargo target dir of the instrumented build
 #                    (default: tests/fuzz/cargo-fuzz/target)
 #   FUZZ_ARGS        extra libFuzzer flags, e.g. "-jobs=2 -workers=2" or "-seed=1"
+#   FUZZ_PARALLEL    targets fuzzed side by side (default: the number of cores)
 #
 # Why --sanitizer none: AddressSanitizer needs a nightly compiler (-Zsanitizer), and only stable
 # Rust is available here. Safe Rust needs no ASan to be memory-safe; what the fuzzer looks for is
@@ -27,6 +30,11 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 
+install_only=0 build_only=0
+case "${1:-}" in
+  --install-only) install_only=1; shift ;;
+  --build-only) build_only=1; shift ;;
+esac
 SECS="${1:-60}"
 shift || true
 TARGETS=("$@")
@@ -52,6 +60,7 @@ if ! command -v c++ >/dev/null 2>&1; then
   $SUDO apt-get update -q && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q g++
 fi
 t1=$(date +%s)
+[ "$install_only" = 1 ] && exit 0
 
 echo "fuzz: building the fuzz targets (instrumented, release) in $TARGET_DIR"
 cargo fuzz build "${FLAGS[@]}" 2>&1 | grep -v '^\s*Compiling' || true
@@ -63,10 +72,18 @@ for t in "${TARGETS[@]}"; do
   fi
 done
 t2=$(date +%s)
+if [ "$build_only" = 1 ]; then
+  echo "fuzz: install $((t1 - t0)) s, build $((t2 - t1)) s"
+  exit 0
+fi
 
 mkdir -p "$FUZZ_DIR/logs"
-failed=()
-for t in "${TARGETS[@]}"; do
+# fuzz_one TARGET: runs it for SECS and writes its summary lines (the first says ok or FAILED) to
+# $FUZZ_DIR/logs/TARGET.summary. The targets run side by side, FUZZ_PARALLEL at a time (default:
+# the number of cores; libFuzzer's process is single-threaded), and their summaries are printed
+# in order once all have ended.
+fuzz_one() {
+  local t=$1 work log max_len marker status execs rate cov new
   work="$FUZZ_DIR/corpus/$t"
   mkdir -p "$work" "$FUZZ_DIR/artifacts/$t"
   log="$FUZZ_DIR/logs/$t.log"
@@ -74,7 +91,6 @@ for t in "${TARGETS[@]}"; do
     evaluate) max_len=1024 ;;
     *) max_len=8192 ;;
   esac
-  echo "fuzz: $t for ${SECS} s (seeds: tests/fuzz/corpus/$t, log: $log)"
   marker="$FUZZ_DIR/logs/$t.start"
   touch "$marker"
   # New inputs go to the first corpus folder (the work folder); the seeds are only read.
@@ -85,20 +101,40 @@ for t in "${TARGETS[@]}"; do
     status=ok
   else
     status=FAILED
-    failed+=("$t")
   fi
   execs=$(grep -oE 'stat::number_of_executed_units: *[0-9]+' "$log" | tail -1 | grep -o '[0-9]*$' || echo '?')
   rate=$(grep -oE 'stat::average_exec_per_sec: *[0-9]+' "$log" | tail -1 | grep -o '[0-9]*$' || echo '?')
   cov=$(grep -o 'cov: [0-9]* ft: [0-9]* corp: [0-9]*/[0-9a-zA-Z]*' "$log" | tail -1 || echo '?')
-  echo "fuzz: $t: $status, $execs runs, $rate exec/s, $cov"
-  if [ "$status" = FAILED ]; then
-    grep -E "panicked at|^SUMMARY|ERROR: libFuzzer|Test unit written|^==[0-9]+== ERROR" "$log" | head -8 | sed 's/^/    /' || true
-    new=$(find "$FUZZ_DIR/artifacts/$t" -type f -newer "$marker")
-    if [ -n "$new" ]; then
-      echo "$new" | sed 's/^/    input: /'
-    else
-      echo "    (no new artifact; see $log)"
+  {
+    echo "fuzz: $t: $status, $execs runs, $rate exec/s, $cov"
+    if [ "$status" = FAILED ]; then
+      grep -E "panicked at|^SUMMARY|ERROR: libFuzzer|Test unit written|^==[0-9]+== ERROR" "$log" | head -8 | sed 's/^/    /' || true
+      new=$(find "$FUZZ_DIR/artifacts/$t" -type f -newer "$marker")
+      if [ -n "$new" ]; then
+        echo "$new" | sed 's/^/    input: /'
+      else
+        echo "    (no new artifact; see $log)"
+      fi
     fi
+  } >"$FUZZ_DIR/logs/$t.summary"
+}
+parallel="${FUZZ_PARALLEL:-$(nproc)}"
+case "$parallel" in '' | *[!0-9]* | 0) echo "fuzz: FUZZ_PARALLEL must be a positive integer" >&2; exit 2 ;; esac
+for t in "${TARGETS[@]}"; do
+  while [ "$(jobs -rp | wc -l)" -ge "$parallel" ]; do wait -n || true; done
+  echo "fuzz: $t for ${SECS} s (seeds: tests/fuzz/corpus/$t, log: $FUZZ_DIR/logs/$t.log)"
+  rm -f "$FUZZ_DIR/logs/$t.summary"
+  fuzz_one "$t" &
+done
+wait
+failed=()
+for t in "${TARGETS[@]}"; do
+  if [ -f "$FUZZ_DIR/logs/$t.summary" ]; then
+    cat "$FUZZ_DIR/logs/$t.summary"
+    head -1 "$FUZZ_DIR/logs/$t.summary" | grep -q ": ok," || failed+=("$t")
+  else
+    echo "fuzz: $t: FAILED (no summary; see $FUZZ_DIR/logs/$t.log)"
+    failed+=("$t")
   fi
 done
 t3=$(date +%s)

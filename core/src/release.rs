@@ -643,8 +643,17 @@ mod tests {
             4_294_967_296,
             1 << 40,
             123_456_789_012,
+            // From 2^47 on, the low 32-bit half's upper 16 bits exceed i32: a wrong split of
+            // the high half shows here (and in set bits shared by both halves).
+            1 << 50,
+            (1 << 53) - 1,
+            (1 << 63) + (1 << 40) + (12_345 << 11),
         ] {
-            assert_eq!(to_u64(n as f64), n);
+            assert_eq!(to_u64(n as f64), n, "{n}");
+        }
+        // f32: integers it holds exactly, in both halves.
+        for n in [(1u64 << 24) - 1, 3 << 40, 5 << 60] {
+            assert_eq!(to_u64(n as f32), n, "{n}");
         }
     }
 

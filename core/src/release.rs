@@ -123,15 +123,19 @@ pub fn noise_direction<R: Real>(s: &mut Stream, noise: Noise) -> [R; 3] {
             let (sn, cs) = phi.sin_cos();
             [rho * cs, rho * sn, z]
         }
-        Noise::Octant => {
-            let v: [R; 3] = [uniform(s), uniform(s), uniform(s)];
-            let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-            if n > R::ZERO {
-                v.map(|c| c / n)
-            } else {
-                [R::ONE / k!(3.0).sqrt(); 3]
-            }
-        }
+        Noise::Octant => unit_octant([uniform(s), uniform(s), uniform(s)]),
+    }
+}
+
+/// `v` (three draws in [0, 1)) scaled to unit length; all three zero (a draw of probability
+/// 2^-72 in f32) gives the octant's diagonal instead of 0/0.
+#[inline]
+fn unit_octant<R: Real>(v: [R; 3]) -> [R; 3] {
+    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    if n > R::ZERO {
+        v.map(|c| c / n)
+    } else {
+        [R::ONE / k!(3.0).sqrt(); 3]
     }
 }
 
@@ -655,6 +659,15 @@ mod tests {
         for n in [(1u64 << 24) - 1, 3 << 40, 5 << 60] {
             assert_eq!(to_u64(n as f32), n, "{n}");
         }
+    }
+
+    #[test]
+    fn octant_of_three_zero_draws_is_the_diagonal() {
+        let d = 1.0 / 3f64.sqrt();
+        assert_eq!(unit_octant([0.0f64; 3]), [d; 3]);
+        assert_eq!(unit_octant([0.0f32; 3]), [1.0 / 3f32.sqrt(); 3]);
+        // A non-zero draw keeps the usual scaling.
+        assert_eq!(unit_octant([0.5f64, 0.0, 0.0]), [1.0, 0.0, 0.0]);
     }
 
     #[test]

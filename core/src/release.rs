@@ -1053,6 +1053,28 @@ mod tests {
         assert!(check::<crate::fixed::Fx>(&[f64::NAN, 1e30, -3e7, 2.1e9, 9000.0, 1e-12]) > 20_000);
     }
 
+    /// Noise that cancels the nozzle's direction exactly (`A = 1`, `xi = -n0`) leaves the drop
+    /// along `n0` (the fallback), not 0/0.
+    #[test]
+    fn noise_cancelling_the_nozzle_keeps_its_direction() {
+        let d = Design {
+            amplitude: 1.0,
+            ..Design::<f64>::from_array(BEST)
+        };
+        let kin = Kinematics::new(&d, false);
+        let all = Geometry::seed(Nozzles::All);
+        let (index, time) = (1, 0.25);
+        let (tip, dir) = all.tip_and_direction(all.assignment().nozzle(index));
+        let (n0, pos, vt) = kin.release_state(tip, dir, time);
+        let r = release(&kin, &d, &all, index, time, n0.map(|c| -c));
+        let want: [f64; 3] = core::array::from_fn(|i| vt[i] + d.v_drop * n0[i]);
+        assert_eq!((r.pos, r.vel), (pos, want));
+        // Any other noise is normalised: the drop speed relative to the tip is v_drop.
+        let r = release(&kin, &d, &all, index, time, [0.0, 0.0, 1.0]);
+        let rel: f64 = (0..3).map(|i| (r.vel[i] - vt[i]).powi(2)).sum::<f64>().sqrt();
+        assert!((rel - d.v_drop).abs() < 1e-9 * d.v_drop, "{rel}");
+    }
+
     /// `n = 0` and a zero schedule release nothing and leave the stream alone.
     #[test]
     fn empty_requests_release_nothing() {

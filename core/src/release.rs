@@ -1071,7 +1071,10 @@ mod tests {
         assert_eq!((r.pos, r.vel), (pos, want));
         // Any other noise is normalised: the drop speed relative to the tip is v_drop.
         let r = release(&kin, &d, &all, index, time, [0.0, 0.0, 1.0]);
-        let rel: f64 = (0..3).map(|i| (r.vel[i] - vt[i]).powi(2)).sum::<f64>().sqrt();
+        let rel: f64 = (0..3)
+            .map(|i| (r.vel[i] - vt[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
         assert!((rel - d.v_drop).abs() < 1e-9 * d.v_drop, "{rel}");
     }
 

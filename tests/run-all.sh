@@ -158,9 +158,12 @@ done
 step "minimum supported Rust version (the workspace's rust-version): the core for the Cortex-M4F with every feature, and the C interface"
 # `cargo check` with that toolchain (installed by the downloads job, minimal profile): what a
 # user on the oldest supported compiler builds. Its own target folder, so the stable builds stay.
+# A check compiles only the proc macros and build scripts to machine code: at opt-level 0 here
+# (the dev profile optimises them for the tests' sake; nothing is shared with this folder).
 await downloads
-cargo +"$msrv" check -p cropdust-core --all-features --target thumbv7em-none-eabihf --target-dir target/msrv
-cargo +"$msrv" check -p cropdust-capi --target-dir target/msrv
+msrv_flags=(--target-dir target/msrv --config 'profile.dev.opt-level=0' --config 'profile.dev.package."*".opt-level=0')
+cargo +"$msrv" check -p cropdust-core --all-features --target thumbv7em-none-eabihf "${msrv_flags[@]}"
+cargo +"$msrv" check -p cropdust-capi "${msrv_flags[@]}"
 
 step "firmware format and lints (its own workspace)"
 (cd firmware-sim && cargo fmt --check \

@@ -37,9 +37,10 @@ fi
 
 venv=$(cd "$venv" && pwd)
 # The binary and the extension in the workspace's `dev` profile, which has the `test` profile's
-# settings (optimised, every check: Cargo.toml): they reuse the dependencies `cargo test
-# --workspace` built in target/debug/ (`maturin --profile test` would build a test harness, not
-# an extension). With CROPDUST_BIN set (tests/run-all.sh: target/debug/cropdust, which the
+# settings (optimised, every check: Cargo.toml), in target/debug/ (`maturin --profile test`
+# would build a test harness, not an extension). Built alone, the extension's package resolves
+# some dependencies' features differently from `cargo test --workspace`, so part of the tree is
+# compiled again. With CROPDUST_BIN set (tests/run-all.sh: target/debug/cropdust, which the
 # workspace's tests built), the tests run that binary and it is not built here.
 if [ -z "${CROPDUST_BIN:-}" ]; then
   cargo build -q -p cropdust-host --bin cropdust

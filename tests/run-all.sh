@@ -183,14 +183,14 @@ step "host workspace tests (unit, cross-crate, end-to-end, firmware vs host)"
 # Built (or being built) by the prebuild job; cargo builds whatever is left.
 cargo test --workspace
 
-step "C interface: header compile checks, the C test program on the host and cross-compiled for the Cortex-M4F under QEMU, bit for bit against the host (capi/run-tests.sh; installs gcc-arm-none-eabi)"
+step "C interface: header compile checks, the C test program on the host and cross-compiled for the Cortex-M4F under QEMU, bit for bit against the host (capi/run-tests.sh; gcc-arm-none-eabi from the set-up)"
 # Its Rust tests ran in the workspace's tests above; the C programs link that build's staticlib.
 bash capi/run-tests.sh --after-workspace-tests
 
-step "Python package: built into a virtual environment, pytest against the CLI (python/run-tests.sh; installs maturin, pytest, numpy when missing)"
+step "Python package: built into a virtual environment, pytest against the CLI (python/run-tests.sh; maturin, pytest, numpy, matplotlib from the set-up)"
 # The CLI the tests drive: the one the workspace's tests built (test profile, optimised).
 CROPDUST_BIN="$PWD/target/debug/cropdust" bash python/run-tests.sh
 
-step "fuzzing: libFuzzer, each target ${FUZZ_SECONDS:-30} s from the seed corpus (tests/fuzz/run.sh; installs cargo-fuzz)"
+step "fuzzing: libFuzzer, each target ${FUZZ_SECONDS:-30} s from the seed corpus (tests/fuzz/run.sh; cargo-fuzz and the build from the prebuild job)"
 await prebuild
 bash tests/fuzz/run.sh "${FUZZ_SECONDS:-30}"

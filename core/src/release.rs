@@ -349,7 +349,19 @@ pub fn release_block<R: Real, const N: usize>(
     let mut n0 = [[R::ZERO; N]; 3];
     kin.release_states(&body, &dir, &out.time, &mut n0, &mut out.pos, &mut out.vel);
     // `release`'s spray direction and the parcel's velocity.
-    let (amp, v_drop) = (d.amplitude, d.v_drop);
+    drop_lanes(&n0, &xi, d.amplitude, d.v_drop, &mut out.vel);
+}
+
+/// [`release`]'s spray direction over the lanes: `vel += v_drop * unit(n0 + amp * xi)`, and
+/// `n0` itself where the noise cancels the nozzle's direction exactly (a zero sum).
+#[inline(always)]
+fn drop_lanes<R: Real, const N: usize>(
+    n0: &[[R; N]; 3],
+    xi: &[[R; N]; 3],
+    amp: R,
+    v_drop: R,
+    vel: &mut [[R; N]; 3],
+) {
     for k in 0..N {
         let raw = [
             n0[0][k] + amp * xi[0][k],
@@ -360,7 +372,7 @@ pub fn release_block<R: Real, const N: usize>(
         let unit = norm > R::ZERO;
         for c in 0..3 {
             let dir = if unit { raw[c] / norm } else { n0[c][k] };
-            out.vel[c][k] += v_drop * dir;
+            vel[c][k] += v_drop * dir;
         }
     }
 }
@@ -1076,6 +1088,81 @@ mod tests {
             .sum::<f64>()
             .sqrt();
         assert!((rel - d.v_drop).abs() < 1e-9 * d.v_drop, "{rel}");
+    }
+
+    /// The lanes' spray direction where the noise cancels the nozzle exactly (`A = 1`,
+    /// `xi = -n0`): the drop goes along `n0`, as in [`release`]; every other lane's drop speed
+    /// relative to the tip is `v_drop`, along `n0 + A xi`.
+    #[test]
+    fn drop_lanes_keep_the_nozzle_where_the_noise_cancels_it() {
+        fn check<R: Real + core::fmt::Debug>(eps: f64) {
+            let r = |x: f64| R::lit(x as f32, x);
+            let s = 1.0 / 3f64.sqrt();
+            let dirs = [
+                [1.0, 0.0, 0.0],
+                [0.0, 0.0, -1.0],
+                [s, -s, s],
+                [0.6, 0.0, -0.8],
+            ];
+            let (mut n0, mut xi, mut vel) =
+                ([[R::ZERO; 8]; 3], [[R::ZERO; 8]; 3], [[R::ZERO; 8]; 3]);
+            for k in 0..8 {
+                let d = dirs[k % 4];
+                for c in 0..3 {
+                    n0[c][k] = r(d[c]);
+                    // Even lanes cancel; odd lanes draw a noise along the next direction.
+                    xi[c][k] = if k % 2 == 0 {
+                        -r(d[c])
+                    } else {
+                        r(dirs[(k + 1) % 4][c])
+                    };
+                    vel[c][k] = r(10.0 * c as f64 - k as f64);
+                }
+            }
+            let (amp, v_drop) = (R::ONE, r(3.5));
+            let vt = vel;
+            drop_lanes(&n0, &xi, amp, v_drop, &mut vel);
+            for k in 0..8 {
+                if k % 2 == 0 {
+                    for c in 0..3 {
+                        assert_eq!(vel[c][k], vt[c][k] + v_drop * n0[c][k], "lane {k}");
+                    }
+                } else {
+                    let rel: [f64; 3] = core::array::from_fn(|c| (vel[c][k] - vt[c][k]).to_f64());
+                    let raw: [f64; 3] =
+                        core::array::from_fn(|c| (n0[c][k] + amp * xi[c][k]).to_f64());
+                    let (nr, nw) = (
+                        rel.iter().map(|x| x * x).sum::<f64>().sqrt(),
+                        raw.iter().map(|x| x * x).sum::<f64>().sqrt(),
+                    );
+                    assert!((nr - 3.5).abs() < eps * 3.5, "lane {k}: {nr}");
+                    for c in 0..3 {
+                        assert!((rel[c] / nr - raw[c] / nw).abs() < eps, "lane {k}");
+                    }
+                }
+            }
+        }
+        check::<f64>(1e-12);
+        check::<f32>(1e-5);
+    }
+
+    /// The octant noise over the lanes: three zero words give the diagonal (as
+    /// [`unit_octant`]), any other draw a unit vector along the draws.
+    #[test]
+    fn octant_lanes_of_zero_draws_are_the_diagonal() {
+        let mut bits = [[0u32; 8]; 3];
+        for k in 1..8 {
+            bits[0][k] = (k as u32) << 28;
+            bits[1][k] = 0x0100_0000 * k as u32;
+            bits[2][k] = if k % 2 == 0 { 0 } else { u32::MAX };
+        }
+        let mut xi = [[0.0f64; 8]; 3];
+        octant_lanes(&bits, &mut xi);
+        for k in 0..8 {
+            let v = [0, 1, 2].map(|c| f64::unit_from_bits(bits[c][k]));
+            assert_eq!([xi[0][k], xi[1][k], xi[2][k]], unit_octant(v), "lane {k}");
+        }
+        assert_eq!([xi[0][0], xi[1][0], xi[2][0]], [1.0 / 3f64.sqrt(); 3]);
     }
 
     /// `n = 0` and a zero schedule release nothing and leave the stream alone.

@@ -138,6 +138,21 @@ mod tests {
         }
     }
 
+    /// The detection agrees with the standard library's (another implementation of CPUID
+    /// and XSAVE checks), so `effective` names what this CPU can run.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn detection_matches_std() {
+        assert_eq!(has_avx2(), std::is_x86_feature_detected!("avx2"));
+        assert_eq!(
+            has_avx512(),
+            std::is_x86_feature_detected!("avx512f")
+                && std::is_x86_feature_detected!("avx512vl")
+                && std::is_x86_feature_detected!("avx512bw")
+                && std::is_x86_feature_detected!("avx512dq")
+        );
+    }
+
     #[test]
     fn batch_loop_note_names_the_variant_and_the_build() {
         for isa in VectorIsa::ALL {

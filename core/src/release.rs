@@ -419,7 +419,8 @@ fn octant_lanes<R: Real, const N: usize>(bits: &[[u32; N]; 3], xi: &mut [[R; N];
 /// [`release_block`] compiled for the widest vector instruction set that `isa` allows and the
 /// CPU has, picked exactly as the evaluator's batch loop picks its variant (AVX-512 F/VL/BW/DQ,
 /// else AVX2, else the baseline; no FMA anywhere). Every variant gives the same bits (test
-/// `isa_variants_agree`). Off x86-64 this is [`release_block`].
+/// `isa_variants_agree`). Returns the variant that ran, which is `isa.effective()`. Off x86-64
+/// this is [`release_block`], and returns [`VectorIsa::Baseline`].
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn release_block_isa<R: Real, const N: usize>(
@@ -433,7 +434,7 @@ pub fn release_block_isa<R: Real, const N: usize>(
     first: u32,
     n: usize,
     out: &mut ReleaseBlock<R, N>,
-) {
+) -> VectorIsa {
     #[cfg(target_arch = "x86_64")]
     {
         let args = simd::Args {
@@ -446,17 +447,20 @@ pub fn release_block_isa<R: Real, const N: usize>(
             n,
         };
         match isa {
-            VectorIsa::Auto | VectorIsa::Avx512 if simd::avx512(&args, stream, out) => return,
+            VectorIsa::Auto | VectorIsa::Avx512 if simd::avx512(&args, stream, out) => {
+                return VectorIsa::Avx512;
+            }
             VectorIsa::Auto | VectorIsa::Avx512 | VectorIsa::Avx2
                 if simd::avx2(&args, stream, out) =>
             {
-                return;
+                return VectorIsa::Avx2;
             }
             _ => {}
         }
     }
     let _ = isa;
-    release_block(kin, d, geometry, noise, stream, count, first, n, out)
+    release_block(kin, d, geometry, noise, stream, count, first, n, out);
+    VectorIsa::Baseline
 }
 
 /// The AVX2 and AVX-512 compilations of [`release_block`] (the same feature sets as the
@@ -791,18 +795,22 @@ mod tests {
                 n,
                 out,
             ),
-            Via::Isa(isa) => release_block_isa(
-                isa,
-                &u.kin,
-                &u.d,
-                &u.geometry,
-                u.noise,
-                s,
-                &u.count,
-                first,
-                n,
-                out,
-            ),
+            Via::Isa(isa) => {
+                let ran = release_block_isa(
+                    isa,
+                    &u.kin,
+                    &u.d,
+                    &u.geometry,
+                    u.noise,
+                    s,
+                    &u.count,
+                    first,
+                    n,
+                    out,
+                );
+                // The variant the evaluator's batch loop reports for this setting, on this CPU.
+                assert_eq!(ran, isa.effective(), "{isa:?}");
+            }
         }
     }
 

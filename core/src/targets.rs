@@ -396,24 +396,40 @@ impl<R: Real, const C: usize, const G: usize, I: TargetIndex> TargetField<R, C, 
             let (Some(rx), Some(ry)) = (sx.get(a..b), sy.get(a..b)) else {
                 continue; // a >= b: an empty run
             };
-            if BRANCH_FREE {
-                any |= Self::mark_run(&mut self.hits, h2, a, rx, ry, x, y);
-                continue;
-            }
-            for (j, (&tx, &ty)) in rx.iter().zip(ry).enumerate() {
-                let (dx, dy) = (tx - x, ty - y);
-                let j = a + j;
-                if dx * dx + dy * dy <= h2 {
-                    // Cortex-M: no branch predictor to miss, and the branch skips the work
-                    // (17 % fewer instructions per on-board decision, measured under QEMU).
-                    if let Some(w) = self.hits.get_mut(j / 32) {
-                        *w |= 1 << (j % 32);
-                    }
-                    any = 1;
-                }
-            }
+            any |= if BRANCH_FREE {
+                Self::mark_run(&mut self.hits, h2, a, rx, ry, x, y)
+            } else {
+                Self::mark_run_branching(&mut self.hits, h2, a, rx, ry, x, y)
+            };
         }
         any != 0
+    }
+
+    /// [`mark_run`](Self::mark_run) with a branch on each hit, for Cortex-M: no branch
+    /// predictor to miss, and the branch skips the work (17 % fewer instructions per on-board
+    /// decision, measured under QEMU). Marks the same bits; returns 1 when any, else 0.
+    #[inline(always)]
+    fn mark_run_branching(
+        hits: &mut [u32; C],
+        h2: R,
+        a: usize,
+        rx: &[R],
+        ry: &[R],
+        x: R,
+        y: R,
+    ) -> u32 {
+        let mut any = 0u32;
+        for (j, (&tx, &ty)) in rx.iter().zip(ry).enumerate() {
+            let (dx, dy) = (tx - x, ty - y);
+            let j = a + j;
+            if dx * dx + dy * dy <= h2 {
+                if let Some(w) = hits.get_mut(j / 32) {
+                    *w |= 1 << (j % 32);
+                }
+                any = 1;
+            }
+        }
+        any
     }
 
     /// Marks in `hits` the candidates `rx`, `ry` (sorted positions `a..`) within `sqrt(h2)` of
@@ -526,6 +542,57 @@ mod tests {
                 assert_eq!(f.hit_count(), 0);
             }
         }
+    }
+
+    /// Both scans of a run (branch-free on hosts, branching on Cortex-M) against the distance
+    /// rule recomputed here, on runs that start anywhere in a word and cross word boundaries,
+    /// with integer coordinates so that distances equal to `h` (hits) are common.
+    #[test]
+    fn both_run_scans_mark_exactly_the_near_candidates() {
+        fn check<R: Real>(seed: u64) {
+            type F<R> = TargetField<R, 8, 64>;
+            let mut s = stream(seed);
+            let mut int = |n: f64| (uniform::<f64>(&mut s) * n).floor();
+            let mut ties = 0;
+            for _ in 0..400 {
+                let a = int(200.0) as usize;
+                let len = int(57.0).min((256 - a) as f64) as usize;
+                let (mut rx, mut ry) = ([R::ZERO; 56], [R::ZERO; 56]);
+                for k in 0..len {
+                    rx[k] = R::from_f64(int(13.0) - 6.0);
+                    ry[k] = R::from_f64(int(13.0) - 6.0);
+                }
+                let (x, y) = (int(7.0) - 3.0, int(7.0) - 3.0);
+                let h2 = int(40.0);
+                let mut before = [0u32; 8];
+                for w in &mut before {
+                    *w = (int(4294967296.0) as u32) & (int(4294967296.0) as u32);
+                }
+                // The words after the scan, and the scan's bits gathered over its words.
+                let (mut want, mut mask) = (before, 0u32);
+                for k in 0..len {
+                    let (dx, dy) = (rx[k].to_f64() - x, ry[k].to_f64() - y);
+                    let d2 = dx * dx + dy * dy;
+                    ties += (d2 == h2) as u32;
+                    if d2 <= h2 {
+                        want[(a + k) / 32] |= 1 << ((a + k) % 32);
+                        mask |= 1 << ((a + k) % 32);
+                    }
+                }
+                let (rx, ry) = (&rx[..len], &ry[..len]);
+                let (px, py, ph2) = (R::from_f64(x), R::from_f64(y), R::from_f64(h2));
+                let mut free = before;
+                let bits = F::<R>::mark_run(&mut free, ph2, a, rx, ry, px, py);
+                let mut branching = before;
+                let any = F::<R>::mark_run_branching(&mut branching, ph2, a, rx, ry, px, py);
+                assert_eq!(free, want, "branch-free, run {a}..{}", a + len);
+                assert_eq!(branching, want, "branching, run {a}..{}", a + len);
+                assert_eq!((bits, any), (mask, (mask != 0) as u32));
+            }
+            assert!(ties > 100, "{ties}");
+        }
+        check::<f64>(21);
+        check::<f32>(22);
     }
 
     #[test]

@@ -595,6 +595,20 @@ mod tests {
         check::<f32>(22);
     }
 
+    /// A hit distance of zero still hits a target the parcel lands on exactly (`d^2 <= h^2`,
+    /// MODEL.md 5), and nothing else; a negative one hits nothing.
+    #[test]
+    fn zero_hit_distance_hits_a_coincident_target_only() {
+        let pts: [[f64; 2]; 3] = [[0.0, 0.0], [3.0, 0.0], [3.0, 1e-9]];
+        let mut f = TargetField::<f64, 1, 16>::from_points(&pts).unwrap();
+        f.index(3.0);
+        assert!(f.hit_within(3.0, 0.0, 0.0));
+        assert_eq!(f.hit_targets().collect::<Vec<_>>(), [1]);
+        assert!(!f.hit_within(0.0, 1e-9, 0.0));
+        assert!(!f.hit_within(0.0, 0.0, -1.0));
+        assert_eq!(f.hit_count(), 1);
+    }
+
     #[test]
     fn marked_targets_are_exactly_the_near_ones() {
         let pts: [[f64; 2]; 5] = [[0.0, 0.0], [3.0, 0.0], [0.0, 3.0], [10.0, 10.0], [2.0, 2.0]];

@@ -375,24 +375,15 @@ impl<R: Real, const C: usize, const G: usize, I: TargetIndex> TargetField<R, C, 
         if self.nx == 0 || !(x.is_finite() && y.is_finite()) || h2 < R::ZERO {
             return false;
         }
-        let fx0 = ((x - self.h - self.x0) * self.inv_cell).floor_i32();
-        let fx1 = ((x + self.h - self.x0) * self.inv_cell).floor_i32();
-        let fy0 = ((y - self.h - self.y0) * self.inv_cell).floor_i32();
-        let fy1 = ((y + self.h - self.y0) * self.inv_cell).floor_i32();
-        let (nx, ny) = (self.nx as i32, self.ny as i32);
-        if fx1 < 0 || fy1 < 0 || fx0 >= nx || fy0 >= ny {
+        let Some([cx0, cx1, cy0, cy1]) = self.query_cells(x, y) else {
             return false;
-        }
-        let (cx0, cx1) = (fx0.max(0) as usize, fx1.min(nx - 1) as usize);
-        let (cy0, cy1) = (fy0.max(0) as usize, fy1.min(ny - 1) as usize);
+        };
         let mut any = 0u32;
         let (sx, sy) = (self.sx.as_flattened(), self.sy.as_flattened());
         for cy in cy0..=cy1 {
-            let Some(&a) = self.cell_start.get(cy * self.nx + cx0) else {
+            let Some((a, b)) = self.row_run(cy, cx0, cx1) else {
                 continue;
             };
-            let a = a.to_usize();
-            let b = self.run_end(cy * self.nx + cx1).min(self.len);
             let (Some(rx), Some(ry)) = (sx.get(a..b), sy.get(a..b)) else {
                 continue; // a >= b: an empty run
             };
@@ -403,6 +394,52 @@ impl<R: Real, const C: usize, const G: usize, I: TargetIndex> TargetField<R, C, 
             };
         }
         any != 0
+    }
+
+    /// The cells a query at `(x, y)` scans, `[cx0, cx1, cy0, cy1]` (columns `cx0..=cx1`, rows
+    /// `cy0..=cy1`): those that the square of half side `h` (the index's hit distance) around
+    /// it touches, within the grid; `None` when the square misses the grid. Call with finite
+    /// `x`, `y` on an indexed field.
+    #[inline(always)]
+    fn query_cells(&self, x: R, y: R) -> Option<[usize; 4]> {
+        let fx0 = ((x - self.h - self.x0) * self.inv_cell).floor_i32();
+        let fx1 = ((x + self.h - self.x0) * self.inv_cell).floor_i32();
+        let fy0 = ((y - self.h - self.y0) * self.inv_cell).floor_i32();
+        let fy1 = ((y + self.h - self.y0) * self.inv_cell).floor_i32();
+        let (nx, ny) = (self.nx as i32, self.ny as i32);
+        if fx1 < 0 || fy1 < 0 || fx0 >= nx || fy0 >= ny {
+            return None;
+        }
+        Some([
+            fx0.max(0) as usize,
+            fx1.min(nx - 1) as usize,
+            fy0.max(0) as usize,
+            fy1.min(ny - 1) as usize,
+        ])
+    }
+
+    /// The sorted positions `a..b` of the targets in row `cy`'s cells `cx0..=cx1` (one run:
+    /// the cells are row-major); `a >= b` when they hold none.
+    #[inline(always)]
+    fn row_run(&self, cy: usize, cx0: usize, cx1: usize) -> Option<(usize, usize)> {
+        let &a = self.cell_start.get(cy * self.nx + cx0)?;
+        Some((a.to_usize(), self.run_end(cy * self.nx + cx1).min(self.len)))
+    }
+
+    /// How many candidates [`hit`](Self::hit) at `(x, y)` compares (the tests' measure of
+    /// the scan).
+    #[cfg(test)]
+    fn scanned(&self, x: R, y: R) -> usize {
+        if self.nx == 0 || !(x.is_finite() && y.is_finite()) {
+            return 0;
+        }
+        let Some([cx0, cx1, cy0, cy1]) = self.query_cells(x, y) else {
+            return 0;
+        };
+        (cy0..=cy1)
+            .filter_map(|cy| self.row_run(cy, cx0, cx1))
+            .map(|(a, b)| b.saturating_sub(a))
+            .sum()
     }
 
     /// [`mark_run`](Self::mark_run) with a branch on each hit, for Cortex-M: no branch
@@ -607,6 +644,46 @@ mod tests {
         assert!(!f.hit_within(0.0, 1e-9, 0.0));
         assert!(!f.hit_within(0.0, 0.0, -1.0));
         assert_eq!(f.hit_count(), 1);
+    }
+
+    /// A query compares exactly the targets in the cells that the square of half side `h`
+    /// around it touches (each target's cell recomputed here by the index's rule: its floor
+    /// coordinates clamped into the grid), no more: the grid is what keeps a query's cost
+    /// independent of the field's size.
+    #[test]
+    fn a_query_scans_exactly_the_cells_its_square_touches() {
+        let mut s = stream(12);
+        let mut scanned = 0;
+        for trial in 0..30 {
+            let d = DiskTargets {
+                count: 1 + (uniform::<f64>(&mut s) * 1000.0) as u32,
+                centre: [uniform::<f64>(&mut s) * 100.0, -50.0],
+                radius: 1.0 + uniform::<f64>(&mut s) * 300.0,
+                seed: trial,
+            };
+            let mut f = TargetField::<f64, 32, 512>::disk(&d).unwrap();
+            let h = 0.5 + uniform::<f64>(&mut s) * 20.0;
+            f.index(h);
+            let (nx, ny) = (f.nx as i64, f.ny as i64);
+            let cell = |v: f64, v0: f64| ((v - v0) * f.inv_cell).floor() as i64;
+            for _ in 0..100 {
+                let x = d.centre[0] + (uniform::<f64>(&mut s) - 0.5) * 2.6 * d.radius;
+                let y = d.centre[1] + (uniform::<f64>(&mut s) - 0.5) * 2.6 * d.radius;
+                let (x0, x1) = (cell(x - h, f.x0), cell(x + h, f.x0));
+                let (y0, y1) = (cell(y - h, f.y0), cell(y + h, f.y0));
+                let want = (0..f.len())
+                    .filter(|&i| {
+                        let p = f.point(i).unwrap();
+                        let cx = cell(p[0], f.x0).clamp(0, nx - 1);
+                        let cy = cell(p[1], f.y0).clamp(0, ny - 1);
+                        (x0..=x1).contains(&cx) && (y0..=y1).contains(&cy)
+                    })
+                    .count();
+                assert_eq!(f.scanned(x, y), want, "trial {trial} at ({x}, {y})");
+                scanned += want;
+            }
+        }
+        assert!(scanned > 1000, "{scanned}");
     }
 
     #[test]

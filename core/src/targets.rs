@@ -352,7 +352,8 @@ impl<R: Real, const C: usize, const G: usize, I: TargetIndex> TargetField<R, C, 
     }
 
     /// Marks every target within the hit distance of `(x, y)` and returns whether there was
-    /// at least one. Call [`index`](Self::index) first.
+    /// at least one. Call [`index`](Self::index) first. A non-finite `x` or `y` hits nothing,
+    /// whatever the hit distance (even an infinite one).
     #[inline]
     pub fn hit(&mut self, x: R, y: R) -> bool {
         self.hit_h2(x, y, self.h2)
@@ -920,6 +921,36 @@ mod tests {
         assert!(f.fill_points(&[[f64::INFINITY, 0.0]]).is_err());
         assert_eq!(f.len(), 0);
         assert!(!f.hit(5.0, 5.0), "left empty by a refused fill");
+    }
+
+    /// A query at a non-finite position hits nothing, even with an infinite hit distance
+    /// (whose grid is one cell and whose distances compare `inf <= inf`): the guard in
+    /// `hit_h2` refuses it when either coordinate is NaN or infinite.
+    #[test]
+    fn non_finite_queries_miss() {
+        let pts: [[f64; 2]; 3] = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
+        let (nan, inf) = (f64::NAN, f64::INFINITY);
+        let bad = [
+            [nan, 0.0],
+            [0.0, nan],
+            [inf, 0.0],
+            [-inf, 0.0],
+            [0.0, inf],
+            [0.0, -inf],
+            [inf, -inf],
+            [nan, inf],
+        ];
+        for h in [0.5, 1e9, inf] {
+            let mut f = TargetField::<f64, 1, 16>::from_points(&pts).unwrap();
+            f.index(h);
+            for [x, y] in bad {
+                assert!(!f.hit(x, y), "h {h} at ({x}, {y})");
+                assert!(!f.hit_within(x, y, h), "hit_within h {h} at ({x}, {y})");
+            }
+            assert_eq!(f.hit_count(), 0, "h {h}");
+            // The same field does hit from a finite point.
+            assert!(f.hit(0.0, 0.0), "h {h}");
+        }
     }
 
     /// Refilling a field replaces its targets: the same points as a fresh field's, for disks

@@ -915,7 +915,10 @@ mod tests {
         assert!(!f.hit(5.0, 5.0), "refilled, not indexed");
         // The old grid's cell size and origin are still in the field: a query whose square
         // straddles the old grid's low corner must stop at the "no grid" guard, not scan.
-        assert!(!f.hit(0.0, 0.0), "refilled, not indexed: the old grid's corner");
+        assert!(
+            !f.hit(0.0, 0.0),
+            "refilled, not indexed: the old grid's corner"
+        );
         f.index(0.5);
         assert!(f.hit(5.0, 5.0) && !f.hit(0.0, 0.0));
         assert!(f.fill_points(&[[f64::INFINITY, 0.0]]).is_err());

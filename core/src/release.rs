@@ -1158,12 +1158,13 @@ mod tests {
     /// [`unit_octant`]), any other draw a unit vector along the draws.
     #[test]
     fn octant_lanes_of_zero_draws_are_the_diagonal() {
-        let mut bits = [[0u32; 8]; 3];
-        for k in 1..8 {
-            bits[0][k] = (k as u32) << 28;
-            bits[1][k] = 0x0100_0000 * k as u32;
-            bits[2][k] = if k % 2 == 0 { 0 } else { u32::MAX };
-        }
+        // Lane 0 draws three zero words; the others draw mixed words.
+        let bits: [[u32; 8]; 3] = [
+            core::array::from_fn(|k| (k as u32) << 28),
+            core::array::from_fn(|k| 0x0100_0000 * k as u32),
+            core::array::from_fn(|k| if k % 2 == 0 { 0 } else { u32::MAX }),
+        ];
+        assert_eq!([bits[0][0], bits[1][0], bits[2][0]], [0; 3]);
         let mut xi = [[0.0f64; 8]; 3];
         octant_lanes(&bits, &mut xi);
         for k in 0..8 {

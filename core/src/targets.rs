@@ -388,11 +388,11 @@ impl<R: Real, const C: usize, const G: usize, I: TargetIndex> TargetField<R, C, 
             let (Some(rx), Some(ry)) = (sx.get(a..b), sy.get(a..b)) else {
                 continue; // a >= b: an empty run
             };
-            any |= if BRANCH_FREE {
-                Self::mark_run(&mut self.hits, h2, a, rx, ry, x, y)
+            if BRANCH_FREE {
+                any |= Self::mark_run(&mut self.hits, h2, a, rx, ry, x, y);
             } else {
-                Self::mark_run_branching(&mut self.hits, h2, a, rx, ry, x, y)
-            };
+                Self::mark_run_branching(&mut self.hits, h2, a, rx, ry, x, y, &mut any);
+            }
         }
         any != 0
     }
@@ -445,8 +445,12 @@ impl<R: Real, const C: usize, const G: usize, I: TargetIndex> TargetField<R, C, 
 
     /// [`mark_run`](Self::mark_run) with a branch on each hit, for Cortex-M: no branch
     /// predictor to miss, and the branch skips the work (17 % fewer instructions per on-board
-    /// decision, measured under QEMU). Marks the same bits; returns 1 when any, else 0.
+    /// decision, measured under QEMU). Marks the same bits, and sets `any` to 1 when it marks
+    /// one (left as it was otherwise). The flag is the caller's, not a return value: with the
+    /// flag the M4F's on-board decision takes as many guest instructions as with this loop
+    /// written inside `hit_h2`; returned and or-ed in, 1.8 % more (measured under QEMU).
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn mark_run_branching(
         hits: &mut [u32; C],
         h2: R,
@@ -455,8 +459,8 @@ impl<R: Real, const C: usize, const G: usize, I: TargetIndex> TargetField<R, C, 
         ry: &[R],
         x: R,
         y: R,
-    ) -> u32 {
-        let mut any = 0u32;
+        any: &mut u32,
+    ) {
         for (j, (&tx, &ty)) in rx.iter().zip(ry).enumerate() {
             let (dx, dy) = (tx - x, ty - y);
             let j = a + j;
@@ -464,10 +468,9 @@ impl<R: Real, const C: usize, const G: usize, I: TargetIndex> TargetField<R, C, 
                 if let Some(w) = hits.get_mut(j / 32) {
                     *w |= 1 << (j % 32);
                 }
-                any = 1;
+                *any = 1;
             }
         }
-        any
     }
 
     /// Marks in `hits` the candidates `rx`, `ry` (sorted positions `a..`) within `sqrt(h2)` of
@@ -621,11 +624,15 @@ mod tests {
                 let (px, py, ph2) = (R::from_f64(x), R::from_f64(y), R::from_f64(h2));
                 let mut free = before;
                 let bits = F::<R>::mark_run(&mut free, ph2, a, rx, ry, px, py);
-                let mut branching = before;
-                let any = F::<R>::mark_run_branching(&mut branching, ph2, a, rx, ry, px, py);
                 assert_eq!(free, want, "branch-free, run {a}..{}", a + len);
-                assert_eq!(branching, want, "branching, run {a}..{}", a + len);
-                assert_eq!((bits, any), (mask, (mask != 0) as u32));
+                assert_eq!(bits, mask);
+                // The branching scan sets the caller's flag on a hit and leaves it otherwise.
+                for flag in [0, 1] {
+                    let (mut branching, mut any) = (before, flag);
+                    F::<R>::mark_run_branching(&mut branching, ph2, a, rx, ry, px, py, &mut any);
+                    assert_eq!(branching, want, "branching, run {a}..{}", a + len);
+                    assert_eq!(any, flag | (mask != 0) as u32, "flag {flag}");
+                }
             }
             assert!(ties > 100, "{ties}");
         }

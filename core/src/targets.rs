@@ -552,20 +552,29 @@ mod tests {
         assert!(f.point(1000).is_none());
     }
 
+    /// A disk field of 1 to 1000 targets of random centre and radius (up to 301 m), indexed
+    /// for a random hit distance `h` of 0.5 to 20.5 m, all drawn from `s`: `(disk, field, h)`.
+    fn random_indexed_disk(
+        s: &mut crate::rng::Stream,
+        trial: u64,
+    ) -> (DiskTargets<f64>, TargetField<f64, 32, 512>, f64) {
+        let d = DiskTargets {
+            count: 1 + (uniform::<f64>(s) * 1000.0) as u32,
+            centre: [uniform::<f64>(s) * 100.0, -50.0],
+            radius: 1.0 + uniform::<f64>(s) * 300.0,
+            seed: trial,
+        };
+        let mut f = TargetField::<f64, 32, 512>::disk(&d).unwrap();
+        let h = 0.5 + uniform::<f64>(s) * 20.0;
+        f.index(h);
+        (d, f, h)
+    }
+
     #[test]
     fn grid_equals_brute_force_on_random_fields() {
         let mut s = stream(11);
         for trial in 0..40 {
-            let n = 1 + (uniform::<f64>(&mut s) * 1000.0) as u32;
-            let d = DiskTargets {
-                count: n,
-                centre: [uniform::<f64>(&mut s) * 100.0, -50.0],
-                radius: 1.0 + uniform::<f64>(&mut s) * 300.0,
-                seed: trial,
-            };
-            let mut f = TargetField::<f64, 32, 512>::disk(&d).unwrap();
-            let h = 0.5 + uniform::<f64>(&mut s) * 20.0;
-            f.index(h);
+            let (d, mut f, _) = random_indexed_disk(&mut s, trial);
             let mut brute_hits = 0;
             for _ in 0..300 {
                 let x = d.centre[0] + (uniform::<f64>(&mut s) - 0.5) * 2.4 * d.radius;
@@ -663,15 +672,7 @@ mod tests {
         let mut s = stream(12);
         let mut scanned = 0;
         for trial in 0..30 {
-            let d = DiskTargets {
-                count: 1 + (uniform::<f64>(&mut s) * 1000.0) as u32,
-                centre: [uniform::<f64>(&mut s) * 100.0, -50.0],
-                radius: 1.0 + uniform::<f64>(&mut s) * 300.0,
-                seed: trial,
-            };
-            let mut f = TargetField::<f64, 32, 512>::disk(&d).unwrap();
-            let h = 0.5 + uniform::<f64>(&mut s) * 20.0;
-            f.index(h);
+            let (d, f, h) = random_indexed_disk(&mut s, trial);
             let (nx, ny) = (f.nx as i64, f.ny as i64);
             let cell = |v: f64, v0: f64| ((v - v0) * f.inv_cell).floor() as i64;
             for _ in 0..100 {
